@@ -1,0 +1,107 @@
+//! Block kinds by name: `create("TwoMass", &args)`.
+//!
+//! *Structural arguments* ([`Args`]) are the few construction-time data that
+//! shape the variable table or cannot be scalars: the number of masses of a
+//! chain, the points of a table source. Everything else is a parameter,
+//! set by name on the [`Instance`] after construction.
+
+use std::collections::BTreeMap;
+use std::sync::LazyLock;
+use thiserror::Error;
+use torsion_core::{Block, BlockError, Error as CoreError, Instance};
+
+/// A structural (construction-time) argument.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Arg {
+    Num(f64),
+    /// Points `(x, y)`, e.g. a time table.
+    Table(Vec<(f64, f64)>),
+    Text(String),
+}
+
+/// Structural arguments by name.
+pub type Args = BTreeMap<String, Arg>;
+
+/// One registered block kind.
+pub struct KindInfo {
+    pub kind: &'static str,
+    /// One line: what the block is.
+    pub summary: &'static str,
+    /// Structural arguments it accepts: (name, description).
+    pub structural: &'static [(&'static str, &'static str)],
+    /// Constructor from structural arguments.
+    pub make: fn(&Args) -> Result<Box<dyn Block>, BlockError>,
+}
+
+/// Errors of block construction.
+#[derive(Debug, Error)]
+pub enum BuildError {
+    #[error("unknown block kind '{kind}'; known kinds: {known}")]
+    UnknownKind { kind: String, known: String },
+    #[error("block kind '{kind}': unknown structural argument '{arg}'; accepted: {accepted}")]
+    UnknownArg { kind: String, arg: String, accepted: String },
+    #[error("block kind '{kind}': {source}")]
+    Block { kind: String, source: BlockError },
+    #[error(transparent)]
+    Instance(#[from] CoreError),
+}
+
+/// Collects the kinds of every module.
+pub struct Registry {
+    kinds: Vec<KindInfo>,
+}
+
+impl Registry {
+    pub fn add(&mut self, info: KindInfo) {
+        debug_assert!(self.kinds.iter().all(|k| k.kind != info.kind), "duplicate kind {}", info.kind);
+        self.kinds.push(info);
+    }
+}
+
+static REGISTRY: LazyLock<Vec<KindInfo>> = LazyLock::new(|| {
+    let mut r = Registry { kinds: Vec::new() };
+    crate::mech::register(&mut r);
+    crate::plant::register(&mut r);
+    crate::signal::register(&mut r);
+    crate::control::register(&mut r);
+    r.kinds
+});
+
+/// All registered kinds, in registration order.
+pub fn kinds() -> &'static [KindInfo] {
+    &REGISTRY
+}
+
+/// Construct a block of `kind` with structural arguments `args`.
+pub fn create(kind: &str, args: &Args) -> Result<Box<dyn Block>, BuildError> {
+    let info = kinds().iter().find(|k| k.kind == kind).ok_or_else(|| BuildError::UnknownKind {
+        kind: kind.to_string(),
+        known: kinds().iter().map(|k| k.kind).collect::<Vec<_>>().join(", "),
+    })?;
+    if let Some(arg) = args.keys().find(|a| !info.structural.iter().any(|(n, _)| n == a)) {
+        return Err(BuildError::UnknownArg {
+            kind: kind.to_string(),
+            arg: arg.clone(),
+            accepted: info.structural.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
+        });
+    }
+    (info.make)(args).map_err(|source| BuildError::Block { kind: kind.to_string(), source })
+}
+
+/// Construct and wrap into a named [`Instance`], then set parameters by name.
+pub fn instantiate(name: &str, kind: &str, args: &Args, params: &[(&str, f64)]) -> Result<Instance, BuildError> {
+    let mut inst = Instance::new(name, create(kind, args)?);
+    for (p, x) in params {
+        inst.set(p, *x)?;
+    }
+    Ok(inst)
+}
+
+/// Read a numeric structural argument, with a default.
+pub fn num_arg(args: &Args, name: &str, default: f64) -> Result<f64, BlockError> {
+    match args.get(name) {
+        None => Ok(default),
+        Some(Arg::Num(x)) => Ok(*x),
+        Some(other) => Err(BlockError::Other(format!("structural argument '{name}' must be a number, got {other:?}"))),
+    }
+}

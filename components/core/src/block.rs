@@ -1,0 +1,86 @@
+//! The one trait every torsion block implements.
+
+use crate::error::BlockError;
+use crate::spec::BlockSpec;
+
+/// A block: a small causal model shaped after an FMI 2.0 Co-Simulation slave.
+///
+/// # Values
+/// A block does not own its variable values. The caller (an [`crate::Instance`],
+/// the master, or the FMI layer) keeps a value vector `v: &mut [f64]` with one
+/// entry per row of [`Block::spec`]`().vars`, indexed by value reference.
+/// Parameters and inputs are *read* from `v`; outputs and locals are *written*
+/// to `v`. Internal state (integrator states, previous samples) lives in the
+/// block itself and is exposed through [`Block::state`] / [`Block::set_state`].
+///
+/// # Lifecycle (enforced by [`crate::Instance`], mirrored from FMI 2.0)
+/// 1. *instantiate*: the block is constructed; `v` holds the start values.
+/// 2. parameters are set in `v` by value reference.
+/// 3. [`Block::configure`] validates the parameters and precomputes derived
+///    quantities (discretized matrices, gains). Called again whenever a tunable
+///    parameter changes between steps.
+/// 4. [`Block::initialize`] sets the internal state at `t0` and writes the
+///    initial outputs.
+/// 5. per communication point `t`: inputs are written into `v`, then
+///    [`Block::evaluate`] computes the outputs that depend directly on inputs
+///    (direct feedthrough). It must be *idempotent* (no state change): it may
+///    be called several times at the same `t`.
+/// 6. [`Block::do_step`]`(t, h)` advances the state from `t` to `t + h` with the
+///    inputs held at their values in `v` (zero-order hold) and writes the
+///    state-only outputs at `t + h`.
+/// 7. terminate / reset are handled by the instance (a reset goes back to 1).
+///
+/// # Errors
+/// Errors name the variable, the value and the allowed range; the instance adds
+/// the instance name, block kind and time.
+pub trait Block: Send {
+    /// The static variable table and capabilities.
+    fn spec(&self) -> &BlockSpec;
+
+    /// Validate parameters in `v` (beyond the per-variable ranges of the spec,
+    /// which the instance has already checked) and precompute derived data.
+    fn configure(&mut self, v: &[f64]) -> Result<(), BlockError>;
+
+    /// Set the internal state at `t0` from parameters/start values and write
+    /// all outputs at `t0`.
+    fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError>;
+
+    /// Write the direct-feedthrough outputs at the current time from the state
+    /// and the current inputs in `v`. Must not change the state. The default
+    /// does nothing (blocks without feedthrough).
+    fn evaluate(&mut self, _t: f64, _v: &mut [f64]) {}
+
+    /// Advance the state from `t` to `t + h` with inputs held, then write the
+    /// outputs that depend on the state only.
+    fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError>;
+
+    /// Sample time of a sampled block (controllers, encoders), known after
+    /// [`Block::configure`]. `None` for blocks that accept any step.
+    fn sample_time(&self) -> Option<f64> {
+        None
+    }
+
+    /// Append the internal state (not the value vector) to `out`.
+    fn state(&self, out: &mut Vec<f64>);
+
+    /// Restore the internal state from a slice written by [`Block::state`].
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError>;
+}
+
+/// Helper for [`Block::set_state`]: copy `s` into `dst` after a length check.
+pub fn restore_into(dst: &mut [f64], s: &[f64]) -> Result<(), BlockError> {
+    if dst.len() != s.len() {
+        return Err(BlockError::BadState { expected: dst.len(), got: s.len() });
+    }
+    dst.copy_from_slice(s);
+    Ok(())
+}
+
+/// Helper for sampled blocks: `h` must equal `ts` to within 1e-9 relative.
+pub fn check_sample_step(h: f64, ts: f64) -> Result<(), BlockError> {
+    if (h - ts).abs() <= 1e-9 * ts {
+        Ok(())
+    } else {
+        Err(BlockError::StepMismatch { h, ts })
+    }
+}

@@ -1,0 +1,421 @@
+//! [`Instance`]: a named block with its value vector and an FMI-style lifecycle.
+//!
+//! The instance is the checked, FMI-shaped face of a block: get/set by value
+//! reference with causality, type, range and phase checks, lazy evaluation of
+//! direct-feedthrough outputs, and state snapshots. The FMI export layer sits on
+//! top of it; the master uses its unchecked fast path ([`Instance::parts`]) in
+//! the step loop after checking everything once when the system is built.
+//!
+//! ```text
+//!   new ──► Instantiated ──enter_initialization(t0)──► Initialization
+//!              ▲   set params/inputs                     set params/inputs, get (lazy configure)
+//!              │                                         │ exit_initialization
+//!            reset ◄──────────────── any ◄────────────── ▼
+//!                                                    Stepping ── do_step(t,h), set inputs/tunables, get
+//!                                                        │ terminate         │ error in do_step
+//!                                                        ▼                   ▼
+//!                                                    Terminated            Failed (get, reset only)
+//! ```
+
+use crate::block::Block;
+use crate::error::{BlockError, Error, Phase};
+use crate::spec::BlockSpec;
+use crate::var::{Causality, ValueRef, VarSpec, VarType, Variability};
+use serde::{Deserialize, Serialize};
+
+/// A named block instance with its values and lifecycle phase.
+pub struct Instance {
+    name: String,
+    block: Box<dyn Block>,
+    values: Vec<f64>,
+    phase: Phase,
+    t0: f64,
+    time: f64,
+    /// `configure` + `initialize` reflect the current parameters.
+    configured: bool,
+    /// Inputs changed since the last `evaluate`.
+    stale: bool,
+}
+
+/// An owned copy of everything an instance needs to continue from a point:
+/// values, the block's internal state, phase and time (FMI `GetFMUstate`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    pub kind: String,
+    pub values: Vec<f64>,
+    pub internal: Vec<f64>,
+    pub phase: Phase,
+    pub t0: f64,
+    pub time: f64,
+    pub configured: bool,
+}
+
+impl Instance {
+    /// Instantiate: the value vector takes the start values of the spec.
+    pub fn new(name: impl Into<String>, block: Box<dyn Block>) -> Self {
+        let values = block.spec().start_values();
+        Instance { name: name.into(), block, values, phase: Phase::Instantiated, t0: 0.0, time: 0.0, configured: false, stale: true }
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    pub fn spec(&self) -> &BlockSpec {
+        self.block.spec()
+    }
+    pub fn kind(&self) -> &str {
+        &self.block.spec().kind
+    }
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+    /// Current communication point (time of the last completed step).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Sample time of a sampled block (after initialization).
+    pub fn sample_time(&self) -> Option<f64> {
+        self.block.sample_time()
+    }
+    /// Raw values by value reference, as last computed (no lazy evaluation).
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// Unchecked fast path for masters: the block and its value vector.
+    /// The caller is responsible for the lifecycle and for value checks.
+    pub fn parts(&mut self) -> (&mut dyn Block, &mut [f64]) {
+        (self.block.as_mut(), &mut self.values)
+    }
+
+    /// Value reference of `name`, or an error listing the known names.
+    pub fn vr(&self, name: &str) -> Result<ValueRef, Error> {
+        self.spec().vr(name).ok_or_else(|| Error::UnknownVariable {
+            instance: self.name.clone(),
+            kind: self.kind().to_string(),
+            name: name.to_string(),
+            known: self.spec().names(),
+        })
+    }
+
+    fn var_checked(&self, vr: ValueRef) -> Result<&VarSpec, Error> {
+        self.spec().var(vr).ok_or_else(|| Error::UnknownValueRef {
+            instance: self.name.clone(),
+            kind: self.kind().to_string(),
+            vr,
+            count: self.spec().vars.len(),
+        })
+    }
+
+    fn block_err(&self, source: BlockError) -> Error {
+        Error::Block { instance: self.name.clone(), kind: self.kind().to_string(), time: self.time, source }
+    }
+
+    fn illegal(&self, call: &'static str) -> Error {
+        Error::IllegalCall { instance: self.name.clone(), kind: self.kind().to_string(), call, phase: self.phase }
+    }
+
+    /// Check that `value` may be written to `vr` now; returns whether it is a
+    /// tunable parameter changed while stepping (which needs a reconfigure).
+    fn check_set(&self, vr: ValueRef, value: f64, ty: VarType) -> Result<bool, Error> {
+        let var = self.var_checked(vr)?;
+        let forbid = |why: String| Error::Forbidden {
+            instance: self.name.clone(),
+            kind: self.kind().to_string(),
+            action: "set",
+            var: var.name.to_string(),
+            phase: self.phase,
+            why,
+        };
+        if var.ty != ty {
+            return Err(forbid(format!("it is of type {:?}, not {:?}", var.ty, ty)));
+        }
+        let early = matches!(self.phase, Phase::Instantiated | Phase::Initialization);
+        let retune = match (var.causality, var.variability) {
+            (Causality::Parameter, Variability::Tunable) if self.phase == Phase::Stepping => true,
+            (Causality::Parameter, _) if early => false,
+            (Causality::Parameter, _) => return Err(forbid("a fixed parameter can only be set before initialization ends".into())),
+            (Causality::Input, _) if early || self.phase == Phase::Stepping => false,
+            (Causality::Input, _) => return Err(forbid("inputs can be set only before or while stepping".into())),
+            (Causality::Output | Causality::Local, _) => return Err(forbid(format!("it has causality {:?}", var.causality))),
+        };
+        if !var.admits(value) {
+            return Err(Error::OutOfRange {
+                instance: self.name.clone(),
+                kind: self.kind().to_string(),
+                var: var.name.to_string(),
+                value,
+                allowed: var.range_text(),
+            });
+        }
+        Ok(retune)
+    }
+
+    fn set_values(&mut self, vrs: &[ValueRef], vals: &[f64], ty: VarType) -> Result<(), Error> {
+        if vrs.len() != vals.len() {
+            return Err(Error::LengthMismatch { instance: self.name.clone(), refs: vrs.len(), values: vals.len() });
+        }
+        let mut retune = false;
+        for (&vr, &x) in vrs.iter().zip(vals) {
+            retune |= self.check_set(vr, x, ty)?;
+        }
+        let old: Vec<f64> = vrs.iter().map(|&vr| self.values[vr as usize]).collect();
+        let mut params = false;
+        for (&vr, &x) in vrs.iter().zip(vals) {
+            self.values[vr as usize] = x;
+            params |= self.spec().vars[vr as usize].causality == Causality::Parameter;
+        }
+        self.stale = true;
+        if params && !retune {
+            self.configured = false;
+        }
+        if retune {
+            if let Err(e) = self.block.configure(&self.values) {
+                for (&vr, &x) in vrs.iter().zip(&old) {
+                    self.values[vr as usize] = x;
+                }
+                return Err(self.block_err(e));
+            }
+        }
+        Ok(())
+    }
+
+    /// Set real variables by value reference.
+    pub fn set_real(&mut self, vrs: &[ValueRef], vals: &[f64]) -> Result<(), Error> {
+        self.set_values(vrs, vals, VarType::Real)
+    }
+    /// Set integer variables by value reference.
+    pub fn set_integer(&mut self, vrs: &[ValueRef], vals: &[i32]) -> Result<(), Error> {
+        let v: Vec<f64> = vals.iter().map(|&x| x as f64).collect();
+        self.set_values(vrs, &v, VarType::Integer)
+    }
+    /// Set boolean variables by value reference.
+    pub fn set_boolean(&mut self, vrs: &[ValueRef], vals: &[bool]) -> Result<(), Error> {
+        let v: Vec<f64> = vals.iter().map(|&x| if x { 1.0 } else { 0.0 }).collect();
+        self.set_values(vrs, &v, VarType::Boolean)
+    }
+    /// Set one variable by name, whatever its type (integers must be whole, booleans 0/1).
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), Error> {
+        let vr = self.vr(name)?;
+        let ty = self.spec().vars[vr as usize].ty;
+        self.set_values(&[vr], &[value], ty)
+    }
+
+    /// Make outputs consistent with the current parameters and inputs.
+    fn refresh(&mut self) -> Result<(), Error> {
+        if self.phase == Phase::Initialization && !self.configured {
+            self.configure_and_initialize()?;
+        }
+        if self.stale && matches!(self.phase, Phase::Initialization | Phase::Stepping) {
+            self.block.evaluate(self.time, &mut self.values);
+            self.stale = false;
+        }
+        Ok(())
+    }
+
+    fn configure_and_initialize(&mut self) -> Result<(), Error> {
+        for (i, var) in self.spec().vars.iter().enumerate() {
+            let x = self.values[i];
+            if matches!(var.causality, Causality::Parameter | Causality::Input) && !var.admits(x) {
+                return Err(Error::OutOfRange {
+                    instance: self.name.clone(),
+                    kind: self.kind().to_string(),
+                    var: var.name.to_string(),
+                    value: x,
+                    allowed: var.range_text(),
+                });
+            }
+        }
+        self.block.configure(&self.values).map_err(|e| self.block_err(e))?;
+        self.block.initialize(self.t0, &mut self.values).map_err(|e| self.block_err(e))?;
+        self.configured = true;
+        self.stale = true;
+        Ok(())
+    }
+
+    fn get_values(&mut self, vrs: &[ValueRef], out: &mut [f64], ty: VarType) -> Result<(), Error> {
+        if vrs.len() != out.len() {
+            return Err(Error::LengthMismatch { instance: self.name.clone(), refs: vrs.len(), values: out.len() });
+        }
+        for &vr in vrs {
+            let var = self.var_checked(vr)?;
+            if var.ty != ty {
+                return Err(Error::Forbidden {
+                    instance: self.name.clone(),
+                    kind: self.kind().to_string(),
+                    action: "get",
+                    var: var.name.to_string(),
+                    phase: self.phase,
+                    why: format!("it is of type {:?}, not {:?}", var.ty, ty),
+                });
+            }
+        }
+        self.refresh()?;
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            *o = self.values[vr as usize];
+        }
+        Ok(())
+    }
+
+    /// Get real variables by value reference (evaluates feedthrough outputs if inputs changed).
+    pub fn get_real(&mut self, vrs: &[ValueRef], out: &mut [f64]) -> Result<(), Error> {
+        self.get_values(vrs, out, VarType::Real)
+    }
+    pub fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i32]) -> Result<(), Error> {
+        let mut v = vec![0.0; vrs.len()];
+        self.get_values(vrs, &mut v, VarType::Integer)?;
+        for (o, x) in out.iter_mut().zip(v) {
+            *o = x as i32;
+        }
+        Ok(())
+    }
+    pub fn get_boolean(&mut self, vrs: &[ValueRef], out: &mut [bool]) -> Result<(), Error> {
+        let mut v = vec![0.0; vrs.len()];
+        self.get_values(vrs, &mut v, VarType::Boolean)?;
+        for (o, x) in out.iter_mut().zip(v) {
+            *o = x != 0.0;
+        }
+        Ok(())
+    }
+    /// Get one variable by name, whatever its type.
+    pub fn get(&mut self, name: &str) -> Result<f64, Error> {
+        let vr = self.vr(name)?;
+        self.refresh()?;
+        Ok(self.values[vr as usize])
+    }
+
+    /// FMI `SetupExperiment` + `EnterInitializationMode`: start time `t0`.
+    pub fn enter_initialization(&mut self, t0: f64) -> Result<(), Error> {
+        if self.phase != Phase::Instantiated {
+            return Err(self.illegal("enter_initialization"));
+        }
+        if !t0.is_finite() {
+            return Err(self.block_err(BlockError::out_of_range("t0", t0, "finite real")));
+        }
+        self.t0 = t0;
+        self.time = t0;
+        self.configured = false;
+        self.phase = Phase::Initialization;
+        Ok(())
+    }
+
+    /// FMI `ExitInitializationMode`: validates parameters, initializes, evaluates outputs.
+    pub fn exit_initialization(&mut self) -> Result<(), Error> {
+        if self.phase != Phase::Initialization {
+            return Err(self.illegal("exit_initialization"));
+        }
+        self.refresh()?;
+        self.phase = Phase::Stepping;
+        self.check_finite()
+    }
+
+    /// Shorthand: enter and exit initialization at `t0`.
+    pub fn initialize(&mut self, t0: f64) -> Result<(), Error> {
+        self.enter_initialization(t0)?;
+        self.exit_initialization()
+    }
+
+    /// Advance from the communication point `t` by `h` (FMI `DoStep`).
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
+        if self.phase != Phase::Stepping {
+            return Err(self.illegal("do_step"));
+        }
+        if !(h > 0.0 && h.is_finite()) {
+            return Err(self.block_err(BlockError::out_of_range("step size h", h, "finite real in (0, inf)")));
+        }
+        if !t.is_finite() {
+            return Err(self.block_err(BlockError::out_of_range("communication point t", t, "finite real")));
+        }
+        self.time = t;
+        self.refresh()?;
+        if let Err(e) = self.block.do_step(t, h, &mut self.values) {
+            self.phase = Phase::Failed;
+            return Err(self.block_err(e));
+        }
+        self.time = t + h;
+        self.stale = true;
+        self.refresh()?;
+        self.check_finite()
+    }
+
+    /// Step from the current time by `h`.
+    pub fn step(&mut self, h: f64) -> Result<(), Error> {
+        self.do_step(self.time, h)
+    }
+
+    /// Error (and phase `Failed`) if an output or local is NaN or infinite.
+    pub fn check_finite(&mut self) -> Result<(), Error> {
+        if let Some(i) = first_non_finite(self.spec(), &self.values) {
+            self.phase = Phase::Failed;
+            let var = self.spec().vars[i].name.to_string();
+            return Err(self.block_err(BlockError::NonFinite { var, value: self.values[i] }));
+        }
+        Ok(())
+    }
+
+    /// FMI `Terminate`.
+    pub fn terminate(&mut self) -> Result<(), Error> {
+        if !matches!(self.phase, Phase::Stepping | Phase::Initialization) {
+            return Err(self.illegal("terminate"));
+        }
+        self.phase = Phase::Terminated;
+        Ok(())
+    }
+
+    /// FMI `Reset`: back to the freshly instantiated state with start values.
+    pub fn reset(&mut self) {
+        self.values = self.spec().start_values();
+        self.phase = Phase::Instantiated;
+        self.t0 = 0.0;
+        self.time = 0.0;
+        self.configured = false;
+        self.stale = true;
+    }
+
+    /// An owned snapshot of the complete instance state.
+    pub fn snapshot(&self) -> Snapshot {
+        let mut internal = Vec::new();
+        self.block.state(&mut internal);
+        Snapshot {
+            kind: self.kind().to_string(),
+            values: self.values.clone(),
+            internal,
+            phase: self.phase,
+            t0: self.t0,
+            time: self.time,
+            configured: self.configured,
+        }
+    }
+
+    /// Restore a snapshot taken from an instance of the same kind.
+    pub fn restore(&mut self, s: &Snapshot) -> Result<(), Error> {
+        if s.kind != self.kind() || s.values.len() != self.values.len() {
+            return Err(self.block_err(BlockError::Other(format!(
+                "snapshot of kind {} with {} values does not fit this instance ({} values)",
+                s.kind,
+                s.values.len(),
+                self.values.len()
+            ))));
+        }
+        if s.configured {
+            // Derived data (e.g. discretized matrices) depends on parameters only.
+            self.block.configure(&s.values).map_err(|e| self.block_err(e))?;
+        }
+        self.block.set_state(&s.internal).map_err(|e| self.block_err(e))?;
+        self.values.clone_from(&s.values);
+        self.phase = s.phase;
+        self.t0 = s.t0;
+        self.time = s.time;
+        self.configured = s.configured;
+        self.stale = true;
+        Ok(())
+    }
+}
+
+/// Index of the first output or local that is not finite.
+pub fn first_non_finite(spec: &BlockSpec, values: &[f64]) -> Option<usize> {
+    spec.vars
+        .iter()
+        .zip(values)
+        .position(|(v, x)| matches!(v.causality, Causality::Output | Causality::Local) && !x.is_finite())
+}

@@ -1,0 +1,30 @@
+//! # torsion-core — the block interface
+//!
+//! Every torsion block implements [`Block`] and publishes a [`BlockSpec`]: an
+//! FMI 2.0-shaped variable table (name, value reference, causality,
+//! variability, type, unit, start, min/max, description, direct-feedthrough
+//! dependencies). [`Instance`] wraps a block with its value vector and enforces
+//! the FMI lifecycle (instantiate → initialize at `t0` → `do_step(t, h)` →
+//! terminate; reset), checks every set/get, and takes owned [`Snapshot`]s.
+//!
+//! Where things are:
+//! - [`var`]: variable rows ([`VarSpec`]) and their enums;
+//! - [`spec`]: the table of a block kind ([`BlockSpec`]);
+//! - [`block`]: the [`Block`] trait and its lifecycle contract;
+//! - [`instance`]: the checked FMI-style wrapper;
+//! - [`error`]: [`BlockError`] (from block code) and [`Error`] (with instance names).
+
+pub mod block;
+pub mod error;
+pub mod instance;
+pub mod spec;
+pub mod var;
+
+pub use block::{check_sample_step, restore_into, Block};
+pub use error::{BlockError, Error, Phase};
+pub use instance::{first_non_finite, Instance, Snapshot};
+pub use spec::BlockSpec;
+pub use var::{Causality, ValueRef, VarSpec, VarType, Variability};
+
+#[cfg(test)]
+mod tests;
