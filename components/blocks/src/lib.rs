@@ -17,6 +17,7 @@
 //! - [`control`]: the papers' sampled controllers.
 
 pub mod control;
+pub mod lti;
 pub mod mech;
 pub mod plant;
 pub mod registry;

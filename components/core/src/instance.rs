@@ -54,7 +54,16 @@ impl Instance {
     /// Instantiate: the value vector takes the start values of the spec.
     pub fn new(name: impl Into<String>, block: Box<dyn Block>) -> Self {
         let values = block.spec().start_values();
-        Instance { name: name.into(), block, values, phase: Phase::Instantiated, t0: 0.0, time: 0.0, configured: false, stale: true }
+        Instance {
+            name: name.into(),
+            block,
+            values,
+            phase: Phase::Instantiated,
+            t0: 0.0,
+            time: 0.0,
+            configured: false,
+            stale: true,
+        }
     }
 
     pub fn name(&self) -> &str {
@@ -134,10 +143,14 @@ impl Instance {
         let retune = match (var.causality, var.variability) {
             (Causality::Parameter, Variability::Tunable) if self.phase == Phase::Stepping => true,
             (Causality::Parameter, _) if early => false,
-            (Causality::Parameter, _) => return Err(forbid("a fixed parameter can only be set before initialization ends".into())),
+            (Causality::Parameter, _) => {
+                return Err(forbid("a fixed parameter can only be set before initialization ends".into()))
+            }
             (Causality::Input, _) if early || self.phase == Phase::Stepping => false,
             (Causality::Input, _) => return Err(forbid("inputs can be set only before or while stepping".into())),
-            (Causality::Output | Causality::Local, _) => return Err(forbid(format!("it has causality {:?}", var.causality))),
+            (Causality::Output | Causality::Local, _) => {
+                return Err(forbid(format!("it has causality {:?}", var.causality)))
+            }
         };
         if !var.admits(value) {
             return Err(Error::OutOfRange {

@@ -23,7 +23,8 @@ pub struct BlockSpec {
 
 impl BlockSpec {
     pub fn new(kind: &'static str, description: &'static str, vars: Vec<VarSpec>) -> Self {
-        let spec = BlockSpec { kind: Cow::Borrowed(kind), description: Cow::Borrowed(description), vars, variable_step: true };
+        let spec =
+            BlockSpec { kind: Cow::Borrowed(kind), description: Cow::Borrowed(description), vars, variable_step: true };
         debug_assert_eq!(spec.validate(), Ok(()));
         spec
     }
@@ -45,7 +46,12 @@ impl BlockSpec {
             for &d in &v.depends_on {
                 match self.vars.get(d as usize) {
                     Some(w) if w.causality == Causality::Input => {}
-                    _ => return Err(format!("{}: output '{}' depends on vr {d}, which is not an input", self.kind, v.name)),
+                    _ => {
+                        return Err(format!(
+                            "{}: output '{}' depends on vr {d}, which is not an input",
+                            self.kind, v.name
+                        ))
+                    }
                 }
             }
         }
