@@ -1,1 +1,6 @@
-//! Design math of torsion.
+//! # torsion-design — the design math of both papers
+//!
+//! - [`poly`]: real polynomials, roots, Routh–Hurwitz.
+pub mod poly;
+
+pub use poly::{Poly, RouthViolation};
