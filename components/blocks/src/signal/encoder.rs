@@ -1,0 +1,280 @@
+//! Incremental (quadrature) encoder, sampled at `Ts`.
+//!
+//! At each sample instant `t_k = t0 + k·Ts` the counter value and the speed by
+//! difference quotient are
+//!
+//! ```text
+//! counts_k = floor(φ(t_k) · ppr / 2π)                       [1]
+//! phi_meas = counts_k · 2π / ppr                            [rad]
+//! w        = (counts_k − counts_{k−1}) · 2π / (ppr · Ts)    [rad/s]
+//! ```
+//!
+//! - `ppr` is the number of counts per revolution, counted **×1** (one count per
+//!   pulse). The 000 bench's encoders have 8000 pulses/rev (000 Sec. IV); with
+//!   `Ts = 1 ms` the speed resolution is `2π/(8000·0.001) = 0.7854 rad/s`, the
+//!   "coarse quantization ±0.7854 rad/s" of 000 Sec. IV. For ×4 quadrature
+//!   decoding of an `N`-line disc set `ppr = 4N`.
+//! - `floor`, not `round`: a counter changes its value when an edge is passed,
+//!   so the reading is the number of edges passed since the zero angle; for a
+//!   negative angle it is negative and rounded toward −∞ (`φ` just below 0 reads
+//!   −1). Hence `phi_meas ≤ φ < phi_meas + 2π/ppr`: a mean bias of half a count
+//!   in angle, none in speed.
+//! - Round-off at an edge: an argument `φ·ppr/2π` within `1e-9·max(1, |·|)` of
+//!   an integer is taken as that integer, so `φ = k·2π/ppr` reads exactly `k`.
+//! - Sign convention: `φ` and `w` positive in the common positive direction.
+//!
+//! Semantics (sampled block, `.sampled()`, `do_step` requires `h = Ts`):
+//! all three outputs are direct feedthrough from `phi` and discrete. `evaluate`
+//! computes them from the input present at the sample instant and the stored
+//! previous count (idempotent); `do_step(t, Ts)` commits the count of `φ(t)` as
+//! the previous count for the next sample. At `initialize` the previous count is
+//! taken from the initial input, so the first speed reading is 0.
+//! Counts are stored as `f64` (exact below 2^53); `get_integer` returns `i32`,
+//! which covers ±268 435 revolutions at `ppr = 8000`.
+//!
+//! Variables: `Ts` sample time [s]; `ppr` counts per revolution [1];
+//! input `phi` shaft angle [rad] (must be connected); outputs `counts` [1],
+//! `w` measured speed [rad/s], `phi_meas` measured angle [rad].
+
+use crate::signal::snap;
+use std::f64::consts::TAU;
+use std::sync::LazyLock;
+use torsion_core::{check_sample_step, restore_into, Block, BlockError, BlockSpec, VarSpec};
+
+/// Incremental encoder with difference-quotient speed.
+#[derive(Debug, Clone, Default)]
+pub struct Encoder {
+    ts: f64,
+    ppr: f64,
+    /// `counts_{k−1}`: the count committed at the previous sample instant.
+    prev: f64,
+}
+
+impl Encoder {
+    pub const TS: usize = 0;
+    pub const PPR: usize = 1;
+    pub const PHI: usize = 2;
+    pub const COUNTS: usize = 3;
+    pub const W: usize = 4;
+    pub const PHI_MEAS: usize = 5;
+
+    pub fn new() -> Self {
+        Encoder { ts: 1e-3, ppr: 8000.0, prev: 0.0 }
+    }
+
+    /// Counter value for angle `phi`: `floor(phi·ppr/2π)` with edge snapping.
+    pub fn count(phi: f64, ppr: f64) -> f64 {
+        snap(phi * ppr / TAU, 1.0).floor()
+    }
+
+    fn write(&self, v: &mut [f64]) {
+        let c = Self::count(v[Self::PHI], self.ppr);
+        v[Self::COUNTS] = c;
+        v[Self::PHI_MEAS] = c * TAU / self.ppr;
+        v[Self::W] = (c - self.prev) * TAU / (self.ppr * self.ts);
+    }
+}
+
+static SPEC: LazyLock<BlockSpec> = LazyLock::new(|| {
+    BlockSpec::new(
+        "Encoder",
+        "incremental encoder sampled at Ts: counts, measured angle, difference-quotient speed",
+        vec![
+            VarSpec::param("Ts", "s", 1e-3).positive().describe("sample time"),
+            VarSpec::param("ppr", "1", 8000.0)
+                .integer()
+                .range(1.0, 1e9)
+                .describe("counts per revolution, counted x1 (one count per pulse)"),
+            VarSpec::input("phi", "rad", 0.0).no_start().describe("shaft angle"),
+            VarSpec::output("counts", "1")
+                .integer()
+                .discrete()
+                .feedthrough(&[Encoder::PHI])
+                .describe("counter value floor(phi ppr / 2 pi)"),
+            VarSpec::output("w", "rad/s")
+                .discrete()
+                .feedthrough(&[Encoder::PHI])
+                .describe("speed (counts_k - counts_{k-1}) 2 pi / (ppr Ts)"),
+            VarSpec::output("phi_meas", "rad")
+                .discrete()
+                .feedthrough(&[Encoder::PHI])
+                .describe("measured angle counts 2 pi / ppr"),
+        ],
+    )
+    .sampled()
+});
+
+impl Block for Encoder {
+    fn spec(&self) -> &BlockSpec {
+        &SPEC
+    }
+    fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
+        self.ts = v[Self::TS];
+        self.ppr = v[Self::PPR];
+        Ok(())
+    }
+    fn initialize(&mut self, _t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        self.prev = Self::count(v[Self::PHI], self.ppr);
+        self.write(v);
+        Ok(())
+    }
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+        self.write(v);
+    }
+    fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        check_sample_step(h, self.ts)?;
+        self.prev = Self::count(v[Self::PHI], self.ppr);
+        Ok(())
+    }
+    fn sample_time(&self) -> Option<f64> {
+        Some(self.ts)
+    }
+    fn state(&self, out: &mut Vec<f64>) {
+        out.push(self.prev);
+    }
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
+        let mut x = [0.0];
+        restore_into(&mut x, s)?;
+        self.prev = x[0];
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+    use torsion_core::{Error, Instance};
+
+    fn inst() -> Instance {
+        Instance::new("enc", Box::new(Encoder::new()))
+    }
+
+    #[test]
+    fn encoder_counts_for_known_angles_use_floor_also_for_negative_angles() {
+        let mut i = inst();
+        i.set("phi", 0.0).unwrap();
+        i.initialize(0.0).unwrap();
+        let q = TAU / 8000.0;
+        // (angle, expected count): half a revolution = 4000 counts; mid-count angles floor down,
+        // negative angles floor toward -inf.
+        let cases = [
+            (0.0, 0.0),
+            (PI, 4000.0),
+            (-PI, -4000.0),
+            (12.5 * q, 12.0),
+            (12.999 * q, 12.0),
+            (-0.5 * q, -1.0),
+            (-12.5 * q, -13.0),
+            (3.0 * TAU + 0.25 * q, 24000.0),
+        ];
+        for (phi, c) in cases {
+            i.set("phi", phi).unwrap();
+            assert_eq!(i.get("counts").unwrap(), c, "phi = {phi}");
+            let pm = i.get("phi_meas").unwrap();
+            assert!(pm <= phi + 1e-12 && phi < pm + q, "phi_meas = {pm} brackets phi = {phi}");
+        }
+        // exact edges k 2 pi / ppr read exactly k (snapping against round-off)
+        for k in -50..=50 {
+            i.set("phi", k as f64 * q).unwrap();
+            let mut c = [0i32];
+            i.get_integer(&[Encoder::COUNTS as u32], &mut c).unwrap();
+            assert_eq!(c[0], k, "edge {k}");
+        }
+    }
+
+    #[test]
+    fn encoder_first_sample_speed_is_zero() {
+        let mut i = inst();
+        i.set("phi", 1.234).unwrap();
+        i.initialize(0.0).unwrap();
+        assert_eq!(i.get("w").unwrap(), 0.0);
+        assert_eq!(i.get("counts").unwrap(), (1.234 * 8000.0 / TAU).floor());
+        // evaluate is idempotent: repeated reads at the same instant agree
+        i.set("phi", 1.3).unwrap();
+        let w1 = i.get("w").unwrap();
+        i.set("phi", 1.3).unwrap();
+        assert_eq!(i.get("w").unwrap(), w1);
+    }
+
+    /// 000 Sec. IV: 8000 pulses/rev at 1 ms sampling give a speed quantum of 0.7854 rad/s
+    /// (= π/4; the literal is the paper's printed number).
+    #[test]
+    #[allow(clippy::approx_constant)]
+    fn encoder_speed_resolution_is_0_7854_and_constant_speed_averages_exactly() {
+        let quantum = TAU / (8000.0 * 1e-3);
+        assert!((quantum - 0.7854).abs() < 5e-5, "paper's printed resolution, {quantum}");
+        for speed in [10.0, -10.0] {
+            let mut i = inst();
+            i.set("phi", 0.0).unwrap();
+            i.initialize(0.0).unwrap();
+            assert_eq!(i.sample_time(), Some(1e-3));
+            let n = 2000;
+            let (mut sum, mut lo, mut hi) = (0.0, 0, 0);
+            let low = (speed / quantum).floor();
+            for k in 1..=n {
+                i.step(1e-3).unwrap();
+                i.set("phi", speed * k as f64 * 1e-3).unwrap();
+                let w = i.get("w").unwrap();
+                let m = w / quantum;
+                assert!((m - m.round()).abs() < 1e-9, "reading {w} is a multiple of the quantum");
+                if m.round() == low {
+                    lo += 1;
+                } else if m.round() == low + 1.0 {
+                    hi += 1;
+                } else {
+                    panic!("reading {w} is not one of the two neighbours of {speed}");
+                }
+                sum += w;
+            }
+            assert!(lo > 0 && hi > 0, "readings alternate: {lo} low, {hi} high");
+            let mean = sum / n as f64;
+            // the sum telescopes to the count difference: error below one quantum over n samples
+            assert!((mean - speed).abs() <= quantum / n as f64 + 1e-12, "mean {mean} vs {speed}");
+        }
+    }
+
+    #[test]
+    fn encoder_rejects_wrong_step_and_bad_parameters() {
+        let mut i = inst();
+        i.set("phi", 0.0).unwrap();
+        i.initialize(0.0).unwrap();
+        let e = i.step(2e-3).unwrap_err();
+        assert!(matches!(e, Error::Block { .. }), "{e}");
+        assert!(e.to_string().contains("sample time 0.001"), "{e}");
+
+        let mut i = inst();
+        let e = i.set("ppr", 0.0).unwrap_err().to_string();
+        assert!(e.contains("ppr = 0") && e.contains("integer in [1, 1000000000]"), "{e}");
+        let e = i.set("ppr", 100.5).unwrap_err().to_string();
+        assert!(e.contains("ppr = 100.5") && e.contains("integer"), "{e}");
+        let e = i.set("Ts", 0.0).unwrap_err().to_string();
+        assert!(e.contains("Ts = 0") && e.contains("(0, inf)"), "{e}");
+        let e = i.set("Ts", -1e-3).unwrap_err().to_string();
+        assert!(e.contains("Ts = -0.001"), "{e}");
+        assert!(!SPEC.vars[Encoder::PHI].has_start, "phi must be connected");
+    }
+
+    #[test]
+    fn encoder_other_sample_time_and_snapshot_continue_identically() {
+        let mut a = inst();
+        a.set("Ts", 0.01).unwrap();
+        a.set("ppr", 1000.0).unwrap();
+        a.set("phi", 0.0).unwrap();
+        a.initialize(0.0).unwrap();
+        a.step(0.01).unwrap();
+        a.set("phi", 0.05).unwrap();
+        let snap = a.snapshot();
+        a.step(0.01).unwrap();
+        a.set("phi", 0.1).unwrap();
+        let w_a = a.get("w").unwrap();
+        // counts 7 -> 15: (15 - 7) 2 pi / (1000 0.01)
+        assert_eq!(a.get("counts").unwrap(), 15.0);
+        assert!((w_a - 8.0 * TAU / 10.0).abs() < 1e-12, "{w_a}");
+        let mut b = inst();
+        b.restore(&snap).unwrap();
+        b.step(0.01).unwrap();
+        b.set("phi", 0.1).unwrap();
+        assert_eq!(b.get("w").unwrap(), w_a);
+    }
+}
