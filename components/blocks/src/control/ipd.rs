@@ -1,0 +1,659 @@
+//! IP, m-IP and m-IPD speed controllers of 000 Fig. 2, sampled at `Ts`.
+//!
+//! One implementation, three kinds (`IP`, `MIP`, `MIPD`):
+//!
+//! ```text
+//! u_unsat = F(s) · [ (Ki/s)(r − y) − Kp·y − Kd·s·y ]        [N·m]
+//! F(s)    = 1/(Td s + 1)   (MIP, MIPD)        F = 1, Kd = 0   (IP)
+//! u       = min(max(u_unsat, u_min), u_max)
+//! ```
+//!
+//! *Setpoint on I only* (000 Sec. II): the integral acts on the error `e = r − y`,
+//! the P and D terms on the measurement `y` only, so a reference step gives no
+//! proportional or derivative kick. The low-pass filter `F` acts on the *whole*
+//! controller output; with the normalized plant `P_n = (s² + 1)/(q s³ + s)` (000
+//! eq. 6) this gives the closed loops of 000 eqs. 11, 13 and 14, numerator
+//! `Ki (s² + 1)` and denominator
+//! `q Td s⁵ + (q + Kd) s⁴ + (Td + Kp) s³ + (1 + Ki + Kd) s² + Kp s + Ki`
+//! (tested below). The m-IPD design of 000 Sec. III-C has `Kd < 0` (positive
+//! derivative feedback), so `Kd` may have either sign. Physical gains are those
+//! of 000 eqs. 7–10 (`Kp = Kp* Jm ωa/q`, ...); the defaults are the normalized
+//! designs for `Jm = q`, `ωa = 1`: 000 eq. 23 for IP (`Ki = 1/4`, `Kp = 5/(4√2)`)
+//! and eq. 41 for MIP and MIPD (`Ki = 4/21`, `Kp = 5√10/21`, `Td = Kp/4`, `Kd = 0`).
+//!
+//! Continuous realization, inputs `[r, y, c]` (`c`: anti-windup correction of the
+//! integrator input, see [`super::engine`]):
+//!
+//! ```text
+//! IP:        ẋi = Ki (r − y) + c,                    u_unsat = xi − Kp y
+//! MIP/MIPD:  ẋi = Ki (r − y) + c
+//!            ẋf = (xi − xf)/Td + (Kd/Td − Kp) y/Td,   u_unsat = xf − (Kd/Td) y
+//! ```
+//!
+//! `xi` is the integral-term value `Ki ∫e` (N·m) and `xf = u_unsat + (Kd/Td) y`
+//! the filter state (the filter output shifted so that no derivative of `y` is
+//! needed). Discretization by `method` (0 Tustin, 1 backward Euler, 2 forward
+//! Euler, 3 ZOH) of this model, with step `Ts`; the filter pole `−1/Td` maps to
+//! `(1 − Ts/2Td)/(1 + Ts/2Td)`, `1/(1 + Ts/Td)`, `1 − Ts/Td` and `e^{−Ts/Td}`
+//! respectively, so forward Euler is unstable for `Td < Ts/2`.
+//!
+//! Semantics (sampled block, `.sampled()`, `do_step` requires `h = Ts`): `u`,
+//! `u_unsat`, `at_limit` are discrete outputs with direct feedthrough from `r`
+//! and `y` (declared for every kind and method; for some combinations, e.g. MIP
+//! with forward Euler or ZOH, the actual coefficient of `r` or `y` is zero).
+//! `initialize` sets the integral term to `i0` and the filter at rest for the
+//! initial inputs (`u_unsat(t0) = i0 − Kp y(t0)`). Retuning (`Kp`, `Ki`, `Kd`,
+//! `Td` between steps) keeps the integral term and the filter output, so `u`
+//! does not change at the retune instant for MIP/MIPD at all, and for IP only by
+//! the proportional term's `−ΔKp·y`; `Ki` never bumps. See `docs/blocks/control.md`.
+//!
+//! Variables: `Ts` [s], `method`, `Kp` [N·m·s/rad], `Ki` [N·m/rad], `u_min`,
+//! `u_max` [N·m], `aw`, `Kaw` [1/s], `i0` [N·m]; inputs `r` reference speed,
+//! `y` measured motor speed [rad/s]; outputs `u` limited torque command, `u_unsat`
+//! unlimited command [N·m], `at_limit` (−1/0/+1); local `i_term` integral-term
+//! value [N·m]; MIP and MIPD also `Td` [s], MIPD also `Kd` [N·m·s²/rad].
+
+use super::engine::{check_params, AntiWindup, Engine, Limits, Mats, NX};
+use crate::lti::{Method, StateSpace};
+use nalgebra::DMatrix;
+use std::sync::LazyLock;
+use torsion_core::{check_sample_step, restore_into, Block, BlockError, BlockSpec, VarSpec};
+
+/// Which of the three controllers of 000 Fig. 2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum IpdKind {
+    /// Fig. 2(a): no filter, no D term.
+    Ip,
+    /// Fig. 2(b): output filter `1/(Td s + 1)`.
+    Mip,
+    /// Fig. 2(c): output filter and D term on `y`.
+    Mipd,
+}
+
+impl IpdKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            IpdKind::Ip => "IP",
+            IpdKind::Mip => "MIP",
+            IpdKind::Mipd => "MIPD",
+        }
+    }
+}
+
+/// Physical gains; `td = 0` (then `kd = 0`) is the IP controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IpdGains {
+    /// N·m·s/rad.
+    pub kp: f64,
+    /// N·m/rad.
+    pub ki: f64,
+    /// N·m·s²/rad.
+    pub kd: f64,
+    /// s; 0 = no filter.
+    pub td: f64,
+}
+
+impl IpdGains {
+    fn check(&self) -> Result<(), BlockError> {
+        let finite = [self.kp, self.ki, self.kd, self.td].iter().all(|x| x.is_finite());
+        if !finite || self.td < 0.0 || (self.td == 0.0 && self.kd != 0.0) {
+            return Err(BlockError::inconsistent(format!(
+                "IP/MIP/MIPD gains must be finite with Td >= 0, and Kd = 0 when Td = 0 (got {self:?})"
+            )));
+        }
+        Ok(())
+    }
+
+    /// Continuous realization with inputs `[r, y]` and output `u_unsat`.
+    pub fn state_space(&self) -> Result<StateSpace, BlockError> {
+        let ss = self.state_space_aw()?;
+        StateSpace::new(ss.a, ss.b.columns(0, 2).into_owned(), ss.c, ss.d.columns(0, 2).into_owned())
+    }
+
+    /// Continuous realization with inputs `[r, y, c]` (`c` adds to the integrator input).
+    pub fn state_space_aw(&self) -> Result<StateSpace, BlockError> {
+        self.check()?;
+        let IpdGains { kp, ki, kd, td } = *self;
+        if td == 0.0 {
+            StateSpace::new(
+                DMatrix::from_element(1, 1, 0.0),
+                DMatrix::from_row_slice(1, 3, &[ki, -ki, 1.0]),
+                DMatrix::from_element(1, 1, 1.0),
+                DMatrix::from_row_slice(1, 3, &[0.0, -kp, 0.0]),
+            )
+        } else {
+            StateSpace::new(
+                DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 1.0 / td, -1.0 / td]),
+                DMatrix::from_row_slice(2, 3, &[ki, -ki, 1.0, 0.0, (kd / td - kp) / td, 0.0]),
+                DMatrix::from_row_slice(1, 2, &[0.0, 1.0]),
+                DMatrix::from_row_slice(1, 3, &[0.0, -kd / td, 0.0]),
+            )
+        }
+    }
+
+    /// Continuous state with integral term `i0` and the filter at rest for `w = [r, y]`.
+    fn initial_hat(&self, i0: f64, w: [f64; 2]) -> [f64; NX] {
+        if self.td == 0.0 {
+            [i0, 0.0]
+        } else {
+            [i0, i0 - self.kp * w[1] + self.kd / self.td * w[1]]
+        }
+    }
+
+    /// Retune map: keep the integral term and the filter output `u_unsat = xf − (Kd/Td) y`.
+    fn map_hat(&self, new: &IpdGains, xh: [f64; NX], w: [f64; 2]) -> [f64; NX] {
+        if new.td == 0.0 {
+            return [xh[0], 0.0];
+        }
+        let uf = if self.td == 0.0 { xh[0] - self.kp * w[1] } else { xh[1] - self.kd / self.td * w[1] };
+        [xh[0], uf + new.kd / new.td * w[1]]
+    }
+}
+
+/// IP / m-IP / m-IPD controller block.
+#[derive(Debug, Clone)]
+pub struct Ipd {
+    kind: IpdKind,
+    gains: IpdGains,
+    ts: f64,
+    method: Method,
+    eng: Engine,
+}
+
+impl Ipd {
+    pub const TS: usize = 0;
+    pub const METHOD: usize = 1;
+    pub const KP: usize = 2;
+    pub const KI: usize = 3;
+    pub const U_MIN: usize = 4;
+    pub const U_MAX: usize = 5;
+    pub const AW: usize = 6;
+    pub const KAW: usize = 7;
+    pub const I0: usize = 8;
+    pub const R: usize = 9;
+    pub const Y: usize = 10;
+    pub const U: usize = 11;
+    pub const U_UNSAT: usize = 12;
+    pub const AT_LIMIT: usize = 13;
+    pub const I_TERM: usize = 14;
+    /// MIP and MIPD only.
+    pub const TD: usize = 15;
+    /// MIPD only.
+    pub const KD: usize = 16;
+
+    pub fn new(kind: IpdKind) -> Self {
+        Ipd {
+            kind,
+            gains: IpdGains { kp: 0.0, ki: 0.0, kd: 0.0, td: 0.0 },
+            ts: 1e-3,
+            method: Method::Tustin,
+            eng: Engine::default(),
+        }
+    }
+    pub fn kind(&self) -> IpdKind {
+        self.kind
+    }
+    /// Gains in force (after `configure`).
+    pub fn gains(&self) -> IpdGains {
+        self.gains
+    }
+    /// Discrete matrices in force (after `configure`).
+    pub fn mats(&self) -> &Mats {
+        &self.eng.m
+    }
+    /// Discretization method in force (after `configure`).
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    fn w(v: &[f64]) -> [f64; 2] {
+        [v[Self::R], v[Self::Y]]
+    }
+}
+
+fn ipd_spec(kind: IpdKind) -> BlockSpec {
+    let (kp, ki, td) = match kind {
+        IpdKind::Ip => (5.0 / (4.0 * 2f64.sqrt()), 0.25, 0.0),
+        _ => {
+            let kp = 5.0 * 10f64.sqrt() / 21.0;
+            (kp, 4.0 / 21.0, kp / 4.0)
+        }
+    };
+    let ft = [Ipd::R, Ipd::Y];
+    let mut vars = vec![
+        VarSpec::param("Ts", "s", 1e-3).positive().describe("sample time"),
+        VarSpec::param("method", "1", 0.0)
+            .integer()
+            .range(0.0, 3.0)
+            .describe("discretization: 0 Tustin, 1 backward Euler, 2 forward Euler, 3 zero-order hold"),
+        VarSpec::tunable("Kp", "N.m.s/rad", kp).non_negative().describe("proportional gain on the measurement y"),
+        VarSpec::tunable("Ki", "N.m/rad", ki).positive().describe("integral gain on the error r - y"),
+        VarSpec::tunable("u_min", "N.m", -1e9).describe("lower output limit"),
+        VarSpec::tunable("u_max", "N.m", 1e9).describe("upper output limit"),
+        VarSpec::param("aw", "1", 1.0)
+            .integer()
+            .range(0.0, 2.0)
+            .describe("anti-windup: 0 none, 1 conditional integration (clamping), 2 back-calculation"),
+        VarSpec::tunable("Kaw", "1/s", 0.0).non_negative().describe("back-calculation gain (aw = 2), 0 < Kaw Ts <= 1"),
+        VarSpec::param("i0", "N.m", 0.0).describe("initial value of the integral term"),
+        VarSpec::input("r", "rad/s", 0.0).describe("reference speed"),
+        VarSpec::input("y", "rad/s", 0.0).no_start().describe("measured motor speed"),
+        VarSpec::output("u", "N.m").discrete().feedthrough(&ft).describe("torque command, limited"),
+        VarSpec::output("u_unsat", "N.m").discrete().feedthrough(&ft).describe("torque command before the limit"),
+        VarSpec::output("at_limit", "1")
+            .integer()
+            .range(-1.0, 1.0)
+            .discrete()
+            .feedthrough(&ft)
+            .describe("+1 above u_max, -1 below u_min, 0 inside"),
+        VarSpec::local("i_term", "N.m").discrete().describe("integral-term value Ki * integral of (r - y)"),
+    ];
+    if kind != IpdKind::Ip {
+        vars.push(VarSpec::tunable("Td", "s", td).positive().describe("time constant of the output filter"));
+    }
+    if kind == IpdKind::Mipd {
+        vars.push(
+            VarSpec::tunable("Kd", "N.m.s2/rad", 0.0).describe("derivative gain on y (negative in the 000 design)"),
+        );
+    }
+    let desc = match kind {
+        IpdKind::Ip => "IP speed controller u = (Ki/s)(r - y) - Kp y, sampled (000 Fig. 2a)",
+        IpdKind::Mip => "m-IP speed controller u = [(Ki/s)(r - y) - Kp y]/(Td s + 1), sampled (000 Fig. 2b)",
+        IpdKind::Mipd => "m-IPD speed controller u = [(Ki/s)(r - y) - Kp y - Kd s y]/(Td s + 1), sampled (000 Fig. 2c)",
+    };
+    BlockSpec::new(kind.name(), desc, vars).sampled()
+}
+
+static SPEC_IP: LazyLock<BlockSpec> = LazyLock::new(|| ipd_spec(IpdKind::Ip));
+static SPEC_MIP: LazyLock<BlockSpec> = LazyLock::new(|| ipd_spec(IpdKind::Mip));
+static SPEC_MIPD: LazyLock<BlockSpec> = LazyLock::new(|| ipd_spec(IpdKind::Mipd));
+
+impl Block for Ipd {
+    fn spec(&self) -> &BlockSpec {
+        match self.kind {
+            IpdKind::Ip => &SPEC_IP,
+            IpdKind::Mip => &SPEC_MIP,
+            IpdKind::Mipd => &SPEC_MIPD,
+        }
+    }
+    fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
+        check_params(self.spec(), v)?;
+        let ts = v[Self::TS];
+        let method = Method::from_code(v[Self::METHOD])?;
+        let lim = Limits {
+            u_min: v[Self::U_MIN],
+            u_max: v[Self::U_MAX],
+            aw: AntiWindup::from_code(v[Self::AW])?,
+            kaw: v[Self::KAW],
+        };
+        lim.check(ts)?;
+        let gains = IpdGains {
+            kp: v[Self::KP],
+            ki: v[Self::KI],
+            kd: if self.kind == IpdKind::Mipd { v[Self::KD] } else { 0.0 },
+            td: if self.kind == IpdKind::Ip { 0.0 } else { v[Self::TD] },
+        };
+        let mats = Mats::new(&gains.state_space_aw()?, ts, method)?;
+        if self.eng.ready {
+            let w = Self::w(v);
+            let xh = self.gains.map_hat(&gains, self.eng.hat(w), w);
+            self.eng.m = mats;
+            self.eng.set_hat(xh, w);
+        } else {
+            self.eng.m = mats;
+        }
+        self.eng.lim = lim;
+        (self.gains, self.ts, self.method) = (gains, ts, method);
+        Ok(())
+    }
+    fn initialize(&mut self, _t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        let w = Self::w(v);
+        self.eng.set_hat(self.gains.initial_hat(v[Self::I0], w), w);
+        self.evaluate(_t0, v);
+        Ok(())
+    }
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+        let s = self.eng.sample(Self::w(v));
+        v[Self::U] = s.u;
+        v[Self::U_UNSAT] = s.u_unsat;
+        v[Self::AT_LIMIT] = s.at_limit;
+        v[Self::I_TERM] = s.i_term;
+    }
+    fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        check_sample_step(h, self.ts)?;
+        self.eng.advance(Self::w(v));
+        self.evaluate(t + h, v);
+        Ok(())
+    }
+    fn sample_time(&self) -> Option<f64> {
+        Some(self.ts)
+    }
+    fn state(&self, out: &mut Vec<f64>) {
+        out.extend_from_slice(&self.eng.x[..self.eng.m.n]);
+    }
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
+        let n = self.eng.m.n;
+        let mut x = [0.0; NX];
+        restore_into(&mut x[..n], s)?;
+        self.eng.x = x;
+        self.eng.ready = true;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::testutil::*;
+    use nalgebra::Complex;
+    use torsion_core::Instance;
+
+    const H: f64 = 1e-3;
+
+    fn inst(kind: IpdKind, vals: &[(&str, f64)]) -> Instance {
+        let mut i = Instance::new("ctl", Box::new(Ipd::new(kind)));
+        i.set("y", 0.0).unwrap();
+        set_all(&mut i, vals);
+        i
+    }
+
+    /// Share of the current sample in the integral term: Tustin 1/2, BE 1, FE/ZOH 0.
+    fn share(m: Method) -> f64 {
+        match m {
+            Method::Tustin => 0.5,
+            Method::BackwardEuler => 1.0,
+            Method::ForwardEuler | Method::Zoh => 0.0,
+        }
+    }
+
+    #[test]
+    fn continuous_closed_loop_with_the_normalized_plant_is_000_eqs_11_13_14() {
+        let pts = [Complex::new(0.3, 0.7), Complex::new(-0.2, 1.9), Complex::new(2.0, -0.5)];
+        for q in [0.3, 0.6705, 0.7964] {
+            // (kp, ki, kd, td): IP eq. 23, m-IP eq. 41, and an m-IPD point with Kd < 0 (000 Sec. III-C).
+            let kp41 = 5.0 * 10f64.sqrt() / 21.0;
+            let cases = [
+                (5.0 / (4.0 * 2f64.sqrt()), 0.25, 0.0, 0.0),
+                (kp41, 4.0 / 21.0, 0.0, kp41 / 4.0),
+                (1.3, 0.35, -0.4 * q, 0.07),
+            ];
+            for (kp, ki, kd, td) in cases {
+                let g = IpdGains { kp, ki, kd, td };
+                let cl = close_loop(&normalized_plant(q), &g.state_space().unwrap());
+                // eq. 14 (eq. 13 for kd = 0, eq. 11 for td = kd = 0), ascending powers
+                let den = [ki, kp, 1.0 + ki + kd, td + kp, q + kd, q * td];
+                let den = if td == 0.0 { &den[..5] } else { &den[..] };
+                let lead = *den.last().unwrap();
+                let monic: Vec<f64> = den.iter().map(|c| c / lead).collect();
+                assert_coeffs(&charpoly(&cl.a), &monic, 1e-11, &format!("q = {q}, {g:?}"));
+                for s in pts {
+                    let want = ki * (s * s + 1.0) / polyval(den, s);
+                    let got = tf(&cl, 0, s);
+                    assert!((got - want).norm() < 1e-10 * want.norm(), "numerator Ki(s^2+1): {got} vs {want}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn ip_step_response_is_ki_t_with_the_methods_half_sample_shares() {
+        let (kp, ki) = (0.7, 2.0);
+        for m in Method::ALL {
+            let c = m.code() as f64;
+            // r = 1 present at t0: the integral term starts at 0 for every method, u = Ki t exactly.
+            let mut a = inst(IpdKind::Ip, &[("Kp", kp), ("Ki", ki), ("method", c), ("r", 1.0)]);
+            a.initialize(0.0).unwrap();
+            // r steps to 1 just after t0 (after initialization at r = 0): the current sample's share shows.
+            let mut b = inst(IpdKind::Ip, &[("Kp", kp), ("Ki", ki), ("method", c)]);
+            b.initialize(0.0).unwrap();
+            b.set("r", 1.0).unwrap();
+            for k in 0..=1000 {
+                let t = k as f64 * H;
+                let ua = a.get("u").unwrap();
+                let ub = b.get("u").unwrap();
+                assert!((ua - ki * t).abs() < 1e-12, "{m:?} k = {k}: u = {ua}, Ki t = {}", ki * t);
+                let want = ki * (t + share(m) * H);
+                assert!((ub - want).abs() < 1e-12, "{m:?} k = {k}: u = {ub}, want {want}");
+                a.step(H).unwrap();
+                b.step(H).unwrap();
+            }
+        }
+    }
+
+    #[test]
+    fn p_acts_on_y_only_a_reference_step_moves_u_only_by_the_integrals_first_sample() {
+        let (kp, ki) = (0.9, 3.0);
+        for m in Method::ALL {
+            let c = m.code() as f64;
+            let mut i = inst(IpdKind::Ip, &[("Kp", kp), ("Ki", ki), ("method", c), ("y", 0.5), ("r", 0.5)]);
+            i.initialize(0.0).unwrap();
+            i.step(H).unwrap();
+            let u0 = i.get("u").unwrap();
+            assert!((u0 + kp * 0.5).abs() < 1e-15, "zero error: u = -Kp y");
+            i.set("r", 1.5).unwrap();
+            let du = i.get("u").unwrap() - u0;
+            assert!((du - share(m) * H * ki * 1.0).abs() < 1e-14, "{m:?}: reference kick {du}");
+            i.set("r", 0.5).unwrap();
+            i.set("y", 1.0).unwrap();
+            let du = i.get("u").unwrap() - u0;
+            let want = -kp * 0.5 - share(m) * H * ki * 0.5;
+            assert!((du - want).abs() < 1e-14, "{m:?}: measurement step {du} vs {want}");
+            // m-IP: the filter acts on the whole output, so the reference jump is at most the integral's share.
+            let mut f = inst(IpdKind::Mip, &[("Kp", kp), ("Ki", ki), ("Td", 0.01), ("method", c)]);
+            f.initialize(0.0).unwrap();
+            f.set("r", 1.0).unwrap();
+            let du = f.get("u").unwrap();
+            assert!(du.abs() <= share(m) * H * ki + 1e-15, "{m:?}: m-IP reference jump {du}");
+            if matches!(m, Method::Zoh | Method::ForwardEuler) {
+                assert_eq!(du, 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn filter_pole_maps_by_method_and_forward_euler_diverges_below_td_half_ts() {
+        let td = 0.02;
+        let x = H / td;
+        for m in Method::ALL {
+            let mut i = inst(IpdKind::Mip, &[("Td", td), ("method", m.code() as f64)]);
+            i.initialize(0.0).unwrap();
+            let mut b = Ipd::new(IpdKind::Mip);
+            let mut v = i.values().to_vec();
+            b.configure(&v).unwrap();
+            b.initialize(0.0, &mut v).unwrap();
+            let want = match m {
+                Method::Tustin => (1.0 - x / 2.0) / (1.0 + x / 2.0),
+                Method::BackwardEuler => 1.0 / (1.0 + x),
+                Method::ForwardEuler => 1.0 - x,
+                Method::Zoh => (-x).exp(),
+            };
+            assert!((b.mats().ad[1][1] - want).abs() < 1e-14, "{m:?}: {} vs {want}", b.mats().ad[1][1]);
+            assert_eq!(b.mats().ad[0], [1.0, 0.0], "integrator row");
+        }
+        // Td = 0.4 Ts: forward Euler pole 1 - 2.5 = -1.5; a measurement pulse grows by 1.5 per sample.
+        for m in Method::ALL {
+            let mut i = inst(IpdKind::Mip, &[("Td", 0.4 * H), ("Kp", 1.0), ("Ki", 0.1), ("method", m.code() as f64)]);
+            i.initialize(0.0).unwrap();
+            i.set("y", 1.0).unwrap();
+            i.step(H).unwrap();
+            i.set("y", 0.0).unwrap();
+            let mut peak: f64 = 0.0;
+            for _ in 0..60 {
+                i.step(H).unwrap();
+                peak = peak.max(i.get("u_unsat").unwrap().abs());
+            }
+            if m == Method::ForwardEuler {
+                assert!(peak > 1e9, "forward Euler with Td < Ts/2 must diverge, peak {peak}");
+            } else {
+                assert!(peak < 2.0, "{m:?} stays bounded, peak {peak}");
+            }
+        }
+    }
+
+    #[test]
+    fn integrator_does_not_wind_up_during_a_long_saturation() {
+        // y stalled at 0, r = 10, limit +-1: e = 10, Ki e = 50 N.m/s.
+        let (ki, e) = (5.0, 10.0);
+        for m in Method::ALL {
+            let run = |aw: f64, kaw: f64| {
+                let mut i = inst(
+                    IpdKind::Ip,
+                    &[("Ki", ki), ("Kp", 0.5), ("method", m.code() as f64), ("u_max", 1.0), ("u_min", -1.0)],
+                );
+                set_all(&mut i, &[("aw", aw), ("Kaw", kaw), ("r", e)]);
+                i.initialize(0.0).unwrap();
+                let mut hist = Vec::new();
+                for _ in 0..5000 {
+                    i.step(H).unwrap();
+                    hist.push((i.get("i_term").unwrap(), i.get("u").unwrap(), i.get("at_limit").unwrap()));
+                }
+                hist
+            };
+            let none = run(0.0, 0.0);
+            let last = none.last().unwrap();
+            assert!((last.0 - ki * e * 5.0).abs() < 1e-9, "{m:?}: free integrator winds to Ki e t");
+            assert_eq!((last.1, last.2), (1.0, 1.0));
+            let clamp = run(1.0, 0.0);
+            assert!(clamp.iter().all(|s| s.0 <= 1.0 + 2.0 * H * ki * e), "{m:?}: clamped integral term bounded");
+            assert!(clamp[100..].iter().all(|s| s.0 == clamp[100].0 && s.1 == 1.0 && s.2 == 1.0), "{m:?}: frozen");
+            // back-calculation fixed point: Ki e + Kaw (u_max - u_unsat) = 0  =>  u_unsat = 1 + Ki e / Kaw.
+            let kaw = 100.0;
+            let back = run(2.0, kaw);
+            let want = 1.0 + ki * e / kaw;
+            assert!((back.last().unwrap().0 - want).abs() < 1e-9, "{m:?}: {:?} vs {want}", back.last());
+        }
+    }
+
+    /// Speed loop with a rigid inertia `J ω' = u` (exact for held u), step r = 100 rad/s, |u| <= 1 N.m.
+    /// Returns (overshoot rad/s, settling time s into a +-1 % band, max integral term).
+    fn rigid_loop(aw: f64, kaw: f64) -> (f64, f64, f64) {
+        let j = 0.01;
+        let mut c = inst(IpdKind::Ip, &[("Kp", 1.0), ("Ki", 25.0), ("u_max", 1.0), ("u_min", -1.0)]);
+        set_all(&mut c, &[("aw", aw), ("Kaw", kaw), ("r", 100.0)]);
+        c.initialize(0.0).unwrap();
+        let (mut w, mut peak, mut settle, mut imax) = (0.0f64, 0.0f64, 0.0, 0.0f64);
+        for k in 0..8000 {
+            c.set("y", w).unwrap();
+            let u = c.get("u").unwrap();
+            imax = imax.max(c.get("i_term").unwrap());
+            c.step(H).unwrap();
+            w += H * u / j;
+            peak = peak.max(w);
+            if (w - 100.0).abs() > 1.0 {
+                settle = (k + 1) as f64 * H;
+            }
+        }
+        (peak - 100.0, settle, imax)
+    }
+
+    #[test]
+    fn anti_windup_recovers_faster_than_a_free_integrator() {
+        let (os0, ts0, i0) = rigid_loop(0.0, 0.0);
+        let (os1, ts1, i1) = rigid_loop(1.0, 0.0);
+        let (os2, ts2, i2) = rigid_loop(2.0, 200.0);
+        // ω reaches 100 rad/s after 1 s at the limit (J = 0.01, u = 1) in every case.
+        assert!(ts1 < ts0 && ts2 < ts0, "settling: none {ts0}, clamp {ts1}, back {ts2}");
+        assert!(os1 < 0.5 * os0 && os2 < 0.5 * os0, "overshoot: none {os0}, clamp {os1}, back {os2}");
+        assert!(i0 > 10.0 * i1.max(i2), "integral term: none {i0}, clamp {i1}, back {i2}");
+        assert!(ts1 < 1.5 && ts2 < 1.5, "with anti-windup settled soon after the 1 s ramp: {ts1}, {ts2}");
+    }
+
+    #[test]
+    fn retune_is_bumpless_for_mipd_and_only_the_p_term_jumps_for_ip() {
+        for m in Method::ALL {
+            let c = m.code() as f64;
+            let mut i =
+                inst(IpdKind::Mipd, &[("Kp", 0.8), ("Ki", 0.3), ("Td", 0.05), ("Kd", -0.1), ("method", c), ("r", 1.0)]);
+            i.initialize(0.0).unwrap();
+            for k in 0..300 {
+                i.set("y", 0.3 * (7.0 * k as f64 * H).sin()).unwrap();
+                i.step(H).unwrap();
+            }
+            for (p, x) in [("Kp", 1.1), ("Ki", 0.5), ("Td", 0.02), ("Kd", -0.2), ("Kd", 0.0), ("Td", 0.3)] {
+                let (u, it) = (i.get("u").unwrap(), i.get("i_term").unwrap());
+                i.set(p, x).unwrap();
+                let (u2, it2) = (i.get("u").unwrap(), i.get("i_term").unwrap());
+                assert!((u2 - u).abs() < 1e-13, "{m:?}: retune {p} = {x} bumped u by {}", u2 - u);
+                assert!((it2 - it).abs() < 1e-13, "{m:?}: retune {p} moved the integral term");
+                i.step(H).unwrap();
+            }
+            // IP: Ki does not bump; Kp jumps by exactly -dKp y; afterwards the integral grows with the new Ki.
+            let mut i = inst(IpdKind::Ip, &[("Kp", 0.8), ("Ki", 0.3), ("method", c), ("r", 1.0), ("y", 0.4)]);
+            i.initialize(0.0).unwrap();
+            for _ in 0..50 {
+                i.step(H).unwrap();
+            }
+            let u = i.get("u").unwrap();
+            i.set("Ki", 0.9).unwrap();
+            assert!((i.get("u").unwrap() - u).abs() < 1e-15, "{m:?}: Ki bump");
+            i.set("Kp", 1.3).unwrap();
+            let du = i.get("u").unwrap() - u;
+            assert!((du + 0.5 * 0.4).abs() < 1e-15, "{m:?}: Kp retune jump {du}, want -dKp y = -0.2");
+            let u1 = i.get("u").unwrap();
+            i.step(H).unwrap();
+            let slope = (i.get("u").unwrap() - u1) / H;
+            assert!((slope - 0.9 * 0.6).abs() < 1e-9, "{m:?}: new Ki in force: slope {slope}");
+        }
+    }
+
+    #[test]
+    fn bad_parameters_are_rejected_with_variable_and_range() {
+        let err = |kind: IpdKind, p: &str, x: f64| inst(kind, &[]).set(p, x).unwrap_err().to_string();
+        let e = err(IpdKind::Ip, "Ts", 0.0);
+        assert!(e.contains("Ts = 0") && e.contains("(0, inf)"), "{e}");
+        let e = err(IpdKind::Ip, "Ts", -1e-3);
+        assert!(e.contains("Ts = -0.001"), "{e}");
+        let e = err(IpdKind::Mip, "Td", 0.0);
+        assert!(e.contains("Td = 0") && e.contains("(0, inf)"), "{e}");
+        let e = err(IpdKind::Mipd, "Td", -0.1);
+        assert!(e.contains("Td = -0.1"), "{e}");
+        let e = err(IpdKind::Mipd, "Kd", f64::NAN);
+        assert!(e.contains("Kd = NaN"), "{e}");
+        let e = err(IpdKind::Ip, "Kp", f64::NAN);
+        assert!(e.contains("Kp = NaN"), "{e}");
+        let e = err(IpdKind::Ip, "Ki", 0.0);
+        assert!(e.contains("Ki = 0") && e.contains("(0, inf)"), "{e}");
+        let e = err(IpdKind::Ip, "method", 4.0);
+        assert!(e.contains("method = 4") && e.contains("[0, 3]"), "{e}");
+        let e = err(IpdKind::Ip, "aw", 1.5);
+        assert!(e.contains("aw = 1.5"), "{e}");
+        // cross-parameter checks in configure
+        let mut i = inst(IpdKind::Ip, &[("u_min", 2.0), ("u_max", 1.0)]);
+        let e = i.initialize(0.0).unwrap_err().to_string();
+        assert!(e.contains("u_min = 2") && e.contains("u_max = 1"), "{e}");
+        let mut i = inst(IpdKind::Ip, &[("aw", 2.0)]);
+        let e = i.initialize(0.0).unwrap_err().to_string();
+        assert!(e.contains("Kaw = 0") && e.contains("(0, 1/Ts]"), "{e}");
+        // a rejected retune while stepping is rolled back
+        let mut i = inst(IpdKind::Ip, &[("u_max", 1.0)]);
+        i.initialize(0.0).unwrap();
+        assert!(i.set("u_min", 5.0).is_err());
+        assert_eq!(i.get("u_min").unwrap(), -1e9);
+        // wrong step size for a sampled block
+        let e = i.step(2e-3).unwrap_err().to_string();
+        assert!(e.contains("sample time"), "{e}");
+        // the unchecked path (configure called directly) does not let NaN through either
+        let mut b = Ipd::new(IpdKind::Mip);
+        let mut v = b.spec().start_values();
+        v[Ipd::KP] = f64::NAN;
+        let e = b.configure(&v).unwrap_err().to_string();
+        assert!(e.contains("Kp = NaN"), "{e}");
+    }
+
+    #[test]
+    fn snapshot_restore_continues_identically() {
+        let mut a = inst(IpdKind::Mipd, &[("Kd", -0.05), ("r", 1.0), ("y", 0.2), ("u_max", 0.5), ("method", 1.0)]);
+        a.initialize(0.0).unwrap();
+        for _ in 0..20 {
+            a.step(H).unwrap();
+        }
+        let snap = a.snapshot();
+        a.step(H).unwrap();
+        let mut b = Instance::new("ctl2", Box::new(Ipd::new(IpdKind::Mipd)));
+        b.restore(&snap).unwrap();
+        b.step(H).unwrap();
+        assert_eq!(b.get("u").unwrap(), a.get("u").unwrap());
+        assert_eq!(b.get("u_unsat").unwrap(), a.get("u_unsat").unwrap());
+        assert_eq!(b.get("i_term").unwrap(), a.get("i_term").unwrap());
+    }
+}

@@ -1,0 +1,518 @@
+//! 2DoF PI and PID speed controllers of 001 (eqs. 12 and 25), sampled at `Ts`.
+//!
+//! ```text
+//! u_unsat = Kp (wp r − y) + (Ki/s)(r − y) + Kd s/(τ s + 1) · (wd r − y)     [N·m]
+//! u       = min(max(u_unsat, u_min), u_max)
+//! ```
+//!
+//! `wp, wd ∈ [0, 1]` are the setpoint weights of the proportional and derivative
+//! parts (001 eq. 12: `wp = 1` 1DoF PI, `wp = 0` proportional feedback of the
+//! output only), `τ > 0` the derivative filter time constant. `PI2DoF` is the
+//! kind without derivative part (`Kd`, `tau`, `wd` absent). `Kd` may be negative
+//! (001 Sec. 3: `Kd < 0` for poorly controllable systems with low `r`).
+//!
+//! Continuous realization, inputs `[r, y, c]` (`c`: anti-windup correction of the
+//! integrator input, see [`super::engine`]):
+//!
+//! ```text
+//! ẋi = Ki (r − y) + c                       (integral-term value, N·m)
+//! ẋd = (wd r − y − xd)/τ                    (low-passed derivative input, rad/s; PID only)
+//! u_unsat = Kp (wp r − y) + xi + (Kd/τ)(wd r − y − xd)
+//! ```
+//!
+//! so the derivative term is `Kd·g` with the filtered derivative
+//! `g = (wd r − y − xd)/τ` [rad/s²]. Discretization by `method` (0 Tustin,
+//! 1 backward Euler, 2 forward Euler, 3 ZOH) with step `Ts`; the derivative
+//! filter pole `−1/τ` maps like the m-IP filter pole (forward Euler unstable for
+//! `τ < Ts/2`).
+//!
+//! Semantics: sampled block; `u`, `u_unsat`, `at_limit` have direct feedthrough
+//! from `r` and `y`. `initialize` sets the integral term to `i0` and the
+//! derivative filter at rest (`xd = wd r − y`, `g = 0`). Retuning keeps the
+//! integral term and the filtered derivative `g`; at the retune instant `u`
+//! changes by exactly `Δ(Kp wp)·r − ΔKp·y + ΔKd·g` (the proportional and
+//! derivative terms on the current signals) and not at all for `Ki`, `tau`, `wd`.
+//!
+//! Variables: `Ts` [s], `method`, `Kp` [N·m·s/rad], `Ki` [N·m/rad], `wp` [1],
+//! `u_min`, `u_max` [N·m], `aw`, `Kaw` [1/s], `i0` [N·m]; inputs `r`, `y` [rad/s];
+//! outputs `u`, `u_unsat` [N·m], `at_limit`; local `i_term` [N·m]; PID2DoF also
+//! `Kd` [N·m·s²/rad], `tau` [s], `wd` [1].
+
+use super::engine::{check_params, AntiWindup, Engine, Limits, Mats, NX};
+use crate::lti::{Method, StateSpace};
+use nalgebra::DMatrix;
+use std::sync::LazyLock;
+use torsion_core::{check_sample_step, restore_into, Block, BlockError, BlockSpec, VarSpec};
+
+/// PI (001 eq. 12) or PID (001 eq. 25).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Pid2DofKind {
+    Pi,
+    Pid,
+}
+
+impl Pid2DofKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Pid2DofKind::Pi => "PI2DoF",
+            Pid2DofKind::Pid => "PID2DoF",
+        }
+    }
+}
+
+/// Physical gains; `tau = 0` (then `kd = 0`) is the PI controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pid2DofGains {
+    /// N·m·s/rad.
+    pub kp: f64,
+    /// N·m/rad.
+    pub ki: f64,
+    pub wp: f64,
+    /// N·m·s²/rad.
+    pub kd: f64,
+    /// s; 0 = no derivative part.
+    pub tau: f64,
+    pub wd: f64,
+}
+
+impl Pid2DofGains {
+    fn check(&self) -> Result<(), BlockError> {
+        let g = self;
+        let finite = [g.kp, g.ki, g.wp, g.kd, g.tau, g.wd].iter().all(|x| x.is_finite());
+        if !finite || g.tau < 0.0 || (g.tau == 0.0 && g.kd != 0.0) {
+            return Err(BlockError::inconsistent(format!(
+                "PI/PID 2DoF gains must be finite with tau >= 0, and Kd = 0 when tau = 0 (got {g:?})"
+            )));
+        }
+        Ok(())
+    }
+
+    /// Continuous realization with inputs `[r, y]` and output `u_unsat`.
+    pub fn state_space(&self) -> Result<StateSpace, BlockError> {
+        let ss = self.state_space_aw()?;
+        StateSpace::new(ss.a, ss.b.columns(0, 2).into_owned(), ss.c, ss.d.columns(0, 2).into_owned())
+    }
+
+    /// Continuous realization with inputs `[r, y, c]` (`c` adds to the integrator input).
+    pub fn state_space_aw(&self) -> Result<StateSpace, BlockError> {
+        self.check()?;
+        let Pid2DofGains { kp, ki, wp, kd, tau, wd } = *self;
+        if tau == 0.0 {
+            StateSpace::new(
+                DMatrix::from_element(1, 1, 0.0),
+                DMatrix::from_row_slice(1, 3, &[ki, -ki, 1.0]),
+                DMatrix::from_element(1, 1, 1.0),
+                DMatrix::from_row_slice(1, 3, &[kp * wp, -kp, 0.0]),
+            )
+        } else {
+            StateSpace::new(
+                DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 0.0, -1.0 / tau]),
+                DMatrix::from_row_slice(2, 3, &[ki, -ki, 1.0, wd / tau, -1.0 / tau, 0.0]),
+                DMatrix::from_row_slice(1, 2, &[1.0, -kd / tau]),
+                DMatrix::from_row_slice(1, 3, &[kp * wp + kd * wd / tau, -kp - kd / tau, 0.0]),
+            )
+        }
+    }
+
+    fn initial_hat(&self, i0: f64, w: [f64; 2]) -> [f64; NX] {
+        [i0, if self.tau == 0.0 { 0.0 } else { self.wd * w[0] - w[1] }]
+    }
+
+    /// Retune map: keep the integral term and the filtered derivative `g`.
+    fn map_hat(&self, new: &Pid2DofGains, xh: [f64; NX], w: [f64; 2]) -> [f64; NX] {
+        if new.tau == 0.0 {
+            return [xh[0], 0.0];
+        }
+        let g = if self.tau == 0.0 { 0.0 } else { (self.wd * w[0] - w[1] - xh[1]) / self.tau };
+        [xh[0], new.wd * w[0] - w[1] - new.tau * g]
+    }
+}
+
+/// 2DoF PI / PID controller block.
+#[derive(Debug, Clone)]
+pub struct Pid2Dof {
+    kind: Pid2DofKind,
+    gains: Pid2DofGains,
+    ts: f64,
+    method: Method,
+    eng: Engine,
+}
+
+impl Pid2Dof {
+    pub const TS: usize = 0;
+    pub const METHOD: usize = 1;
+    pub const KP: usize = 2;
+    pub const KI: usize = 3;
+    pub const WP: usize = 4;
+    pub const U_MIN: usize = 5;
+    pub const U_MAX: usize = 6;
+    pub const AW: usize = 7;
+    pub const KAW: usize = 8;
+    pub const I0: usize = 9;
+    pub const R: usize = 10;
+    pub const Y: usize = 11;
+    pub const U: usize = 12;
+    pub const U_UNSAT: usize = 13;
+    pub const AT_LIMIT: usize = 14;
+    pub const I_TERM: usize = 15;
+    /// PID2DoF only.
+    pub const KD: usize = 16;
+    /// PID2DoF only.
+    pub const TAU: usize = 17;
+    /// PID2DoF only.
+    pub const WD: usize = 18;
+
+    pub fn new(kind: Pid2DofKind) -> Self {
+        Pid2Dof {
+            kind,
+            gains: Pid2DofGains { kp: 0.0, ki: 0.0, wp: 1.0, kd: 0.0, tau: 0.0, wd: 0.0 },
+            ts: 1e-3,
+            method: Method::Tustin,
+            eng: Engine::default(),
+        }
+    }
+    pub fn kind(&self) -> Pid2DofKind {
+        self.kind
+    }
+    /// Gains in force (after `configure`).
+    pub fn gains(&self) -> Pid2DofGains {
+        self.gains
+    }
+    /// Discrete matrices in force (after `configure`).
+    pub fn mats(&self) -> &Mats {
+        &self.eng.m
+    }
+    /// Discretization method in force (after `configure`).
+    pub fn method(&self) -> Method {
+        self.method
+    }
+    fn w(v: &[f64]) -> [f64; 2] {
+        [v[Self::R], v[Self::Y]]
+    }
+}
+
+fn pid_spec(kind: Pid2DofKind) -> BlockSpec {
+    let ft = [Pid2Dof::R, Pid2Dof::Y];
+    let mut vars = vec![
+        VarSpec::param("Ts", "s", 1e-3).positive().describe("sample time"),
+        VarSpec::param("method", "1", 0.0)
+            .integer()
+            .range(0.0, 3.0)
+            .describe("discretization: 0 Tustin, 1 backward Euler, 2 forward Euler, 3 zero-order hold"),
+        VarSpec::tunable("Kp", "N.m.s/rad", 1.0).non_negative().describe("proportional gain"),
+        VarSpec::tunable("Ki", "N.m/rad", 1.0).positive().describe("integral gain on the error r - y"),
+        VarSpec::tunable("wp", "1", 1.0).range(0.0, 1.0).describe("setpoint weight of the proportional part"),
+        VarSpec::tunable("u_min", "N.m", -1e9).describe("lower output limit"),
+        VarSpec::tunable("u_max", "N.m", 1e9).describe("upper output limit"),
+        VarSpec::param("aw", "1", 1.0)
+            .integer()
+            .range(0.0, 2.0)
+            .describe("anti-windup: 0 none, 1 conditional integration (clamping), 2 back-calculation"),
+        VarSpec::tunable("Kaw", "1/s", 0.0).non_negative().describe("back-calculation gain (aw = 2), 0 < Kaw Ts <= 1"),
+        VarSpec::param("i0", "N.m", 0.0).describe("initial value of the integral term"),
+        VarSpec::input("r", "rad/s", 0.0).describe("reference speed"),
+        VarSpec::input("y", "rad/s", 0.0).no_start().describe("measured motor speed"),
+        VarSpec::output("u", "N.m").discrete().feedthrough(&ft).describe("torque command, limited"),
+        VarSpec::output("u_unsat", "N.m").discrete().feedthrough(&ft).describe("torque command before the limit"),
+        VarSpec::output("at_limit", "1")
+            .integer()
+            .range(-1.0, 1.0)
+            .discrete()
+            .feedthrough(&ft)
+            .describe("+1 above u_max, -1 below u_min, 0 inside"),
+        VarSpec::local("i_term", "N.m").discrete().describe("integral-term value Ki * integral of (r - y)"),
+    ];
+    if kind == Pid2DofKind::Pid {
+        vars.push(VarSpec::tunable("Kd", "N.m.s2/rad", 0.0).describe("derivative gain"));
+        vars.push(VarSpec::tunable("tau", "s", 0.01).positive().describe("derivative filter time constant"));
+        vars.push(VarSpec::tunable("wd", "1", 0.0).range(0.0, 1.0).describe("setpoint weight of the derivative part"));
+    }
+    let desc = match kind {
+        Pid2DofKind::Pi => "2DoF PI speed controller u = Kp (wp r - y) + (Ki/s)(r - y), sampled (001 eq. 12)",
+        Pid2DofKind::Pid => {
+            "2DoF PID speed controller u = Kp (wp r - y) + (Ki/s)(r - y) + Kd s/(tau s + 1) (wd r - y), sampled (001 eq. 25)"
+        }
+    };
+    BlockSpec::new(kind.name(), desc, vars).sampled()
+}
+
+static SPEC_PI: LazyLock<BlockSpec> = LazyLock::new(|| pid_spec(Pid2DofKind::Pi));
+static SPEC_PID: LazyLock<BlockSpec> = LazyLock::new(|| pid_spec(Pid2DofKind::Pid));
+
+impl Block for Pid2Dof {
+    fn spec(&self) -> &BlockSpec {
+        match self.kind {
+            Pid2DofKind::Pi => &SPEC_PI,
+            Pid2DofKind::Pid => &SPEC_PID,
+        }
+    }
+    fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
+        check_params(self.spec(), v)?;
+        let ts = v[Self::TS];
+        let method = Method::from_code(v[Self::METHOD])?;
+        let lim = Limits {
+            u_min: v[Self::U_MIN],
+            u_max: v[Self::U_MAX],
+            aw: AntiWindup::from_code(v[Self::AW])?,
+            kaw: v[Self::KAW],
+        };
+        lim.check(ts)?;
+        let pid = self.kind == Pid2DofKind::Pid;
+        let gains = Pid2DofGains {
+            kp: v[Self::KP],
+            ki: v[Self::KI],
+            wp: v[Self::WP],
+            kd: if pid { v[Self::KD] } else { 0.0 },
+            tau: if pid { v[Self::TAU] } else { 0.0 },
+            wd: if pid { v[Self::WD] } else { 0.0 },
+        };
+        let mats = Mats::new(&gains.state_space_aw()?, ts, method)?;
+        if self.eng.ready {
+            let w = Self::w(v);
+            let xh = self.gains.map_hat(&gains, self.eng.hat(w), w);
+            self.eng.m = mats;
+            self.eng.set_hat(xh, w);
+        } else {
+            self.eng.m = mats;
+        }
+        self.eng.lim = lim;
+        (self.gains, self.ts, self.method) = (gains, ts, method);
+        Ok(())
+    }
+    fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        let w = Self::w(v);
+        self.eng.set_hat(self.gains.initial_hat(v[Self::I0], w), w);
+        self.evaluate(t0, v);
+        Ok(())
+    }
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+        let s = self.eng.sample(Self::w(v));
+        v[Self::U] = s.u;
+        v[Self::U_UNSAT] = s.u_unsat;
+        v[Self::AT_LIMIT] = s.at_limit;
+        v[Self::I_TERM] = s.i_term;
+    }
+    fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        check_sample_step(h, self.ts)?;
+        self.eng.advance(Self::w(v));
+        self.evaluate(t + h, v);
+        Ok(())
+    }
+    fn sample_time(&self) -> Option<f64> {
+        Some(self.ts)
+    }
+    fn state(&self, out: &mut Vec<f64>) {
+        out.extend_from_slice(&self.eng.x[..self.eng.m.n]);
+    }
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
+        let n = self.eng.m.n;
+        let mut x = [0.0; NX];
+        restore_into(&mut x[..n], s)?;
+        self.eng.x = x;
+        self.eng.ready = true;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::testutil::*;
+    use nalgebra::Complex;
+    use torsion_core::Instance;
+
+    const H: f64 = 1e-3;
+
+    fn inst(kind: Pid2DofKind, vals: &[(&str, f64)]) -> Instance {
+        let mut i = Instance::new("pid", Box::new(Pid2Dof::new(kind)));
+        i.set("y", 0.0).unwrap();
+        set_all(&mut i, vals);
+        i
+    }
+
+    fn pmul(a: &[f64], b: &[f64]) -> Vec<f64> {
+        let mut c = vec![0.0; a.len() + b.len() - 1];
+        for (i, x) in a.iter().enumerate() {
+            for (j, y) in b.iter().enumerate() {
+                c[i + j] += x * y;
+            }
+        }
+        c
+    }
+
+    fn padd(a: &[f64], b: &[f64]) -> Vec<f64> {
+        (0..a.len().max(b.len())).map(|i| a.get(i).unwrap_or(&0.0) + b.get(i).unwrap_or(&0.0)).collect()
+    }
+
+    /// 001 eq. 10: P1 = (1/s)(s² + 2ξz s + 1)/(s² + 2ξz r² s + r²), controllable canonical form.
+    fn plant_001(r: f64, xz: f64) -> StateSpace {
+        StateSpace::new(
+            DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -r * r, -2.0 * xz * r * r]),
+            DMatrix::from_row_slice(3, 1, &[0.0, 0.0, 1.0]),
+            DMatrix::from_row_slice(1, 3, &[1.0, 2.0 * xz, 1.0]),
+            DMatrix::zeros(1, 1),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn realization_is_001_eq_25_from_r_and_from_y() {
+        let g = Pid2DofGains { kp: 1.3, ki: 0.7, wp: 0.4, kd: -0.25, tau: 0.05, wd: 0.6 };
+        let ss = g.state_space().unwrap();
+        for s in [Complex::new(0.3, 0.7), Complex::new(-2.0, 5.0), Complex::new(10.0, -1.0)] {
+            let d = g.kd * s / (g.tau * s + 1.0);
+            let from_r = g.kp * g.wp + g.ki / s + d * g.wd;
+            let from_y = -(g.kp + g.ki / s + d);
+            assert!((tf(&ss, 0, s) - from_r).norm() < 1e-12 * from_r.norm(), "r column at {s}");
+            assert!((tf(&ss, 1, s) - from_y).norm() < 1e-12 * from_y.norm(), "y column at {s}");
+        }
+        let pi = Pid2DofGains { kp: 1.3, ki: 0.7, wp: 0.4, kd: 0.0, tau: 0.0, wd: 0.0 }.state_space().unwrap();
+        let s = Complex::new(0.2, 0.9);
+        assert!((tf(&pi, 0, s) - (1.3 * 0.4 + 0.7 / s)).norm() < 1e-14);
+        assert_eq!(pi.states(), 1);
+    }
+
+    #[test]
+    fn pi_closed_loop_with_the_normalized_plant_is_001_eq_13() {
+        for (r, xz) in [(1.7, 0.05), (std::f64::consts::SQRT_2, 0.01), (4.0, 0.1)] {
+            for (kp, ki, wp) in [(0.8, 0.3, 1.0), (2.0, 1.5, 0.5), (0.4, 0.05, 0.0)] {
+                let k = Pid2DofGains { kp, ki, wp, kd: 0.0, tau: 0.0, wd: 0.0 }.state_space().unwrap();
+                let cl = close_loop(&plant_001(r, xz), &k);
+                // eq. 13: a3 = 2ξz r² + Kp, a2 = 2ξz Kp + r² + Ki, a1 = 2ξz Ki + Kp, a0 = Ki
+                let den = [ki, 2.0 * xz * ki + kp, 2.0 * xz * kp + r * r + ki, 2.0 * xz * r * r + kp, 1.0];
+                assert_coeffs(&charpoly(&cl.a), &den, 1e-12, &format!("r = {r}, Kp = {kp}, Ki = {ki}"));
+                let s = Complex::new(0.3, 0.6);
+                let want = (wp * kp * s + ki) * (s * s + 2.0 * xz * s + 1.0) / polyval(&den, s);
+                assert!((tf(&cl, 0, s) - want).norm() < 1e-11 * want.norm(), "numerator (wp Kp s + Ki)(s²+2ξz s+1)");
+            }
+        }
+        // PID (eq. 25): char = s² (τ s + 1) Dp(s) + N(s) [Kd s² + Kp s (τ s + 1) + Ki (τ s + 1)], Dp = s² + 2ξz r² s + r².
+        let (r, xz) = (1.2, 0.03);
+        let (kp, ki, kd, tau) = (0.9, 0.4, -0.3, 0.02);
+        let k = Pid2DofGains { kp, ki, wp: 1.0, kd, tau, wd: 1.0 }.state_space().unwrap();
+        let cl = close_loop(&plant_001(r, xz), &k);
+        let dp = [r * r, 2.0 * xz * r * r, 1.0];
+        let n = [1.0, 2.0 * xz, 1.0];
+        let ctl = padd(&padd(&[0.0, 0.0, kd], &pmul(&[0.0, kp], &[1.0, tau])), &pmul(&[ki], &[1.0, tau]));
+        let den = padd(&pmul(&pmul(&[0.0, 0.0, 1.0], &[1.0, tau]), &dp), &pmul(&n, &ctl));
+        let monic: Vec<f64> = den.iter().map(|c| c / tau).collect();
+        assert_coeffs(&charpoly(&cl.a), &monic, 1e-10, "PID closed loop");
+    }
+
+    #[test]
+    fn zoh_derivative_step_response_is_exact_and_weights_set_the_reference_kick() {
+        let (kp, ki, kd, tau) = (0.5, 2.0, 0.01, 0.01);
+        let mut i = inst(Pid2DofKind::Pid, &[("Kp", kp), ("Ki", ki), ("Kd", kd), ("tau", tau), ("method", 3.0)]);
+        i.initialize(0.0).unwrap();
+        i.set("y", 1.0).unwrap();
+        for k in 0..200 {
+            let t = k as f64 * H;
+            let want = -kp - ki * t - kd / tau * (-t / tau).exp();
+            let u = i.get("u").unwrap();
+            assert!((u - want).abs() < 1e-12, "k = {k}: {u} vs {want}");
+            i.step(H).unwrap();
+        }
+        // reference kick = Kp wp + Kd wd / tau for ZOH and forward Euler (Dd = D); none with wp = wd = 0.
+        for m in Method::ALL {
+            for (wp, wd) in [(1.0, 1.0), (0.3, 0.0), (0.0, 0.0)] {
+                let mut i = inst(
+                    Pid2DofKind::Pid,
+                    &[
+                        ("Kp", kp),
+                        ("Ki", ki),
+                        ("Kd", kd),
+                        ("tau", tau),
+                        ("wp", wp),
+                        ("wd", wd),
+                        ("method", m.code() as f64),
+                    ],
+                );
+                i.initialize(0.0).unwrap();
+                i.set("r", 1.0).unwrap();
+                let kick = i.get("u").unwrap();
+                if matches!(m, Method::Zoh | Method::ForwardEuler) {
+                    assert!((kick - (kp * wp + kd * wd / tau)).abs() < 1e-14, "{m:?} wp = {wp} wd = {wd}: {kick}");
+                } else if wp == 0.0 && wd == 0.0 {
+                    assert!(kick.abs() <= ki * H + 1e-15, "{m:?}: only the integral share, got {kick}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn retune_bumps_only_the_p_and_d_terms_on_the_current_signals() {
+        for m in Method::ALL {
+            let mut i = inst(
+                Pid2DofKind::Pid,
+                &[("Kp", 0.8), ("Ki", 0.3), ("Kd", 0.02), ("tau", 0.01), ("wp", 0.5), ("wd", 0.5)],
+            );
+            set_all(&mut i, &[("method", m.code() as f64), ("r", 1.0)]);
+            i.initialize(0.0).unwrap();
+            let y = |k: usize| 0.3 * (9.0 * k as f64 * H).sin();
+            for k in 0..300 {
+                i.set("y", y(k)).unwrap();
+                i.step(H).unwrap();
+            }
+            let (r, yk) = (1.0, i.get("y").unwrap());
+            let terms = |i: &mut Instance| {
+                let g = |n: &str, i: &mut Instance| i.get(n).unwrap();
+                let (u, it, kp, wp) = (g("u", i), g("i_term", i), g("Kp", i), g("wp", i));
+                (u, it, u - kp * (wp * r - yk) - it)
+            };
+            for (p, x) in [("Ki", 0.6), ("tau", 0.004), ("wd", 1.0), ("wd", 0.0), ("tau", 0.05)] {
+                let (u, it, _) = terms(&mut i);
+                i.set(p, x).unwrap();
+                let (u2, it2, _) = terms(&mut i);
+                assert!((u2 - u).abs() < 1e-13 && (it2 - it).abs() < 1e-13, "{m:?}: {p} = {x} bumped {}", u2 - u);
+            }
+            let (u, _, _) = terms(&mut i);
+            i.set("Kp", 1.2).unwrap();
+            i.set("wp", 0.25).unwrap();
+            let want = (1.2 * 0.25 - 0.8 * 0.5) * r - (1.2 - 0.8) * yk;
+            let (u2, _, d) = terms(&mut i);
+            assert!((u2 - u - want).abs() < 1e-13, "{m:?}: P retune jump {} vs {want}", u2 - u);
+            assert!(d.abs() > 1e-4, "the derivative term is active ({d})");
+            i.set("Kd", 0.05).unwrap();
+            let (u3, _, d3) = terms(&mut i);
+            assert!((d3 - d * 0.05 / 0.02).abs() < 1e-12, "{m:?}: D term scales with Kd (g kept)");
+            assert!((u3 - u2 - (0.05 - 0.02) * d / 0.02).abs() < 1e-12, "{m:?}: Kd jump = dKd g");
+        }
+    }
+
+    #[test]
+    fn clamping_freezes_the_integral_term_of_the_2dof_controller_too() {
+        for kind in [Pid2DofKind::Pi, Pid2DofKind::Pid] {
+            let mut i = inst(kind, &[("Kp", 0.1), ("Ki", 4.0), ("u_max", 1.0), ("r", 5.0)]);
+            i.initialize(0.0).unwrap();
+            for _ in 0..2000 {
+                i.step(H).unwrap();
+            }
+            let it = i.get("i_term").unwrap();
+            assert!(it <= 1.0 + 2.0 * 4.0 * 5.0 * H, "{kind:?}: integral term {it}");
+            assert_eq!((i.get("u").unwrap(), i.get("at_limit").unwrap()), (1.0, 1.0));
+            i.set("r", -5.0).unwrap();
+            let it = i.get("i_term").unwrap();
+            i.step(H).unwrap();
+            assert!(i.get("i_term").unwrap() < it, "{kind:?}: an error out of saturation integrates at once");
+        }
+    }
+
+    #[test]
+    fn bad_parameters_are_rejected_with_variable_and_range() {
+        let err = |kind, p: &str, x: f64| inst(kind, &[]).set(p, x).unwrap_err().to_string();
+        let e = err(Pid2DofKind::Pi, "wp", 1.5);
+        assert!(e.contains("wp = 1.5") && e.contains("[0, 1]"), "{e}");
+        let e = err(Pid2DofKind::Pid, "wd", -0.1);
+        assert!(e.contains("wd = -0.1") && e.contains("[0, 1]"), "{e}");
+        let e = err(Pid2DofKind::Pid, "tau", 0.0);
+        assert!(e.contains("tau = 0") && e.contains("(0, inf)"), "{e}");
+        let e = err(Pid2DofKind::Pid, "Ki", f64::NAN);
+        assert!(e.contains("Ki = NaN"), "{e}");
+        let e = err(Pid2DofKind::Pi, "Ts", 0.0);
+        assert!(e.contains("Ts = 0"), "{e}");
+        let mut b = Pid2Dof::new(Pid2DofKind::Pid);
+        let mut v = b.spec().start_values();
+        v[Pid2Dof::WP] = 2.0;
+        assert!(b.configure(&v).unwrap_err().to_string().contains("wp = 2"));
+    }
+}

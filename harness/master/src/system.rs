@@ -1,0 +1,646 @@
+//! [`System`]: the built co-simulation and its fixed-step multi-rate step loop.
+//!
+//! Everything is resolved to indices when the system is built; the step loop
+//! walks precomputed arrays, calls the blocks through [`Instance::parts`] and
+//! copies plain `f64`s — no allocation, no name lookups, no hash maps.
+
+use crate::error::Error;
+use crate::manipulate::Manipulator;
+use crate::observe::{Handle, Observer};
+use crate::schedule::{Conn, CopyIn, Event};
+use crate::view::{path_of, split_path, SystemMut, SystemView, VarId};
+use serde::{Deserialize, Serialize};
+use std::time::{Duration, Instant};
+use torsion_core::{Instance, Snapshot};
+
+/// How connections are coupled within one base step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Coupling {
+    /// Sequential: instances are evaluated in feedthrough order and every
+    /// input is copied from its source's value at the same `t_k` (no delay).
+    #[default]
+    GaussSeidel,
+    /// Parallel (libcosim's fixed-step algorithm): outputs are taken as they
+    /// are after the previous step — a feedthrough output is evaluated with its
+    /// block's previous inputs — so each feedthrough block adds one base step
+    /// of delay along a path. Algebraic loops are allowed (broken by the delay).
+    Jacobi,
+}
+
+/// Per-instance data of the step loop.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct InstInfo {
+    /// Step multiple `m`: the instance takes steps of `m·h` at `k % m == 0`.
+    pub rate: u32,
+    /// The spec declares direct feedthrough (only those are evaluated).
+    pub ft: bool,
+    /// Range in `check_idx` of its outputs and locals (checked after `do_step`).
+    pub check: (u32, u32),
+    /// Range in `check_idx` of its feedthrough outputs and locals (checked after `evaluate`).
+    pub check_ev: (u32, u32),
+}
+
+/// A Jacobi transfer, done at steps `k % period == 0` (`period = lcm(m_src, m_dst)`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct JConn {
+    pub c: Conn,
+    pub period: u64,
+}
+
+/// The data the step loop works on (views borrow this).
+pub(crate) struct Core {
+    pub insts: Vec<Instance>,
+    pub info: Vec<InstInfo>,
+    /// Value references to check, per instance (ranges in `info`); the `check`
+    /// ranges come first, so `held`/`pending` can be indexed like them.
+    pub check_idx: Vec<u32>,
+    /// Scratch: pre-step outputs/locals of a slow instance (indexed like `check_idx`).
+    pub held: Vec<f64>,
+    /// Post-step outputs/locals of slow instances, published at the end of their macro step.
+    pub pending: Vec<f64>,
+    /// Instances with rate > 1.
+    pub slow: Vec<u32>,
+    pub conns: Vec<Conn>,
+    /// `driver[i][vr]`: index in `conns` of the connection into that input.
+    pub driver: Vec<Vec<Option<u32>>>,
+    pub events: Vec<Event>,
+    pub ev_copies: Vec<CopyIn>,
+    pub late: Vec<Conn>,
+    pub jconns: Vec<JConn>,
+    pub coupling: Coupling,
+    pub h: f64,
+    pub t0: f64,
+    pub k: u64,
+}
+
+#[inline(always)]
+fn active(rate: u32, k: u64) -> bool {
+    rate == 1 || k % rate as u64 == 0
+}
+
+#[inline(always)]
+fn copy(insts: &mut [Instance], src: u32, src_vr: u32, dst: u32, dst_vr: u32) {
+    let x = insts[src as usize].values()[src_vr as usize];
+    insts[dst as usize].parts().1[dst_vr as usize] = x;
+}
+
+#[cold]
+#[inline(never)]
+fn non_finite(inst: &mut Instance, vr: u32, at: (f64, f64, u64), step: u64, during: &'static str) -> Error {
+    let value = inst.values()[vr as usize];
+    let time = at.0 + (at.2 as f64) * at.1;
+    let _ = inst.check_finite(); // marks the instance Failed
+    Error::NonFinite {
+        instance: inst.name().to_string(),
+        kind: inst.kind().to_string(),
+        var: inst.spec().vars[vr as usize].name.to_string(),
+        value,
+        time,
+        step,
+        during,
+    }
+}
+
+/// Error if a value of instance `i` at indices `idx[r]` is not finite; `at =
+/// (t0, h, k_value)` gives the time of the values. Branch-free over the values;
+/// the error is built on the cold path.
+#[inline(always)]
+fn check(
+    insts: &mut [Instance],
+    idx: &[u32],
+    i: usize,
+    r: (u32, u32),
+    at: (f64, f64, u64),
+    step: u64,
+    during: &'static str,
+) -> Result<(), Error> {
+    let v = insts[i].values();
+    let idx = &idx[r.0 as usize..r.1 as usize];
+    let mut ok = true;
+    for &j in idx {
+        ok &= v.get(j as usize).is_some_and(|x| x.is_finite());
+    }
+    if ok {
+        return Ok(());
+    }
+    let j = idx.iter().copied().find(|&j| !v[j as usize].is_finite()).unwrap_or(0);
+    Err(non_finite(&mut insts[i], j, at, step, during))
+}
+
+/// `k` with `t0 + k·h == t` within 1e-9 relative, or an error.
+pub(crate) fn grid_step(t: f64, t0: f64, h: f64, what: &'static str) -> Result<u64, Error> {
+    if !t.is_finite() {
+        return Err(Error::OffGrid { what, t, t0, h });
+    }
+    if t < t0 {
+        return Err(Error::InThePast { what, t, now: t0 });
+    }
+    let q = ((t - t0) / h).round();
+    if (q * h - (t - t0)).abs() > 1e-9 * (t - t0).abs().max(h) || q >= 9.0e15 {
+        return Err(Error::OffGrid { what, t, t0, h });
+    }
+    Ok(q as u64)
+}
+
+impl Core {
+    #[inline(always)]
+    pub(crate) fn time_at(&self, k: u64) -> f64 {
+        self.t0 + (k as f64) * self.h
+    }
+
+    /// Gauss–Seidel communication-point phase at step `k`.
+    pub(crate) fn comm_gs(&mut self, k: u64) -> Result<(), Error> {
+        let t = self.time_at(k);
+        let (t0, h) = (self.t0, self.h);
+        let Core { insts, info, check_idx, events, ev_copies, late, .. } = self;
+        for ev in events.iter() {
+            if !active(ev.rate, k) {
+                continue;
+            }
+            let i = ev.inst as usize;
+            for cp in &ev_copies[ev.copies.0 as usize..ev.copies.1 as usize] {
+                copy(insts, cp.src, cp.src_vr, ev.inst, cp.dst_vr);
+            }
+            let (b, v) = insts[i].parts();
+            b.evaluate(t, v);
+            check(insts, check_idx, i, ev.check, (t0, h, k), k, "evaluate")?;
+        }
+        for c in late.iter() {
+            if active(info[c.dst as usize].rate, k) {
+                copy(insts, c.src, c.src_vr, c.dst, c.dst_vr);
+            }
+        }
+        Ok(())
+    }
+
+    /// Jacobi communication-point phase at step `k`: evaluate feedthrough
+    /// outputs with the inputs as they are (from the previous transfer), then transfer.
+    pub(crate) fn comm_jacobi(&mut self, k: u64) -> Result<(), Error> {
+        let t = self.time_at(k);
+        let (t0, h) = (self.t0, self.h);
+        let Core { insts, info, check_idx, jconns, .. } = self;
+        for i in 0..insts.len() {
+            let inf = info[i];
+            if inf.ft && active(inf.rate, k) {
+                let (b, v) = insts[i].parts();
+                b.evaluate(t, v);
+                check(insts, check_idx, i, inf.check_ev, (t0, h, k), k, "evaluate")?;
+            }
+        }
+        for j in jconns.iter() {
+            if j.period == 1 || k % j.period == 0 {
+                copy(insts, j.c.src, j.c.src_vr, j.c.dst, j.c.dst_vr);
+            }
+        }
+        Ok(())
+    }
+
+    pub(crate) fn comm(&mut self, k: u64) -> Result<(), Error> {
+        match self.coupling {
+            Coupling::GaussSeidel => self.comm_gs(k),
+            Coupling::Jacobi => self.comm_jacobi(k),
+        }
+    }
+
+    /// `do_step(t_k, m·h)` of every instance active at `k`. A slow instance's
+    /// new outputs and locals are kept in `pending` and its held values stay
+    /// visible until the end of its macro step.
+    pub(crate) fn do_steps(&mut self, k: u64) -> Result<(), Error> {
+        let t = self.time_at(k);
+        let (t0, h) = (self.t0, self.h);
+        let Core { insts, info, check_idx, held, pending, .. } = self;
+        for i in 0..insts.len() {
+            let inf = info[i];
+            let m = inf.rate;
+            if m == 1 {
+                let (b, v) = insts[i].parts();
+                if let Err(source) = b.do_step(t, h, v) {
+                    return Err(block_error(&insts[i], t, source));
+                }
+                check(insts, check_idx, i, inf.check, (t0, h, k + 1), k, "do_step")?;
+            } else if k % m as u64 == 0 {
+                let r = inf.check.0 as usize..inf.check.1 as usize;
+                let idx = &check_idx[r.clone()];
+                let v = insts[i].values();
+                for (x, &j) in held[r.clone()].iter_mut().zip(idx) {
+                    *x = v[j as usize];
+                }
+                let (b, v) = insts[i].parts();
+                if let Err(source) = b.do_step(t, m as f64 * h, v) {
+                    return Err(block_error(&insts[i], t, source));
+                }
+                check(insts, check_idx, i, inf.check, (t0, h, k + m as u64), k, "do_step")?;
+                let v = insts[i].parts().1;
+                for ((p, x), &j) in pending[r.clone()].iter_mut().zip(&held[r]).zip(idx) {
+                    *p = v[j as usize];
+                    v[j as usize] = *x;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Publish the pending outputs of slow instances whose macro step ends at `k`.
+    pub(crate) fn publish(&mut self, k: u64) {
+        let Core { insts, info, check_idx, pending, slow, .. } = self;
+        for &i in slow.iter() {
+            let inf = info[i as usize];
+            if k % inf.rate as u64 == 0 {
+                let r = inf.check.0 as usize..inf.check.1 as usize;
+                let v = insts[i as usize].parts().1;
+                for (&p, &j) in pending[r.clone()].iter().zip(&check_idx[r]) {
+                    v[j as usize] = p;
+                }
+            }
+        }
+    }
+}
+
+#[cold]
+fn block_error(inst: &Instance, t: f64, source: torsion_core::BlockError) -> Error {
+    Error::Instance(torsion_core::Error::Block {
+        instance: inst.name().to_string(),
+        kind: inst.kind().to_string(),
+        time: t,
+        source,
+    })
+}
+
+/// Result of a run call.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunResult {
+    /// Base steps taken by this call.
+    pub steps: u64,
+    /// Base step count after the call.
+    pub step_count: u64,
+    /// Time after the call (`t0 + step_count·h`).
+    pub time: f64,
+    /// Wall-clock time of the call.
+    pub wall: Duration,
+}
+
+/// Everything needed to continue a system from a communication point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SystemSnapshot {
+    /// Base step count `k`.
+    pub step: u64,
+    /// Instance names in insertion order (checked on restore).
+    pub names: Vec<String>,
+    pub instances: Vec<Snapshot>,
+    /// Pending (not yet published) outputs of slow instances.
+    pub pending: Vec<f64>,
+}
+
+/// A built co-simulation: instances, connections, rates, schedule, observers
+/// and manipulators. Made by [`crate::SystemBuilder::build`].
+pub struct System {
+    pub(crate) core: Core,
+    pub(crate) observers: Vec<Option<Box<dyn Observer>>>,
+    pub(crate) manipulators: Vec<Option<Box<dyn Manipulator>>>,
+    pub(crate) id: u64,
+    pub(crate) failed: Option<(u64, String)>,
+    pub(crate) terminated: bool,
+}
+
+impl System {
+    /// Current communication point `t_k = t0 + k·h` (computed, never accumulated).
+    pub fn time(&self) -> f64 {
+        self.core.time_at(self.core.k)
+    }
+    /// Base steps taken since `t0`.
+    pub fn step_count(&self) -> u64 {
+        self.core.k
+    }
+    /// Base step `h` (s).
+    pub fn base_step(&self) -> f64 {
+        self.core.h
+    }
+    /// Start time `t0` (s).
+    pub fn start_time(&self) -> f64 {
+        self.core.t0
+    }
+    /// Coupling mode.
+    pub fn coupling(&self) -> Coupling {
+        self.core.coupling
+    }
+    /// Read-only view (the one observers get).
+    pub fn view(&self) -> SystemView<'_> {
+        SystemView { core: &self.core }
+    }
+
+    /// The evaluate calls of one Gauss–Seidel communication point, by instance
+    /// name (an instance with independent feedthrough paths on an
+    /// instance-level cycle appears twice). For Jacobi: the feedthrough instances.
+    pub fn evaluation_order(&self) -> Vec<&str> {
+        let c = &self.core;
+        match c.coupling {
+            Coupling::GaussSeidel => c.events.iter().map(|e| c.insts[e.inst as usize].name()).collect(),
+            Coupling::Jacobi => c.insts.iter().zip(&c.info).filter(|(_, f)| f.ft).map(|(i, _)| i.name()).collect(),
+        }
+    }
+    /// Step multiple of an instance.
+    pub fn rate(&self, instance: &str) -> Option<u32> {
+        self.core.insts.iter().position(|i| i.name() == instance).map(|i| self.core.info[i].rate)
+    }
+    /// All connections as `(source path, destination path)`, in the order made.
+    pub fn connections(&self) -> Vec<(String, String)> {
+        let c = &self.core;
+        c.conns
+            .iter()
+            .map(|x| {
+                (
+                    path_of(&c.insts, VarId { inst: x.src, vr: x.src_vr }),
+                    path_of(&c.insts, VarId { inst: x.dst, vr: x.dst_vr }),
+                )
+            })
+            .collect()
+    }
+    /// An instance by name (read-only; change values with [`System::set`]).
+    pub fn instance(&self, name: &str) -> Option<&Instance> {
+        self.core.insts.iter().find(|i| i.name() == name)
+    }
+    /// Instance names in insertion order.
+    pub fn instance_names(&self) -> Vec<&str> {
+        self.core.insts.iter().map(|i| i.name()).collect()
+    }
+    /// Resolve `instance.variable` once for fast reads with [`System::value`].
+    pub fn resolve(&self, path: &str) -> Result<VarId, Error> {
+        self.view().resolve(path)
+    }
+    /// Value of a resolved variable.
+    pub fn value(&self, id: VarId) -> f64 {
+        self.view().value(id)
+    }
+    /// Value of `instance.variable` at the current communication point.
+    pub fn get(&self, path: &str) -> Result<f64, Error> {
+        self.view().get(path)
+    }
+
+    /// Set a parameter or an unconnected input through the checked instance API.
+    /// Gauss–Seidel: the communication point at `t_k` is then recomputed, so
+    /// `get` shows consistent values at once (observers have already seen
+    /// `t_k`). Jacobi: the value is used from the next `do_step` on.
+    pub fn set(&mut self, path: &str, value: f64) -> Result<(), Error> {
+        self.ensure_running()?;
+        let (i, v) = split_path(path)?;
+        let id = crate::view::resolve_in(&self.core.insts, i, v)?;
+        self.core.set_checked(id, value)?;
+        if self.core.coupling == Coupling::GaussSeidel {
+            let k = self.core.k;
+            let r = self.core.comm_gs(k);
+            self.guard(r)?;
+        }
+        Ok(())
+    }
+
+    fn ensure_running(&self) -> Result<(), Error> {
+        if self.terminated {
+            return Err(Error::Terminated);
+        }
+        if let Some((step, cause)) = &self.failed {
+            return Err(Error::Failed { step: *step, cause: cause.clone() });
+        }
+        Ok(())
+    }
+
+    #[cold]
+    fn guard<T>(&mut self, r: Result<T, Error>) -> Result<T, Error> {
+        if let Err(e) = &r {
+            if !matches!(e, Error::Io { .. } | Error::Csv { .. } | Error::Other(_) | Error::Recorder { .. }) {
+                self.failed = Some((self.core.k, e.to_string()));
+            }
+        }
+        r
+    }
+
+    fn run_manipulators(&mut self, k: u64) -> Result<(), Error> {
+        let t = self.core.time_at(k);
+        for m in self.manipulators.iter_mut().flatten() {
+            m.before(k, t, &mut SystemMut { core: &mut self.core })?;
+        }
+        Ok(())
+    }
+
+    fn run_observers(&mut self, k: u64) -> Result<(), Error> {
+        let t = self.core.time_at(k);
+        let view = SystemView { core: &self.core };
+        for o in self.observers.iter_mut().flatten() {
+            o.observe(k, t, &view)?;
+        }
+        Ok(())
+    }
+
+    fn pause_observers(&mut self) -> Result<(), Error> {
+        let k = self.core.k;
+        let t = self.core.time_at(k);
+        let view = SystemView { core: &self.core };
+        for o in self.observers.iter_mut().flatten() {
+            o.pause(k, t, &view)?;
+        }
+        Ok(())
+    }
+
+    /// The initial communication point at build (after every instance is initialized).
+    pub(crate) fn start(&mut self) -> Result<(), Error> {
+        let view = SystemView { core: &self.core };
+        for m in self.manipulators.iter_mut().flatten() {
+            m.attach(&view)?;
+        }
+        match self.core.coupling {
+            Coupling::GaussSeidel => {
+                self.run_manipulators(0)?;
+                self.core.comm_gs(0)?;
+            }
+            Coupling::Jacobi => {
+                // libcosim: N iterations of (outputs with current inputs, transfer), then one more.
+                for _ in 0..=self.core.insts.len() {
+                    self.core.comm_jacobi(0)?;
+                }
+            }
+        }
+        let view = SystemView { core: &self.core };
+        for o in self.observers.iter_mut().flatten() {
+            o.attach(&view)?;
+            o.observe(0, view.time(), &view)?;
+        }
+        Ok(())
+    }
+
+    /// One base step `k → k+1`, without the run checks.
+    #[inline]
+    fn step_inner(&mut self) -> Result<(), Error> {
+        let k = self.core.k;
+        let jacobi = self.core.coupling == Coupling::Jacobi;
+        if jacobi && !self.manipulators.is_empty() {
+            self.run_manipulators(k)?;
+        }
+        self.core.do_steps(k)?;
+        let k = k + 1;
+        self.core.k = k;
+        if !self.core.slow.is_empty() {
+            self.core.publish(k);
+        }
+        if !jacobi && !self.manipulators.is_empty() {
+            self.run_manipulators(k)?;
+        }
+        self.core.comm(k)?;
+        if !self.observers.is_empty() {
+            self.run_observers(k)?;
+        }
+        Ok(())
+    }
+
+    /// One base step.
+    pub fn step(&mut self) -> Result<RunResult, Error> {
+        let target = self.core.k + 1;
+        self.run_to(target)
+    }
+
+    /// `n` base steps.
+    pub fn run_steps(&mut self, n: u64) -> Result<RunResult, Error> {
+        let target = self.core.k.saturating_add(n);
+        self.run_to(target)
+    }
+
+    /// Step until `time() == t_end`: `t_end` must be `t0 + K·h` (within 1e-9
+    /// relative) and not before the current time.
+    pub fn run_until(&mut self, t_end: f64) -> Result<RunResult, Error> {
+        self.ensure_running()?;
+        let target = grid_step(t_end, self.core.t0, self.core.h, "end time")?;
+        if target < self.core.k {
+            return Err(Error::InThePast { what: "end time", t: t_end, now: self.time() });
+        }
+        self.run_to(target)
+    }
+
+    fn run_to(&mut self, target: u64) -> Result<RunResult, Error> {
+        self.ensure_running()?;
+        let start = Instant::now();
+        let k0 = self.core.k;
+        while self.core.k < target {
+            if let Err(e) = self.step_inner() {
+                return self.guard(Err(e));
+            }
+        }
+        self.pause_observers()?;
+        Ok(RunResult { steps: self.core.k - k0, step_count: self.core.k, time: self.time(), wall: start.elapsed() })
+    }
+
+    /// Add an observer; it is attached and observes the current point at once.
+    pub fn add_observer<T: Observer>(&mut self, mut obs: T) -> Result<Handle<T>, Error> {
+        let view = SystemView { core: &self.core };
+        obs.attach(&view)?;
+        obs.observe(self.core.k, view.time(), &view)?;
+        self.observers.push(Some(Box::new(obs)));
+        Ok(Handle::new(self.observers.len() - 1, self.id))
+    }
+
+    /// Add a manipulator. Gauss–Seidel: it runs at once for the current step and
+    /// the communication point is recomputed; Jacobi: it first runs before the next `do_step`.
+    pub fn add_manipulator<T: Manipulator>(&mut self, mut m: T) -> Result<Handle<T>, Error> {
+        self.ensure_running()?;
+        m.attach(&SystemView { core: &self.core })?;
+        if self.core.coupling == Coupling::GaussSeidel {
+            let k = self.core.k;
+            let t = self.time();
+            m.before(k, t, &mut SystemMut { core: &mut self.core })?;
+            let r = self.core.comm_gs(k);
+            self.guard(r)?;
+        }
+        self.manipulators.push(Some(Box::new(m)));
+        Ok(Handle::new(self.manipulators.len() - 1, self.id))
+    }
+
+    /// The observer behind a handle.
+    pub fn observer<T: Observer>(&self, h: Handle<T>) -> Option<&T> {
+        if h.sys != self.id {
+            return None;
+        }
+        let o: &dyn Observer = self.observers.get(h.slot)?.as_deref()?;
+        o.as_any().downcast_ref::<T>()
+    }
+    /// The observer behind a handle, mutably.
+    pub fn observer_mut<T: Observer>(&mut self, h: Handle<T>) -> Option<&mut T> {
+        if h.sys != self.id {
+            return None;
+        }
+        let o: &mut dyn Observer = self.observers.get_mut(h.slot)?.as_deref_mut()?;
+        o.as_any_mut().downcast_mut::<T>()
+    }
+    /// Remove an observer and give it back (e.g. a [`crate::StreamRecorder`] to get its writer).
+    pub fn take_observer<T: Observer>(&mut self, h: Handle<T>) -> Option<T> {
+        self.observer::<T>(h)?;
+        let b = self.observers[h.slot].take()?;
+        b.into_any().downcast::<T>().ok().map(|b| *b)
+    }
+    /// The manipulator behind a handle.
+    pub fn manipulator<T: Manipulator>(&self, h: Handle<T>) -> Option<&T> {
+        if h.sys != self.id {
+            return None;
+        }
+        let m: &dyn Manipulator = self.manipulators.get(h.slot)?.as_deref()?;
+        m.as_any().downcast_ref::<T>()
+    }
+    /// Remove a manipulator and give it back.
+    pub fn take_manipulator<T: Manipulator>(&mut self, h: Handle<T>) -> Option<T> {
+        self.manipulator::<T>(h)?;
+        let b = self.manipulators[h.slot].take()?;
+        b.into_any().downcast::<T>().ok().map(|b| *b)
+    }
+
+    /// Snapshot of every instance plus the step count and pending slow outputs.
+    pub fn snapshot(&self) -> SystemSnapshot {
+        SystemSnapshot {
+            step: self.core.k,
+            names: self.core.insts.iter().map(|i| i.name().to_string()).collect(),
+            instances: self.core.insts.iter().map(|i| i.snapshot()).collect(),
+            pending: self.core.pending.clone(),
+        }
+    }
+
+    /// Go back (or forward) to a snapshot of this system; clears a failure.
+    /// Observers are not rewound: a [`crate::Recorder`] drops its rows after the
+    /// restored step when recording resumes.
+    pub fn restore(&mut self, s: &SystemSnapshot) -> Result<(), Error> {
+        let names: Vec<&str> = self.core.insts.iter().map(|i| i.name()).collect();
+        if s.names != names || s.instances.len() != names.len() || s.pending.len() != self.core.pending.len() {
+            return Err(Error::SnapshotMismatch {
+                why: format!("snapshot of instances [{}], this system has [{}]", s.names.join(", "), names.join(", ")),
+            });
+        }
+        for (inst, snap) in self.core.insts.iter_mut().zip(&s.instances) {
+            inst.restore(snap)?;
+        }
+        self.core.pending.clone_from(&s.pending);
+        self.core.k = s.step;
+        self.failed = None;
+        self.terminated = false;
+        Ok(())
+    }
+
+    /// Terminate every instance (FMI `Terminate`) and let observers finish.
+    pub fn terminate(&mut self) -> Result<(), Error> {
+        if self.terminated {
+            return Err(Error::Terminated);
+        }
+        self.terminated = true;
+        let mut first: Option<Error> = None;
+        for inst in &mut self.core.insts {
+            if inst.phase() == torsion_core::Phase::Failed {
+                continue;
+            }
+            if let Err(e) = inst.terminate() {
+                first.get_or_insert(e.into());
+            }
+        }
+        let k = self.core.k;
+        let t = self.time();
+        let view = SystemView { core: &self.core };
+        for o in self.observers.iter_mut().flatten() {
+            if let Err(e) = o.finish(k, t, &view) {
+                first.get_or_insert(e);
+            }
+        }
+        first.map_or(Ok(()), Err)
+    }
+}

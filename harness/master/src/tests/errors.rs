@@ -1,0 +1,152 @@
+//! Every bad input gives its error variant, and the message names the facts;
+//! non-finite values stop the run at the step where they appear.
+
+use super::*;
+
+fn two() -> SystemBuilder {
+    builder(vec![ramp("src", 1.0, 0.0), gain("g", 2.0), gain("h", 1.0)], &[])
+}
+
+#[test]
+fn unknown_instance_and_variable_list_what_exists() {
+    let e = two().connect("nope.y", "g.u").err().unwrap();
+    assert!(matches!(&e, Error::UnknownInstance { name, known } if name == "nope" && known == "src, g, h"), "{e}");
+    assert!(e.to_string().contains("src, g, h"), "{e}");
+    let e = two().connect("src.w", "g.u").err().unwrap();
+    let msg = e.to_string();
+    assert!(matches!(&e, Error::UnknownVariable { instance, .. } if instance == "src"), "{e}");
+    assert!(msg.contains("'w'") && msg.contains("a, b, y") && msg.contains("Ramp"), "{msg}");
+    let e = two().connect_vars(("g", "y"), ("h", "nothing")).err().unwrap();
+    assert!(e.to_string().contains("k, u, y"), "{e}");
+    assert!(matches!(two().rate("zz", 2).err().unwrap(), Error::UnknownInstance { .. }));
+    assert!(matches!(two().connect("nodot", "g.u").err().unwrap(), Error::BadPath { .. }));
+    assert!(matches!(two().set("g.zz", 1.0).err().unwrap(), Error::Instance(_)));
+}
+
+#[test]
+fn causality_and_type_are_checked() {
+    let e = two().connect("g.u", "h.u").err().unwrap();
+    assert!(matches!(&e, Error::NotAnOutput { path, causality: torsion_core::Causality::Input } if path == "g.u"));
+    assert!(e.to_string().contains("'g.u'") && e.to_string().contains("Input"), "{e}");
+    let e = two().connect("src.y", "g.y").err().unwrap();
+    assert!(matches!(&e, Error::NotAnInput { path, .. } if path == "g.y"), "{e}");
+    let e = two().connect("src.y", "g.k").err().unwrap();
+    assert!(e.to_string().contains("Parameter"), "{e}");
+
+    let mut b = builder(vec![typed("t"), gain("g", 1.0)], &[]);
+    let e = b.connect("t.yb", "g.u").err().unwrap();
+    assert!(
+        matches!(&e, Error::TypeMismatch { src_ty: torsion_core::VarType::Boolean, dst_ty: torsion_core::VarType::Real, .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("'t.yb' (Boolean)") && e.to_string().contains("'g.u' (Real)"), "{e}");
+    assert!(matches!(b.connect("g.y", "t.ui").err().unwrap(), Error::TypeMismatch { .. }), "Real -> Integer");
+    assert!(matches!(b.connect("t.yi", "t.ub").err().unwrap(), Error::TypeMismatch { .. }), "Integer -> Boolean");
+    // Integer -> Real is allowed; Boolean -> Boolean too
+    b.connect("t.yi", "g.u").unwrap();
+    b.connect("t.yb", "t.ub").unwrap();
+    let sys = b.build(0.1, 0.0).unwrap();
+    assert_eq!(sys.get("g.y").unwrap(), 3.0);
+}
+
+#[test]
+fn an_input_driven_twice_names_both_sources() {
+    let mut b = two();
+    b.connect("src.y", "h.u").unwrap();
+    let e = b.connect("g.y", "h.u").err().unwrap();
+    assert!(matches!(&e, Error::DrivenTwice { input, first, second }
+        if input == "h.u" && first == "src.y" && second == "g.y"), "{e}");
+    assert!(e.to_string().contains("'src.y'") && e.to_string().contains("'g.y'"), "{e}");
+}
+
+#[test]
+fn unconnected_inputs_without_start_value_are_listed() {
+    let e = builder(vec![sink("s1"), gain("g", 1.0), sink("s2")], &[]).build(0.1, 0.0).err().unwrap();
+    assert!(matches!(&e, Error::Unconnected { inputs } if inputs == &["s1.u", "s2.u"]), "{e}");
+    assert!(e.to_string().contains("s1.u, s2.u"), "{e}");
+    let ok = builder(vec![sink("s1"), gain("g", 1.0)], &[("g.y", "s1.u")]).build(0.1, 0.0);
+    assert!(ok.is_ok());
+}
+
+#[test]
+fn base_step_start_time_names_and_phases_are_checked() {
+    for h in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let e = two().build(h, 0.0).err().unwrap();
+        assert!(matches!(e, Error::BadBaseStep { .. }), "h = {h}: {e}");
+    }
+    assert!(matches!(two().build(0.1, f64::NAN).err().unwrap(), Error::BadStartTime { .. }));
+    let e = two().add(gain("g", 1.0)).err().unwrap();
+    assert!(matches!(&e, Error::DuplicateInstance { name } if name == "g"), "{e}");
+    assert!(matches!(two().add(gain("a.b", 1.0)).err().unwrap(), Error::BadInstanceName { .. }));
+    assert!(matches!(two().add(gain("", 1.0)).err().unwrap(), Error::BadInstanceName { .. }));
+    let mut used = gain("u", 1.0);
+    used.initialize(0.0).unwrap();
+    assert!(matches!(two().add(used).err().unwrap(), Error::NotInstantiated { .. }));
+    assert!(matches!(two().rate("g", 0).err().unwrap(), Error::BadRate { multiple: 0, .. }));
+}
+
+#[test]
+fn nan_in_do_step_stops_the_run_at_its_step_with_instance_variable_and_time() {
+    let (t0, h) = (1.0, 0.5);
+    let mut b = builder(vec![integ("x"), bad("bad", 7.0)], &[("bad.y", "x.u")]);
+    let rec = b.observe(Recorder::new().record("bad.y", "y"));
+    let mut sys = b.build(h, t0).unwrap();
+    let snap = sys.snapshot();
+    let e = sys.run_until(10.0).unwrap_err();
+    match &e {
+        Error::NonFinite { instance, var, value, time, step, during, .. } => {
+            assert_eq!((instance.as_str(), var.as_str(), *during), ("bad", "y", "do_step"));
+            assert!(value.is_nan());
+            assert_eq!(*step, 6, "the 7th do_step, from t_6");
+            assert_eq!(*time, t0 + 7.0 * h, "value at t_7");
+        }
+        other => panic!("{other}"),
+    }
+    let msg = e.to_string();
+    assert!(msg.contains("'bad'") && msg.contains("y = NaN") && msg.contains("t = 4.5"), "{msg}");
+    assert_eq!(sys.step_count(), 6);
+    assert!(sys.observer(rec).unwrap().series("y").unwrap().iter().all(|y| y.is_finite()), "no NaN recorded");
+    assert!(matches!(sys.step(), Err(Error::Failed { step: 6, .. })));
+    assert!(matches!(sys.set("x.u", 1.0), Err(Error::Failed { .. })));
+    // rollback clears the failure
+    sys.restore(&snap).unwrap();
+    sys.run_steps(3).unwrap();
+    assert_eq!(sys.get("bad.y").unwrap(), 3.0);
+}
+
+#[test]
+fn nan_in_evaluate_is_caught_at_the_communication_point() {
+    // u_k = 0.35 - 0.1 k is first negative at k = 4
+    let b = builder(vec![ramp("src", -1.0, 0.35), sqrt("sq")], &[("src.y", "sq.u")]);
+    let mut sys = b.build(0.1, 0.0).unwrap();
+    match sys.run_steps(10).unwrap_err() {
+        Error::NonFinite { instance, var, time, step, during, .. } => {
+            assert_eq!((instance.as_str(), var.as_str(), during, step), ("sq", "y", "evaluate", 4));
+            assert_eq!(time, 0.0 + 4.0 * 0.1);
+        }
+        other => panic!("{other}"),
+    }
+}
+
+#[test]
+fn nan_at_initialization_is_reported() {
+    let mut b = builder(vec![sqrt("sq")], &[]);
+    b.set("sq.u", -1.0).unwrap();
+    match b.build(0.1, 2.0).err().unwrap() {
+        Error::NonFinite { instance, var, time, during, .. } => {
+            assert_eq!((instance.as_str(), var.as_str(), during, time), ("sq", "y", "initialization", 2.0));
+        }
+        other => panic!("{other}"),
+    }
+}
+
+#[test]
+fn block_errors_in_do_step_name_the_instance() {
+    // a sampled block forced to the wrong rate by a wrong sample time after a retune is
+    // not possible (Ts is fixed); instead check the lifecycle: terminate, then step
+    let mut sys = two().build(0.1, 0.0).unwrap();
+    sys.terminate().unwrap();
+    assert!(matches!(sys.step(), Err(Error::Terminated)));
+    assert!(matches!(sys.terminate(), Err(Error::Terminated)));
+    assert_eq!(sys.instance("g").unwrap().phase(), torsion_core::Phase::Terminated);
+}

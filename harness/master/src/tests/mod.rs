@@ -1,0 +1,402 @@
+//! Tests of the master with tiny private blocks (independent of torsion-blocks).
+//!
+//! - `Gain`: `y = k·u` (direct feedthrough, no state);
+//! - `Integ`: `x' = u` by forward Euler, `x` state-only (exact for a held input);
+//! - `Ramp`: source `y = b + a·t` (state-only output, written at `t + h`);
+//! - `TwoPath`: `y1 = u1 + 1`, `y2 = 3·u2` (two independent feedthrough paths);
+//! - `Probe`: sampled (`Ts`), `y = u` sampled (feedthrough), `z` = `u` of the previous
+//!   sample (state-only), logs the `(t, h)` of every `do_step`;
+//! - `Bad`: `y` becomes NaN after `n_bad` steps; `Sqrt`: `y = sqrt(u)` (NaN for `u < 0`);
+//! - `Typed`: integer/boolean inputs and outputs; `Sink`: an input without start value.
+
+mod errors;
+mod jacobi;
+mod manip;
+mod multirate;
+mod order;
+mod recorder;
+mod snapshot;
+mod time;
+
+use crate::*;
+use std::sync::{Arc, LazyLock, Mutex};
+use torsion_core::{check_sample_step, restore_into, Block, BlockError, BlockSpec, Instance, VarSpec};
+
+// ---------------------------------------------------------------- Gain
+pub(crate) struct Gain {
+    k: f64,
+}
+static GAIN: LazyLock<BlockSpec> = LazyLock::new(|| {
+    BlockSpec::new(
+        "Gain",
+        "y = k u",
+        vec![VarSpec::tunable("k", "1", 2.0), VarSpec::input("u", "", 0.0), VarSpec::output("y", "").feedthrough(&[1])],
+    )
+});
+impl Block for Gain {
+    fn spec(&self) -> &BlockSpec {
+        &GAIN
+    }
+    fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
+        self.k = v[0];
+        Ok(())
+    }
+    fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        self.evaluate(t0, v);
+        Ok(())
+    }
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+        v[2] = self.k * v[1];
+    }
+    fn do_step(&mut self, _t: f64, _h: f64, _v: &mut [f64]) -> Result<(), BlockError> {
+        Ok(())
+    }
+    fn state(&self, _out: &mut Vec<f64>) {}
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
+        restore_into(&mut [], s)
+    }
+}
+pub(crate) fn gain(name: &str, k: f64) -> Instance {
+    let mut i = Instance::new(name, Box::new(Gain { k: 0.0 }));
+    i.set("k", k).unwrap();
+    i
+}
+
+// ---------------------------------------------------------------- Integ
+pub(crate) struct Integ {
+    x: f64,
+}
+static INTEG: LazyLock<BlockSpec> = LazyLock::new(|| {
+    BlockSpec::new(
+        "Integ",
+        "x' = u",
+        vec![VarSpec::param("x0", "", 0.0), VarSpec::input("u", "", 0.0), VarSpec::output("x", "")],
+    )
+});
+impl Block for Integ {
+    fn spec(&self) -> &BlockSpec {
+        &INTEG
+    }
+    fn configure(&mut self, _v: &[f64]) -> Result<(), BlockError> {
+        Ok(())
+    }
+    fn initialize(&mut self, _t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        self.x = v[0];
+        v[2] = self.x;
+        Ok(())
+    }
+    fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        self.x += h * v[1];
+        v[2] = self.x;
+        Ok(())
+    }
+    fn state(&self, out: &mut Vec<f64>) {
+        out.push(self.x);
+    }
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
+        let mut x = [0.0];
+        restore_into(&mut x, s)?;
+        self.x = x[0];
+        Ok(())
+    }
+}
+pub(crate) fn integ(name: &str) -> Instance {
+    Instance::new(name, Box::new(Integ { x: 0.0 }))
+}
+
+// ---------------------------------------------------------------- Ramp
+pub(crate) struct Ramp;
+static RAMP: LazyLock<BlockSpec> = LazyLock::new(|| {
+    BlockSpec::new(
+        "Ramp",
+        "y = b + a t",
+        vec![VarSpec::param("a", "", 1.0), VarSpec::param("b", "", 0.0), VarSpec::output("y", "")],
+    )
+});
+impl Block for Ramp {
+    fn spec(&self) -> &BlockSpec {
+        &RAMP
+    }
+    fn configure(&mut self, _v: &[f64]) -> Result<(), BlockError> {
+        Ok(())
+    }
+    fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        v[2] = v[1] + v[0] * t0;
+        Ok(())
+    }
+    fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        v[2] = v[1] + v[0] * (t + h);
+        Ok(())
+    }
+    fn state(&self, _out: &mut Vec<f64>) {}
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
+        restore_into(&mut [], s)
+    }
+}
+pub(crate) fn ramp(name: &str, a: f64, b: f64) -> Instance {
+    let mut i = Instance::new(name, Box::new(Ramp));
+    i.set("a", a).unwrap();
+    i.set("b", b).unwrap();
+    i
+}
+
+// ---------------------------------------------------------------- TwoPath
+pub(crate) struct TwoPath;
+static TWO: LazyLock<BlockSpec> = LazyLock::new(|| {
+    BlockSpec::new(
+        "TwoPath",
+        "y1 = u1 + 1, y2 = 3 u2",
+        vec![
+            VarSpec::input("u1", "", 0.0),
+            VarSpec::input("u2", "", 0.0),
+            VarSpec::output("y1", "").feedthrough(&[0]),
+            VarSpec::output("y2", "").feedthrough(&[1]),
+        ],
+    )
+});
+impl Block for TwoPath {
+    fn spec(&self) -> &BlockSpec {
+        &TWO
+    }
+    fn configure(&mut self, _v: &[f64]) -> Result<(), BlockError> {
+        Ok(())
+    }
+    fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        self.evaluate(t0, v);
+        Ok(())
+    }
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+        v[2] = v[0] + 1.0;
+        v[3] = 3.0 * v[1];
+    }
+    fn do_step(&mut self, _t: f64, _h: f64, _v: &mut [f64]) -> Result<(), BlockError> {
+        Ok(())
+    }
+    fn state(&self, _out: &mut Vec<f64>) {}
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
+        restore_into(&mut [], s)
+    }
+}
+pub(crate) fn two_path(name: &str) -> Instance {
+    Instance::new(name, Box::new(TwoPath))
+}
+
+// ---------------------------------------------------------------- Probe (sampled)
+pub(crate) type Log = Arc<Mutex<Vec<(f64, f64)>>>;
+pub(crate) struct Probe {
+    ts: f64,
+    z: f64,
+    n: f64,
+    log: Log,
+}
+static PROBE: LazyLock<BlockSpec> = LazyLock::new(|| {
+    BlockSpec::new(
+        "Probe",
+        "sampled: y = u (sample), z = u of the previous sample",
+        vec![
+            VarSpec::param("Ts", "s", 0.01).positive(),
+            VarSpec::input("u", "", 0.0),
+            VarSpec::output("y", "").feedthrough(&[1]).discrete(),
+            VarSpec::output("z", "").discrete(),
+            VarSpec::local("n", ""),
+        ],
+    )
+    .sampled()
+});
+impl Block for Probe {
+    fn spec(&self) -> &BlockSpec {
+        &PROBE
+    }
+    fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
+        self.ts = v[0];
+        Ok(())
+    }
+    fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        self.z = 0.0;
+        self.n = 0.0;
+        v[3] = 0.0;
+        v[4] = 0.0;
+        self.evaluate(t0, v);
+        Ok(())
+    }
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+        v[2] = v[1];
+    }
+    fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        check_sample_step(h, self.ts)?;
+        self.log.lock().unwrap().push((t, h));
+        self.z = v[1];
+        self.n += 1.0;
+        v[3] = self.z;
+        v[4] = self.n;
+        Ok(())
+    }
+    fn sample_time(&self) -> Option<f64> {
+        Some(self.ts)
+    }
+    fn state(&self, out: &mut Vec<f64>) {
+        out.extend([self.z, self.n]);
+    }
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
+        let mut x = [0.0; 2];
+        restore_into(&mut x, s)?;
+        [self.z, self.n] = x;
+        Ok(())
+    }
+}
+pub(crate) fn probe(name: &str, ts: f64) -> (Instance, Log) {
+    let log = Log::default();
+    let mut i = Instance::new(name, Box::new(Probe { ts: 0.0, z: 0.0, n: 0.0, log: log.clone() }));
+    i.set("Ts", ts).unwrap();
+    (i, log)
+}
+
+// ---------------------------------------------------------------- Bad, Sqrt
+pub(crate) struct Bad {
+    n: f64,
+}
+static BAD: LazyLock<BlockSpec> = LazyLock::new(|| {
+    BlockSpec::new(
+        "Bad",
+        "y = NaN after n_bad steps",
+        vec![VarSpec::param("n_bad", "", 5.0).integer(), VarSpec::output("y", "")],
+    )
+});
+impl Block for Bad {
+    fn spec(&self) -> &BlockSpec {
+        &BAD
+    }
+    fn configure(&mut self, _v: &[f64]) -> Result<(), BlockError> {
+        Ok(())
+    }
+    fn initialize(&mut self, _t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        self.n = 0.0;
+        v[1] = 0.0;
+        Ok(())
+    }
+    fn do_step(&mut self, _t: f64, _h: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        self.n += 1.0;
+        v[1] = if self.n >= v[0] { f64::NAN } else { self.n };
+        Ok(())
+    }
+    fn state(&self, out: &mut Vec<f64>) {
+        out.push(self.n);
+    }
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
+        let mut x = [0.0];
+        restore_into(&mut x, s)?;
+        self.n = x[0];
+        Ok(())
+    }
+}
+pub(crate) fn bad(name: &str, n_bad: f64) -> Instance {
+    let mut i = Instance::new(name, Box::new(Bad { n: 0.0 }));
+    i.set("n_bad", n_bad).unwrap();
+    i
+}
+
+pub(crate) struct Sqrt;
+static SQRT: LazyLock<BlockSpec> = LazyLock::new(|| {
+    BlockSpec::new("Sqrt", "y = sqrt(u)", vec![VarSpec::input("u", "", 1.0), VarSpec::output("y", "").feedthrough(&[0])])
+});
+impl Block for Sqrt {
+    fn spec(&self) -> &BlockSpec {
+        &SQRT
+    }
+    fn configure(&mut self, _v: &[f64]) -> Result<(), BlockError> {
+        Ok(())
+    }
+    fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        self.evaluate(t0, v);
+        Ok(())
+    }
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+        v[1] = v[0].sqrt();
+    }
+    fn do_step(&mut self, _t: f64, _h: f64, _v: &mut [f64]) -> Result<(), BlockError> {
+        Ok(())
+    }
+    fn state(&self, _out: &mut Vec<f64>) {}
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
+        restore_into(&mut [], s)
+    }
+}
+pub(crate) fn sqrt(name: &str) -> Instance {
+    Instance::new(name, Box::new(Sqrt))
+}
+
+// ---------------------------------------------------------------- Typed, Sink
+pub(crate) struct Typed;
+static TYPED: LazyLock<BlockSpec> = LazyLock::new(|| {
+    BlockSpec::new(
+        "Typed",
+        "integer and boolean ports",
+        vec![
+            VarSpec::input("ui", "", 0.0).integer(),
+            VarSpec::input("ub", "", 0.0).boolean(),
+            VarSpec::output("yi", "").integer().start(3.0),
+            VarSpec::output("yb", "").boolean().start(1.0),
+        ],
+    )
+});
+impl Block for Typed {
+    fn spec(&self) -> &BlockSpec {
+        &TYPED
+    }
+    fn configure(&mut self, _v: &[f64]) -> Result<(), BlockError> {
+        Ok(())
+    }
+    fn initialize(&mut self, _t0: f64, _v: &mut [f64]) -> Result<(), BlockError> {
+        Ok(())
+    }
+    fn do_step(&mut self, _t: f64, _h: f64, _v: &mut [f64]) -> Result<(), BlockError> {
+        Ok(())
+    }
+    fn state(&self, _out: &mut Vec<f64>) {}
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
+        restore_into(&mut [], s)
+    }
+}
+pub(crate) fn typed(name: &str) -> Instance {
+    Instance::new(name, Box::new(Typed))
+}
+
+pub(crate) struct Sink;
+static SINK: LazyLock<BlockSpec> = LazyLock::new(|| {
+    BlockSpec::new("Sink", "must be driven", vec![VarSpec::input("u", "", 0.0).no_start(), VarSpec::local("seen", "")])
+});
+impl Block for Sink {
+    fn spec(&self) -> &BlockSpec {
+        &SINK
+    }
+    fn configure(&mut self, _v: &[f64]) -> Result<(), BlockError> {
+        Ok(())
+    }
+    fn initialize(&mut self, _t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        v[1] = v[0];
+        Ok(())
+    }
+    fn do_step(&mut self, _t: f64, _h: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        v[1] = v[0];
+        Ok(())
+    }
+    fn state(&self, _out: &mut Vec<f64>) {}
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
+        restore_into(&mut [], s)
+    }
+}
+pub(crate) fn sink(name: &str) -> Instance {
+    Instance::new(name, Box::new(Sink))
+}
+
+/// Builder with the given instances (in order) and connections.
+pub(crate) fn builder(insts: Vec<Instance>, conns: &[(&str, &str)]) -> SystemBuilder {
+    let mut b = SystemBuilder::new();
+    for i in insts {
+        b.add(i).unwrap();
+    }
+    for (s, d) in conns {
+        b.connect(s, d).unwrap();
+    }
+    b
+}
