@@ -12,6 +12,9 @@ pub use torsion_design as design;
 pub use torsion_harness as harness;
 
 pub mod demo;
+pub mod export;
+pub mod run;
+pub mod sweep;
 
 use std::fmt::Write;
 use torsion_core::Causality;

@@ -1,7 +1,11 @@
-//! `torsion` command-line interface.
+//! `torsion` command-line interface. Each subcommand's arguments and body live in
+//! its own module of the `torsion` library crate:
 //!
-//! - `torsion blocks [KIND]` lists the block kinds with their variable tables;
-//! - `torsion demo [--out DIR]` runs the built-in demonstration (see [`torsion::demo`]).
+//! - `torsion blocks [KIND]` — block kinds with their variable tables ([`torsion::describe_blocks`]);
+//! - `torsion demo [--out DIR]` — the built-in demonstration run ([`torsion::demo`]);
+//! - `torsion run [PATH...]` — the rhai experiment scripts ([`torsion::run`]);
+//! - `torsion export-fmu KIND` — a block as an FMI 2.0 Co-Simulation FMU ([`torsion::export`]);
+//! - `torsion sweep` — the parallel q sweep ([`torsion::sweep`]).
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -27,16 +31,27 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
     },
+    /// Run rhai experiment scripts, report, plot, and exit non-zero on any failure.
+    Run(torsion::run::RunArgs),
+    /// Export a block kind as an FMI 2.0 Co-Simulation FMU.
+    ExportFmu(torsion::export::ExportArgs),
+    /// Run the parallel q sweep of IP and m-IP bench designs.
+    Sweep(torsion::sweep::SweepArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Blocks { kind } => torsion::describe_blocks(kind.as_deref()).map(|text| print!("{text}")),
-        Command::Demo { out } => torsion::demo::run(&out).map(|report| print!("{report}")),
+        Command::Blocks { kind } => {
+            torsion::describe_blocks(kind.as_deref()).map(|text| print!("{text}")).map(|()| ExitCode::SUCCESS)
+        }
+        Command::Demo { out } => torsion::demo::run(&out).map(|report| print!("{report}")).map(|()| ExitCode::SUCCESS),
+        Command::Run(args) => torsion::run::main(args),
+        Command::ExportFmu(args) => torsion::export::main(args),
+        Command::Sweep(args) => torsion::sweep::main(args),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

@@ -1,0 +1,3 @@
+//! # torsion-bench — benchmark workloads shared by the criterion benches and the comparison
+//!
+//! (being built under issue 6; see `docs/performance.md`)
