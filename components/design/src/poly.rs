@@ -3,7 +3,8 @@
 //! Coefficients are stored in **ascending** powers: `c[i]` multiplies `sⁱ`,
 //! matching the papers' `a_0 + a_1 s + … + a_n sⁿ` (000 eq. 15).
 
-use nalgebra::{Complex, DMatrix};
+use crate::error::DesignError;
+use nalgebra::Complex;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -107,21 +108,11 @@ impl Poly {
         (Poly::new(&q), Poly::new(&r))
     }
 
-    /// All complex roots, as eigenvalues of the companion matrix.
-    pub fn roots(&self) -> Vec<Complex<f64>> {
-        let n = self.degree();
-        if n == 0 {
-            return Vec::new();
-        }
-        let lead = self.leading();
-        let mut m = DMatrix::<f64>::zeros(n, n);
-        for i in 1..n {
-            m[(i, i - 1)] = 1.0;
-        }
-        for i in 0..n {
-            m[(i, n - 1)] = -self.c[i] / lead;
-        }
-        m.complex_eigenvalues().iter().copied().collect()
+    /// All complex roots (with multiplicity), sorted by real then imaginary part: [`crate::roots::roots`]
+    /// (Aberth–Ehrlich simultaneous iteration, bounded, with a rounding-level stopping rule).
+    /// Errors on a zero polynomial, non-finite coefficients, or non-convergence within the cap.
+    pub fn roots(&self) -> Result<Vec<Complex<f64>>, DesignError> {
+        crate::roots::roots(self)
     }
 
     /// Routh–Hurwitz test: `Ok(())` when all roots lie in the open left half-plane,
@@ -254,7 +245,7 @@ mod tests {
     fn roots_of_a_known_quartic() {
         // (s+1)(s+2)(s²+2s+5): roots -1, -2, -1±2i
         let p = &(&Poly::new(&[1.0, 1.0]) * &Poly::new(&[2.0, 1.0])) * &Poly::new(&[5.0, 2.0, 1.0]);
-        let r = p.roots();
+        let r = p.roots().unwrap();
         assert_eq!(r.len(), 4);
         let want =
             [Complex::new(-2.0, 0.0), Complex::new(-1.0, -2.0), Complex::new(-1.0, 0.0), Complex::new(-1.0, 2.0)];
@@ -271,7 +262,7 @@ mod tests {
         let p = Poly::from_descending(&[1.0, 1.0, 1.0, 2.0]);
         let e = p.routh().unwrap_err();
         assert!(matches!(e, RouthViolation::FirstColumn { power: 1, sign_changes: 2, .. }), "{e:?}");
-        assert_eq!(p.roots().iter().filter(|z| z.re > 0.0).count(), 2);
+        assert_eq!(p.roots().unwrap().iter().filter(|z| z.re > 0.0).count(), 2);
         let e = Poly::from_descending(&[1.0, -1.0, 1.0]).routh().unwrap_err();
         assert_eq!(e, RouthViolation::Coefficient { index: 1, value: -1.0 });
     }

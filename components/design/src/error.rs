@@ -1,0 +1,94 @@
+//! Errors of the design math. Every variant carries the offending facts.
+
+use crate::cra::Candidate;
+use crate::loops::Controller;
+use crate::normalize::Gain;
+
+/// An error of the design math (normalization, closed loops, ratio assignment).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DesignError {
+    /// The inertia ratio `q = Jm/(Jm+Jl)` (000 eq. 5) must lie in the open interval (0, 1) (000 eq. 12).
+    #[error("inertia ratio q = {q} is outside the open interval (0, 1) (000 eqs. 5, 12)")]
+    QOutOfRange { q: f64 },
+    /// A quantity is NaN or infinite.
+    #[error("{name} = {value} is not finite")]
+    NonFinite { name: &'static str, value: f64 },
+    /// A quantity that must be strictly positive is not.
+    #[error("{name} = {value} is not allowed: must be > 0")]
+    NonPositive { name: &'static str, value: f64 },
+    /// A gain was given (non-zero) or fixed that the controller type does not have.
+    #[error("the {controller} controller has no gain {gain} (given {gain} = {value}); its gains are {}", controller.gain_names())]
+    GainNotInController { controller: Controller, gain: Gain, value: f64 },
+    /// Characteristic-ratio assignment needs as many targets `γ_1..γ_k` as free gains, `k ≤ n − 1`.
+    #[error("{controller}: {targets} ratio targets γ_1..γ_{targets} for {free} free gains; need equal counts and at most {max} targets (n − 1 for a degree-{} loop)", max + 1)]
+    TargetCount { controller: Controller, targets: usize, free: usize, max: usize },
+    /// A gain is fixed twice, or fixed as a ratio of a gain that is itself fixed by a ratio.
+    #[error("gain {gain} is fixed twice, or fixed as a ratio of a gain that is itself ratio-fixed")]
+    FixConflict { gain: Gain },
+    /// A characteristic ratio `γ_i = a_i²/(a_{i−1} a_{i+1})` (000 eq. 16) needs non-zero neighbours.
+    #[error("characteristic ratio γ_{index} is undefined: coefficient a_{zero} = 0 (000 eq. 16)")]
+    ZeroCoefficient { index: usize, zero: usize },
+    /// The ratio-assignment equations reduce to an identically zero or rank-deficient system.
+    #[error("degenerate ratio assignment: {reason}")]
+    Degenerate { reason: String },
+    /// Ratio assignment found no admissible real solution (listing every real candidate and why it failed).
+    #[error("no admissible {controller} design at q = {q}: {} real candidate(s){}", candidates.len(), list(candidates))]
+    NoAdmissibleSolution { controller: Controller, q: f64, candidates: Vec<Candidate> },
+    // ---- paper 001 and the transfer-function tools ----
+    /// A scalar outside its allowed range (or not finite), with the range in words.
+    #[error("{name} = {value} is out of range: allowed {allowed}")]
+    OutOfRange { name: &'static str, value: f64, allowed: &'static str },
+    /// A transfer function whose numerator degree exceeds its denominator degree.
+    #[error("transfer function is improper: numerator degree {num} > denominator degree {den} (allowed: num ≤ den)")]
+    Improper { num: usize, den: usize },
+    /// A pole on or right of the imaginary axis where a stable transfer function is required.
+    #[error("transfer function is not stable: pole {re} {im:+}i has Re ≥ 0 (allowed: all poles with Re < 0)")]
+    Unstable { re: f64, im: f64 },
+    /// A polynomial or transfer function that cannot be used (zero, non-finite coefficients, …).
+    #[error("invalid {what}: {why}")]
+    Invalid { what: &'static str, why: String },
+    /// A bounded iteration stopped at its cap without meeting its convergence test.
+    #[error("{method} did not converge within {iterations} iterations: {detail}")]
+    NotConverged { method: &'static str, iterations: usize, detail: String },
+    /// A design problem without a solution (singular equations, empty admissible range, …).
+    #[error("no solution: {0}")]
+    NoSolution(String),
+}
+
+impl DesignError {
+    /// [`DesignError::OutOfRange`] for `name = value`, with the allowed range in words.
+    pub fn out_of_range(name: &'static str, value: f64, allowed: &'static str) -> Self {
+        DesignError::OutOfRange { name, value, allowed }
+    }
+}
+
+fn list(c: &[Candidate]) -> String {
+    c.iter().map(|c| format!("; {c}")).collect()
+}
+
+/// `Ok(x)` when `x` is finite.
+pub(crate) fn finite(name: &'static str, value: f64) -> Result<f64, DesignError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(DesignError::NonFinite { name, value })
+    }
+}
+
+/// `Ok(x)` when `x` is finite and `> 0`.
+pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64, DesignError> {
+    if finite(name, value)? > 0.0 {
+        Ok(value)
+    } else {
+        Err(DesignError::NonPositive { name, value })
+    }
+}
+
+/// `Ok(q)` when `0 < q < 1`.
+pub fn check_q(q: f64) -> Result<f64, DesignError> {
+    if q > 0.0 && q < 1.0 {
+        Ok(q)
+    } else {
+        Err(DesignError::QOutOfRange { q })
+    }
+}

@@ -1,0 +1,244 @@
+//! Normalization of the two-mass plant and of the controller gains (000 eqs. 1–10).
+//!
+//! Two-mass system (000 Fig. 1): motor inertia `Jm` (kg.m2), load inertia `Jl` (kg.m2), shaft stiffness
+//! `Ks` (N.m/rad), all referred to the same (motor) side. Motor torque `T_m` → motor speed `ω_m` (eq. 1):
+//!
+//! ```text
+//! P(s) = (s² + ω_a²) / (Jm s (s² + ω_r²)),   ω_r = √(Ks (1/Jm + 1/Jl))  (eq. 2),   ω_a = √(Ks/Jl)  (eq. 3)
+//! ```
+//!
+//! With the inertia ratio `q = Jm/(Jm+Jl)` (eq. 5) one has `ω_r² = ω_a²/q`, and the substitution
+//! `s = ω_a s*` (time scaled by `ω_a`) gives eq. 4: `P = (q/(Jm ω_a)) · P_n(s*)` with the normalized plant
+//!
+//! ```text
+//! P_n(s*) = (s*² + 1) / (q s*³ + s*)                                              (eq. 6)
+//! ```
+//!
+//! i.e. a normalized torque `u* = T / T_base` with `T_base = Jm ω_a / q` (N.m per rad/s of speed; speeds are not
+//! scaled). Matching the controller `u = F(s) [K_i/s (r − ω) − K_p ω − K_d s ω]`, `F = 1/(T_d s + 1)`, in both
+//! coordinates gives the gain maps (eqs. 7–10):
+//!
+//! ```text
+//! K_p = K_p* Jm ω_a / q,   K_i = K_i* Jm ω_a² / q,   K_d = K_d* Jm / q,   T_d = T_d* / ω_a
+//! ```
+//!
+//! Units: `K_p` in N.m.s/rad, `K_i` in N.m/rad, `K_d` in N.m.s2/rad, `T_d` in s; starred gains are
+//! dimensionless.
+
+use crate::error::{check_q, finite, positive, DesignError};
+use crate::poly::Poly;
+use crate::tf::Tf;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Physical two-mass parameters, all referred to the motor side.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Physical {
+    /// Motor-side inertia `Jm` (kg.m2).
+    pub jm: f64,
+    /// Load-side inertia `Jl` (kg.m2).
+    pub jl: f64,
+    /// Shaft stiffness `Ks` (N.m/rad).
+    pub ks: f64,
+}
+
+impl Physical {
+    /// Checked constructor: all three must be finite and `> 0`.
+    pub fn new(jm: f64, jl: f64, ks: f64) -> Result<Self, DesignError> {
+        Ok(Physical { jm: positive("Jm", jm)?, jl: positive("Jl", jl)?, ks: positive("Ks", ks)? })
+    }
+    /// Inertia ratio `q = Jm/(Jm+Jl)` (eq. 5).
+    pub fn q(&self) -> f64 {
+        self.jm / (self.jm + self.jl)
+    }
+    /// Anti-resonance frequency `ω_a = √(Ks/Jl)` (rad/s, eq. 3).
+    pub fn wa(&self) -> f64 {
+        (self.ks / self.jl).sqrt()
+    }
+    /// Resonance frequency `ω_r = √(Ks (1/Jm + 1/Jl))` (rad/s, eq. 2).
+    pub fn wr(&self) -> f64 {
+        (self.ks * (1.0 / self.jm + 1.0 / self.jl)).sqrt()
+    }
+    /// Torque unit of the normalized plant: `T_base = Jm ω_a / q` (N.m per rad/s), so `u* = T_m / T_base`.
+    pub fn torque_base(&self) -> f64 {
+        self.jm * self.wa() / self.q()
+    }
+    /// `P(s) = (s² + ω_a²) / (Jm s (s² + ω_r²))` (eq. 1), motor torque → motor speed.
+    pub fn plant(&self) -> Tf {
+        let (wa, wr) = (self.wa(), self.wr());
+        Tf::new(Poly::new(&[wa * wa, 0.0, 1.0]), Poly::new(&[0.0, self.jm * wr * wr, 0.0, self.jm]))
+    }
+    /// Physical gains of normalized gains `g` (eqs. 7–10).
+    pub fn denormalize(&self, g: &Gains) -> Result<Gains, DesignError> {
+        g.denormalize(self.jm, self.wa(), self.q())
+    }
+}
+
+/// `P_n(s*) = (s*² + 1)/(q s*³ + s*)` (eq. 6); `q` must lie in (0, 1).
+pub fn normalized_plant(q: f64) -> Result<Tf, DesignError> {
+    check_q(q)?;
+    Ok(Tf::new(Poly::new(&[1.0, 0.0, 1.0]), Poly::new(&[0.0, 1.0, 0.0, q])))
+}
+
+/// A controller gain (used to name gains in errors and in ratio assignment).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Gain {
+    Kp,
+    Ki,
+    Kd,
+    Td,
+}
+
+impl Gain {
+    pub const ALL: [Gain; 4] = [Gain::Kp, Gain::Ki, Gain::Kd, Gain::Td];
+    /// Name as printed for the normalized gain, e.g. `K_p*`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Gain::Kp => "K_p*",
+            Gain::Ki => "K_i*",
+            Gain::Kd => "K_d*",
+            Gain::Td => "T_d*",
+        }
+    }
+}
+
+impl fmt::Display for Gain {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Controller gains `K_p, K_i, K_d, T_d` (0 where the controller has no such term). The same struct holds
+/// normalized (starred) or physical gains; which one is meant is the caller's context.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Gains {
+    pub kp: f64,
+    pub ki: f64,
+    pub kd: f64,
+    pub td: f64,
+}
+
+impl Gains {
+    pub fn get(&self, g: Gain) -> f64 {
+        match g {
+            Gain::Kp => self.kp,
+            Gain::Ki => self.ki,
+            Gain::Kd => self.kd,
+            Gain::Td => self.td,
+        }
+    }
+    pub fn set(&mut self, g: Gain, v: f64) {
+        match g {
+            Gain::Kp => self.kp = v,
+            Gain::Ki => self.ki = v,
+            Gain::Kd => self.kd = v,
+            Gain::Td => self.td = v,
+        }
+    }
+    /// Normalized → physical (eqs. 7–10): `K_p = K_p* Jm ω_a/q`, `K_i = K_i* Jm ω_a²/q`, `K_d = K_d* Jm/q`,
+    /// `T_d = T_d*/ω_a`. `jm`, `wa` must be finite `> 0`, `q ∈ (0, 1)`, gains finite.
+    pub fn denormalize(&self, jm: f64, wa: f64, q: f64) -> Result<Gains, DesignError> {
+        let (jm, wa, q) = (positive("Jm", jm)?, positive("ω_a", wa)?, check_q(q)?);
+        self.check_finite()?;
+        let k = jm / q;
+        Ok(Gains { kp: self.kp * k * wa, ki: self.ki * k * wa * wa, kd: self.kd * k, td: self.td / wa })
+    }
+    /// Physical → normalized, the inverse of [`Gains::denormalize`].
+    pub fn normalize(&self, jm: f64, wa: f64, q: f64) -> Result<Gains, DesignError> {
+        let (jm, wa, q) = (positive("Jm", jm)?, positive("ω_a", wa)?, check_q(q)?);
+        self.check_finite()?;
+        let k = q / jm;
+        Ok(Gains { kp: self.kp * k / wa, ki: self.ki * k / (wa * wa), kd: self.kd * k, td: self.td * wa })
+    }
+    /// Every gain finite.
+    pub fn check_finite(&self) -> Result<(), DesignError> {
+        for g in Gain::ALL {
+            finite(g.name(), self.get(g))?;
+        }
+        Ok(())
+    }
+}
+
+impl fmt::Display for Gains {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "K_p = {:.6}, K_i = {:.6}, K_d = {:.6}, T_d = {:.6}", self.kp, self.ki, self.kd, self.td)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::loops::{loop_characteristic, Controller};
+
+    const BENCH: Physical = Physical { jm: 4.01558e-3, jl: 1.02655e-3, ks: 2.4504 / 4.0 };
+
+    #[test]
+    fn frequencies_and_ratio_follow_eqs_2_3_5() {
+        let p = Physical::new(2.0, 3.0, 12.0).unwrap();
+        assert!((p.q() - 0.4).abs() < 1e-15); // eq. 5
+        assert!((p.wa() - 2.0).abs() < 1e-15); // eq. 3: √(12/3)
+        assert!((p.wr() - (12.0f64 * (0.5 + 1.0 / 3.0)).sqrt()).abs() < 1e-15); // eq. 2
+        assert!((p.wr().powi(2) - p.wa().powi(2) / p.q()).abs() < 1e-12); // ω_r² = ω_a²/q
+    }
+
+    #[test]
+    fn physical_plant_is_the_scaled_normalized_plant_eq_4() {
+        // eq. 4: P(ω_a s*) = q/(Jm ω_a) · P_n(s*), checked at a few complex frequencies.
+        let p = BENCH;
+        let pn = normalized_plant(p.q()).unwrap();
+        for w in [0.1, 0.7, 1.3, 5.0] {
+            let s = nalgebra::Complex::new(0.05, w);
+            let lhs = p.plant().eval(s * p.wa());
+            let rhs = pn.eval(s) * (p.q() / (p.jm * p.wa()));
+            assert!((lhs - rhs).norm() < 1e-12 * rhs.norm(), "{lhs} vs {rhs}");
+        }
+    }
+
+    #[test]
+    fn gains_round_trip_eqs_7_to_10() {
+        let g = Gains { kp: 0.8, ki: 0.25, kd: -0.3, td: 0.07 };
+        let (jm, wa, q) = (BENCH.jm, BENCH.wa(), BENCH.q());
+        let phys = g.denormalize(jm, wa, q).unwrap();
+        assert!((phys.kp - 0.8 * jm * wa / q).abs() < 1e-15); // eq. 7
+        assert!((phys.ki - 0.25 * jm * wa * wa / q).abs() < 1e-13); // eq. 8
+        assert!((phys.kd + 0.3 * jm / q).abs() < 1e-15); // eq. 9
+        assert!((phys.td - 0.07 / wa).abs() < 1e-15); // eq. 10
+        let back = phys.normalize(jm, wa, q).unwrap();
+        for k in Gain::ALL {
+            assert!((back.get(k) - g.get(k)).abs() < 1e-14, "{k}");
+        }
+    }
+
+    #[test]
+    fn physical_loop_equals_normalized_loop_under_time_scaling() {
+        // The physical closed loop (plant eq. 1, physical gains by eqs. 7–10) evaluated at s = ω_a s* has the
+        // characteristic polynomial (Jm ω_a⁴/q) × the normalized one (eq. 14).
+        let p = BENCH;
+        let (q, wa) = (p.q(), p.wa());
+        let gn = Gains { kp: 0.6, ki: 0.07, kd: -0.5, td: 0.03 };
+        let gp = p.denormalize(&gn).unwrap();
+        for c in [Controller::Ip, Controller::Mip, Controller::Mipd] {
+            let gn = c.restrict(&gn);
+            let gp = c.restrict(&gp);
+            let phys = loop_characteristic(&p.plant(), c, &gp).compose_scale(wa);
+            let norm = loop_characteristic(&normalized_plant(q).unwrap(), c, &gn).scale(p.jm * wa.powi(4) / q);
+            assert_eq!(phys.degree(), norm.degree(), "{c}");
+            for i in 0..=norm.degree() {
+                let (a, b) = (phys.coeff(i), norm.coeff(i));
+                assert!((a - b).abs() < 1e-10 * b.abs().max(1e-3), "{c} a_{i}: {a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn bad_inputs_are_errors() {
+        assert_eq!(Physical::new(0.0, 1.0, 1.0), Err(DesignError::NonPositive { name: "Jm", value: 0.0 }));
+        assert!(matches!(Physical::new(1.0, f64::NAN, 1.0), Err(DesignError::NonFinite { name: "Jl", .. })));
+        assert_eq!(normalized_plant(1.0), Err(DesignError::QOutOfRange { q: 1.0 }));
+        let g = Gains { kp: 1.0, ..Default::default() };
+        assert_eq!(g.denormalize(1.0, 1.0, 0.0), Err(DesignError::QOutOfRange { q: 0.0 }));
+        assert_eq!(g.denormalize(1.0, -1.0, 0.5), Err(DesignError::NonPositive { name: "ω_a", value: -1.0 }));
+        let bad = Gains { td: f64::INFINITY, ..g };
+        assert!(matches!(bad.normalize(1.0, 1.0, 0.5), Err(DesignError::NonFinite { name: "T_d*", .. })));
+    }
+}
