@@ -4,7 +4,7 @@
 use thiserror::Error;
 
 /// An error raised by a block's own code. It does not know the instance name;
-/// [`crate::Instance`] wraps it into an [`Error`] that does.
+/// [`crate::Instance`] wraps it into an [`enum@Error`] that does.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum BlockError {
     /// A parameter (or input) is outside the allowed range.

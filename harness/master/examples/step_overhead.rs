@@ -13,8 +13,7 @@ use torsion_core::{restore_into, Block, BlockError, BlockSpec, Instance, VarSpec
 use torsion_harness::{Coupling, SystemBuilder};
 
 struct Ramp;
-static RAMP: LazyLock<BlockSpec> =
-    LazyLock::new(|| BlockSpec::new("Ramp", "y = t", vec![VarSpec::output("y", "")]));
+static RAMP: LazyLock<BlockSpec> = LazyLock::new(|| BlockSpec::new("Ramp", "y = t", vec![VarSpec::output("y", "")]));
 impl Block for Ramp {
     fn spec(&self) -> &BlockSpec {
         &RAMP

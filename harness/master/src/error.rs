@@ -113,6 +113,10 @@ pub enum Error {
     /// An instance-level error (block error with instance, kind and time; lifecycle; checked set).
     #[error(transparent)]
     Instance(#[from] torsion_core::Error),
+    /// A block could not be constructed from the registry (unknown kind, bad structural
+    /// argument, bad parameter); boxed to keep `Error` small.
+    #[error(transparent)]
+    Build(Box<torsion_blocks::BuildError>),
     /// I/O error while writing results.
     #[error("I/O error on {target}: {source}")]
     Io { target: String, source: std::io::Error },
@@ -122,4 +126,10 @@ pub enum Error {
     /// Anything else raised by a user observer or manipulator, as a sentence.
     #[error("{0}")]
     Other(String),
+}
+
+impl From<torsion_blocks::BuildError> for Error {
+    fn from(e: torsion_blocks::BuildError) -> Self {
+        Error::Build(Box::new(e))
+    }
 }

@@ -25,12 +25,17 @@
 //!   observers(k)
 //! ```
 //!
+//! [`mod@bench`] assembles the paper-000 test bench (plain `TwoMass`, or the split
+//! layout rotor — Backlash — drive — Shaft — load) from
+//! [`torsion_blocks::plant::BenchParams`] with stable port paths.
+//!
 //! See `docs/architecture.md` for the multi-rate semantics, the delay each
 //! connection adds in each [`Coupling`], and error handling.
 
 // `u64::is_multiple_of` needs Rust 1.87; the workspace declares rust-version 1.85.
 #![allow(clippy::manual_is_multiple_of)]
 
+pub mod bench;
 mod builder;
 mod error;
 mod manipulate;

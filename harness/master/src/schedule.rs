@@ -101,9 +101,8 @@ pub(crate) fn gauss_seidel(insts: &[Instance], conns: &[Conn]) -> Result<Schedul
         let full = (0..n).find(|&i| {
             pending(&fin, i) && ft[i].iter().filter(|(y, _)| !fin[i][*y as usize]).all(|(_, d)| can(&fin, i, d))
         });
-        let pick = full.or_else(|| {
-            (0..n).find(|&i| ft[i].iter().any(|(y, d)| !fin[i][*y as usize] && can(&fin, i, d)))
-        });
+        let pick =
+            full.or_else(|| (0..n).find(|&i| ft[i].iter().any(|(y, d)| !fin[i][*y as usize] && can(&fin, i, d))));
         let Some(i) = pick else {
             return Err(loop_error(insts, conns, &ft, &driver, &fin));
         };

@@ -51,9 +51,11 @@
 //! mesh then deflects 1 % of the shaft for the same torque, so the two-mass
 //! parameters (`jm = Jm0 + j_drive`) stay valid when the gear is engaged, and the
 //! mesh mode `ω_g = √(Km (1/Jm0 + 1/j_drive))` (≈ 335–366 rad/s for the 4 mm
-//! shaft) lies more than a decade above `ω_r` and above the controller bandwidth,
-//! while `ω_g h` stays ≈ 0.37 at `h` = 1 ms (still resolvable by a fixed-step
-//! co-simulation; use sub-steps for a stiffer mesh). The suggested mesh damping is
+//! shaft) lies more than a decade above `ω_r` and above the controller bandwidth.
+//! The explicit co-simulation coupling adds the numerical damping ratio
+//! `≈ −ω_g h/4` to the mesh mode (stable iff `ω_g h < 4 ζ_g`): at `h` = 1 ms
+//! (`ω_g h ≈ 0.37`) it is barely stable and nearly undamped, so the split layout
+//! needs a base step of 0.1 ms or less (and smaller for a stiffer mesh). The suggested mesh damping is
 //! `cm = 2 ζ_g ω_g J_g` with `ζ_g = 0.1` and `J_g = Jm0 j_drive/(Jm0 + j_drive)`.
 //! A backlash angle measured on the gear output side is `Ng` times larger when
 //! referred to the motor side.

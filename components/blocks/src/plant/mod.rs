@@ -3,7 +3,7 @@
 //! - [`two_mass`]: `TwoMass`, the two-mass system of 001 eqs. 1–2 with shaft
 //!   damping and motor/load viscous friction (001 eqs. 8–9);
 //! - [`chain`]: `NMassChain`, `n` inertias joined by `n − 1` damped shafts (001 eqs. 6–7);
-//! - [`bench`]: the 000 torsion test bench (Tables II–III, eqs. 47–48), referred
+//! - [`mod@bench`]: the 000 torsion test bench (Tables II–III, eqs. 47–48), referred
 //!   to the motor side: [`BenchParams`], [`SplitLayout`] (plain Rust, not a block);
 //! - `zoh`: the step-size-cached ZOH matrices shared by the two plants.
 //!

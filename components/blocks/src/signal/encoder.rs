@@ -32,9 +32,9 @@
 //! Counts are stored as `f64` (exact below 2^53); `get_integer` returns `i32`,
 //! which covers ±268 435 revolutions at `ppr = 8000`.
 //!
-//! Variables: `Ts` sample time [s]; `ppr` counts per revolution [1];
-//! input `phi` shaft angle [rad] (must be connected); outputs `counts` [1],
-//! `w` measured speed [rad/s], `phi_meas` measured angle [rad].
+//! Variables: `Ts` sample time (s); `ppr` counts per revolution (1);
+//! input `phi` shaft angle (rad, must be connected); outputs `counts` (1),
+//! `w` measured speed (rad/s), `phi_meas` measured angle (rad).
 
 use crate::signal::snap;
 use std::f64::consts::TAU;

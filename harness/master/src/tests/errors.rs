@@ -36,7 +36,10 @@ fn causality_and_type_are_checked() {
     let mut b = builder(vec![typed("t"), gain("g", 1.0)], &[]);
     let e = b.connect("t.yb", "g.u").err().unwrap();
     assert!(
-        matches!(&e, Error::TypeMismatch { src_ty: torsion_core::VarType::Boolean, dst_ty: torsion_core::VarType::Real, .. }),
+        matches!(
+            &e,
+            Error::TypeMismatch { src_ty: torsion_core::VarType::Boolean, dst_ty: torsion_core::VarType::Real, .. }
+        ),
         "{e}"
     );
     assert!(e.to_string().contains("'t.yb' (Boolean)") && e.to_string().contains("'g.u' (Real)"), "{e}");
@@ -54,8 +57,11 @@ fn an_input_driven_twice_names_both_sources() {
     let mut b = two();
     b.connect("src.y", "h.u").unwrap();
     let e = b.connect("g.y", "h.u").err().unwrap();
-    assert!(matches!(&e, Error::DrivenTwice { input, first, second }
-        if input == "h.u" && first == "src.y" && second == "g.y"), "{e}");
+    assert!(
+        matches!(&e, Error::DrivenTwice { input, first, second }
+        if input == "h.u" && first == "src.y" && second == "g.y"),
+        "{e}"
+    );
     assert!(e.to_string().contains("'src.y'") && e.to_string().contains("'g.y'"), "{e}");
 }
 

@@ -31,8 +31,9 @@ fn sink_input(coupling: Coupling, gains: usize, steps: u64) -> Vec<f64> {
 fn one_feedthrough_block_jacobi_lags_gauss_seidel_by_exactly_one_step() {
     let gs = sink_input(Coupling::GaussSeidel, 1, 20);
     let jac = sink_input(Coupling::Jacobi, 1, 20);
-    for k in 0..=20usize {
-        assert_eq!(gs[k], 2.0 * (k as f64 * 0.5), "GS: no delay");
+    assert_eq!(gs.len(), 21);
+    for (k, &x) in gs.iter().enumerate() {
+        assert_eq!(x, 2.0 * (k as f64 * 0.5), "GS: no delay");
     }
     assert_eq!(jac[0], gs[0], "initialization propagates like libcosim");
     assert_eq!(&jac[1..], &gs[..20], "Jacobi = GS delayed by one base step");

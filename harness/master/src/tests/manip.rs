@@ -67,9 +67,8 @@ fn events_fire_again_after_a_restore_to_an_earlier_step() {
 
 #[test]
 fn system_set_recomputes_the_point_in_gauss_seidel() {
-    let mut sys = builder(vec![ramp("src", 0.0, 1.0), gain("g", 2.0), integ("x")], &[("src.y", "g.u")])
-        .build(0.25, 0.0)
-        .unwrap();
+    let mut sys =
+        builder(vec![ramp("src", 0.0, 1.0), gain("g", 2.0), integ("x")], &[("src.y", "g.u")]).build(0.25, 0.0).unwrap();
     sys.set("g.k", 4.0).unwrap();
     assert_eq!(sys.get("g.y").unwrap(), 4.0, "consistent at once");
     sys.set("x.u", 2.0).unwrap();
@@ -85,13 +84,11 @@ fn system_set_recomputes_the_point_in_gauss_seidel() {
 
 #[test]
 fn a_closure_manipulator_added_later_runs_at_once_in_gauss_seidel() {
-    let mut sys =
-        builder(vec![ramp("src", 0.0, 1.0), gain("g", 2.0)], &[("src.y", "g.u")]).build(0.25, 0.0).unwrap();
+    let mut sys = builder(vec![ramp("src", 0.0, 1.0), gain("g", 2.0)], &[("src.y", "g.u")]).build(0.25, 0.0).unwrap();
     sys.run_steps(2).unwrap();
     let id = sys.resolve("g.k").unwrap();
-    let h = sys
-        .add_manipulator(FnManipulator(move |k: u64, _t: f64, s: &mut SystemMut<'_>| s.set(id, k as f64)))
-        .unwrap();
+    let h =
+        sys.add_manipulator(FnManipulator(move |k: u64, _t: f64, s: &mut SystemMut<'_>| s.set(id, k as f64))).unwrap();
     assert_eq!(sys.get("g.y").unwrap(), 2.0, "k = 2 set and the point recomputed");
     sys.run_steps(3).unwrap();
     assert_eq!(sys.get("g.y").unwrap(), 5.0);

@@ -297,7 +297,11 @@ pub(crate) fn bad(name: &str, n_bad: f64) -> Instance {
 
 pub(crate) struct Sqrt;
 static SQRT: LazyLock<BlockSpec> = LazyLock::new(|| {
-    BlockSpec::new("Sqrt", "y = sqrt(u)", vec![VarSpec::input("u", "", 1.0), VarSpec::output("y", "").feedthrough(&[0])])
+    BlockSpec::new(
+        "Sqrt",
+        "y = sqrt(u)",
+        vec![VarSpec::input("u", "", 1.0), VarSpec::output("y", "").feedthrough(&[0])],
+    )
 });
 impl Block for Sqrt {
     fn spec(&self) -> &BlockSpec {

@@ -47,7 +47,10 @@ fn explicit_rate_of_a_sampled_block_must_match_its_sample_time() {
     match b.build(1e-3, 0.0) {
         Err(e @ Error::RateMismatch { .. }) => {
             let msg = e.to_string();
-            assert!(msg.contains("'p'") && msg.contains("0.01") && msg.contains(" 5 ") && msg.contains("0.001"), "{msg}");
+            assert!(
+                msg.contains("'p'") && msg.contains("0.01") && msg.contains(" 5 ") && msg.contains("0.001"),
+                "{msg}"
+            );
         }
         Err(e) => panic!("{e}"),
         Ok(_) => panic!("rate 5 with Ts = 10 h must be rejected"),

@@ -11,7 +11,7 @@ fn a_million_steps_give_exactly_t0_plus_k_h() {
     let r = sys.run_steps(1_000_000).unwrap();
     assert_eq!(r.steps, 1_000_000);
     assert_eq!(sys.step_count(), 1_000_000);
-    assert_eq!(sys.time(), t0 + (1_000_000u64 as f64) * h);
+    assert_eq!(sys.time(), t0 + 1_000_000_f64 * h);
     assert_eq!(r.time, sys.time());
     // an accumulated sum drifts; the step count does not
     let mut acc = t0;
@@ -22,7 +22,7 @@ fn a_million_steps_give_exactly_t0_plus_k_h() {
     // run_until to an exact grid point
     sys.run_until(t0 + 1_000_010.0 * h).unwrap();
     assert_eq!(sys.step_count(), 1_000_010);
-    assert_eq!(sys.time(), t0 + (1_000_010u64 as f64) * h);
+    assert_eq!(sys.time(), t0 + 1_000_010_f64 * h);
 }
 
 #[test]
