@@ -1,15 +1,136 @@
-//! `torsion export` (placeholder: being built; it fails with a clear message until then).
+//! `torsion export-fmu KIND [--set NAME=VALUE ...] [--table NAME=T:Y,...] [--arg NAME=TEXT] --out FILE.fmu`:
+//! a block kind as an FMI 2.0 Co-Simulation FMU ([`torsion_fmi::export`]; see `docs/fmi.md`).
 
+use anyhow::Context;
+use std::path::PathBuf;
 use std::process::ExitCode;
+use torsion_blocks::Arg;
+use torsion_fmi::Settings;
 
-/// Arguments of `torsion export`.
+/// Arguments of `torsion export-fmu`.
 #[derive(clap::Args, Debug)]
 pub struct ExportArgs {
     /// Block kind (see `torsion blocks`).
     pub kind: String,
+    /// Bake a parameter value or an input's start value, NAME=VALUE (repeatable; `true`/`false` for
+    /// booleans). A NAME that is a numeric structural argument of the kind (e.g. `n` of NMassChain)
+    /// sets that argument instead.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// A table structural argument, NAME=T:Y,T:Y,... (e.g. `table=0:0,1:2.5` for Table).
+    #[arg(long = "table", value_name = "NAME=T:Y,...")]
+    pub table: Vec<String>,
+    /// A text structural argument, NAME=TEXT; a TEXT naming an existing file ships that file in the
+    /// FMU's resources (e.g. `file=profile.csv` for Table).
+    #[arg(long = "arg", value_name = "NAME=TEXT")]
+    pub arg: Vec<String>,
+    /// The .fmu file to write (folders are created).
+    #[arg(long, short = 'o', value_name = "FILE.fmu")]
+    pub out: PathBuf,
+    /// The FMU binary (libtorsion_fmi.so) to pack; default: found next to this executable or in
+    /// TORSION_FMI_BINARY (see docs/fmi.md).
+    #[arg(long, value_name = "PATH")]
+    pub binary: Option<PathBuf>,
 }
 
-/// Run the subcommand.
-pub fn main(_args: ExportArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("'torsion export' is not available yet")
+fn split<'a>(what: &str, s: &'a str) -> anyhow::Result<(&'a str, &'a str)> {
+    s.split_once('=')
+        .filter(|(n, _)| !n.trim().is_empty())
+        .map(|(n, v)| (n.trim(), v.trim()))
+        .with_context(|| format!("{what} '{s}' is not NAME=VALUE"))
+}
+
+fn number(name: &str, v: &str) -> anyhow::Result<f64> {
+    match v {
+        "true" => Ok(1.0),
+        "false" => Ok(0.0),
+        _ => v.parse::<f64>().with_context(|| format!("--set {name}={v}: '{v}' is not a number")),
+    }
+}
+
+fn table(name: &str, v: &str) -> anyhow::Result<Vec<(f64, f64)>> {
+    v.split(',')
+        .map(|p| {
+            let (t, y) = p.split_once(':').with_context(|| format!("--table {name}: point '{p}' is not T:Y"))?;
+            Ok((
+                t.trim().parse().with_context(|| format!("--table {name}: '{t}' is not a number"))?,
+                y.trim().parse().with_context(|| format!("--table {name}: '{y}' is not a number"))?,
+            ))
+        })
+        .collect()
+}
+
+/// The export settings of the command line.
+pub fn settings(args: &ExportArgs) -> anyhow::Result<Settings> {
+    let structural: Vec<&str> = torsion_blocks::kinds()
+        .iter()
+        .find(|k| k.kind == args.kind)
+        .map(|k| k.structural.iter().map(|(n, _)| *n).collect())
+        .unwrap_or_default();
+    let mut s = Settings::new();
+    for a in &args.set {
+        let (n, v) = split("--set", a)?;
+        let x = number(n, v)?;
+        s = if structural.contains(&n) { s.arg(n, Arg::Num(x)) } else { s.set(n, x) };
+    }
+    for a in &args.table {
+        let (n, v) = split("--table", a)?;
+        s = s.arg(n, Arg::Table(table(n, v)?));
+    }
+    for a in &args.arg {
+        let (n, v) = split("--arg", a)?;
+        s = s.arg(n, Arg::Text(v.to_string()));
+    }
+    s.binary = args.binary.clone();
+    Ok(s)
+}
+
+/// Run the subcommand: write the FMU and print what it contains.
+pub fn main(args: ExportArgs) -> anyhow::Result<ExitCode> {
+    let s = settings(&args)?;
+    let e = torsion_fmi::export(&args.kind, &s, &args.out)?;
+    println!("wrote {} (FMI 2.0 Co-Simulation)", e.path.display());
+    println!("  modelIdentifier {}  GUID {}", e.model_identifier, e.guid);
+    match e.sample_time {
+        Some(ts) => println!("  sampled block: communication step = {ts} s"),
+        None => println!("  any communication step h > 0"),
+    }
+    println!("  binary packed from {}", e.binary.display());
+    for n in &e.entries {
+        println!("  {n}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(kind: &str, set: &[&str], table: &[&str]) -> ExportArgs {
+        ExportArgs {
+            kind: kind.into(),
+            set: set.iter().map(|s| s.to_string()).collect(),
+            table: table.iter().map(|s| s.to_string()).collect(),
+            arg: vec![],
+            out: "x.fmu".into(),
+            binary: None,
+        }
+    }
+
+    #[test]
+    fn command_line_settings_become_values_and_structural_arguments() {
+        let s = settings(&args("NMassChain", &["n=4", "J1=0.5"], &[])).unwrap();
+        assert_eq!(s.args.get("n"), Some(&Arg::Num(4.0)));
+        assert_eq!(s.values, vec![("J1".to_string(), 0.5)]);
+        let s = settings(&args("Table", &[], &["table=0:1, 2:3.5"])).unwrap();
+        assert_eq!(s.args.get("table"), Some(&Arg::Table(vec![(0.0, 1.0), (2.0, 3.5)])));
+        let s = settings(&args("Saturation", &["aw=true"], &[])).unwrap();
+        assert_eq!(s.values, vec![("aw".to_string(), 1.0)]);
+        for (set, want) in [("Ks", "not NAME=VALUE"), ("=3", "not NAME=VALUE"), ("Ks=abc", "'abc' is not a number")] {
+            let e = settings(&args("TwoMass", &[set], &[])).unwrap_err().to_string();
+            assert!(e.contains(want), "{set}: {e}");
+        }
+        let e = settings(&args("Table", &[], &["table=0:1,2"])).unwrap_err().to_string();
+        assert!(e.contains("'2' is not T:Y"), "{e}");
+    }
 }

@@ -1,20 +1,23 @@
 #!/usr/bin/env bash
 # Create (idempotently) the Python virtual environment used by torsion's FMI
-# interoperability tests: target/pyenv with pinned FMPy (and its needs).
+# interoperability tests: target/pyenv with the packages pinned in
+# tools/python-requirements.txt (FMPy 0.3.32, libcosimpy 0.0.6 and their
+# dependencies).
 #
 #   tools/python-env.sh            # create/update target/pyenv, print its python path
 #   TORSION_PYENV=DIR tools/python-env.sh   # use another folder
 #
-# The venv is complete when target/pyenv/.torsion-pyenv-ok holds the pinned
-# requirement list below; then the script does nothing but print the path.
+# The venv is complete when target/pyenv/.torsion-pyenv-ok holds a copy of the
+# requirement file; then the script does nothing but print the path. Progress
+# and errors go to stderr, the python path alone to stdout.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/.." && pwd)"
 venv="${TORSION_PYENV:-$root/target/pyenv}"
 
-# Pinned packages (fmpy 0.3.32 is the version the FMI tests were written against).
-requirements="fmpy==0.3.32"
+req_file="$here/python-requirements.txt"
+requirements="$(cat "$req_file")"
 stamp="$venv/.torsion-pyenv-ok"
 
 if [[ -x "$venv/bin/python" && -f "$stamp" && "$(cat "$stamp")" == "$requirements" ]]; then
@@ -42,6 +45,13 @@ if ! "$py" -m venv --help >/dev/null 2>&1; then
 fi
 
 mkdir -p "$(dirname "$venv")"
+# Serialize concurrent runs (several test binaries may call this at once).
+exec 9>"$venv.lock"
+if command -v flock >/dev/null 2>&1; then flock 9; fi
+if [[ -x "$venv/bin/python" && -f "$stamp" && "$(cat "$stamp")" == "$requirements" ]]; then
+    echo "$venv/bin/python"
+    exit 0
+fi
 if [[ ! -x "$venv/bin/python" ]]; then
     "$py" -m venv "$venv" >&2 || { echo "error: could not create the venv at $venv" >&2; exit 2; }
 fi
@@ -51,13 +61,12 @@ if ! "$venv/bin/python" -m pip --version >/dev/null 2>&1; then
         exit 2
     }
 fi
-# shellcheck disable=SC2086
-if ! "$venv/bin/python" -m pip install --disable-pip-version-check -q $requirements >&2; then
-    echo "error: 'pip install $requirements' failed in $venv (is PyPI reachable?)" >&2
+if ! "$venv/bin/python" -m pip install --disable-pip-version-check -q -r "$req_file" >&2; then
+    echo "error: 'pip install -r $req_file' failed in $venv (is PyPI reachable?)" >&2
     exit 2
 fi
-"$venv/bin/python" -c 'import fmpy, fmpy.validation, fmpy.simulation' || {
-    echo "error: fmpy was installed in $venv but does not import" >&2
+"$venv/bin/python" -c 'import fmpy, fmpy.validation, fmpy.simulation, libcosimpy.CosimExecution' || {
+    echo "error: fmpy or libcosimpy was installed in $venv but does not import" >&2
     exit 2
 }
 echo "$requirements" > "$stamp"

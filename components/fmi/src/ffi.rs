@@ -33,6 +33,11 @@ pub const FATAL: Fmi2Status = 4;
 const CO_SIMULATION: c_int = 1;
 const LAST_SUCCESSFUL_TIME: c_int = 2;
 const TERMINATED_KIND: c_int = 3;
+/// Build tag: crate version and the hash of every source file the binary is
+/// compiled from (`build.rs`). The exporter packs only a binary containing
+/// these bytes ([`crate::binary::check`]); `fmi2Instantiate` logs it.
+pub const BUILD_TAG: &str =
+    concat!("torsion-fmi-build:", env!("CARGO_PKG_VERSION"), ":", env!("TORSION_FMI_SOURCE_HASH"), ";");
 /// Sanity bound for announced array lengths.
 const MAX_LEN: usize = 1 << 24;
 
@@ -84,7 +89,10 @@ impl Component {
 }
 
 fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
-    p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_else(|| "unknown panic".into())
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
 }
 
 /// The component behind `c`, if this library created it and has not freed it.
@@ -98,7 +106,12 @@ unsafe fn component<'a>(c: Fmi2Component, func: &str) -> Option<&'a mut Componen
 }
 
 /// Check the component and the state mask, run `f` with panics caught, log and enter `Error` on failure.
-unsafe fn call(c: Fmi2Component, func: &'static str, m: u32, f: impl FnOnce(&mut Component) -> Result<Fmi2Status, String>) -> Fmi2Status {
+unsafe fn call(
+    c: Fmi2Component,
+    func: &'static str,
+    m: u32,
+    f: impl FnOnce(&mut Component) -> Result<Fmi2Status, String>,
+) -> Fmi2Status {
     let Some(comp) = component(c, func) else { return ERROR };
     let comp: *mut Component = comp;
     let r = catch_unwind(AssertUnwindSafe(|| {
@@ -121,7 +134,14 @@ unsafe fn call(c: Fmi2Component, func: &'static str, m: u32, f: impl FnOnce(&mut
         }
         Err(p) => {
             comp.slave.state = State::Error;
-            comp.log(ERROR, "logStatusError", &format!("{func}: internal panic: {}; the instance is now in the Error state (reset or free it)", panic_text(p.as_ref())));
+            comp.log(
+                ERROR,
+                "logStatusError",
+                &format!(
+                    "{func}: internal panic: {}; the instance is now in the Error state (reset or free it)",
+                    panic_text(p.as_ref())
+                ),
+            );
             ERROR
         }
     }
@@ -149,7 +169,7 @@ fn check_ptr<T>(p: *const T, n: usize, what: &str) -> Result<(), String> {
     if p.is_null() {
         return Err(format!("{what} is a null pointer but {n} elements were announced"));
     }
-    if (p as usize) % std::mem::align_of::<T>() != 0 {
+    if !p.is_aligned() {
         return Err(format!("{what} = {p:p} is not aligned for its element type"));
     }
     if n > MAX_LEN {
@@ -176,13 +196,20 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetDebugLogging(c: Fmi2Component, logging_on: Fmi2Boolean, n: usize, categories: *const Fmi2String) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: Fmi2Component,
+    logging_on: Fmi2Boolean,
+    n: usize,
+    categories: *const Fmi2String,
+) -> Fmi2Status {
     call(c, "fmi2SetDebugLogging", mask::SET_DEBUG_LOGGING, |comp| {
         let cats = slice_in(categories, n, "categories")?;
         for &p in cats {
             let name = opt_str(p).ok_or("fmi2SetDebugLogging: a category is a null pointer")?;
             if name != "logStatusError" && name != "logAll" {
-                return Err(format!("fmi2SetDebugLogging: unknown log category '{name}' (known: logStatusError, logAll)"));
+                return Err(format!(
+                    "fmi2SetDebugLogging: unknown log category '{name}' (known: logStatusError, logAll)"
+                ));
             }
         }
         comp.slave.logging_on = logging_on != 0;
@@ -215,7 +242,9 @@ pub unsafe extern "C" fn fmi2Instantiate(
             return Err("fmi2Instantiate: instanceName is null or empty".into());
         }
         if fmu_type != CO_SIMULATION {
-            return Err(format!("fmi2Instantiate: fmuType = {fmu_type}, but this FMU supports only fmi2CoSimulation (1)"));
+            return Err(format!(
+                "fmi2Instantiate: fmuType = {fmu_type}, but this FMU supports only fmi2CoSimulation (1)"
+            ));
         }
         // SAFETY: NUL-terminated strings from the importer (or null, handled).
         let guid = unsafe { opt_str(guid) }.ok_or("fmi2Instantiate: fmuGUID is null")?;
@@ -223,13 +252,21 @@ pub unsafe extern "C" fn fmi2Instantiate(
             .ok_or("fmi2Instantiate: fmuResourceLocation is null; this FMU needs its resources/torsion.json")?;
         let dir = crate::uri::file_uri_to_path(&loc)?;
         let file = dir.join("torsion.json");
-        let text = std::fs::read_to_string(&file).map_err(|e| format!("fmi2Instantiate: cannot read {}: {e}", file.display()))?;
+        let text = std::fs::read_to_string(&file)
+            .map_err(|e| format!("fmi2Instantiate: cannot read {}: {e}", file.display()))?;
         let cfg = FmuConfig::from_json(&text)?;
         Slave::new(&name, &guid, cfg, Some(dir), logging_on != 0).map_err(|e| format!("fmi2Instantiate: {e}"))
     }));
     let msg = match r {
         Ok(Ok(slave)) => {
             let comp = Box::new(Component { name: cname, logger, env, slave });
+            if logging_on != 0 {
+                comp.log(
+                    OK,
+                    "logAll",
+                    &format!("fmi2Instantiate: {} ({}), {BUILD_TAG}", comp.slave.cfg.kind, comp.slave.cfg.guid),
+                );
+            }
             let p = Box::into_raw(comp);
             registry(&LIVE).insert(p as usize);
             return p as Fmi2Component;
@@ -274,12 +311,16 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
-    call(c, "fmi2EnterInitializationMode", mask::ENTER_INITIALIZATION_MODE, |comp| comp.slave.enter_initialization().map(|_| OK))
+    call(c, "fmi2EnterInitializationMode", mask::ENTER_INITIALIZATION_MODE, |comp| {
+        comp.slave.enter_initialization().map(|_| OK)
+    })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
-    call(c, "fmi2ExitInitializationMode", mask::EXIT_INITIALIZATION_MODE, |comp| comp.slave.exit_initialization().map(|_| OK))
+    call(c, "fmi2ExitInitializationMode", mask::EXIT_INITIALIZATION_MODE, |comp| {
+        comp.slave.exit_initialization().map(|_| OK)
+    })
 }
 
 #[no_mangle]
@@ -309,7 +350,12 @@ pub unsafe extern "C" fn fmi2GetInteger(c: Fmi2Component, vr: *const u32, n: usi
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetBoolean(c: Fmi2Component, vr: *const u32, n: usize, value: *mut Fmi2Boolean) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetBoolean(
+    c: Fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *mut Fmi2Boolean,
+) -> Fmi2Status {
     call(c, "fmi2GetBoolean", mask::GET, |comp| {
         let vrs = slice_in(vr, n, "vr")?;
         let out = slice_out(value, n, "value")?;
@@ -323,7 +369,12 @@ pub unsafe extern "C" fn fmi2GetBoolean(c: Fmi2Component, vr: *const u32, n: usi
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetString(c: Fmi2Component, vr: *const u32, n: usize, _value: *mut Fmi2String) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetString(
+    c: Fmi2Component,
+    vr: *const u32,
+    n: usize,
+    _value: *mut Fmi2String,
+) -> Fmi2Status {
     call(c, "fmi2GetString", mask::GET, |comp| comp.slave.no_strings(slice_in(vr, n, "vr")?).map(|_| OK))
 }
 
@@ -342,7 +393,12 @@ pub unsafe extern "C" fn fmi2SetInteger(c: Fmi2Component, vr: *const u32, n: usi
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetBoolean(c: Fmi2Component, vr: *const u32, n: usize, value: *const Fmi2Boolean) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2SetBoolean(
+    c: Fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *const Fmi2Boolean,
+) -> Fmi2Status {
     call(c, "fmi2SetBoolean", mask::SET_INTEGER, |comp| {
         let b: Vec<bool> = slice_in(value, n, "value")?.iter().map(|&x| x != 0).collect();
         comp.slave.set_boolean(slice_in(vr, n, "vr")?, &b).map(|_| OK)
@@ -350,7 +406,12 @@ pub unsafe extern "C" fn fmi2SetBoolean(c: Fmi2Component, vr: *const u32, n: usi
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetString(c: Fmi2Component, vr: *const u32, n: usize, _value: *const Fmi2String) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2SetString(
+    c: Fmi2Component,
+    vr: *const u32,
+    n: usize,
+    _value: *const Fmi2String,
+) -> Fmi2Status {
     call(c, "fmi2SetString", mask::SET_INTEGER, |comp| comp.slave.no_strings(slice_in(vr, n, "vr")?).map(|_| OK))
 }
 
@@ -410,7 +471,11 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, state: *mut Fmi2FmuS
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Fmi2Component, state: Fmi2FmuState, size: *mut usize) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    size: *mut usize,
+) -> Fmi2Status {
     call(c, "fmi2SerializedFMUstateSize", mask::FMU_STATE, |_| {
         let n = saved(state)?.to_bytes().len();
         slice_out(size, 1, "size")?[0] = n;
@@ -419,11 +484,19 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Fmi2Component, state: Fmi
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Fmi2Component, state: Fmi2FmuState, bytes: *mut c_char, size: usize) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    bytes: *mut c_char,
+    size: usize,
+) -> Fmi2Status {
     call(c, "fmi2SerializeFMUstate", mask::FMU_STATE, |_| {
         let data = saved(state)?.to_bytes();
         if size < data.len() {
-            return Err(format!("fmi2SerializeFMUstate: buffer of {size} bytes, {} needed (fmi2SerializedFMUstateSize)", data.len()));
+            return Err(format!(
+                "fmi2SerializeFMUstate: buffer of {size} bytes, {} needed (fmi2SerializedFMUstateSize)",
+                data.len()
+            ));
         }
         let out = slice_out(bytes as *mut u8, size, "serializedState")?;
         out[..data.len()].copy_from_slice(&data);
@@ -433,13 +506,21 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Fmi2Component, state: Fmi2FmuS
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Fmi2Component, bytes: *const c_char, size: usize, state: *mut Fmi2FmuState) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+    c: Fmi2Component,
+    bytes: *const c_char,
+    size: usize,
+    state: *mut Fmi2FmuState,
+) -> Fmi2Status {
     call(c, "fmi2DeSerializeFMUstate", mask::FMU_STATE, |comp| {
         let data = slice_in(bytes as *const u8, size, "serializedState")?;
         let slot = slice_out(state, 1, "FMUstate")?;
         let s = SavedState::from_bytes(data.trim_ascii_end())?;
         if s.guid != comp.slave.cfg.guid {
-            return Err(format!("fmi2DeSerializeFMUstate: the state belongs to GUID {}, this FMU has {}", s.guid, comp.slave.cfg.guid));
+            return Err(format!(
+                "fmi2DeSerializeFMUstate: the state belongs to GUID {}, this FMU has {}",
+                s.guid, comp.slave.cfg.guid
+            ));
         }
         if slot[0].is_null() {
             slot[0] = new_state(s);
@@ -468,14 +549,26 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: Fmi2Component, _vr: *const u32, _n: usize, _order: *const c_int, _value: *const f64) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+    c: Fmi2Component,
+    _vr: *const u32,
+    _n: usize,
+    _order: *const c_int,
+    _value: *const f64,
+) -> Fmi2Status {
     call(c, "fmi2SetRealInputDerivatives", mask::SET_REAL_INPUT_DERIVATIVES, |_| {
         Err("fmi2SetRealInputDerivatives is not supported (canInterpolateInputs is not set: inputs are held constant over a step)".into())
     })
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: Fmi2Component, _vr: *const u32, _n: usize, _order: *const c_int, _value: *mut f64) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+    c: Fmi2Component,
+    _vr: *const u32,
+    _n: usize,
+    _order: *const c_int,
+    _value: *mut f64,
+) -> Fmi2Status {
     call(c, "fmi2GetRealOutputDerivatives", mask::GET_REAL_OUTPUT_DERIVATIVES, |_| {
         Err("fmi2GetRealOutputDerivatives is not supported (maxOutputDerivativeOrder = 0)".into())
     })
@@ -513,7 +606,9 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: c_int, value:
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: c_int, _value: *mut c_int) -> Fmi2Status {
-    call(c, "fmi2GetIntegerStatus", mask::GET_STATUS, |_| Err(format!("fmi2GetIntegerStatus: no integer status (kind {kind}) is defined")))
+    call(c, "fmi2GetIntegerStatus", mask::GET_STATUS, |_| {
+        Err(format!("fmi2GetIntegerStatus: no integer status (kind {kind}) is defined"))
+    })
 }
 
 #[no_mangle]
@@ -571,3 +666,243 @@ pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
     "fmi2GetBooleanStatus",
     "fmi2GetStringStatus",
 ];
+
+#[cfg(test)]
+mod tests {
+    //! The ABI exercised directly (the rlib holds the same functions the cdylib exports).
+    use super::*;
+    use crate::export::{prepare, Settings};
+    use std::sync::Mutex as StdMutex;
+
+    static LOG: StdMutex<Vec<(String, Fmi2Status, String)>> = StdMutex::new(Vec::new());
+
+    extern "C" fn record(_env: *mut c_void, name: Fmi2String, status: Fmi2Status, _cat: Fmi2String, msg: Fmi2String) {
+        // SAFETY: the FMU passes NUL-terminated strings.
+        let (n, m) = unsafe { (opt_str(name).unwrap_or_default(), opt_str(msg).unwrap_or_default()) };
+        LOG.lock().unwrap().push((n, status, m.replace("%%", "%")));
+    }
+
+    fn logged(instance: &str) -> Vec<(Fmi2Status, String)> {
+        LOG.lock().unwrap().iter().filter(|(n, _, _)| n == instance).map(|(_, s, m)| (*s, m.clone())).collect()
+    }
+
+    struct Fmu {
+        _dir: tempfile::TempDir,
+        uri: CString,
+        guid: CString,
+        callbacks: Box<CallbackFunctions>,
+    }
+
+    fn fmu(kind: &str, s: Settings) -> Fmu {
+        let p = prepare(kind, &s).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let res = dir.path().join("resources");
+        p.write_resources(&res).unwrap();
+        // SAFETY (x86-64 / AArch64 SysV): a variadic call that passes only the fixed
+        // arguments is ABI-compatible with this non-variadic callee.
+        let logger: Logger = unsafe {
+            std::mem::transmute::<extern "C" fn(*mut c_void, Fmi2String, Fmi2Status, Fmi2String, Fmi2String), Logger>(
+                record,
+            )
+        };
+        let callbacks = Box::new(CallbackFunctions {
+            logger: Some(logger),
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: std::ptr::null_mut(),
+        });
+        Fmu {
+            uri: CString::new(format!("file://{}", res.display())).unwrap(),
+            guid: CString::new(p.cfg.guid.clone()).unwrap(),
+            _dir: dir,
+            callbacks,
+        }
+    }
+
+    unsafe fn inst(f: &Fmu, name: &str) -> Fmi2Component {
+        let n = CString::new(name).unwrap();
+        fmi2Instantiate(n.as_ptr(), CO_SIMULATION, f.guid.as_ptr(), f.uri.as_ptr(), &*f.callbacks, 0, 0)
+    }
+
+    unsafe fn init(c: Fmi2Component) {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        assert_eq!(fmi2ExitInitializationMode(c), OK);
+    }
+
+    unsafe fn get(c: Fmi2Component, vr: u32) -> f64 {
+        let mut x = f64::NAN;
+        assert_eq!(fmi2GetReal(c, &vr, 1, &mut x), OK);
+        x
+    }
+
+    // Saturation: vr 0 lo, 1 hi, 2 u, 3 y (000 bench limit, y = min(max(u, lo), hi)).
+    fn sat() -> Fmu {
+        fmu("Saturation", Settings::new().set("lo", -1.0).set("hi", 2.0))
+    }
+
+    #[test]
+    fn lifecycle_get_set_and_baked_values() {
+        let f = sat();
+        unsafe {
+            let c = inst(&f, "sat_life");
+            assert!(!c.is_null(), "{:?}", logged("sat_life"));
+            init(c);
+            assert_eq!(get(c, 1), 2.0); // baked hi
+            let (u, y) = (2u32, 3u32);
+            assert_eq!(fmi2SetReal(c, &u, 1, &5.0), OK);
+            assert_eq!(get(c, y), 2.0);
+            assert_eq!(fmi2SetReal(c, &u, 1, &-0.5), OK);
+            assert_eq!(get(c, y), -0.5);
+            assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), OK);
+            let mut t = 0.0;
+            assert_eq!(fmi2GetRealStatus(c, LAST_SUCCESSFUL_TIME, &mut t), OK);
+            assert_eq!(t, 0.1);
+            assert_eq!(fmi2Terminate(c), OK);
+            assert_eq!(fmi2Reset(c), OK);
+            init(c);
+            assert_eq!(get(c, 1), 2.0, "reset re-applies the baked values");
+            fmi2FreeInstance(c);
+        }
+    }
+
+    #[test]
+    fn illegal_sequences_bad_pointers_and_bad_values_are_errors_with_messages() {
+        let f = sat();
+        unsafe {
+            let c = inst(&f, "sat_bad");
+            assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), ERROR);
+            assert!(logged("sat_bad")
+                .iter()
+                .any(|(s, m)| *s == ERROR && m.contains("fmi2DoStep: illegal call sequence")));
+            assert_eq!(fmi2EnterInitializationMode(c), ERROR, "the Error state allows only get, reset, free");
+            assert_eq!(fmi2Reset(c), OK);
+            assert_eq!(fmi2Terminate(c), ERROR);
+            assert_eq!(fmi2Reset(c), OK);
+            init(c);
+            let u = 2u32;
+            assert_eq!(fmi2SetReal(c, &u, 1, &f64::NAN), ERROR);
+            assert!(
+                logged("sat_bad").iter().any(|(_, m)| m.contains("u = NaN is out of range")),
+                "{:?}",
+                logged("sat_bad")
+            );
+            assert_eq!(fmi2Reset(c), OK);
+            init(c);
+            assert_eq!(fmi2GetReal(c, std::ptr::null(), 1, std::ptr::null_mut()), ERROR);
+            assert!(logged("sat_bad").iter().any(|(_, m)| m.contains("null pointer")));
+            assert_eq!(fmi2Reset(c), OK);
+            init(c);
+            let mut x = 0.0;
+            assert_eq!(fmi2GetReal(c, &99, 1, &mut x), ERROR);
+            assert!(logged("sat_bad").iter().any(|(_, m)| m.contains("unknown value reference 99")));
+            assert_eq!(fmi2Reset(c), OK);
+            init(c);
+            assert_eq!(fmi2DoStep(c, 3.0, 0.1, 1), ERROR, "wrong communication point");
+            assert_eq!(fmi2Reset(c), OK);
+            init(c);
+            assert_eq!(fmi2SetRealInputDerivatives(c, &u, 1, &1, &1.0), ERROR);
+            assert!(logged("sat_bad").iter().any(|(_, m)| m.contains("not supported")));
+            assert_eq!(fmi2Reset(c), OK);
+            init(c);
+            assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), OK, "usable again after errors and resets");
+            fmi2FreeInstance(c);
+            assert_eq!(fmi2DoStep(c, 0.1, 0.1, 1), ERROR, "a freed instance is detected");
+            assert_eq!(fmi2DoStep(std::ptr::null_mut(), 0.0, 0.1, 1), ERROR);
+            assert_eq!(fmi2DoStep(0x1000 as Fmi2Component, 0.0, 0.1, 1), ERROR);
+            fmi2FreeInstance(std::ptr::null_mut());
+            fmi2FreeInstance(0x1000 as Fmi2Component);
+        }
+    }
+
+    #[test]
+    fn instantiate_rejects_wrong_guid_type_and_location() {
+        let f = sat();
+        unsafe {
+            let n = c"sat_guid";
+            let c =
+                fmi2Instantiate(n.as_ptr(), CO_SIMULATION, c"{wrong}".as_ptr(), f.uri.as_ptr(), &*f.callbacks, 0, 0);
+            assert!(c.is_null());
+            assert!(logged("sat_guid").iter().any(|(_, m)| m.contains("GUID mismatch")));
+            let c = fmi2Instantiate(n.as_ptr(), 0, f.guid.as_ptr(), f.uri.as_ptr(), &*f.callbacks, 0, 0);
+            assert!(c.is_null());
+            let c =
+                fmi2Instantiate(n.as_ptr(), CO_SIMULATION, f.guid.as_ptr(), c"http://x/".as_ptr(), &*f.callbacks, 0, 0);
+            assert!(c.is_null());
+            let c = fmi2Instantiate(n.as_ptr(), CO_SIMULATION, f.guid.as_ptr(), f.uri.as_ptr(), std::ptr::null(), 0, 0);
+            assert!(c.is_null());
+            assert!(logged("sat_guid").iter().any(|(_, m)| m.contains("only file: URIs")));
+        }
+    }
+
+    #[test]
+    fn a_panic_inside_an_entry_point_becomes_an_error_and_the_error_state() {
+        let f = sat();
+        unsafe {
+            let c = inst(&f, "sat_panic");
+            let r =
+                call(c, "fmi2Test", crate::slave::mask::RESET, |_| -> Result<Fmi2Status, String> { panic!("boom") });
+            assert_eq!(r, ERROR);
+            assert!(logged("sat_panic").iter().any(|(_, m)| m.contains("fmi2Test: internal panic: boom")));
+            assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), ERROR, "Error state after the panic");
+            assert_eq!(fmi2Reset(c), OK);
+            init(c);
+            fmi2FreeInstance(c);
+        }
+    }
+
+    /// TwoMass driven by a torque sequence: vr 10 tau_m, 12 w_m.
+    unsafe fn drive(c: Fmi2Component, k0: usize, k1: usize, out: &mut Vec<f64>) {
+        for k in k0..k1 {
+            let tau = (k as f64 * 0.3).sin();
+            assert_eq!(fmi2SetReal(c, &10, 1, &tau), OK);
+            assert_eq!(fmi2DoStep(c, k as f64 * 1e-3, 1e-3, 1), OK);
+            out.push(get(c, 12));
+        }
+    }
+
+    #[test]
+    fn fmu_state_get_set_serialize_round_trip_and_instances_are_independent() {
+        let f = fmu("TwoMass", Settings::new());
+        unsafe {
+            let a = inst(&f, "tm_a");
+            let b = inst(&f, "tm_b");
+            init(a);
+            init(b);
+            let mut ya = Vec::new();
+            drive(a, 0, 50, &mut ya);
+            let mut s: Fmi2FmuState = std::ptr::null_mut();
+            assert_eq!(fmi2GetFMUstate(a, &mut s), OK);
+            let mut n = 0usize;
+            assert_eq!(fmi2SerializedFMUstateSize(a, s, &mut n), OK);
+            let mut bytes = vec![0 as c_char; n];
+            assert_eq!(fmi2SerializeFMUstate(a, s, bytes.as_mut_ptr(), n), OK);
+            drive(a, 50, 100, &mut ya);
+            // b has not moved: its own state is untouched by a's steps.
+            assert_eq!(get(b, 12), 0.0);
+            let mut s2: Fmi2FmuState = std::ptr::null_mut();
+            assert_eq!(fmi2DeSerializeFMUstate(b, bytes.as_ptr(), n, &mut s2), OK);
+            assert_eq!(fmi2SetFMUstate(b, s2), OK);
+            let mut yb = Vec::new();
+            drive(b, 50, 100, &mut yb);
+            assert_eq!(&ya[50..], &yb[..], "deserialized continuation equals the uninterrupted run bit for bit");
+            // In-memory roll-back on a itself.
+            assert_eq!(fmi2SetFMUstate(a, s), OK);
+            let mut yr = Vec::new();
+            drive(a, 50, 100, &mut yr);
+            assert_eq!(yr, yb);
+            assert_eq!(fmi2FreeFMUstate(a, &mut s), OK);
+            assert!(s.is_null());
+            assert_eq!(fmi2SetFMUstate(a, s2), OK, "a state can be set into another instance of the same FMU");
+            assert_eq!(fmi2FreeFMUstate(b, &mut s2), OK);
+            let junk = b"{not a state}";
+            assert_eq!(fmi2DeSerializeFMUstate(b, junk.as_ptr() as *const c_char, junk.len(), &mut s2), ERROR);
+            assert!(logged("tm_b").iter().any(|(_, m)| m.contains("not a serialized torsion FMU state")));
+            let dangling = 0x2000 as Fmi2FmuState;
+            assert_eq!(fmi2SetFMUstate(a, dangling), ERROR);
+            fmi2FreeInstance(a);
+            fmi2FreeInstance(b);
+        }
+    }
+}

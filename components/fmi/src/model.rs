@@ -139,7 +139,10 @@ pub fn model_description(spec: &BlockSpec, opt: &ModelOptions) -> String {
     }
 
     let _ = writeln!(x, r#"  <LogCategories>"#);
-    let _ = writeln!(x, r#"    <Category name="logStatusError" description="errors: illegal calls, bad arguments, block errors"/>"#);
+    let _ = writeln!(
+        x,
+        r#"    <Category name="logStatusError" description="errors: illegal calls, bad arguments, block errors"/>"#
+    );
     let _ = writeln!(x, r#"    <Category name="logAll" description="every call (when debug logging is on)"/>"#);
     let _ = writeln!(x, r#"  </LogCategories>"#);
 
@@ -256,11 +259,13 @@ mod tests {
                 VarSpec::output("n", "").integer(),
             ],
         );
-        let xml = model_description(&spec, &ModelOptions { guid: "{g}", values: &[3.0, 0.5, 0.0, 0.0], sample_time: None });
+        let xml =
+            model_description(&spec, &ModelOptions { guid: "{g}", values: &[3.0, 0.5, 0.0, 0.0], sample_time: None });
         assert!(xml.contains(r#"<Unknown index="3" dependencies="2"/>"#), "{xml}");
         assert!(xml.contains(r#"<Unknown index="4" dependencies=""/>"#));
         assert!(xml.contains(r#"<Real unit="1" min="0.0" start="3.0"/>"#));
-        assert!(xml.contains(r#"name="n" valueReference="3" causality="output" variability="discrete" initial="calculated""#));
+        assert!(xml
+            .contains(r#"name="n" valueReference="3" causality="output" variability="discrete" initial="calculated""#));
         assert!(xml.contains("canHandleVariableCommunicationStepSize=\"true\""));
         assert!(!xml.contains("=\"false\""));
     }

@@ -261,20 +261,27 @@ impl Slave {
     pub fn no_strings(&self, vr: &[ValueRef]) -> R<()> {
         match vr.first() {
             None => Ok(()),
-            Some(v) => Err(format!(
-                "value reference {v} is not a String variable ({} has no String variables)",
-                self.cfg.kind
-            )),
+            Some(v) => {
+                Err(format!("value reference {v} is not a String variable ({} has no String variables)", self.cfg.kind))
+            }
         }
     }
 
     pub fn save(&self) -> SavedState {
-        SavedState { guid: self.cfg.guid.clone(), state: self.state, t_start: self.t_start, snapshot: self.inst.snapshot() }
+        SavedState {
+            guid: self.cfg.guid.clone(),
+            state: self.state,
+            t_start: self.t_start,
+            snapshot: self.inst.snapshot(),
+        }
     }
 
     pub fn restore(&mut self, s: &SavedState) -> R<()> {
         if s.guid != self.cfg.guid {
-            return Err(format!("the FMU state belongs to an FMU with GUID {}, this one has {}", s.guid, self.cfg.guid));
+            return Err(format!(
+                "the FMU state belongs to an FMU with GUID {}, this one has {}",
+                s.guid, self.cfg.guid
+            ));
         }
         self.inst.restore(&s.snapshot).map_err(|e| e.to_string())?;
         self.state = s.state;
