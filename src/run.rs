@@ -1,15 +1,36 @@
-//! `torsion run` (placeholder: being built; it fails with a clear message until then).
+//! `torsion run [PATH...] [--out DIR] [--filter TEXT]`: the rhai experiment scripts through
+//! [`torsion_script::run_all`] (the runner lives in the `torsion-script` library; see
+//! `docs/scripting.md`). Prints the table and `N passed, M failed`; exit code 1 on any failure.
 
+use std::io::IsTerminal;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `torsion run`.
 #[derive(clap::Args, Debug)]
 pub struct RunArgs {
     /// Script files or folders (default: scripts/).
-    pub paths: Vec<std::path::PathBuf>,
+    pub paths: Vec<PathBuf>,
+    /// Output folder: one sub-folder per script (CSV, SVG, log) and summary.json.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Run only scripts whose file name contains this text.
+    #[arg(long)]
+    pub filter: Option<String>,
 }
 
 /// Run the subcommand.
-pub fn main(_args: RunArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("'torsion run' is not available yet")
+pub fn main(args: RunArgs) -> anyhow::Result<ExitCode> {
+    let paths = if args.paths.is_empty() { vec![PathBuf::from("scripts")] } else { args.paths };
+    let opts = torsion_script::RunnerOptions {
+        paths,
+        out: args.out,
+        filter: args.filter,
+        limits: torsion_script::Limits::default(),
+        progress: std::io::stderr().is_terminal(),
+    };
+    let summary = torsion_script::run_all(&opts)?;
+    print!("{}", summary.table());
+    println!("summary: {}", opts.out.join("summary.json").display());
+    Ok(if summary.success() { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }

@@ -1,3 +1,22 @@
 //! # torsion-script — rhai experiment scripts, metrics and the runner
 //!
-//! (being built under issue 4; see `docs/scripting.md`)
+//! - [`api`]: the rhai engine with torsion's script API (blocks and systems, the 000 test bench,
+//!   the design functions of both papers, series, metrics, assertions, figures, files);
+//! - [`metrics`]: step-response metrics in the style of python-control's `step_info`, window
+//!   statistics, fraction of time at a limit, an oscillation measure (pure Rust, unit-tested);
+//! - [`plot`]: SVG figures (plotters, SVG backend only);
+//! - [`runner`]: runs scripts, collects assertions and metrics, prints the table and writes
+//!   `summary.json` (the library side of `torsion run`).
+//!
+//! The whole script API with examples: `docs/scripting.md`.
+
+pub mod api;
+mod context;
+pub mod metrics;
+pub mod plot;
+pub mod runner;
+
+pub use context::{Assertion, Metric};
+pub use runner::{
+    collect_scripts, run_all, run_script, Limits, RunnerError, RunnerOptions, ScriptReport, Status, Summary,
+};

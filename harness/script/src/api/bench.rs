@@ -1,0 +1,193 @@
+//! `bench(m, n [, shaft_mm])` and `bench_system(b, controller, gains [, opts])`: the torsion test
+//! bench of 000 Sec. IV ([`torsion_blocks::plant::bench`]) as a closed-loop [`System`].
+//!
+//! # Layouts (all quantities referred to the motor side)
+//! Two-mass (default): `ref (Step) → ctrl (IP/MIP/MIPD) → plant (TwoMass, exact ZOH)`, the motor
+//! angle through `enc` (Encoder, 8000 ppr, count difference at `Ts`) back to `ctrl.y`. Every block
+//! is either sampled at `Ts` or exact for inputs held over a step, so the default base step is `Ts`.
+//!
+//! Split (with `backlash > 0` or `split: true`), as on the bench (the gear between the rotor and
+//! the drive-side inertia), the layout of `torsion_harness::bench::add_bench` with
+//! `Layout::Split(Mesh::suggested(p, alpha))` (same blocks, parameters and wiring; the instances
+//! are named `rotor`, `gear`, `drive`, `shaft`, `load` as documented in `docs/scripting.md`):
+//! `rotor (Inertia Jm0) — gear (Backlash α, Km, cm, pd) — drive (Inertia j_drive) —
+//! shaft (Shaft ks) — load (Inertia jl)`, with the suggested mesh `Km = 100 ks`, `cm = 2·0.1·ω_g·J_g`
+//! ([`torsion_blocks::plant::bench::SplitLayout`]). The inertias integrate with the mesh and shaft
+//! torques held over a base step, so the default base step is `Ts/10` (`ω_g h ≈ 0.035`).
+//!
+//! The controller's own output limit `±limit` (with its anti-windup) is the torque limit:
+//! `tau_cmd = ctrl.u_unsat`, `tau = ctrl.u` (applied torque).
+
+use super::design::Gains;
+use super::system::System;
+use super::{check_options, err, int, opt_bool, opt_num, type_of, Res};
+use rhai::{CustomType, Dynamic, Engine, Map, TypeBuilder};
+use torsion_blocks::plant::bench::{BenchParams, SplitLayout};
+use torsion_harness::bench::DEFAULT_PD;
+
+/// The script's `Bench`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bench {
+    pub p: BenchParams,
+    pub s: SplitLayout,
+}
+
+impl Bench {
+    pub fn new(m: i64, n: i64, shaft: i64) -> Res<Self> {
+        let p = BenchParams::new(m, n, shaft).or_else(|e| err(format!("bench({m}, {n}, {shaft}): {e}")))?;
+        Ok(Bench { p, s: p.split_layout() })
+    }
+}
+
+impl CustomType for Bench {
+    fn build(mut b: TypeBuilder<Self>) {
+        b.with_name("Bench")
+            .with_get("m", |b: &mut Bench| b.p.m)
+            .with_get("n", |b: &mut Bench| b.p.n)
+            .with_get("shaft_mm", |b: &mut Bench| b.p.shaft_mm)
+            .with_get("jm", |b: &mut Bench| b.p.jm)
+            .with_get("jl", |b: &mut Bench| b.p.jl)
+            .with_get("ks", |b: &mut Bench| b.p.ks)
+            .with_get("q", |b: &mut Bench| b.p.q)
+            .with_get("wa", |b: &mut Bench| b.p.wa)
+            .with_get("wr", |b: &mut Bench| b.p.wr)
+            .with_get("jm0", |b: &mut Bench| b.p.jm0)
+            .with_get("j_drive", |b: &mut Bench| b.p.j_drive)
+            .with_get("ng", |b: &mut Bench| b.p.ng)
+            .with_get("torque_limit", |b: &mut Bench| b.p.torque_limit)
+            .with_get("ppr", |b: &mut Bench| b.p.ppr as i64)
+            .with_get("ts", |b: &mut Bench| b.p.ts)
+            .with_get("speed_quantum", |b: &mut Bench| b.p.speed_quantum())
+            .with_get("km", |b: &mut Bench| b.s.km)
+            .with_get("cm", |b: &mut Bench| b.s.cm)
+            .with_get("w_mesh", |b: &mut Bench| b.s.w_mesh);
+    }
+}
+
+const OPTIONS: &[&str] =
+    &["step", "t_step", "h", "limit", "encoder", "backlash", "split", "method", "load_torque", "t_load"];
+
+fn m(pairs: &[(&str, f64)]) -> Map {
+    pairs.iter().map(|(k, v)| ((*k).into(), Dynamic::from_float(*v))).collect()
+}
+
+/// Physical gains from a `Gains` object (must be physical) or a map `#{ kp, ki, kd, td }`.
+fn physical_gains(g: &Dynamic) -> Res<Gains> {
+    if let Some(g) = g.read_lock::<Gains>() {
+        if g.normalized {
+            return err("bench_system: the gains are normalized (starred); convert them with g.physical(b)");
+        }
+        return Ok(g.clone());
+    }
+    if let Some(map) = g.read_lock::<Map>() {
+        check_options(&map, "bench_system gains", &["kp", "ki", "kd", "td"])?;
+        let get = |k: &str| -> Res<f64> { Ok(opt_num(&map, k, "bench_system gains")?.unwrap_or(0.0)) };
+        return Ok(Gains { kp: get("kp")?, ki: get("ki")?, kd: get("kd")?, td: get("td")?, ..Gains::default() });
+    }
+    err(format!("bench_system: gains must be a Gains object or a map #{{ kp, ki, kd, td }}, got {}", type_of(g)))
+}
+
+/// The closed-loop bench (module doc).
+pub fn bench_system(b: &Bench, controller: &str, gains: &Dynamic, opts: &Map) -> Res<System> {
+    const W: &str = "bench_system";
+    check_options(opts, W, OPTIONS)?;
+    let kind = match controller {
+        "IP" | "MIP" | "MIPD" => controller,
+        _ => return err(format!("{W}: controller '{controller}' is unknown; use \"IP\", \"MIP\" or \"MIPD\"")),
+    };
+    let g = physical_gains(gains)?;
+    let p = &b.p;
+    let step = opt_num(opts, "step", W)?.unwrap_or(10.0);
+    let t_step = opt_num(opts, "t_step", W)?.unwrap_or(0.0);
+    let limit = opt_num(opts, "limit", W)?.unwrap_or(p.torque_limit);
+    let encoder = opt_bool(opts, "encoder", W)?.unwrap_or(true);
+    let backlash = opt_num(opts, "backlash", W)?.unwrap_or(0.0);
+    let split = opt_bool(opts, "split", W)?.unwrap_or(false) || backlash > 0.0;
+    let load_torque = opt_num(opts, "load_torque", W)?.unwrap_or(0.0);
+    let t_load = opt_num(opts, "t_load", W)?.unwrap_or(0.0);
+    let h = opt_num(opts, "h", W)?.unwrap_or(if split { p.ts / 10.0 } else { p.ts });
+    if limit <= 0.0 {
+        return err(format!("{W}: option 'limit' = {limit} must be > 0 (N.m)"));
+    }
+    if backlash < 0.0 {
+        return err(format!("{W}: option 'backlash' = {backlash} must be >= 0 (rad, motor side)"));
+    }
+    let mut sys = System::new(h)?;
+    sys.add("ref", "Step", &m(&[("t_step", t_step), ("amplitude", step)]))?;
+    let mut cp = vec![("Ts", p.ts), ("Kp", g.kp), ("Ki", g.ki), ("u_min", -limit), ("u_max", limit)];
+    if kind != "IP" {
+        cp.push(("Td", g.td));
+    } else if g.td != 0.0 {
+        return err(format!("{W}: IP has no T_d, got td = {}", g.td));
+    }
+    if kind == "MIPD" {
+        cp.push(("Kd", g.kd));
+    } else if g.kd != 0.0 {
+        return err(format!("{W}: {kind} has no K_d, got kd = {}", g.kd));
+    }
+    if let Some(method) = opts.get("method") {
+        cp.push(("method", int(method, "bench_system: option 'method'")? as f64));
+    }
+    sys.add("ctrl", kind, &m(&cp))?;
+    sys.add("enc", "Encoder", &m(&[("Ts", p.ts), ("ppr", p.ppr as f64)]))?;
+    let (motor, load, tau_in, dist_in) = if split {
+        let s = &b.s;
+        sys.add("rotor", "Inertia", &m(&[("J", s.j_rotor)]))?;
+        sys.add("gear", "Backlash", &m(&[("alpha", backlash), ("Km", s.km), ("cm", s.cm), ("pd", DEFAULT_PD)]))?;
+        sys.add("drive", "Inertia", &m(&[("J", s.j_drive)]))?;
+        sys.add("shaft", "Shaft", &m(&[("Ks", s.ks), ("b", 0.0)]))?;
+        sys.add("load", "Inertia", &m(&[("J", s.j_load)]))?;
+        for (a, bb, mesh) in [("rotor", "drive", "gear"), ("drive", "load", "shaft")] {
+            sys.connect(&format!("{a}.phi"), &format!("{mesh}.phi_a"))?;
+            sys.connect(&format!("{a}.w"), &format!("{mesh}.w_a"))?;
+            sys.connect(&format!("{bb}.phi"), &format!("{mesh}.phi_b"))?;
+            sys.connect(&format!("{bb}.w"), &format!("{mesh}.w_b"))?;
+        }
+        sys.connect("gear.tau_a", "rotor.tau2")?;
+        sys.connect("gear.tau_b", "drive.tau1")?;
+        sys.connect("shaft.tau_a", "drive.tau2")?;
+        sys.connect("shaft.tau_b", "load.tau1")?;
+        ("rotor", "load", "rotor.tau1", "load.tau2")
+    } else {
+        let mut pp: Vec<(&str, f64)> = p.two_mass_params();
+        pp.retain(|(n, _)| !["b", "bm", "bl"].contains(n));
+        sys.add("plant", "TwoMass", &m(&pp))?;
+        ("plant", "plant", "plant.tau_m", "plant.tau_l")
+    };
+    let (phi_m, w_m, w_l) = if split {
+        (format!("{motor}.phi"), format!("{motor}.w"), format!("{load}.w"))
+    } else {
+        ("plant.phi_m".to_string(), "plant.w_m".to_string(), "plant.w_l".to_string())
+    };
+    sys.connect("ref.y", "ctrl.r")?;
+    sys.connect(&phi_m, "enc.phi")?;
+    sys.connect(if encoder { "enc.w" } else { &w_m }, "ctrl.y")?;
+    sys.connect("ctrl.u", tau_in)?;
+    if load_torque != 0.0 {
+        sys.add("dist", "Step", &m(&[("t_step", t_load), ("amplitude", load_torque)]))?;
+        sys.connect("dist.y", dist_in)?;
+    }
+    for (path, alias) in [
+        ("ref.y", "w_ref"),
+        (w_m.as_str(), "w_m"),
+        (w_l.as_str(), "w_l"),
+        ("enc.w", "w_meas"),
+        ("ctrl.u_unsat", "tau_cmd"),
+        ("ctrl.u", "tau"),
+    ] {
+        sys.record(path, alias)?;
+    }
+    Ok(sys)
+}
+
+pub fn register(e: &mut Engine) {
+    e.build_type::<Bench>();
+    e.register_fn("bench", |m: Dynamic, n: Dynamic| {
+        Bench::new(int(&m, "bench(m, n): m")?, int(&n, "bench(m, n): n")?, 4)
+    });
+    e.register_fn("bench", |m: Dynamic, n: Dynamic, d: Dynamic| {
+        Bench::new(int(&m, "bench: m")?, int(&n, "bench: n")?, int(&d, "bench: shaft_mm")?)
+    });
+    e.register_fn("bench_system", |b: Bench, c: &str, g: Dynamic| bench_system(&b, c, &g, &Map::new()));
+    e.register_fn("bench_system", |b: Bench, c: &str, g: Dynamic, o: Map| bench_system(&b, c, &g, &o));
+}

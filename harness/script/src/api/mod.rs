@@ -1,0 +1,159 @@
+//! The rhai engine with torsion's script API (`docs/scripting.md`).
+//!
+//! - [`system`]: `system(h)`, `System` (a description of a co-simulation), `Run`, `Series`;
+//! - [`bench`]: `bench(m, n)`, `bench_system(...)` (the 000 test bench);
+//! - [`design`]: the design functions of both papers (`design_ip`, `pi_place`, `j1`, ...);
+//! - [`report`]: metrics, assertions, key metrics, files, figures, progress.
+//!
+//! Every API function checks its arguments and returns a script error (with the call's line and
+//! column) instead of panicking.
+
+pub mod bench;
+pub mod design;
+pub mod report;
+pub mod system;
+
+use rhai::{Dynamic, Engine, EvalAltResult, Map, Position};
+
+/// Result type of API functions.
+pub type Res<T> = Result<T, Box<EvalAltResult>>;
+
+/// Engine limits (sandbox).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EngineLimits {
+    pub max_operations: u64,
+    pub max_call_levels: usize,
+    pub max_expr_depth: (usize, usize),
+    pub max_string_size: usize,
+    pub max_array_size: usize,
+    pub max_map_size: usize,
+}
+
+impl Default for EngineLimits {
+    fn default() -> Self {
+        EngineLimits {
+            max_operations: 50_000_000,
+            max_call_levels: 64,
+            max_expr_depth: (64, 32),
+            max_string_size: 1 << 20,
+            max_array_size: 1_000_000,
+            max_map_size: 10_000,
+        }
+    }
+}
+
+/// A script error with no position (rhai fills in the call's position).
+pub fn err<T>(msg: impl std::fmt::Display) -> Res<T> {
+    Err(Box::new(EvalAltResult::ErrorRuntime(msg.to_string().into(), Position::NONE)))
+}
+
+/// Name of a value's type as a script author sees it.
+pub fn type_of(d: &Dynamic) -> String {
+    let n = d.type_name();
+    n.rsplit("::").next().unwrap_or(n).to_string()
+}
+
+/// A number (float or integer) argument.
+pub fn num(d: &Dynamic, what: &str) -> Res<f64> {
+    if let Ok(x) = d.as_float() {
+        return Ok(x);
+    }
+    if let Ok(i) = d.as_int() {
+        return Ok(i as f64);
+    }
+    err(format!("{what} must be a number, got {} ({d})", type_of(d)))
+}
+
+/// A finite number argument.
+pub fn finite(d: &Dynamic, what: &str) -> Res<f64> {
+    let x = num(d, what)?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        err(format!("{what} = {x} must be finite"))
+    }
+}
+
+/// An integer argument (a float with an integral value is accepted).
+pub fn int(d: &Dynamic, what: &str) -> Res<i64> {
+    if let Ok(i) = d.as_int() {
+        return Ok(i);
+    }
+    if let Ok(x) = d.as_float() {
+        if x.fract() == 0.0 && x.abs() < 9e15 {
+            return Ok(x as i64);
+        }
+        return err(format!("{what} must be an integer, got {x}"));
+    }
+    err(format!("{what} must be an integer, got {} ({d})", type_of(d)))
+}
+
+/// An array of numbers.
+pub fn nums(d: &Dynamic, what: &str) -> Res<Vec<f64>> {
+    let Some(a) = d.read_lock::<rhai::Array>() else {
+        return err(format!("{what} must be an array of numbers, got {}", type_of(d)));
+    };
+    a.iter().enumerate().map(|(i, x)| num(x, &format!("{what}[{i}]"))).collect()
+}
+
+/// Numbers to a script array.
+pub fn to_array(v: &[f64]) -> rhai::Array {
+    v.iter().map(|&x| Dynamic::from_float(x)).collect()
+}
+
+/// Check that an option map only has the names in `allowed`.
+pub fn check_options(opts: &Map, what: &str, allowed: &[&str]) -> Res<()> {
+    for k in opts.keys() {
+        if !allowed.contains(&k.as_str()) {
+            return err(format!("{what}: unknown option '{k}'; accepted: {}", allowed.join(", ")));
+        }
+    }
+    Ok(())
+}
+
+/// Optional numeric option.
+pub fn opt_num(opts: &Map, name: &str, what: &str) -> Res<Option<f64>> {
+    opts.get(name).map(|d| finite(d, &format!("{what}: option '{name}'"))).transpose()
+}
+
+/// Optional boolean option.
+pub fn opt_bool(opts: &Map, name: &str, what: &str) -> Res<Option<bool>> {
+    match opts.get(name) {
+        None => Ok(None),
+        Some(d) => d
+            .as_bool()
+            .map(Some)
+            .or_else(|_| err(format!("{what}: option '{name}' must be true or false, got {}", type_of(d)))),
+    }
+}
+
+/// The sandboxed engine with the whole API registered.
+pub fn engine(limits: &EngineLimits) -> Engine {
+    let mut e = Engine::new();
+    e.set_max_operations(limits.max_operations)
+        .set_max_call_levels(limits.max_call_levels)
+        .set_max_expr_depths(limits.max_expr_depth.0, limits.max_expr_depth.1)
+        .set_max_string_size(limits.max_string_size)
+        .set_max_array_size(limits.max_array_size)
+        .set_max_map_size(limits.max_map_size)
+        .set_strict_variables(true)
+        .set_fail_on_invalid_map_property(true);
+    // no file access through `import`
+    e.set_module_resolver(rhai::module_resolvers::DummyModuleResolver::new());
+    e.on_print(|s| {
+        crate::context::with(|c| {
+            c.log.push_str(s);
+            c.log.push('\n');
+        })
+    });
+    e.on_debug(|s, _, pos| {
+        crate::context::with(|c| {
+            c.log.push_str(&format!("[debug {pos}] {s}\n"));
+        })
+    });
+    system::register(&mut e);
+    bench::register(&mut e);
+    design::register(&mut e);
+    report::register(&mut e);
+    e
+}
