@@ -43,9 +43,11 @@
 //! with forward Euler or ZOH, the actual coefficient of `r` or `y` is zero).
 //! `initialize` sets the integral term to `i0` and the filter at rest for the
 //! initial inputs (`u_unsat(t0) = i0 − Kp y(t0)`). Retuning (`Kp`, `Ki`, `Kd`,
-//! `Td` between steps) keeps the integral term and the filter output, so `u`
-//! does not change at the retune instant for MIP/MIPD at all, and for IP only by
-//! the proportional term's `−ΔKp·y`; `Ki` never bumps. See `docs/blocks/control.md`.
+//! `Td` between steps) is bumpless: `u_unsat` does not change at the retune
+//! instant. MIP/MIPD keep the integral term and the filter output; IP keeps the
+//! integral term for a `Ki` change (it stores `Ki ∫e`, not `∫e`) and shifts it by
+//! `ΔKp·y` for a `Kp` change, so `i_term` is the integrator state and equals
+//! `Ki ∫e` only up to such shifts. See `docs/blocks/control.md`.
 //!
 //! Variables: `Ts` [s], `method`, `Kp` [N·m·s/rad], `Ki` [N·m/rad], `u_min`,
 //! `u_max` [N·m], `aw`, `Kaw` [1/s], `i0` [N·m]; inputs `r` reference speed,
@@ -140,12 +142,14 @@ impl IpdGains {
         }
     }
 
-    /// Retune map: keep the integral term and the filter output `u_unsat = xf − (Kd/Td) y`.
+    /// Retune map (bumpless): keep `u_unsat`. With a filter (m-IP, m-IPD) the integral term and the filter
+    /// output `u_unsat = xf − (Kd/Td) y` are kept; without one (IP, `u_unsat = xi − Kp y`) the integral
+    /// term absorbs the proportional change: `xi ← xi + (Kp_new − Kp_old) y`.
     fn map_hat(&self, new: &IpdGains, xh: [f64; NX], w: [f64; 2]) -> [f64; NX] {
-        if new.td == 0.0 {
-            return [xh[0], 0.0];
-        }
         let uf = if self.td == 0.0 { xh[0] - self.kp * w[1] } else { xh[1] - self.kd / self.td * w[1] };
+        if new.td == 0.0 {
+            return [uf + new.kp * w[1], 0.0];
+        }
         [xh[0], uf + new.kd / new.td * w[1]]
     }
 }
@@ -559,7 +563,7 @@ mod tests {
     }
 
     #[test]
-    fn retune_is_bumpless_for_mipd_and_only_the_p_term_jumps_for_ip() {
+    fn retune_is_bumpless_for_every_ip_kind_and_method() {
         for m in Method::ALL {
             let c = m.code() as f64;
             let mut i =
@@ -577,22 +581,64 @@ mod tests {
                 assert!((it2 - it).abs() < 1e-13, "{m:?}: retune {p} moved the integral term");
                 i.step(H).unwrap();
             }
-            // IP: Ki does not bump; Kp jumps by exactly -dKp y; afterwards the integral grows with the new Ki.
+            // IP: Ki does not bump; a Kp change is absorbed by the integral term (+dKp y); afterwards the
+            // integral grows with the new Ki and a measurement step acts with the new Kp.
             let mut i = inst(IpdKind::Ip, &[("Kp", 0.8), ("Ki", 0.3), ("method", c), ("r", 1.0), ("y", 0.4)]);
             i.initialize(0.0).unwrap();
             for _ in 0..50 {
                 i.step(H).unwrap();
             }
-            let u = i.get("u").unwrap();
+            let (u, it) = (i.get("u").unwrap(), i.get("i_term").unwrap());
             i.set("Ki", 0.9).unwrap();
             assert!((i.get("u").unwrap() - u).abs() < 1e-15, "{m:?}: Ki bump");
             i.set("Kp", 1.3).unwrap();
             let du = i.get("u").unwrap() - u;
-            assert!((du + 0.5 * 0.4).abs() < 1e-15, "{m:?}: Kp retune jump {du}, want -dKp y = -0.2");
+            assert!(du.abs() < 1e-14, "{m:?}: Kp retune bumped u by {du}");
+            let dit = i.get("i_term").unwrap() - it;
+            assert!((dit - 0.5 * 0.4).abs() < 1e-14, "{m:?}: integral term shift {dit}, want dKp y = 0.2");
             let u1 = i.get("u").unwrap();
             i.step(H).unwrap();
             let slope = (i.get("u").unwrap() - u1) / H;
             assert!((slope - 0.9 * 0.6).abs() < 1e-9, "{m:?}: new Ki in force: slope {slope}");
+            let u2 = i.get("u").unwrap();
+            i.set("y", 0.5).unwrap();
+            let dy_kick = i.get("u").unwrap() - u2;
+            let want = -1.3 * 0.1 - share(m) * H * 0.9 * 0.1;
+            assert!((dy_kick - want).abs() < 1e-14, "{m:?}: new Kp in force: {dy_kick} vs {want}");
+        }
+    }
+
+    #[test]
+    fn a_retune_puts_exactly_the_new_gains_in_force_without_moving_the_output() {
+        for kind in [IpdKind::Ip, IpdKind::Mip, IpdKind::Mipd] {
+            for m in Method::ALL {
+                let mut b = Ipd::new(kind);
+                let mut v = b.spec().start_values();
+                v[Ipd::METHOD] = m.code() as f64;
+                v[Ipd::R] = 1.0;
+                b.configure(&v).unwrap();
+                b.initialize(0.0, &mut v).unwrap();
+                for k in 0..40 {
+                    v[Ipd::Y] = 0.5 * (0.1 * k as f64).sin();
+                    b.do_step(k as f64 * H, H, &mut v).unwrap();
+                }
+                let u = v[Ipd::U];
+                v[Ipd::KP] *= 1.7;
+                v[Ipd::KI] *= 0.6;
+                if kind != IpdKind::Ip {
+                    v[Ipd::TD] *= 0.5;
+                }
+                if kind == IpdKind::Mipd {
+                    v[Ipd::KD] = -0.01;
+                }
+                b.configure(&v).unwrap();
+                b.evaluate(40.0 * H, &mut v);
+                assert!((v[Ipd::U] - u).abs() < 1e-13, "{kind:?} {m:?}: bump {}", v[Ipd::U] - u);
+                let mut fresh = Ipd::new(kind);
+                fresh.configure(&v).unwrap();
+                assert_eq!(b.mats(), fresh.mats(), "{kind:?} {m:?}: the new gains are in force");
+                assert_eq!(b.gains(), fresh.gains());
+            }
         }
     }
 
@@ -611,6 +657,21 @@ mod tests {
         assert!(e.contains("Kd = NaN"), "{e}");
         let e = err(IpdKind::Ip, "Kp", f64::NAN);
         assert!(e.contains("Kp = NaN"), "{e}");
+        // instance, kind, variable, value and range in one message
+        let e = err(IpdKind::Mipd, "Kp", -0.5);
+        assert!(e.contains("instance 'ctl' (MIPD)") && e.contains("Kp = -0.5") && e.contains("[0, inf)"), "{e}");
+        let e = err(IpdKind::Mip, "Ki", -2.0);
+        assert!(e.contains("instance 'ctl' (MIP)") && e.contains("Ki = -2") && e.contains("(0, inf)"), "{e}");
+        let e = err(IpdKind::Ip, "Ki", f64::INFINITY);
+        assert!(e.contains("Ki = inf") && e.contains("(0, inf)"), "{e}");
+        let e = err(IpdKind::Mipd, "Kd", f64::NEG_INFINITY);
+        assert!(e.contains("Kd = -inf"), "{e}");
+        let e = err(IpdKind::Mip, "Td", f64::INFINITY);
+        assert!(e.contains("Td = inf"), "{e}");
+        let e = err(IpdKind::Ip, "Kaw", -1.0);
+        assert!(e.contains("Kaw = -1") && e.contains("[0, inf)"), "{e}");
+        let e = err(IpdKind::Ip, "Ts", f64::NAN);
+        assert!(e.contains("instance 'ctl' (IP)") && e.contains("Ts = NaN") && e.contains("(0, inf)"), "{e}");
         let e = err(IpdKind::Ip, "Ki", 0.0);
         assert!(e.contains("Ki = 0") && e.contains("(0, inf)"), "{e}");
         let e = err(IpdKind::Ip, "method", 4.0);

@@ -28,10 +28,12 @@
 //!
 //! Semantics: sampled block; `u`, `u_unsat`, `at_limit` have direct feedthrough
 //! from `r` and `y`. `initialize` sets the integral term to `i0` and the
-//! derivative filter at rest (`xd = wd r − y`, `g = 0`). Retuning keeps the
-//! integral term and the filtered derivative `g`; at the retune instant `u`
-//! changes by exactly `Δ(Kp wp)·r − ΔKp·y + ΔKd·g` (the proportional and
-//! derivative terms on the current signals) and not at all for `Ki`, `tau`, `wd`.
+//! derivative filter at rest (`xd = wd r − y`, `g = 0`). Retuning is bumpless:
+//! `u_unsat` does not change at the retune instant. The filtered derivative `g`
+//! is kept, and the integral term absorbs the change of the proportional and
+//! derivative terms on the current signals, `Δxi = −Δ(Kp wp)·r + ΔKp·y − ΔKd·g`
+//! (zero for `Ki`, `tau`, `wd`); `i_term` is therefore the integrator state, equal
+//! to `Ki ∫e` only up to such shifts.
 //!
 //! Variables: `Ts` [s], `method`, `Kp` [N·m·s/rad], `Ki` [N·m/rad], `wp` [1],
 //! `u_min`, `u_max` [N·m], `aw`, `Kaw` [1/s], `i0` [N·m]; inputs `r`, `y` [rad/s];
@@ -118,13 +120,19 @@ impl Pid2DofGains {
         [i0, if self.tau == 0.0 { 0.0 } else { self.wd * w[0] - w[1] }]
     }
 
-    /// Retune map: keep the integral term and the filtered derivative `g`.
+    /// Retune map (bumpless): keep `u_unsat` and the filtered derivative `g`; the integral term absorbs
+    /// the change of the proportional and derivative terms on the current signals:
+    /// `xi ← xi + Kp_old (wp_old r − y) − Kp_new (wp_new r − y) + (Kd_old − Kd_new) g`.
     fn map_hat(&self, new: &Pid2DofGains, xh: [f64; NX], w: [f64; 2]) -> [f64; NX] {
+        let [r, y] = w;
+        let g = if self.tau == 0.0 { 0.0 } else { (self.wd * r - y - xh[1]) / self.tau };
+        let u = self.kp * (self.wp * r - y) + xh[0] + self.kd * g;
+        let g_new = if new.tau == 0.0 { 0.0 } else { g };
+        let xi = u - new.kp * (new.wp * r - y) - new.kd * g_new;
         if new.tau == 0.0 {
-            return [xh[0], 0.0];
+            return [xi, 0.0];
         }
-        let g = if self.tau == 0.0 { 0.0 } else { (self.wd * w[0] - w[1] - xh[1]) / self.tau };
-        [xh[0], new.wd * w[0] - w[1] - new.tau * g]
+        [xi, new.wd * r - y - new.tau * g_new]
     }
 }
 
@@ -440,7 +448,7 @@ mod tests {
     }
 
     #[test]
-    fn retune_bumps_only_the_p_and_d_terms_on_the_current_signals() {
+    fn retune_is_bumpless_and_the_integral_term_absorbs_the_p_and_d_changes() {
         for m in Method::ALL {
             let mut i = inst(
                 Pid2DofKind::Pid,
@@ -454,28 +462,48 @@ mod tests {
                 i.step(H).unwrap();
             }
             let (r, yk) = (1.0, i.get("y").unwrap());
+            // (u, integral term, derivative term u − Kp (wp r − y) − i_term)
             let terms = |i: &mut Instance| {
                 let g = |n: &str, i: &mut Instance| i.get(n).unwrap();
                 let (u, it, kp, wp) = (g("u", i), g("i_term", i), g("Kp", i), g("wp", i));
                 (u, it, u - kp * (wp * r - yk) - it)
             };
             for (p, x) in [("Ki", 0.6), ("tau", 0.004), ("wd", 1.0), ("wd", 0.0), ("tau", 0.05)] {
-                let (u, it, _) = terms(&mut i);
+                let (u, it, d) = terms(&mut i);
                 i.set(p, x).unwrap();
-                let (u2, it2, _) = terms(&mut i);
-                assert!((u2 - u).abs() < 1e-13 && (it2 - it).abs() < 1e-13, "{m:?}: {p} = {x} bumped {}", u2 - u);
+                let (u2, it2, d2) = terms(&mut i);
+                assert!((u2 - u).abs() < 1e-13, "{m:?}: {p} = {x} bumped u by {}", u2 - u);
+                assert!((it2 - it).abs() < 1e-13 && (d2 - d).abs() < 1e-13, "{m:?}: {p} = {x} moved a term");
             }
-            let (u, _, _) = terms(&mut i);
+            let (u, it, d) = terms(&mut i);
+            assert!(d.abs() > 1e-4, "the derivative term is active ({d})");
             i.set("Kp", 1.2).unwrap();
             i.set("wp", 0.25).unwrap();
-            let want = (1.2 * 0.25 - 0.8 * 0.5) * r - (1.2 - 0.8) * yk;
-            let (u2, _, d) = terms(&mut i);
-            assert!((u2 - u - want).abs() < 1e-13, "{m:?}: P retune jump {} vs {want}", u2 - u);
-            assert!(d.abs() > 1e-4, "the derivative term is active ({d})");
+            let (u2, it2, d2) = terms(&mut i);
+            let dp = (1.2 * 0.25 - 0.8 * 0.5) * r - (1.2 - 0.8) * yk;
+            assert!((u2 - u).abs() < 1e-13, "{m:?}: P retune bumped u by {}", u2 - u);
+            assert!((it2 - it + dp).abs() < 1e-13, "{m:?}: integral term shift {} vs {}", it2 - it, -dp);
+            assert!((d2 - d).abs() < 1e-13, "{m:?}: D term kept");
             i.set("Kd", 0.05).unwrap();
-            let (u3, _, d3) = terms(&mut i);
+            let (u3, it3, d3) = terms(&mut i);
+            assert!((u3 - u2).abs() < 1e-13, "{m:?}: Kd retune bumped u by {}", u3 - u2);
             assert!((d3 - d * 0.05 / 0.02).abs() < 1e-12, "{m:?}: D term scales with Kd (g kept)");
-            assert!((u3 - u2 - (0.05 - 0.02) * d / 0.02).abs() < 1e-12, "{m:?}: Kd jump = dKd g");
+            assert!((it3 - it2 + (d3 - d2)).abs() < 1e-12, "{m:?}: integral term absorbs dKd g");
+            // the new Kp and wp are in force: a reference step moves u by Kp wp (+ integral share, + D kick)
+            let mut j = inst(Pid2DofKind::Pi, &[("Kp", 0.8), ("Ki", 0.3), ("method", m.code() as f64)]);
+            j.initialize(0.0).unwrap();
+            j.step(H).unwrap();
+            j.set("Kp", 2.0).unwrap();
+            j.set("wp", 0.5).unwrap();
+            let u0 = j.get("u").unwrap();
+            j.set("r", 1.0).unwrap();
+            let kick = j.get("u").unwrap() - u0;
+            let share = match m {
+                Method::Tustin => 0.5,
+                Method::BackwardEuler => 1.0,
+                _ => 0.0,
+            };
+            assert!((kick - 2.0 * 0.5 - share * H * 0.3).abs() < 1e-14, "{m:?}: reference kick {kick}");
         }
     }
 
@@ -510,6 +538,16 @@ mod tests {
         assert!(e.contains("Ki = NaN"), "{e}");
         let e = err(Pid2DofKind::Pi, "Ts", 0.0);
         assert!(e.contains("Ts = 0"), "{e}");
+        let e = err(Pid2DofKind::Pid, "Ts", -1e-3);
+        assert!(e.contains("instance 'pid' (PID2DoF)") && e.contains("Ts = -0.001") && e.contains("(0, inf)"), "{e}");
+        let e = err(Pid2DofKind::Pi, "Kp", -1.0);
+        assert!(e.contains("instance 'pid' (PI2DoF)") && e.contains("Kp = -1") && e.contains("[0, inf)"), "{e}");
+        let e = err(Pid2DofKind::Pid, "Ki", -0.3);
+        assert!(e.contains("Ki = -0.3") && e.contains("(0, inf)"), "{e}");
+        let e = err(Pid2DofKind::Pid, "Kd", f64::INFINITY);
+        assert!(e.contains("Kd = inf"), "{e}");
+        let e = err(Pid2DofKind::Pid, "tau", f64::NAN);
+        assert!(e.contains("tau = NaN"), "{e}");
         let mut b = Pid2Dof::new(Pid2DofKind::Pid);
         let mut v = b.spec().start_values();
         v[Pid2Dof::WP] = 2.0;
