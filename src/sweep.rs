@@ -1,16 +1,88 @@
-//! `torsion sweep` (placeholder: being built; it fails with a clear message until then).
+//! `torsion sweep`: the parallel q sweep of IP and m-IP bench designs ([`torsion_bench::sweep`]).
+//!
+//! ```text
+//! torsion sweep                                   # 1000 runs, q 0.1..0.9, IP and m-IP, 4 s each
+//! torsion sweep --runs 200 --controllers ip --threads 1 --csv out/sweep.csv
+//! ```
+//! Each run designs the controller for its `q` (000 eqs. 23, 41), simulates the bench experiment
+//! (10 rad/s step, encoder, ±3.84 N·m) and keeps the load-speed step figures. Prints a summary
+//! per controller and the wall time; a progress bar on stderr when it is a terminal.
 
+use anyhow::Context;
+use std::io::Write;
+use std::path::PathBuf;
 use std::process::ExitCode;
+use torsion_bench::sweep::{run_with_progress, Config};
+use torsion_bench::Ctrl;
 
 /// Arguments of `torsion sweep`.
 #[derive(clap::Args, Debug)]
 pub struct SweepArgs {
-    /// Number of runs.
+    /// Total number of runs, split evenly over the controllers.
     #[arg(long, default_value_t = 1000)]
     pub runs: usize,
+    /// Smallest inertia ratio q = Jm/(Jm + Jl).
+    #[arg(long, default_value_t = 0.1)]
+    pub q_min: f64,
+    /// Largest inertia ratio.
+    #[arg(long, default_value_t = 0.9)]
+    pub q_max: f64,
+    /// Controllers, comma-separated: ip, mip.
+    #[arg(long, value_delimiter = ',', default_value = "ip,mip")]
+    pub controllers: Vec<String>,
+    /// Simulated time of each run (s).
+    #[arg(long, default_value_t = 4.0)]
+    pub t_end: f64,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Also write every run's figures as CSV to this file.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
 }
 
-/// Run the subcommand.
-pub fn main(_args: SweepArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("'torsion sweep' is not available yet")
+fn controller(name: &str) -> anyhow::Result<Ctrl> {
+    match name.trim().to_ascii_lowercase().as_str() {
+        "ip" => Ok(Ctrl::Ip),
+        "mip" | "m-ip" => Ok(Ctrl::Mip),
+        other => anyhow::bail!("unknown controller '{other}' in --controllers; allowed: ip, mip"),
+    }
+}
+
+/// Run the subcommand: exit 0 when every run succeeded, 1 otherwise (the summary lists failures).
+pub fn main(args: SweepArgs) -> anyhow::Result<ExitCode> {
+    let ctrls = args.controllers.iter().map(|c| controller(c)).collect::<anyhow::Result<Vec<_>>>()?;
+    let cfg = Config {
+        runs: args.runs,
+        q_min: args.q_min,
+        q_max: args.q_max,
+        ctrls,
+        t_end: args.t_end,
+        threads: args.threads,
+    };
+    let sweep = run_with_progress(&cfg)?;
+    print!("{}", sweep.summary());
+    if let Some(path) = &args.csv {
+        let mut f = std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+        writeln!(f, "controller,q,overshoot_pct,settling_time_s,peak_torque_nm,at_limit_fraction,final_error,error")?;
+        for r in &sweep.runs {
+            match &r.outcome {
+                Ok(m) => writeln!(
+                    f,
+                    "{},{},{},{},{},{},{},",
+                    r.ctrl.kind(),
+                    r.q,
+                    m.overshoot_pct,
+                    m.settling_time,
+                    m.peak_torque,
+                    m.at_limit,
+                    m.final_error
+                )?,
+                Err(e) => writeln!(f, "{},{},,,,,,\"{}\"", r.ctrl.kind(), r.q, e.replace('"', "'"))?,
+            }
+        }
+        println!("per-run figures written to {}", path.display());
+    }
+    let failed = sweep.runs.iter().filter(|r| r.outcome.is_err()).count();
+    Ok(if failed == 0 { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }

@@ -1,0 +1,116 @@
+//! Criterion benchmarks of the step loop (issue 6). Workloads: `torsion_bench::experiment`.
+//!
+//! `cargo bench -p torsion-bench --bench step [-- FILTER]`; groups:
+//! - `do_step/<kind>`: one `do_step` of every registered block kind (default parameters; sampled
+//!   kinds at `h = Ts`, others at 1e-4 s), through the `dyn Block` of its instance;
+//! - `ip_bench`: the master step loop of the IP bench experiment (1000 base steps on a running
+//!   system) with recording off, in-memory `Recorder` and `StreamRecorder` to a sink; the whole
+//!   4 s experiment (build + 4000 steps); the hand-fused loops for reference;
+//! - `backlash`: the split-layout bench with a backlash gear on the 10 µs base step (1000 steps);
+//! - `scaling_steps`: the IP experiment for 400, 4000, 40 000 steps (build excluded);
+//! - `scaling_blocks`: 1000 steps of a chain of N inertias (2N − 1 blocks);
+//! - `sweep`: the 1000-run q sweep (IP and m-IP, q 0.1..0.9) on all cores.
+
+use criterion::{black_box, criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
+use std::time::Duration;
+use torsion_bench::experiment::{self, backlash_bench, inertia_chain, BACKLASH_H};
+use torsion_bench::{fused, sweep, BenchExperiment};
+use torsion_blocks::{kinds, Arg, Args};
+use torsion_core::Instance;
+
+fn do_step(c: &mut Criterion) {
+    let mut g = c.benchmark_group("do_step");
+    for info in kinds() {
+        let mut args = Args::new();
+        if info.structural.iter().any(|(n, _)| *n == "table") {
+            args.insert("table".into(), Arg::Table(vec![(0.0, 0.0), (1.0, 1.0), (2.0, 0.5)]));
+        }
+        let Ok(block) = torsion_blocks::create(info.kind, &args) else { continue };
+        let mut inst = Instance::new("b", block);
+        if inst.initialize(0.0).is_err() {
+            continue;
+        }
+        let h = inst.sample_time().unwrap_or(1e-4);
+        let mut t = 0.0;
+        g.bench_function(info.kind, |b| {
+            b.iter(|| {
+                let (blk, v) = inst.parts();
+                blk.do_step(t, h, v).unwrap();
+                t += h;
+            })
+        });
+    }
+    g.finish();
+}
+
+fn ip_bench(c: &mut Criterion) {
+    let e = BenchExperiment::paper_ip().unwrap();
+    let mut g = c.benchmark_group("ip_bench");
+    g.throughput(Throughput::Elements(1000));
+    let mut sys = e.build().unwrap();
+    g.bench_function("master_1000_steps_recording_off", |b| b.iter(|| sys.run_steps(1000).unwrap()));
+    let mut bld = e.builder().unwrap();
+    bld.observe(experiment::recorder(0).every(1));
+    let mut sys_rec = bld.build(e.h, 0.0).unwrap();
+    g.bench_function("master_1000_steps_recorder", |b| b.iter(|| sys_rec.run_steps(1000).unwrap()));
+    let mut bld = e.builder().unwrap();
+    bld.observe(experiment::stream_recorder(std::io::sink()));
+    let mut sys_stream = bld.build(e.h, 0.0).unwrap();
+    g.bench_function("master_1000_steps_stream_sink", |b| b.iter(|| sys_stream.run_steps(1000).unwrap()));
+    g.throughput(Throughput::Elements(e.steps()));
+    g.bench_function("whole_4s_master", |b| b.iter(|| fused::master(black_box(&e), e.steps()).unwrap()));
+    g.bench_function("whole_4s_master_recorder", |b| {
+        b.iter(|| {
+            let mut bld = e.builder().unwrap();
+            bld.observe(experiment::recorder(e.steps() as usize + 2));
+            let mut s = bld.build(e.h, 0.0).unwrap();
+            s.run_steps(e.steps()).unwrap();
+            s
+        })
+    });
+    g.bench_function("whole_4s_fused_equations", |b| b.iter(|| fused::equations(black_box(&e), e.steps()).unwrap()));
+    g.bench_function("whole_4s_fused_blocks", |b| b.iter(|| fused::blocks(black_box(&e), e.steps()).unwrap()));
+    g.bench_function("build_only", |b| b.iter(|| e.build().unwrap()));
+    g.finish();
+}
+
+fn backlash(c: &mut Criterion) {
+    let mut g = c.benchmark_group("backlash");
+    g.throughput(Throughput::Elements(1000));
+    let mut sys = backlash_bench(0.02).unwrap().build(BACKLASH_H, 0.0).unwrap();
+    g.bench_function("split_layout_1000_steps_h10us", |b| b.iter(|| sys.run_steps(1000).unwrap()));
+    g.finish();
+}
+
+fn scaling_steps(c: &mut Criterion) {
+    let e = BenchExperiment::paper_ip().unwrap();
+    let mut g = c.benchmark_group("scaling_steps");
+    for n in [400u64, 4000, 40_000] {
+        g.throughput(Throughput::Elements(n));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, &n| {
+            b.iter_batched_ref(|| e.build().unwrap(), |s| s.run_steps(n).unwrap(), BatchSize::LargeInput)
+        });
+    }
+    g.finish();
+}
+
+fn scaling_blocks(c: &mut Criterion) {
+    let mut g = c.benchmark_group("scaling_blocks");
+    for n in [1usize, 4, 16, 64] {
+        let mut sys = inertia_chain(n).unwrap().build(1e-4, 0.0).unwrap();
+        g.throughput(Throughput::Elements(1000));
+        g.bench_with_input(BenchmarkId::new("chain_1000_steps", n), &n, |b, _| b.iter(|| sys.run_steps(1000).unwrap()));
+    }
+    g.finish();
+}
+
+fn sweep_1000(c: &mut Criterion) {
+    let mut g = c.benchmark_group("sweep");
+    g.sample_size(10).measurement_time(Duration::from_secs(8));
+    let cfg = sweep::Config::default();
+    g.bench_function("q_sweep_1000_runs", |b| b.iter(|| sweep::run(black_box(&cfg), None).unwrap()));
+    g.finish();
+}
+
+criterion_group!(benches, do_step, ip_bench, backlash, scaling_steps, scaling_blocks, sweep_1000);
+criterion_main!(benches);

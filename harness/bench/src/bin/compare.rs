@@ -1,0 +1,439 @@
+//! Side-by-side comparison of the IP bench experiment (000 Fig. 13: Step, IP, Saturation ±3.84 N·m,
+//! Encoder 8000 ppr, TwoMass bench (0, 5); 1 ms base step, 4 s = 4000 steps) across tools.
+//!
+//! ```text
+//! cargo run -p torsion-bench --release --bin compare                 # wall-clock table
+//! cargo run -p torsion-bench --release --bin compare -- --callgrind  # + instruction counts
+//! cargo run -p torsion-bench --release --bin compare -- --no-python  # Rust rows only
+//! ```
+//!
+//! Rows (each tool in its own process invocation, the same experiment and step sizes):
+//! 1. the hand-fused equations (`torsion_bench::fused::equations`, the floor), and the library's
+//!    block structs with static dispatch (`fused::blocks`);
+//! 2. torsion's master, without and with an in-memory recorder of 6 columns;
+//! 3. libcosim (libcosimpy) running torsion's exported FMUs (`python/libcosim_ip.py`);
+//! 4. FMPy driving the exported plant FMU with the controller in Python (`python/fmpy_ip.py`);
+//! 5. python-control and scipy on the linear closed loop (no encoder, no limit), against torsion's
+//!    master on the same linear loop (`python/linear.py`).
+//!
+//! Wall times are medians over repetitions inside each process (interpreter start-up and imports
+//! excluded). `--callgrind` reruns each Rust row under `valgrind --tool=callgrind` at 4000 and
+//! 40 000 steps and reports instructions per base step (the difference over 36 000 steps) and per
+//! experiment (minus an empty run): repeatable on a shared machine. See docs/performance.md.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+use torsion_bench::{experiment, fused, BenchExperiment};
+
+type RunFn = fn(&BenchExperiment, u64) -> Result<[f64; 4], torsion_bench::Error>;
+
+fn master_recorded(e: &BenchExperiment, steps: u64) -> Result<[f64; 4], torsion_bench::Error> {
+    let mut b = e.builder()?;
+    let h = b.observe(experiment::recorder(steps as usize + 2));
+    let mut sys = b.build(e.h, 0.0)?;
+    sys.run_steps(steps)?;
+    let n = sys.observer(h).map_or(0, |r| r.len());
+    std::hint::black_box(n);
+    Ok([sys.get("plant.w_m")?, sys.get("plant.w_l")?, sys.get("plant.phi_m")?, sys.get("plant.tau_m")?])
+}
+
+fn master_jacobi(e: &BenchExperiment, steps: u64) -> Result<[f64; 4], torsion_bench::Error> {
+    let mut b = e.builder()?;
+    b.coupling(torsion_harness::Coupling::Jacobi);
+    let mut sys = b.build(e.h, 0.0)?;
+    sys.run_steps(steps)?;
+    Ok([sys.get("plant.w_m")?, sys.get("plant.w_l")?, sys.get("plant.phi_m")?, sys.get("plant.tau_m")?])
+}
+
+fn master_linear(e: &BenchExperiment, steps: u64) -> Result<[f64; 4], torsion_bench::Error> {
+    let mut sys = e.linear_builder()?.build(e.h, 0.0)?;
+    sys.run_steps(steps)?;
+    Ok([sys.get("plant.w_m")?, sys.get("plant.w_l")?, sys.get("plant.phi_m")?, sys.get("plant.tau_m")?])
+}
+
+fn dyn_nocheck(e: &BenchExperiment, steps: u64) -> Result<[f64; 4], torsion_bench::Error> {
+    fused::dyn_loop(e, steps, false)
+}
+
+fn dyn_check(e: &BenchExperiment, steps: u64) -> Result<[f64; 4], torsion_bench::Error> {
+    fused::dyn_loop(e, steps, true)
+}
+
+const RUST_ROWS: [(&str, &str, RunFn); 8] = [
+    ("fused", "(1) hand-fused equations, static, no master (floor)", fused::equations),
+    ("blocks", "(1b) library block structs, static dispatch, no master", fused::blocks),
+    ("dyn", "(1c) minimal loop over dyn Block instances, no checks", dyn_nocheck),
+    ("dyn-check", "(1d) (1c) + the master's finite checks", dyn_check),
+    ("master", "(2) torsion master, recording off", fused::master),
+    ("master-rec", "(2b) torsion master, Recorder of 6 columns", master_recorded),
+    ("master-jacobi", "(2c) torsion master, Jacobi coupling (libcosim's algorithm)", master_jacobi),
+    ("master-linear", "(5r) torsion master, linear loop (no encoder/limit)", master_linear),
+];
+
+struct Opts {
+    reps: usize,
+    long: u64,
+    callgrind: bool,
+    python: Option<Option<PathBuf>>,
+    only: Option<(String, u64)>,
+    /// `--sweep [THREADS]`: run the 1000-run q sweep instead (as `torsion sweep`).
+    sweep: Option<Option<usize>>,
+}
+
+fn parse() -> Result<Opts, String> {
+    let mut o = Opts { reps: 50, long: 400_000, callgrind: false, python: Some(None), only: None, sweep: None };
+    let mut args = std::env::args().skip(1);
+    let mut steps = 4000;
+    let mut only = None;
+    while let Some(a) = args.next() {
+        let mut val = |name: &str| args.next().ok_or_else(|| format!("{name} needs a value"));
+        match a.as_str() {
+            "--reps" => o.reps = val("--reps")?.parse().map_err(|e| format!("--reps: {e}"))?,
+            "--long" => o.long = val("--long")?.parse().map_err(|e| format!("--long: {e}"))?,
+            "--callgrind" => o.callgrind = true,
+            "--sweep" => o.sweep = Some(None),
+            "--sweep-threads" => {
+                o.sweep = Some(Some(val("--sweep-threads")?.parse().map_err(|e| format!("--sweep-threads: {e}"))?))
+            }
+            "--no-python" => o.python = None,
+            "--python" => o.python = Some(Some(PathBuf::from(val("--python")?))),
+            "--only" => only = Some(val("--only")?),
+            "--steps" => steps = val("--steps")?.parse().map_err(|e| format!("--steps: {e}"))?,
+            "-h" | "--help" => {
+                return Err("usage: compare [--reps N] [--long STEPS] [--callgrind] [--no-python | --python PATH] \
+                            | --sweep | --sweep-threads N"
+                    .into())
+            }
+            other => return Err(format!("unknown argument '{other}'")),
+        }
+    }
+    o.reps = o.reps.max(1);
+    o.only = only.map(|n| (n, steps));
+    Ok(o)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+struct Row {
+    name: String,
+    what: String,
+    /// Median wall time of one whole 4 s experiment (s).
+    wall_s: f64,
+    /// Median CPU time of the same (s): the thread's for Rust rows, the process's for Python rows.
+    cpu_s: f64,
+    /// CPU time per base step from a long run (ns), Rust rows.
+    step_ns: Option<f64>,
+    /// Instructions per base step and per experiment (callgrind).
+    ir: Option<(f64, f64)>,
+    /// `phi_m(4 s)` (rad): the motor angle integrates the whole speed trajectory.
+    check: Option<f64>,
+    note: String,
+}
+
+/// CPU time of the calling thread (s).
+fn thread_cpu() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid out-pointer; CLOCK_THREAD_CPUTIME_ID is supported on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+/// `(wall, cpu, cpu ns per step of a long run, final state)`, medians.
+fn time_rust(
+    e: &BenchExperiment,
+    f: RunFn,
+    reps: usize,
+    long: u64,
+) -> Result<(f64, f64, f64, [f64; 4]), torsion_bench::Error> {
+    let n = e.steps();
+    let mut out = f(e, n)?;
+    for _ in 0..3 {
+        out = f(e, n)?;
+    }
+    let (mut wall, mut cpu) = (Vec::with_capacity(reps), Vec::with_capacity(reps));
+    for _ in 0..reps {
+        let (t, c) = (Instant::now(), thread_cpu());
+        out = std::hint::black_box(f(e, n)?);
+        cpu.push(thread_cpu() - c);
+        wall.push(t.elapsed().as_secs_f64());
+    }
+    let mut per_step = Vec::new();
+    for _ in 0..3 {
+        let c = thread_cpu();
+        std::hint::black_box(f(e, long)?);
+        per_step.push((thread_cpu() - c) * 1e9 / long as f64);
+    }
+    Ok((median(wall), median(cpu), median(per_step), out))
+}
+
+/// Instructions of `compare --only NAME --steps S` under callgrind.
+fn callgrind(exe: &Path, name: &str, steps: u64) -> Result<f64, String> {
+    let out = Command::new("valgrind")
+        .args(["--tool=callgrind", "--callgrind-out-file=/dev/null"])
+        .arg(exe)
+        .args(["--only", name, "--steps", &steps.to_string()])
+        .output()
+        .map_err(|e| format!("cannot run valgrind: {e}"))?;
+    let err = String::from_utf8_lossy(&out.stderr);
+    err.lines()
+        .find_map(|l| l.split("Collected :").nth(1))
+        .and_then(|x| x.trim().replace(',', "").parse::<f64>().ok())
+        .ok_or_else(|| format!("no 'Collected' line from callgrind for {name}: {}", err.lines().last().unwrap_or("")))
+}
+
+fn python_path(opt: &Option<PathBuf>, root: &Path) -> Result<PathBuf, String> {
+    if let Some(p) = opt {
+        return Ok(p.clone());
+    }
+    let script = root.join("harness/bench/python/env.sh");
+    let out = Command::new("bash").arg(&script).output().map_err(|e| format!("{}: {e}", script.display()))?;
+    if !out.status.success() {
+        return Err(format!("{} failed: {}", script.display(), String::from_utf8_lossy(&out.stderr).trim()));
+    }
+    Ok(PathBuf::from(String::from_utf8_lossy(&out.stdout).trim()))
+}
+
+/// Experiment parameters for the Python scripts, as JSON (the scripts use them as given).
+fn params_json(e: &BenchExperiment, reps: usize, fmu_dir: &Path) -> String {
+    format!(
+        "{{\"jm\": {:e}, \"jl\": {:e}, \"ks\": {:e}, \"kp\": {:e}, \"ki\": {:e}, \"step\": {:e}, \"t_end\": {:e}, \
+         \"h\": {:e}, \"ts\": {:e}, \"limit\": {:e}, \"ppr\": {:e}, \"reps\": {reps}, \"fmu_dir\": \"{}\"}}",
+        e.plant.jm,
+        e.plant.jl,
+        e.plant.ks,
+        e.kp,
+        e.ki,
+        e.step,
+        e.t_end,
+        e.h,
+        e.ts,
+        e.torque_limit,
+        e.ppr,
+        fmu_dir.display()
+    )
+}
+
+/// Export the five blocks of the experiment as FMUs into `dir` (parameters baked), and the
+/// torque trajectory of torsion's master as `dir/tau.csv` (for FMPy's input-table row).
+fn export_fmus(e: &BenchExperiment, dir: &Path) -> Result<(), String> {
+    use torsion_fmi::{export, Settings};
+    std::fs::create_dir_all(dir).map_err(|err| format!("{}: {err}", dir.display()))?;
+    let lim = e.torque_limit;
+    let p = e.plant;
+    let fmus: [(&str, Vec<(&str, f64)>); 5] = [
+        ("Step", vec![("t_step", 0.0), ("y0", 0.0), ("amplitude", e.step)]),
+        ("IP", vec![("Ts", e.ts), ("Kp", e.kp), ("Ki", e.ki), ("u_min", -lim), ("u_max", lim), ("aw", 1.0)]),
+        ("Saturation", vec![("lo", -lim), ("hi", lim)]),
+        ("TwoMass", vec![("Jm", p.jm), ("Jl", p.jl), ("Ks", p.ks)]),
+        ("Encoder", vec![("Ts", e.ts), ("ppr", e.ppr)]),
+    ];
+    for (kind, values) in fmus {
+        let settings = values.into_iter().fold(Settings::new(), |s, (n, v)| s.set(n, v));
+        export(kind, &settings, &dir.join(format!("{kind}.fmu"))).map_err(|err| err.to_string())?;
+    }
+    let mut b = e.builder().map_err(|err| err.to_string())?;
+    let h = b.observe(experiment::recorder(e.steps() as usize + 2));
+    let mut sys = b.build(e.h, 0.0).map_err(|err| err.to_string())?;
+    sys.run_steps(e.steps()).map_err(|err| err.to_string())?;
+    let rec = sys.observer(h).ok_or("recorder missing")?;
+    rec.write_csv(dir.join("tau.csv")).map_err(|err| err.to_string())
+}
+
+/// Run one Python script; each output line `ROW name|what|wall_s|cpu_s|phi_m|note` is a row.
+fn python_rows(py: &Path, script: &Path, params: &str) -> Result<Vec<Row>, String> {
+    let out =
+        Command::new(py).arg(script).arg(params).output().map_err(|e| format!("cannot run {}: {e}", py.display()))?;
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let rows: Vec<Row> = stdout
+        .lines()
+        .filter_map(|l| l.strip_prefix("ROW "))
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split('|').collect();
+            (f.len() == 6).then(|| Row {
+                name: f[0].into(),
+                what: f[1].into(),
+                wall_s: f[2].parse().unwrap_or(f64::NAN),
+                cpu_s: f[3].parse().unwrap_or(f64::NAN),
+                step_ns: None,
+                ir: None,
+                check: f[4].parse().ok(),
+                note: f[5].into(),
+            })
+        })
+        .collect();
+    if rows.is_empty() || !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        let last = err.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("no output");
+        if rows.is_empty() {
+            return Err(format!("{}: {last}", script.display()));
+        }
+    }
+    Ok(rows)
+}
+
+fn main() -> std::process::ExitCode {
+    let opts = match parse() {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("{e}");
+            return std::process::ExitCode::FAILURE;
+        }
+    };
+    match run(opts) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(opts: Opts) -> Result<(), String> {
+    if let Some(threads) = opts.sweep {
+        let cfg = torsion_bench::sweep::Config { threads, ..Default::default() };
+        let s = torsion_bench::sweep::run_with_progress(&cfg).map_err(|e| e.to_string())?;
+        print!("{}", s.summary());
+        return Ok(());
+    }
+    let e = BenchExperiment::paper_ip().map_err(|e| e.to_string())?;
+    if let Some((name, steps)) = &opts.only {
+        if name == "none" {
+            return Ok(());
+        }
+        if name == "sweep" {
+            // `--only sweep --steps RUNS`: the sweep with RUNS runs on one thread (for callgrind)
+            let cfg = torsion_bench::sweep::Config { runs: *steps as usize, threads: Some(1), ..Default::default() };
+            std::hint::black_box(torsion_bench::sweep::run(&cfg, None).map_err(|e| e.to_string())?);
+            return Ok(());
+        }
+        let (_, _, f) = RUST_ROWS.iter().find(|r| r.0 == name).ok_or_else(|| format!("unknown row '{name}'"))?;
+        std::hint::black_box(f(&e, *steps).map_err(|e| e.to_string())?);
+        return Ok(());
+    }
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    println!(
+        "IP bench experiment: q = {:.4}, Kp = {:.5} N.m.s/rad, Ki = {:.5} N.m/rad, step {} rad/s, {} s at h = {} s ({} steps)",
+        e.plant.q(),
+        e.kp,
+        e.ki,
+        e.step,
+        e.t_end,
+        e.h,
+        e.steps()
+    );
+    let mut rows = Vec::new();
+    for (name, what, f) in RUST_ROWS {
+        let (wall_s, cpu_s, step_ns, out) =
+            time_rust(&e, f, opts.reps, opts.long).map_err(|e| format!("{name}: {e}"))?;
+        let ir = if opts.callgrind {
+            let base = callgrind(&exe, "none", 0)?;
+            let a = callgrind(&exe, name, 4000)?;
+            let b = callgrind(&exe, name, 40_000)?;
+            Some(((b - a) / 36_000.0, a - base))
+        } else {
+            None
+        };
+        rows.push(Row {
+            name: name.into(),
+            what: what.into(),
+            wall_s,
+            cpu_s,
+            step_ns: Some(step_ns),
+            ir,
+            check: Some(out[2]),
+            note: String::new(),
+        });
+    }
+    let floor = fused::equations(&e, e.steps()).map_err(|e| e.to_string())?;
+    for r in rows.iter_mut().filter(|r| !matches!(r.name.as_str(), "fused" | "master-linear" | "master-jacobi")) {
+        r.note = if r.check == Some(floor[2]) { "bit-identical to (1)".into() } else { "DIFFERS from (1)".into() };
+    }
+    let mut missing = Vec::new();
+    if let Some(py) = &opts.python {
+        match python_path(py, &root) {
+            Err(why) => missing.push(format!("Python rows: {why}")),
+            Ok(py) => {
+                let fmu_dir = root.join("target/bench-fmus");
+                if let Err(why) = export_fmus(&e, &fmu_dir) {
+                    missing.push(format!("FMU export for the FMPy and libcosim rows: {why}"));
+                }
+                let params = params_json(&e, 20, &fmu_dir);
+                for script in ["linear.py", "python_loop.py", "fmpy_ip.py", "libcosim_ip.py"] {
+                    match python_rows(&py, &root.join("harness/bench/python").join(script), &params) {
+                        Ok(r) => rows.extend(r),
+                        Err(why) => missing.push(why),
+                    }
+                }
+            }
+        }
+    }
+    print_table(&rows);
+    for m in missing {
+        println!("not measured: {m}");
+    }
+    Ok(())
+}
+
+fn print_table(rows: &[Row]) {
+    let by = |n: &str| rows.iter().find(|r| r.name == n);
+    let (floor, master, lin, jac) = (by("fused"), by("master"), by("master-linear"), by("master-jacobi"));
+    println!(
+        "\n| row | what | wall, one 4 s run | CPU, one 4 s run | CPU ns/step (long run) | CPU × floor | tool/master (CPU) | Ir/step | Ir/step × floor | phi_m(4 s) rad | note |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|");
+    for r in rows {
+        let linear = r.name.starts_with("python-control") || r.name.starts_with("scipy");
+        let base = if linear {
+            lin
+        } else if r.name.starts_with("libcosim") {
+            jac.or(master)
+        } else {
+            master
+        };
+        let x_floor = floor.filter(|_| !linear).map_or(String::new(), |f| format!("{:.2}", r.cpu_s / f.cpu_s));
+        let x_master = base.map_or(String::new(), |m| format!("{:.1}", r.cpu_s / m.cpu_s));
+        let (ir, irx) = match (r.ir, floor.and_then(|f| f.ir)) {
+            (Some((a, _)), Some((f, _))) => (format!("{a:.0}"), format!("{:.2}", a / f)),
+            _ => (String::new(), String::new()),
+        };
+        println!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.name,
+            r.what,
+            fmt_time(r.wall_s),
+            fmt_time(r.cpu_s),
+            r.step_ns.map_or(String::new(), |x| format!("{x:.1}")),
+            x_floor,
+            x_master,
+            ir,
+            irx,
+            r.check.map_or(String::new(), |x| format!("{x:.9}")),
+            r.note
+        );
+    }
+    for r in rows {
+        if let Some((a, b)) = r.ir {
+            println!(
+                "callgrind {}: {a:.1} instructions per base step, {b:.0} per whole 4 s experiment (incl. build)",
+                r.name
+            );
+        }
+    }
+}
+
+fn fmt_time(s: f64) -> String {
+    if !s.is_finite() {
+        "n/a".into()
+    } else if s < 1e-3 {
+        format!("{:.1} µs", s * 1e6)
+    } else if s < 1.0 {
+        format!("{:.2} ms", s * 1e3)
+    } else {
+        format!("{s:.2} s")
+    }
+}

@@ -1,0 +1,302 @@
+//! Hand-fused loops of the IP bench experiment without the master: the floor of the comparison.
+//!
+//! Both loops compute exactly what the master computes for
+//! [`crate::experiment::BenchExperiment`] (Gauss–Seidel coupling, every block at rate 1), with
+//! the same floating-point operations in the same order, so the results are bit-identical
+//! (tested against the master):
+//!
+//! - [`equations`]: the equations written out by hand in one loop — discrete IP controller
+//!   (Tustin, clamping anti-windup, `xd⁺ = xd + Bd·[r, y, c]`, `u = Cd xd + Dd [r, y]`), the
+//!   encoder count `floor(φ ppr/2π)` and count difference, the limit, the plant `x⁺ = Ad x + Bd τ`
+//!   (4×4 ZOH matrices) — plain locals and arrays, no trait calls, no checks. This is the floor.
+//! - [`blocks`]: the library's block structs (`Step`, `Ipd`, `Saturation`, `TwoMass`, `Encoder`)
+//!   called through their `Block` methods on concrete types (static dispatch, inlinable), with
+//!   the same copies as the master but no `dyn`, no finite checks, no schedule.
+//!
+//! One base step of the master (see `torsion_harness`): `do_step(t_k, h)` of every block, then
+//! the communication point at `t_{k+1}`: `enc.phi ← plant.phi_m`, evaluate the encoder;
+//! `ctrl.r ← ref.y`, `ctrl.y ← enc.w`, evaluate the controller; `sat.u ← ctrl.u`, evaluate the
+//! saturation; `plant.tau_m ← sat.y`.
+
+use crate::error::Error;
+use crate::experiment::{BenchExperiment, Ctrl};
+use std::f64::consts::TAU;
+use torsion_blocks::control::{Ipd, IpdKind};
+use torsion_blocks::lti::Method;
+use torsion_blocks::plant::TwoMass;
+use torsion_blocks::signal::{Encoder, Saturation, Step};
+use torsion_core::Block;
+
+/// State after a run: `[w_m, w_l, phi_m, tau]` (rad/s, rad/s, rad, N·m) at the last point.
+pub type Final = [f64; 4];
+
+/// Plant ZOH matrices for step `h` as fixed arrays.
+fn plant_zoh(e: &BenchExperiment) -> Result<([[f64; 4]; 4], [f64; 4]), Error> {
+    let p = e.plant;
+    let d = TwoMass::state_space(p.jm, p.jl, p.ks, 0.0, 0.0, 0.0).discretize(e.h, Method::Zoh)?;
+    let mut ad = [[0.0; 4]; 4];
+    let mut bd = [0.0; 4];
+    for (i, row) in ad.iter_mut().enumerate() {
+        for (j, a) in row.iter_mut().enumerate() {
+            *a = d.ad[(i, j)];
+        }
+        bd[i] = d.bd[(i, 0)];
+    }
+    Ok((ad, bd))
+}
+
+/// A configured controller block of the experiment (its value vector with the parameters).
+fn controller(e: &BenchExperiment) -> Result<(Ipd, Vec<f64>), Error> {
+    let kind = match e.ctrl {
+        Ctrl::Ip => IpdKind::Ip,
+        Ctrl::Mip => IpdKind::Mip,
+    };
+    let mut c = Ipd::new(kind);
+    let mut v = c.spec().start_values();
+    v[Ipd::TS] = e.ts;
+    v[Ipd::KP] = e.kp;
+    v[Ipd::KI] = e.ki;
+    v[Ipd::U_MIN] = -e.torque_limit;
+    v[Ipd::U_MAX] = e.torque_limit;
+    v[Ipd::AW] = 1.0;
+    if e.ctrl == Ctrl::Mip {
+        v[Ipd::TD] = e.td;
+    }
+    c.configure(&v)?;
+    Ok((c, v))
+}
+
+fn step_source(e: &BenchExperiment) -> Result<(Step, Vec<f64>), Error> {
+    let mut s = Step::new();
+    let mut v = s.spec().start_values();
+    v[Step::T_STEP] = 0.0;
+    v[Step::Y0] = 0.0;
+    v[Step::AMPLITUDE] = e.step;
+    s.configure(&v)?;
+    Ok((s, v))
+}
+
+/// Encoder count `floor(φ ppr/2π)` with the edge snap of `torsion_blocks::signal::encoder`.
+#[inline(always)]
+fn count(phi: f64, ppr: f64) -> f64 {
+    let x = phi * ppr / TAU;
+    let r = x.round();
+    if (x - r).abs() <= 1e-9 * x.abs().max(1.0) { r } else { x }.floor()
+}
+
+/// The IP bench experiment as one hand-written loop of its equations (module docs); `steps`
+/// base steps. IP only (one controller state).
+pub fn equations(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
+    if e.ctrl != Ctrl::Ip {
+        return Err(Error::BadSweep { what: "the hand-fused equations are written for the IP controller".into() });
+    }
+    let (ad, bd) = plant_zoh(e)?;
+    let (c, _) = controller(e)?;
+    let (src, _) = step_source(e)?;
+    let m = *c.mats();
+    let (cad, cb0, cb1, cb2, cc, cd0, cd1, bi0, bi1) =
+        (m.ad[0][0], m.bd[0][0], m.bd[0][1], m.bd[0][2], m.cd[0], m.dd[0], m.dd[1], m.b_int[0], m.b_int[1]);
+    let (lo, hi) = (-e.torque_limit, e.torque_limit);
+    let (ppr, h, ts) = (e.ppr, e.h, e.ts);
+    let clamp = |u: f64| {
+        if u > hi {
+            hi
+        } else if u < lo {
+            lo
+        } else {
+            u
+        }
+    };
+    // t0 = 0: plant at rest, encoder count 0, controller state 0 (integral term i0 = 0 with the
+    // start inputs r = y = 0); the communication point at t0 gives r = step(0), w = 0.
+    let mut x = [0.0f64; 4];
+    let mut xc = 0.0f64;
+    let mut cnt = count(0.0, ppr);
+    let mut prev = cnt;
+    let mut r = src.value(0.0);
+    let mut w = (cnt - prev) * TAU / (ppr * ts);
+    let mut u = clamp(cd0 * r + cd1 * w + cc * xc);
+    let mut tau = clamp(u);
+    for k in 0..steps {
+        let t = (k as f64) * h;
+        // controller: advance with the clamping correction decided at t_k
+        let uu = cd0 * r + cd1 * w + cc * xc;
+        let drive = bi0 * r + bi1 * w;
+        let cw = if (uu > hi && drive > 0.0) || (uu < lo && drive < 0.0) { -drive } else { 0.0 };
+        xc = cb0 * r + cb1 * w + cb2 * cw + cad * xc;
+        // encoder: commit the count at t_k
+        prev = cnt;
+        // plant: exact ZOH step with tau held
+        let mut y = [0.0; 4];
+        for (i, yi) in y.iter_mut().enumerate() {
+            let mut s = bd[i] * tau;
+            for j in 0..4 {
+                s += ad[i][j] * x[j];
+            }
+            *yi = s;
+        }
+        x = y;
+        r = src.value(t + h);
+        // communication point at t_{k+1}
+        cnt = count(x[0], ppr);
+        w = (cnt - prev) * TAU / (ppr * ts);
+        u = clamp(cd0 * r + cd1 * w + cc * xc);
+        tau = clamp(u);
+    }
+    let _ = u;
+    Ok([x[2], x[3], x[0], tau])
+}
+
+/// Value vectors of `ref`, `ctrl`, `sat`, `plant`, `enc`.
+type Values<'a> = (&'a [f64], &'a mut [f64], &'a mut [f64], &'a mut [f64], &'a mut [f64]);
+
+/// An evaluate event: the instance and its copies `(src instance, src vr, dst vr)`.
+type Event = (usize, Vec<(usize, usize, usize)>);
+
+/// The IP (or m-IP) bench experiment through the library's block structs with static dispatch
+/// and the master's copies (module docs); `steps` base steps.
+pub fn blocks(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
+    let (mut src, mut vr) = step_source(e)?;
+    let (mut ctrl, mut vc) = controller(e)?;
+    let mut sat = Saturation::new();
+    let mut vs = sat.spec().start_values();
+    vs[Saturation::LO] = -e.torque_limit;
+    vs[Saturation::HI] = e.torque_limit;
+    sat.configure(&vs)?;
+    let mut plant = TwoMass::new();
+    let mut vp = plant.spec().start_values();
+    vp[TwoMass::JM] = e.plant.jm;
+    vp[TwoMass::JL] = e.plant.jl;
+    vp[TwoMass::KS] = e.plant.ks;
+    plant.configure(&vp)?;
+    let mut enc = Encoder::new();
+    let mut ve = enc.spec().start_values();
+    ve[Encoder::TS] = e.ts;
+    ve[Encoder::PPR] = e.ppr;
+    enc.configure(&ve)?;
+    let h = e.h;
+    src.initialize(0.0, &mut vr)?;
+    ctrl.initialize(0.0, &mut vc)?;
+    sat.initialize(0.0, &mut vs)?;
+    plant.initialize(0.0, &mut vp)?;
+    enc.initialize(0.0, &mut ve)?;
+    #[inline(always)]
+    fn comm(
+        t: f64,
+        (src, ctrl, sat, enc): (&mut Step, &mut Ipd, &mut Saturation, &mut Encoder),
+        (vr, vc, vs, vp, ve): Values<'_>,
+    ) {
+        let _ = src;
+        ve[Encoder::PHI] = vp[TwoMass::PHI_M];
+        enc.evaluate(t, ve);
+        vc[Ipd::R] = vr[Step::Y];
+        vc[Ipd::Y] = ve[Encoder::W];
+        ctrl.evaluate(t, vc);
+        vs[Saturation::U] = vc[Ipd::U];
+        sat.evaluate(t, vs);
+        vp[TwoMass::TAU_M] = vs[Saturation::Y];
+    }
+    comm(0.0, (&mut src, &mut ctrl, &mut sat, &mut enc), (&vr, &mut vc, &mut vs, &mut vp, &mut ve));
+    for k in 0..steps {
+        let t = (k as f64) * h;
+        src.do_step(t, h, &mut vr)?;
+        ctrl.do_step(t, h, &mut vc)?;
+        sat.do_step(t, h, &mut vs)?;
+        plant.do_step(t, h, &mut vp)?;
+        enc.do_step(t, h, &mut ve)?;
+        let t1 = ((k + 1) as f64) * h;
+        comm(t1, (&mut src, &mut ctrl, &mut sat, &mut enc), (&vr, &mut vc, &mut vs, &mut vp, &mut ve));
+    }
+    Ok([vp[TwoMass::W_M], vp[TwoMass::W_L], vp[TwoMass::PHI_M], vp[TwoMass::TAU_M]])
+}
+
+/// The same experiment through the master (no observers); `steps` base steps.
+pub fn master(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
+    let mut sys = e.build()?;
+    sys.run_steps(steps)?;
+    Ok([sys.get("plant.w_m")?, sys.get("plant.w_l")?, sys.get("plant.phi_m")?, sys.get("plant.tau_m")?])
+}
+
+/// A minimal generic loop over the same five registry instances (`dyn Block` through
+/// [`torsion_core::Instance::parts`]), with the master's evaluation order and copies resolved
+/// to indices, rate 1 only, no schedule or observers; with `check`, the master's finite check of
+/// every output and local after each `do_step` and of every feedthrough output after each
+/// `evaluate`. It splits the master's cost into dispatch, copies and checks
+/// (docs/performance.md); not a replacement of the master.
+pub fn dyn_loop(e: &BenchExperiment, steps: u64, check: bool) -> Result<Final, Error> {
+    use torsion_blocks::instantiate;
+    use torsion_core::{Causality, Instance};
+    let a = torsion_blocks::Args::new();
+    let lim = e.torque_limit;
+    let p = e.plant;
+    let mut ctrl = vec![("Ts", e.ts), ("Kp", e.kp), ("Ki", e.ki), ("u_min", -lim), ("u_max", lim), ("aw", 1.0)];
+    if e.ctrl == Ctrl::Mip {
+        ctrl.push(("Td", e.td));
+    }
+    let mut insts: Vec<Instance> = vec![
+        instantiate("ref", "Step", &a, &[("t_step", 0.0), ("y0", 0.0), ("amplitude", e.step)])?,
+        instantiate("ctrl", e.ctrl.kind(), &a, &ctrl)?,
+        instantiate("sat", "Saturation", &a, &[("lo", -lim), ("hi", lim)])?,
+        instantiate("plant", "TwoMass", &a, &[("Jm", p.jm), ("Jl", p.jl), ("Ks", p.ks)])?,
+        instantiate("enc", "Encoder", &a, &[("Ts", e.ts), ("ppr", e.ppr)])?,
+    ];
+    for i in &mut insts {
+        i.initialize(0.0)?;
+    }
+    let vr = |i: usize, n: &str| insts[i].vr(n).map(|v| v as usize);
+    // (evaluated instance, [(src instance, src vr, dst vr)]), then the late copy into the plant
+    let events: Vec<Event> = vec![
+        (4, vec![(3, vr(3, "phi_m")?, vr(4, "phi")?)]),
+        (1, vec![(0, vr(0, "y")?, vr(1, "r")?), (4, vr(4, "w")?, vr(1, "y")?)]),
+        (2, vec![(1, vr(1, "u")?, vr(2, "u")?)]),
+    ];
+    let late = (2, vr(2, "y")?, 3, vr(3, "tau_m")?);
+    let checked = |i: &Instance, ev: bool| -> Vec<usize> {
+        let s = i.spec();
+        (0..s.vars.len())
+            .filter(|&j| {
+                let v = &s.vars[j];
+                if ev {
+                    v.causality == Causality::Local || !v.depends_on.is_empty()
+                } else {
+                    matches!(v.causality, Causality::Output | Causality::Local)
+                }
+            })
+            .collect()
+    };
+    let chk_step: Vec<Vec<usize>> = insts.iter().map(|i| checked(i, false)).collect();
+    let chk_ev: Vec<Vec<usize>> = insts.iter().map(|i| checked(i, true)).collect();
+    let finite = |v: &[f64], idx: &[usize]| idx.iter().all(|&j| v[j].is_finite());
+    let nonfinite = || Error::BadSweep { what: "non-finite value in dyn_loop".into() };
+    let comm = |insts: &mut Vec<Instance>, t: f64| -> Result<(), Error> {
+        for (i, copies) in &events {
+            for &(s, sv, dv) in copies {
+                let x = insts[s].values()[sv];
+                insts[*i].parts().1[dv] = x;
+            }
+            let (b, v) = insts[*i].parts();
+            b.evaluate(t, v);
+            if check && !finite(v, &chk_ev[*i]) {
+                return Err(nonfinite());
+            }
+        }
+        let x = insts[late.0].values()[late.1];
+        insts[late.2].parts().1[late.3] = x;
+        Ok(())
+    };
+    comm(&mut insts, 0.0)?;
+    let h = e.h;
+    for k in 0..steps {
+        let t = (k as f64) * h;
+        for (i, inst) in insts.iter_mut().enumerate() {
+            let (b, v) = inst.parts();
+            b.do_step(t, h, v)?;
+            if check && !finite(v, &chk_step[i]) {
+                return Err(nonfinite());
+            }
+        }
+        comm(&mut insts, ((k + 1) as f64) * h)?;
+    }
+    let v = insts[3].values();
+    Ok([v[TwoMass::W_M], v[TwoMass::W_L], v[TwoMass::PHI_M], v[TwoMass::TAU_M]])
+}

@@ -1,0 +1,130 @@
+//! The benchmark workloads compute what they claim: the hand-fused loops reproduce the master bit
+//! for bit, the experiment stays clear of the torque limit, the sweep grid and metrics are right,
+//! and the backlash and chain systems obey their physics.
+
+use torsion_bench::experiment::{backlash_bench, inertia_chain, BACKLASH_H, COLUMNS};
+use torsion_bench::sweep::{self, Config, StepMetrics};
+use torsion_bench::{fused, BenchExperiment, Ctrl};
+
+#[test]
+fn hand_fused_loops_reproduce_the_master_bit_for_bit() {
+    // Same operations in the same order (fused module docs): equal f64s after 4000 steps of the
+    // quantized (encoder) loop, where any difference would flip a count and grow.
+    let e = BenchExperiment::paper_ip().unwrap();
+    let n = e.steps();
+    assert_eq!(n, 4000);
+    let m = fused::master(&e, n).unwrap();
+    assert_eq!(fused::equations(&e, n).unwrap(), m);
+    assert_eq!(fused::blocks(&e, n).unwrap(), m);
+    assert_eq!(fused::dyn_loop(&e, n, false).unwrap(), m);
+    assert_eq!(fused::dyn_loop(&e, n, true).unwrap(), m);
+    let mip = BenchExperiment::for_q(Ctrl::Mip, 0.6705).unwrap();
+    assert_eq!(fused::blocks(&mip, 1000).unwrap(), fused::master(&mip, 1000).unwrap());
+    assert!(fused::equations(&mip, 10).is_err(), "the equations are written for IP only");
+}
+
+#[test]
+fn ip_bench_experiment_uses_the_paper_design_and_settles_clear_of_the_limit() {
+    let e = BenchExperiment::paper_ip().unwrap();
+    // 000 Sec. IV: bench (0, 5) has q = 0.2751; eq. 23 gains Kp* = 5/(4√2), Ki* = 1/4 and eqs. 7–10.
+    assert!((e.plant.q() - 0.2751).abs() < 5e-5);
+    let k = e.plant.jm / e.plant.q();
+    assert!((e.kp - 5.0 / (4.0 * 2f64.sqrt()) * k * e.plant.wa()).abs() < 1e-12 * e.kp);
+    assert!((e.ki - 0.25 * k * e.plant.wa().powi(2)).abs() < 1e-12 * e.ki);
+    let mut b = e.builder().unwrap();
+    let rec = b.observe(torsion_bench::experiment::recorder(4002));
+    let mut sys = b.build(e.h, 0.0).unwrap();
+    sys.run_steps(e.steps()).unwrap();
+    let r = sys.observer(rec).unwrap();
+    assert_eq!(r.aliases().collect::<Vec<_>>(), COLUMNS.iter().map(|c| c.1).collect::<Vec<_>>());
+    let tau = r.series("tau").unwrap();
+    let peak = tau.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    assert!(peak < 0.5 * e.torque_limit, "peak torque {peak} N.m: the step must stay clear of ±3.84");
+    let wl = r.series("w_l").unwrap();
+    assert!((wl.last().unwrap() - e.step).abs() < 0.02 * e.step, "w_l(4 s) = {}", wl.last().unwrap());
+}
+
+#[test]
+fn step_metrics_agree_with_the_recorded_series() {
+    // Independent computation of the same figures from an in-memory recording.
+    let e = BenchExperiment::for_q(Ctrl::Ip, 0.6705).unwrap();
+    let mut b = e.builder().unwrap();
+    let rec = b.observe(torsion_bench::experiment::recorder(4002));
+    let met = b.observe(StepMetrics::new(e.step, 0.02));
+    let mut sys = b.build(e.h, 0.0).unwrap();
+    sys.run_steps(e.steps()).unwrap();
+    let (r, m) = (sys.observer(rec).unwrap(), sys.observer(met).unwrap().metrics());
+    let (t, wl, tau) = (r.time(), r.series("w_l").unwrap(), r.series("tau").unwrap());
+    let max = wl.iter().cloned().fold(f64::MIN, f64::max);
+    assert_eq!(m.overshoot_pct, (100.0 * (max - e.step) / e.step).max(0.0));
+    let last_out = (0..t.len()).rev().find(|&i| (wl[i] - e.step).abs() > 0.02 * e.step).map_or(0.0, |i| t[i]);
+    assert_eq!(m.settling_time, last_out);
+    assert_eq!(m.peak_torque, tau.iter().fold(0.0f64, |a, x| a.max(x.abs())));
+    assert_eq!(m.final_error, e.step - wl.last().unwrap());
+    assert!(m.overshoot_pct > 0.0 && m.settling_time > 0.0, "IP at q = 0.6705 overshoots (000 Fig. 14c): {m:?}");
+}
+
+#[test]
+fn sweep_grid_covers_both_ends_and_runs_every_point() {
+    let cfg = Config { runs: 10, t_end: 1.0, threads: Some(2), ..Config::default() };
+    assert_eq!(cfg.point(0), (Ctrl::Ip, 0.1));
+    assert_eq!(cfg.point(1), (Ctrl::Mip, 0.1));
+    assert_eq!(cfg.point(9).0, Ctrl::Mip);
+    assert!((cfg.point(9).1 - 0.9).abs() < 1e-15);
+    let s = sweep::run(&cfg, None).unwrap();
+    assert_eq!(s.runs.len(), 10);
+    for r in &s.runs {
+        let m = r.outcome.as_ref().unwrap_or_else(|e| panic!("{:?} at q = {}: {e}", r.ctrl, r.q));
+        assert!(m.peak_torque <= 3.84 && m.peak_torque > 0.0, "{r:?}");
+    }
+    assert_eq!(s.steps, 10 * 1000);
+    let text = s.summary();
+    assert!(text.contains("10 runs") && text.contains("IP:") && text.contains("MIP:"), "{text}");
+    for bad in [
+        Config { runs: 0, ..Config::default() },
+        Config { q_min: 0.0, ..Config::default() },
+        Config { ctrls: vec![], ..Config::default() },
+        Config { threads: Some(0), ..Config::default() },
+    ] {
+        assert!(matches!(sweep::run(&bad, None), Err(torsion_bench::Error::BadSweep { .. })), "{bad:?}");
+    }
+}
+
+#[test]
+fn mip_damps_better_than_ip_at_large_q_in_the_sweep_plant() {
+    // 000 Fig. 14(c, d), q = 0.6705: m-IP clearly better damped than IP (load-speed overshoot).
+    let ip = sweep::run_one(Ctrl::Ip, 0.6705, 4.0).unwrap();
+    let mip = sweep::run_one(Ctrl::Mip, 0.6705, 4.0).unwrap();
+    assert!(mip.overshoot_pct < 0.5 * ip.overshoot_pct, "IP {ip:?}, m-IP {mip:?}");
+}
+
+#[test]
+fn chain_of_inertias_conserves_momentum_under_the_drive_torque() {
+    // Shaft torques are equal and opposite over each step, so Σ J ω = τ t exactly up to rounding.
+    let n = 5;
+    let mut sys = inertia_chain(n).unwrap().build(1e-4, 0.0).unwrap();
+    sys.run_steps(2000).unwrap();
+    let p: f64 = (0..n).map(|i| 1e-3 * sys.get(&format!("m{i}.w")).unwrap()).sum();
+    assert!((p - 0.1 * 0.2).abs() < 1e-12, "momentum {p}");
+    assert_eq!(sys.instance_names().len(), 2 * n);
+    assert!(inertia_chain(0).is_err());
+}
+
+#[test]
+fn backlash_bench_without_gap_follows_the_two_mass_experiment() {
+    // alpha = 0 and the stiff mesh (Km = 100 ks): the split layout is the two-mass plant up to the
+    // 1 % mesh compliance and the first-order coupling error at h = 10 µs.
+    let t = 0.5;
+    let mut sys = backlash_bench(0.0).unwrap().build(BACKLASH_H, 0.0).unwrap();
+    sys.run_until(t).unwrap();
+    let e = BenchExperiment::paper_ip().unwrap();
+    let mut two = e.build().unwrap();
+    two.run_until(t).unwrap();
+    let (a, b) = (sys.get("load.w").unwrap(), two.get("plant.w_l").unwrap());
+    assert!((a - b).abs() < 0.05 * e.step, "split {a} vs two-mass {b}");
+    assert_eq!(sys.rate("ctrl"), Some(100));
+    // With a gap the gear separates at times (contact 0) and the torque is still bounded.
+    let mut gap = backlash_bench(0.05).unwrap().build(BACKLASH_H, 0.0).unwrap();
+    gap.run_until(0.2).unwrap();
+    assert!(gap.get("sat.y").unwrap().abs() <= 3.84);
+}
