@@ -42,7 +42,11 @@ pub fn describe_blocks(only: Option<&str>) -> anyhow::Result<String> {
             }
         };
         let spec = block.spec();
-        writeln!(out, "    {:>3}  {:<12} {:<10} {:<11} {:<8} {:<10} {:>10}  range / depends on", "vr", "name", "causality", "variability", "type", "unit", "start")?;
+        writeln!(
+            out,
+            "    {:>3}  {:<12} {:<10} {:<11} {:<8} {:<10} {:>10}  range / depends on",
+            "vr", "name", "causality", "variability", "type", "unit", "start"
+        )?;
         for (vr, v) in spec.vars.iter().enumerate() {
             let deps = if v.causality == Causality::Output {
                 if v.depends_on.is_empty() {

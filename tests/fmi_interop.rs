@@ -12,7 +12,9 @@
 //! - libcosim (libcosimpy, tests/python/libcosim_run.py) runs the IP bench
 //!   experiment of 000 Sec. IV at q = 0.2751 from exported FMUs (step source,
 //!   IP controller, encoder, saturation, two-mass plant) and is compared with
-//!   torsion's master in Jacobi coupling (libcosim's fixed-step algorithm).
+//!   torsion's master in Jacobi coupling (libcosim's fixed-step algorithm); with
+//!   the encoder's speed fed back, the loop is open for the feedthrough encoder
+//!   and closes for the latched one (`latch = 1`).
 //!
 //! The Python environment is created by tools/python-env.sh (target/pyenv); if
 //! that fails the tests fail with its message — they never skip.
@@ -145,6 +147,11 @@ fn cases() -> Vec<Case> {
         settings: Settings::new().arg("file", Arg::Text(csv.to_string_lossy().into_owned())),
     });
     v.push(Case { name: "NMassChain_4".into(), kind: "NMassChain", settings: Settings::new().arg("n", Arg::Num(4.0)) });
+    v.push(Case {
+        name: "Encoder_latched".into(),
+        kind: "Encoder",
+        settings: Settings::new().arg("latch", Arg::Num(1.0)).set("ppr", 8000.0),
+    });
     v
 }
 
@@ -459,9 +466,7 @@ fn the_cli_exports_an_fmu_with_baked_parameters() {
 /// value is 0 and libcosim's initial fixed-point iteration and the master's
 /// initial communication point agree (see docs/fmi.md).
 ///
-/// `encoder_in_loop`: the speed feedback is the encoder's `w` (the paper's loop). In
-/// Jacobi coupling that loop is open: see the test below. Otherwise the encoder only
-/// observes `phi_m` and the controller gets the plant's state output `w_m`.
+/// [`Feedback`] selects the controller's speed measurement.
 struct IpExperiment {
     name: &'static str,
     blocks: Vec<(&'static str, &'static str, Settings)>,
@@ -471,7 +476,18 @@ struct IpExperiment {
     steps: u64,
 }
 
-fn ip_experiment(encoder_in_loop: bool) -> IpExperiment {
+/// The controller's speed feedback `ctrl.y`.
+#[derive(Clone, Copy, PartialEq)]
+enum Feedback {
+    /// The plant's state output `w_m`; the encoder (feedthrough) only observes `phi_m`.
+    Plant,
+    /// The encoder's `w`, feedthrough timing (`latch = 0`, the paper's loop): open in Jacobi coupling.
+    Encoder,
+    /// The encoder's `w`, latched at `do_step` (`latch = 1`): closes in Jacobi coupling.
+    EncoderLatched,
+}
+
+fn ip_experiment(fb: Feedback) -> IpExperiment {
     let b = BenchParams::new(0, 5, 4).unwrap();
     let g = torsion_design::design_ip(b.q).unwrap().gains.denormalize(b.jm, b.wa, b.q).unwrap();
     let lim = b.torque_limit;
@@ -482,15 +498,23 @@ fn ip_experiment(encoder_in_loop: bool) -> IpExperiment {
         .set("u_min", -lim)
         .set("u_max", lim)
         .set("aw", 1.0);
-    let feedback = if encoder_in_loop { ("enc", "w", "ctrl", "y") } else { ("plant", "w_m", "ctrl", "y") };
+    let feedback = if fb == Feedback::Plant { ("plant", "w_m", "ctrl", "y") } else { ("enc", "w", "ctrl", "y") };
+    let mut enc = Settings::new().set("Ts", b.ts).set("ppr", b.ppr as f64);
+    if fb == Feedback::EncoderLatched {
+        enc = enc.arg("latch", Arg::Num(1.0));
+    }
     IpExperiment {
-        name: if encoder_in_loop { "ip_encoder_loop" } else { "ip_speed_loop" },
+        name: match fb {
+            Feedback::Plant => "ip_speed_loop",
+            Feedback::Encoder => "ip_encoder_loop",
+            Feedback::EncoderLatched => "ip_latched_encoder_loop",
+        },
         blocks: vec![
             ("ref", "Step", Settings::new().set("t_step", 0.5 * b.ts).set("y0", 0.0).set("amplitude", 10.0)),
             ("ctrl", "IP", ctrl),
             ("sat", "Saturation", Settings::new().set("lo", -lim).set("hi", lim)),
             ("plant", "TwoMass", Settings::new().set("Jm", b.jm).set("Jl", b.jl).set("Ks", b.ks)),
-            ("enc", "Encoder", Settings::new().set("Ts", b.ts).set("ppr", b.ppr as f64)),
+            ("enc", "Encoder", enc),
         ],
         connections: vec![
             ("ref", "y", "ctrl", "r"),
@@ -560,7 +584,8 @@ fn compare(e: &IpExperiment, res: &Value) -> Compared {
 
 #[test]
 fn libcosim_runs_the_ip_experiment_from_fmus_and_matches_the_master_in_jacobi_coupling() {
-    let exps = [ip_experiment(false), ip_experiment(true)];
+    let exps =
+        [ip_experiment(Feedback::Plant), ip_experiment(Feedback::Encoder), ip_experiment(Feedback::EncoderLatched)];
     let mut systems = Vec::new();
     for e in &exps {
         let mut instances = serde_json::Map::new();
@@ -578,10 +603,11 @@ fn libcosim_runs_the_ip_experiment_from_fmus_and_matches_the_master_in_jacobi_co
         }));
     }
     let res = run_python("libcosim_run.py", &json!({ "systems": systems }), "libcosim");
-    let (speed, enc) = (compare(&exps[0], &res), compare(&exps[1], &res));
-    eprintln!("{}{}", speed.report, enc.report);
+    let (speed, enc, lat) = (compare(&exps[0], &res), compare(&exps[1], &res), compare(&exps[2], &res));
+    eprintln!("{}{}{}", speed.report, enc.report, lat.report);
     assert!(speed.worst <= TOL, "{}", speed.report);
     assert!(enc.worst <= TOL, "{}", enc.report);
+    assert!(lat.worst <= TOL, "{}", lat.report);
     let (w_m, enc_w, u) = (3, 5, 1);
 
     // Speed loop (plant.w_m → ctrl.y): a working IP loop in both tools, close to the
@@ -601,4 +627,37 @@ fn libcosim_runs_the_ip_experiment_from_fmus_and_matches_the_master_in_jacobi_co
     assert_eq!(*enc.lc[u].last().unwrap(), 3.84, "open loop: the controller ends at its limit");
     let gs_end = *enc.gs[w_m].last().unwrap();
     assert!((gs_end - 10.0).abs() < 0.5, "Gauss–Seidel encoder loop: w_m(4 s) = {gs_end}");
+
+    // Latched encoder loop (`latch = 1`): the speed computed at do_step is output at the
+    // next communication point, so the loop closes under Jacobi coupling in both tools
+    // (one sample of measurement delay more than the Gauss–Seidel feedthrough loop).
+    let lat_end = *lat.lc[w_m].last().unwrap();
+    assert!((lat_end - 10.0).abs() < 0.5, "latched encoder loop: libcosim w_m(4 s) = {lat_end}");
+    assert!(lat.lc[enc_w].iter().any(|&x| x != 0.0), "latched: enc.w reads the speed");
+    let mean_w: f64 = lat.lc[enc_w][3000..].iter().sum::<f64>() / (lat.lc[enc_w].len() - 3000) as f64;
+    eprintln!("latched Jacobi: w_m(4 s) = {lat_end}, mean enc.w(3..4 s) = {mean_w}; feedthrough Gauss–Seidel: w_m(4 s) = {gs_end}");
+    assert!((mean_w - 10.0).abs() < 0.1, "latched: mean enc.w over 3..4 s = {mean_w}");
+    assert!(lat.lc[u][3000..].iter().all(|&x| x.abs() < 3.84), "latched: the controller is off its limit");
+    // the latched Jacobi loop vs the undelayed feedthrough Gauss–Seidel loop: same end speed
+    assert!((lat_end - gs_end).abs() < 0.5, "latched Jacobi {lat_end} vs feedthrough Gauss–Seidel {gs_end}");
+}
+
+/// Encoder module doc ("Output timing"): in the master with `Coupling::Jacobi` a speed
+/// loop closed over the latched encoder follows a 10 rad/s step (000 Sec. IV bench,
+/// IP by CRA); over the feedthrough encoder it is open (enc.w ≡ 0). No Python needed.
+#[test]
+fn master_jacobi_closes_the_ip_loop_over_the_latched_encoder_only() {
+    let steps = |fb| {
+        let e = IpExperiment { steps: 3000, ..ip_experiment(fb) };
+        master_run(&e, Coupling::Jacobi).1
+    };
+    let (lat, ft) = (steps(Feedback::EncoderLatched), steps(Feedback::Encoder));
+    let (u, w_m, enc_w) = (1, 3, 5);
+    let end = *lat[w_m].last().unwrap();
+    assert!((end - 10.0).abs() < 0.5, "latched: w_m(3 s) = {end}");
+    let peak = lat[w_m].iter().fold(0.0f64, |a, &b| a.max(b));
+    assert!(peak < 20.0, "latched: bounded response, peak w_m = {peak}");
+    assert!(lat[u][2000..].iter().all(|&x| x.abs() < 3.84), "latched: controller off its limit after 2 s");
+    assert!(ft[enc_w].iter().all(|&x| x == 0.0), "feedthrough: enc.w ≡ 0 under Jacobi");
+    assert_eq!(*ft[u].last().unwrap(), 3.84, "feedthrough: open loop, controller at its limit");
 }

@@ -23,12 +23,42 @@
 //!   an integer is taken as that integer, so `φ = k·2π/ppr` reads exactly `k`.
 //! - Sign convention: `φ` and `w` positive in the common positive direction.
 //!
+//! Output timing: the structural argument `latch` (`create("Encoder", args)`,
+//! `Arg::Num`, 0 or 1, default 0) selects one of two variable tables, because
+//! the direct-feedthrough set is part of the (static) spec:
+//!
+//! ```text
+//! latch = 0 (feedthrough):  y(t_k)     = E(counts_k, counts_{k−1})     outputs depend on phi
+//! latch = 1 (latched):      y(t_{k+1}) = E(counts_k, counts_{k−1})     outputs depend on state only
+//!                           y(t_0)     = E(counts_0, counts_0)          (w = 0)
+//! ```
+//!
+//! with `E` the triple `(counts, phi_meas, w)` of [1]. The latched outputs are
+//! the feedthrough outputs delayed by exactly one sample `Ts` (the first value
+//! is repeated), i.e. a speed measurement whose result is available at the next
+//! sample — as in a controller that reads the counter at `t_k` and publishes the
+//! speed with the next output update.
+//!
+//! When to use which: `latch = 0` in a Gauss–Seidel (sequential) master, where
+//! the encoder is evaluated with the angle of the current communication point
+//! (no delay, the loop of 000 Fig. 13). `latch = 1` under Jacobi coupling
+//! (torsion's `Coupling::Jacobi`, libcosim's fixed-step algorithm): there the
+//! outputs are read right after the encoder's own `do_step`, which has consumed
+//! the same angle, so the feedthrough speed is `(counts_k − counts_k)… = 0` at
+//! every communication point and a speed loop over `w` is open. The latched
+//! speed is the one computed in `do_step` and closes the loop, at the price of
+//! one sample of delay (which Jacobi coupling adds to feedthrough blocks anyway).
+//!
 //! Semantics (sampled block, `.sampled()`, `do_step` requires `h = Ts`):
-//! all three outputs are direct feedthrough from `phi` and discrete. `evaluate`
-//! computes them from the input present at the sample instant and the stored
-//! previous count (idempotent); `do_step(t, Ts)` commits the count of `φ(t)` as
-//! the previous count for the next sample. At `initialize` the previous count is
-//! taken from the initial input, so the first speed reading is 0.
+//! `latch = 0`: all three outputs are direct feedthrough from `phi` and discrete.
+//! `evaluate` computes them from the input present at the sample instant and the
+//! stored previous count (idempotent); `do_step(t, Ts)` commits the count of
+//! `φ(t)` as the previous count for the next sample. `latch = 1`: `do_step(t, Ts)`
+//! shifts `counts_{k−1} ← counts_k`, `counts_k ← count(φ(t))`; `evaluate` writes
+//! `E(counts_k, counts_{k−1})` from these two stored counts only; `do_step` writes
+//! them too (the `Block` contract for outputs that depend on the state only). In both modes
+//! `initialize` takes the previous count(s) from the initial input (an initial
+//! unknown may depend on inputs), so the first speed reading is 0.
 //! Counts are stored as `f64` (exact below 2^53); `get_integer` returns `i32`,
 //! which covers ±268 435 revolutions at `ppr = 8000`.
 //!
@@ -36,6 +66,7 @@
 //! input `phi` shaft angle (rad, must be connected); outputs `counts` (1),
 //! `w` measured speed (rad/s), `phi_meas` measured angle (rad).
 
+use crate::registry::{num_arg, Args};
 use crate::signal::snap;
 use std::f64::consts::TAU;
 use std::sync::LazyLock;
@@ -46,8 +77,13 @@ use torsion_core::{check_sample_step, restore_into, Block, BlockError, BlockSpec
 pub struct Encoder {
     ts: f64,
     ppr: f64,
-    /// `counts_{k−1}`: the count committed at the previous sample instant.
+    /// Feedthrough: `counts_{k−1}`, the count committed at the previous sample
+    /// instant. Latched: `counts_k`, the count sampled by the last `do_step`.
     prev: f64,
+    /// Latched only: `counts_{k−1}`, the count sampled one `do_step` earlier.
+    prev2: f64,
+    /// Output timing: `false` feedthrough (`latch = 0`), `true` latched (`latch = 1`).
+    latch: bool,
 }
 
 impl Encoder {
@@ -58,8 +94,28 @@ impl Encoder {
     pub const W: usize = 4;
     pub const PHI_MEAS: usize = 5;
 
+    /// Feedthrough encoder (`latch = 0`).
     pub fn new() -> Self {
-        Encoder { ts: 1e-3, ppr: 8000.0, prev: 0.0 }
+        Encoder { ts: 1e-3, ppr: 8000.0, prev: 0.0, prev2: 0.0, latch: false }
+    }
+
+    /// Latched encoder (`latch = 1`): outputs of the previous sample, no feedthrough.
+    pub fn latched() -> Self {
+        Encoder { latch: true, ..Self::new() }
+    }
+
+    /// From structural arguments: `latch` = 0 (default) or 1.
+    pub fn from_args(args: &Args) -> Result<Box<dyn Block>, BlockError> {
+        match num_arg(args, "latch", 0.0)? {
+            0.0 => Ok(Box::new(Self::new())),
+            1.0 => Ok(Box::new(Self::latched())),
+            x => Err(BlockError::out_of_range("latch", x, "0 (feedthrough) or 1 (latched)")),
+        }
+    }
+
+    /// Whether the outputs are latched at `do_step` (`latch = 1`).
+    pub fn is_latched(&self) -> bool {
+        self.latch
     }
 
     /// Counter value for angle `phi`: `floor(phi·ppr/2π)` with edge snapping.
@@ -68,17 +124,24 @@ impl Encoder {
     }
 
     fn write(&self, v: &mut [f64]) {
-        let c = Self::count(v[Self::PHI], self.ppr);
+        let (c, c1) =
+            if self.latch { (self.prev, self.prev2) } else { (Self::count(v[Self::PHI], self.ppr), self.prev) };
         v[Self::COUNTS] = c;
         v[Self::PHI_MEAS] = c * TAU / self.ppr;
-        v[Self::W] = (c - self.prev) * TAU / (self.ppr * self.ts);
+        v[Self::W] = (c - c1) * TAU / (self.ppr * self.ts);
     }
 }
 
-static SPEC: LazyLock<BlockSpec> = LazyLock::new(|| {
+/// The variable table; `latch` removes the outputs' dependency on `phi`.
+fn spec_for(latch: bool) -> BlockSpec {
+    let ft: &[usize] = if latch { &[] } else { &[Encoder::PHI] };
     BlockSpec::new(
         "Encoder",
-        "incremental encoder sampled at Ts: counts, measured angle, difference-quotient speed",
+        if latch {
+            "incremental encoder sampled at Ts, latched (latch=1): outputs of the previous sample, no feedthrough"
+        } else {
+            "incremental encoder sampled at Ts: counts, measured angle, difference-quotient speed"
+        },
         vec![
             VarSpec::param("Ts", "s", 1e-3).positive().describe("sample time"),
             VarSpec::param("ppr", "1", 8000.0)
@@ -89,24 +152,28 @@ static SPEC: LazyLock<BlockSpec> = LazyLock::new(|| {
             VarSpec::output("counts", "1")
                 .integer()
                 .discrete()
-                .feedthrough(&[Encoder::PHI])
+                .feedthrough(ft)
                 .describe("counter value floor(phi ppr / 2 pi)"),
             VarSpec::output("w", "rad/s")
                 .discrete()
-                .feedthrough(&[Encoder::PHI])
+                .feedthrough(ft)
                 .describe("speed (counts_k - counts_{k-1}) 2 pi / (ppr Ts)"),
-            VarSpec::output("phi_meas", "rad")
-                .discrete()
-                .feedthrough(&[Encoder::PHI])
-                .describe("measured angle counts 2 pi / ppr"),
+            VarSpec::output("phi_meas", "rad").discrete().feedthrough(ft).describe("measured angle counts 2 pi / ppr"),
         ],
     )
     .sampled()
-});
+}
+
+static SPEC: LazyLock<BlockSpec> = LazyLock::new(|| spec_for(false));
+static SPEC_LATCHED: LazyLock<BlockSpec> = LazyLock::new(|| spec_for(true));
 
 impl Block for Encoder {
     fn spec(&self) -> &BlockSpec {
-        &SPEC
+        if self.latch {
+            &SPEC_LATCHED
+        } else {
+            &SPEC
+        }
     }
     fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
         self.ts = v[Self::TS];
@@ -115,6 +182,7 @@ impl Block for Encoder {
     }
     fn initialize(&mut self, _t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
         self.prev = Self::count(v[Self::PHI], self.ppr);
+        self.prev2 = self.prev;
         self.write(v);
         Ok(())
     }
@@ -123,7 +191,11 @@ impl Block for Encoder {
     }
     fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
         check_sample_step(h, self.ts)?;
+        self.prev2 = self.prev;
         self.prev = Self::count(v[Self::PHI], self.ppr);
+        if self.latch {
+            self.write(v);
+        }
         Ok(())
     }
     fn sample_time(&self) -> Option<f64> {
@@ -131,11 +203,20 @@ impl Block for Encoder {
     }
     fn state(&self, out: &mut Vec<f64>) {
         out.push(self.prev);
+        if self.latch {
+            out.push(self.prev2);
+        }
     }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
-        let mut x = [0.0];
-        restore_into(&mut x, s)?;
-        self.prev = x[0];
+        if self.latch {
+            let mut x = [0.0; 2];
+            restore_into(&mut x, s)?;
+            (self.prev, self.prev2) = (x[0], x[1]);
+        } else {
+            let mut x = [0.0];
+            restore_into(&mut x, s)?;
+            self.prev = x[0];
+        }
         Ok(())
     }
 }
@@ -276,5 +357,128 @@ mod tests {
         b.step(0.01).unwrap();
         b.set("phi", 0.1).unwrap();
         assert_eq!(b.get("w").unwrap(), w_a);
+    }
+
+    fn inst_latched() -> Instance {
+        Instance::new("enc", Box::new(Encoder::latched()))
+    }
+
+    /// Angle samples φ(t_k) with speed changes and sign reversals (rad).
+    fn angle(k: usize) -> f64 {
+        let t = k as f64 * 1e-3;
+        3.0 * (7.0 * t).sin() + 0.8 * t + 0.01 * (53.0 * t).cos()
+    }
+
+    /// Drive an encoder with `angle(k)` at `t_k` and read (counts, phi_meas, w) there.
+    fn run(mut i: Instance, n: usize) -> Vec<[f64; 3]> {
+        i.set("phi", angle(0)).unwrap();
+        i.initialize(0.0).unwrap();
+        let mut out = Vec::new();
+        for k in 0..n {
+            if k > 0 {
+                i.step(1e-3).unwrap();
+                i.set("phi", angle(k)).unwrap();
+            }
+            out.push([i.get("counts").unwrap(), i.get("phi_meas").unwrap(), i.get("w").unwrap()]);
+        }
+        out
+    }
+
+    /// Module doc, "Output timing": y_latched(t_{k+1}) = y_feedthrough(t_k), y_latched(t_0) = y_feedthrough(t_0).
+    #[test]
+    fn encoder_latched_outputs_are_the_feedthrough_outputs_delayed_by_one_sample() {
+        let n = 3000;
+        let ft = run(inst(), n);
+        let la = run(inst_latched(), n);
+        assert_eq!(la[0], ft[0], "first sample: counts of the initial angle, speed 0");
+        assert_eq!(ft[0][2], 0.0);
+        for k in 1..n {
+            assert_eq!(la[k], ft[k - 1], "sample {k}: latched = feedthrough one sample earlier");
+        }
+        // the sequence is not trivial: the speed takes many values of both signs
+        let ws: Vec<f64> = ft.iter().map(|y| y[2]).collect();
+        assert!(ws.iter().any(|&w| w > 15.0) && ws.iter().any(|&w| w < -15.0), "speeds of both signs");
+        assert!(ws.windows(2).filter(|p| p[0] != p[1]).count() > n / 4, "speed changes often");
+    }
+
+    #[test]
+    fn encoder_latched_outputs_depend_on_state_only() {
+        let spec = Encoder::latched().spec().clone();
+        assert_eq!(spec.validate(), Ok(()));
+        assert!(!spec.has_feedthrough(), "latched: no output depends on phi");
+        assert!(!spec.variable_step, "still sampled");
+        for o in [Encoder::COUNTS, Encoder::W, Encoder::PHI_MEAS] {
+            assert!(spec.vars[o].depends_on.is_empty(), "{}", spec.vars[o].name);
+            assert_eq!(spec.vars[o].name, SPEC.vars[o].name, "same layout as the feedthrough table");
+            assert_eq!(SPEC.vars[o].depends_on, vec![Encoder::PHI as u32], "feedthrough table");
+        }
+        // changing the input at the current instant does not change the outputs
+        let mut i = inst_latched();
+        i.set("phi", 0.0).unwrap();
+        i.initialize(0.0).unwrap();
+        i.step(1e-3).unwrap();
+        i.set("phi", 0.01).unwrap();
+        let w = i.get("w").unwrap();
+        i.set("phi", 5.0).unwrap();
+        assert_eq!(i.get("w").unwrap(), w);
+        assert_eq!(i.get("counts").unwrap(), 0.0, "counts of phi(t_0) = 0 until the next step");
+        // the speed of the sample t_1 (0.01 rad in 1 ms: 12 counts) appears at t_2
+        i.set("phi", 0.01).unwrap();
+        i.step(1e-3).unwrap();
+        assert_eq!(i.get("counts").unwrap(), 12.0);
+        assert!((i.get("w").unwrap() - 12.0 * TAU / 8.0).abs() < 1e-12);
+        // Block contract: state-only outputs are written by do_step itself (no evaluate after it)
+        let mut b = Encoder::latched();
+        let mut v = SPEC_LATCHED.start_values();
+        b.configure(&v).unwrap();
+        b.initialize(0.0, &mut v).unwrap();
+        v[Encoder::PHI] = 0.01;
+        b.do_step(0.0, 1e-3, &mut v).unwrap();
+        assert_eq!((v[Encoder::COUNTS], v[Encoder::W]), (12.0, 12.0 * TAU / 8.0));
+    }
+
+    #[test]
+    fn encoder_latch_argument_selects_the_mode_and_rejects_other_values() {
+        use crate::registry::{create, Arg, Args};
+        let mut a = Args::new();
+        assert!(create("Encoder", &a).unwrap().spec().has_feedthrough(), "default: feedthrough");
+        a.insert("latch".into(), Arg::Num(0.0));
+        assert!(create("Encoder", &a).unwrap().spec().has_feedthrough());
+        a.insert("latch".into(), Arg::Num(1.0));
+        assert!(!create("Encoder", &a).unwrap().spec().has_feedthrough());
+        a.insert("latch".into(), Arg::Num(2.0));
+        let e = create("Encoder", &a).err().expect("rejected").to_string();
+        assert!(e.contains("Encoder") && e.contains("latch = 2") && e.contains("0 (feedthrough) or 1"), "{e}");
+        a.insert("latch".into(), Arg::Text("yes".into()));
+        let e = create("Encoder", &a).err().expect("rejected").to_string();
+        assert!(e.contains("latch") && e.contains("number"), "{e}");
+    }
+
+    #[test]
+    fn encoder_latched_snapshot_continues_identically() {
+        let mut a = inst_latched();
+        a.set("phi", 0.0).unwrap();
+        a.initialize(0.0).unwrap();
+        for k in 1..=5 {
+            a.set("phi", angle(k)).unwrap();
+            a.step(1e-3).unwrap();
+        }
+        let snap = a.snapshot();
+        let mut b = inst_latched();
+        b.restore(&snap).unwrap();
+        for k in 6..=9 {
+            a.set("phi", angle(k)).unwrap();
+            a.step(1e-3).unwrap();
+            b.set("phi", angle(k)).unwrap();
+            b.step(1e-3).unwrap();
+            assert_eq!(a.get("w").unwrap(), b.get("w").unwrap(), "step {k}");
+            assert_eq!(a.get("counts").unwrap(), b.get("counts").unwrap(), "step {k}");
+        }
+        assert_ne!(a.get("w").unwrap(), 0.0);
+        // a feedthrough snapshot (one count) does not fit the latched state (two counts)
+        let mut f = inst();
+        f.set("phi", 0.0).unwrap();
+        f.initialize(0.0).unwrap();
+        assert!(b.restore(&f.snapshot()).is_err());
     }
 }

@@ -43,8 +43,12 @@ pub fn register(r: &mut Registry) {
     r.add(KindInfo {
         kind: "Encoder",
         summary: "incremental encoder sampled at Ts: counts = floor(phi ppr / 2 pi), speed by difference quotient",
-        structural: &[],
-        make: |_| Ok(Box::new(Encoder::new())),
+        structural: &[(
+            "latch",
+            "output timing (Arg::Num): 0 = current sample, feedthrough from phi (default); \
+             1 = latched at do_step, one sample later, no feedthrough (for Jacobi coupling)",
+        )],
+        make: Encoder::from_args,
     });
     r.add(KindInfo {
         kind: "Quantizer",
