@@ -217,3 +217,33 @@ fn docs_examples_run_as_one_script() {
         r.outputs.iter().any(|o| o.ends_with("fig13.svg")) && r.outputs.iter().any(|o| o.ends_with("gamma_ip.svg"))
     );
 }
+
+#[test]
+fn export_fmu_writes_into_the_output_folder_and_bad_parameters_name_the_variable() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("inline.rhai");
+    std::fs::write(
+        &p,
+        r#"
+        let f = export_fmu("TwoMass", #{ Jm: 4e-3, Jl: 1e-3 }, "plant");
+        assert_true("path ends in plant.fmu", f.ends_with("plant.fmu"));
+        let e = export_fmu("Encoder", #{ latch: 1 }, "enc_latched");
+        assert_true("structural argument accepted", e.ends_with("enc_latched.fmu"));
+        "#,
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let r = run_script(&p, &out, &Limits::default(), false);
+    assert_eq!(r.status, Status::Pass, "{:?}", r.error);
+    // run_script writes into the folder it is given (run_all adds the script stem).
+    let fmu = out.join("plant.fmu");
+    let bytes = std::fs::read(&fmu).unwrap_or_else(|e| panic!("{}: {e}", fmu.display()));
+    assert_eq!(&bytes[..2], b"PK", "an FMU is a zip archive");
+
+    let (line, msg) = error_line("let x = 1;\nexport_fmu(\"TwoMass\", #{ Jm: -1.0 }, \"bad\");\n");
+    assert_eq!(line, 2, "{msg}");
+    assert!(msg.contains("Jm") && msg.contains("-1"), "{msg}");
+    let (line, msg) = error_line("export_fmu(\"NoSuchKind\", \"x\");");
+    assert_eq!(line, 1);
+    assert!(msg.contains("unknown block kind 'NoSuchKind'"), "{msg}");
+}

@@ -10,6 +10,7 @@
 
 pub mod bench;
 pub mod design;
+pub mod fmi;
 pub mod report;
 pub mod system;
 
@@ -155,5 +156,6 @@ pub fn engine(limits: &EngineLimits) -> Engine {
     bench::register(&mut e);
     design::register(&mut e);
     report::register(&mut e);
+    fmi::register(&mut e);
     e
 }
