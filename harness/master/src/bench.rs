@@ -5,7 +5,10 @@
 //! motor side, see [`torsion_blocks::plant::bench`]) — as named instances and
 //! connections, and returns the [`BenchPorts`]: the paths of the motor-torque
 //! input and of the speed, angle and shaft-torque outputs, which are the same
-//! *roles* in both layouts.
+//! *roles* in both layouts. [`bench_wiring`] gives the same assembly as data
+//! ([`BenchWiring`]: parts, connections, ports, with the instance names of a
+//! [`BenchNames`]) for a description that instantiates it again per run (the
+//! rhai `bench_system`); [`add_bench`] replays it once into a builder.
 //!
 //! # Layouts
 //! [`Layout::TwoMass`] — one `TwoMass` instance named `{name}` (exact ZOH, ideal
@@ -138,77 +141,151 @@ impl BenchPorts {
     }
 }
 
-/// Add the bench `p` as `layout` to `b` under `name` (a valid instance name,
-/// used as is for `TwoMass` and as the prefix `{name}_` for the split
-/// instances). Errors: a bad or duplicate instance name, a mesh parameter out
-/// of range (naming the `Backlash` instance, variable, value and range).
-pub fn add_bench(b: &mut SystemBuilder, name: &str, p: &BenchParams, layout: Layout) -> Result<BenchPorts, Error> {
-    let args = Args::new();
-    match layout {
-        Layout::TwoMass => {
-            b.add(instantiate(name, "TwoMass", &args, &p.two_mass_params())?)?;
-            let path = |v: &str| format!("{name}.{v}");
-            Ok(BenchPorts {
-                instances: vec![name.to_string()],
-                tau_m: path("tau_m"),
-                tau_l: path("tau_l"),
-                w_m: path("w_m"),
-                phi_m: path("phi_m"),
-                w_l: path("w_l"),
-                phi_l: path("phi_l"),
-                tau_s: path("tau_s"),
-                mesh: None,
-            })
-        }
-        Layout::Split(mesh) => {
-            let s = p.split_layout();
-            let [rotor, mesh_i, drive, shaft, load] =
-                ["rotor", "mesh", "drive", "shaft", "load"].map(|part| format!("{name}_{part}"));
-            let insts = [
-                instantiate(&rotor, "Inertia", &args, &[("J", s.j_rotor)])?,
-                instantiate(
-                    &mesh_i,
-                    "Backlash",
-                    &args,
-                    &[("alpha", mesh.alpha), ("Km", mesh.km), ("cm", mesh.cm), ("pd", mesh.pd)],
-                )?,
-                instantiate(&drive, "Inertia", &args, &[("J", s.j_drive)])?,
-                instantiate(&shaft, "Shaft", &args, &[("Ks", s.ks), ("b", 0.0)])?,
-                instantiate(&load, "Inertia", &args, &[("J", s.j_load)])?,
-            ];
-            for inst in insts {
-                b.add(inst)?;
-            }
-            couple(b, &rotor, &mesh_i, &drive)?;
-            couple(b, &drive, &shaft, &load)?;
-            let path = |i: &str, v: &str| format!("{i}.{v}");
-            Ok(BenchPorts {
-                tau_m: path(&rotor, "tau1"),
-                tau_l: path(&load, "tau2"),
-                w_m: path(&rotor, "w"),
-                phi_m: path(&rotor, "phi"),
-                w_l: path(&load, "w"),
-                phi_l: path(&load, "phi"),
-                tau_s: path(&shaft, "tau"),
-                mesh: Some(mesh_i.clone()),
-                instances: vec![rotor, mesh_i, drive, shaft, load],
-            })
+/// Instance names of a bench assembly, one per role of the module table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchNames {
+    /// [`Layout::TwoMass`]: the `TwoMass` instance.
+    pub two_mass: String,
+    /// [`Layout::Split`]: the rotor `Inertia`.
+    pub rotor: String,
+    /// [`Layout::Split`]: the gear `Backlash`.
+    pub mesh: String,
+    /// [`Layout::Split`]: the drive-side `Inertia`.
+    pub drive: String,
+    /// [`Layout::Split`]: the `Shaft`.
+    pub shaft: String,
+    /// [`Layout::Split`]: the load `Inertia`.
+    pub load: String,
+}
+
+impl BenchNames {
+    /// The names [`add_bench`] uses: `{name}` for `TwoMass`, `{name}_rotor`,
+    /// `{name}_mesh`, `{name}_drive`, `{name}_shaft`, `{name}_load` for the split layout.
+    pub fn prefixed(name: &str) -> Self {
+        let part = |p: &str| format!("{name}_{p}");
+        BenchNames {
+            two_mass: name.to_string(),
+            rotor: part("rotor"),
+            mesh: part("mesh"),
+            drive: part("drive"),
+            shaft: part("shaft"),
+            load: part("load"),
         }
     }
 }
 
-/// Wire the two-port `link` (Shaft or Backlash) between inertias `a` and `bb`:
+/// One instance of a bench assembly as data: what `torsion_blocks::instantiate` takes
+/// (no structural arguments).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchPart {
+    pub name: String,
+    pub kind: &'static str,
+    /// Parameters by name, in order.
+    pub params: Vec<(&'static str, f64)>,
+}
+
+/// A bench assembly as data — the instances (in insertion order), the connections
+/// `(src, dst)` and the ports — so that a description can replay it, e.g. into a
+/// fresh [`SystemBuilder`] for every run. [`add_bench`] is this replayed once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchWiring {
+    pub parts: Vec<BenchPart>,
+    pub connections: Vec<(String, String)>,
+    pub ports: BenchPorts,
+}
+
+/// The bench `p` as `layout`, with instance names `names` (see the module doc
+/// for blocks, parameters and wiring). Nothing is checked here: instantiating
+/// the parts checks the parameters (the mesh of a [`Layout::Split`]).
+pub fn bench_wiring(p: &BenchParams, layout: Layout, names: &BenchNames) -> BenchWiring {
+    let path = |i: &str, v: &str| format!("{i}.{v}");
+    let part = |name: &str, kind, params| BenchPart { name: name.to_string(), kind, params };
+    match layout {
+        Layout::TwoMass => {
+            let n = names.two_mass.as_str();
+            BenchWiring {
+                parts: vec![part(n, "TwoMass", p.two_mass_params())],
+                connections: vec![],
+                ports: BenchPorts {
+                    instances: vec![n.to_string()],
+                    tau_m: path(n, "tau_m"),
+                    tau_l: path(n, "tau_l"),
+                    w_m: path(n, "w_m"),
+                    phi_m: path(n, "phi_m"),
+                    w_l: path(n, "w_l"),
+                    phi_l: path(n, "phi_l"),
+                    tau_s: path(n, "tau_s"),
+                    mesh: None,
+                },
+            }
+        }
+        Layout::Split(mesh) => {
+            let s = p.split_layout();
+            let BenchNames { rotor, mesh: mesh_i, drive, shaft, load, .. } = names;
+            let parts = vec![
+                part(rotor, "Inertia", vec![("J", s.j_rotor)]),
+                part(
+                    mesh_i,
+                    "Backlash",
+                    vec![("alpha", mesh.alpha), ("Km", mesh.km), ("cm", mesh.cm), ("pd", mesh.pd)],
+                ),
+                part(drive, "Inertia", vec![("J", s.j_drive)]),
+                part(shaft, "Shaft", vec![("Ks", s.ks), ("b", 0.0)]),
+                part(load, "Inertia", vec![("J", s.j_load)]),
+            ];
+            let mut connections = couple(rotor, mesh_i, drive);
+            connections.extend(couple(drive, shaft, load));
+            BenchWiring {
+                parts,
+                connections,
+                ports: BenchPorts {
+                    instances: vec![rotor.clone(), mesh_i.clone(), drive.clone(), shaft.clone(), load.clone()],
+                    tau_m: path(rotor, "tau1"),
+                    tau_l: path(load, "tau2"),
+                    w_m: path(rotor, "w"),
+                    phi_m: path(rotor, "phi"),
+                    w_l: path(load, "w"),
+                    phi_l: path(load, "phi"),
+                    tau_s: path(shaft, "tau"),
+                    mesh: Some(mesh_i.clone()),
+                },
+            }
+        }
+    }
+}
+
+/// Add the bench `p` as `layout` to `b` under `name` (a valid instance name,
+/// used as is for `TwoMass` and as the prefix `{name}_` for the split
+/// instances, [`BenchNames::prefixed`]); [`bench_wiring`] replayed into `b`.
+/// Errors: a bad or duplicate instance name, a mesh parameter out
+/// of range (naming the `Backlash` instance, variable, value and range).
+pub fn add_bench(b: &mut SystemBuilder, name: &str, p: &BenchParams, layout: Layout) -> Result<BenchPorts, Error> {
+    let w = bench_wiring(p, layout, &BenchNames::prefixed(name));
+    let args = Args::new();
+    let insts =
+        w.parts.iter().map(|q| instantiate(&q.name, q.kind, &args, &q.params)).collect::<Result<Vec<_>, _>>()?;
+    for inst in insts {
+        b.add(inst)?;
+    }
+    for (src, dst) in &w.connections {
+        b.connect(src, dst)?;
+    }
+    Ok(w.ports)
+}
+
+/// The connections of the two-port `link` (Shaft or Backlash) between inertias `a` and `bb`:
 /// angles and speeds in, `tau_a` onto the first free torque input of `a`
 /// (`tau2` for a driven body, which already has `tau1`), `tau_b` onto `bb.tau1`.
-fn couple(b: &mut SystemBuilder, a: &str, link: &str, bb: &str) -> Result<(), Error> {
+fn couple(a: &str, link: &str, bb: &str) -> Vec<(String, String)> {
     let p = |i: &str, v: &str| format!("{i}.{v}");
+    let mut c = Vec::with_capacity(6);
     for (side, body) in [("a", a), ("b", bb)] {
-        b.connect(&p(body, "phi"), &p(link, &format!("phi_{side}")))?;
-        b.connect(&p(body, "w"), &p(link, &format!("w_{side}")))?;
+        c.push((p(body, "phi"), p(link, &format!("phi_{side}"))));
+        c.push((p(body, "w"), p(link, &format!("w_{side}"))));
     }
-    b.connect(&p(link, "tau_a"), &p(a, "tau2"))?;
-    b.connect(&p(link, "tau_b"), &p(bb, "tau1"))?;
-    Ok(())
+    c.push((p(link, "tau_a"), p(a, "tau2")));
+    c.push((p(link, "tau_b"), p(bb, "tau1")));
+    c
 }
 
 #[cfg(test)]
@@ -266,6 +343,48 @@ mod tests {
         let bad = Mesh { alpha: -1e-3, ..Mesh::suggested(&p, 0.0) };
         let e = add_bench(&mut b, "y", &p, Layout::Split(bad)).unwrap_err().to_string();
         assert!(e.contains("y_mesh") && e.contains("alpha = -0.001") && e.contains("[0, inf)"), "{e}");
+    }
+
+    #[test]
+    fn the_wiring_as_data_uses_the_given_names_and_replays_as_add_bench() {
+        let p = BenchParams::paper(2, 0).unwrap();
+        let names = BenchNames {
+            two_mass: "plant".into(),
+            rotor: "r".into(),
+            mesh: "gear".into(),
+            drive: "d".into(),
+            shaft: "s".into(),
+            load: "l".into(),
+        };
+        let w = bench_wiring(&p, Layout::Split(Mesh::suggested(&p, 0.02)), &names);
+        let parts: Vec<(&str, &str)> = w.parts.iter().map(|q| (q.name.as_str(), q.kind)).collect();
+        assert_eq!(parts, [("r", "Inertia"), ("gear", "Backlash"), ("d", "Inertia"), ("s", "Shaft"), ("l", "Inertia")]);
+        assert_eq!(w.ports.instances, ["r", "gear", "d", "s", "l"]);
+        assert_eq!(
+            (w.ports.tau_m.as_str(), w.ports.tau_l.as_str(), w.ports.mesh.as_deref()),
+            ("r.tau1", "l.tau2", Some("gear"))
+        );
+        // every connection joins two of the parts, and the replay builds (no input left open
+        // but the motor and load torques, which have start values)
+        let inst = |path: &str| path.split_once('.').unwrap().0.to_string();
+        assert!(w
+            .connections
+            .iter()
+            .all(|(a, b)| w.ports.instances.contains(&inst(a)) && w.ports.instances.contains(&inst(b))));
+        let mut b = SystemBuilder::new();
+        for q in &w.parts {
+            b.add(instantiate(&q.name, q.kind, &Args::new(), &q.params).unwrap()).unwrap();
+        }
+        for (src, dst) in &w.connections {
+            b.connect(src, dst).unwrap();
+        }
+        let sys = b.build(1e-4, 0.0).unwrap();
+        assert_eq!(sys.connections().len(), 12);
+        assert_eq!(sys.get("gear.alpha").unwrap(), 0.02);
+        // the two-mass layout: one part, no connections, the full ideal parameter set
+        let w = bench_wiring(&p, Layout::TwoMass, &names);
+        assert_eq!((w.parts.len(), w.connections.len(), w.ports.w_l.as_str()), (1, 0, "plant.w_l"));
+        assert_eq!(w.parts[0].params, p.two_mass_params());
     }
 
     #[test]

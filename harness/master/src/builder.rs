@@ -198,34 +198,19 @@ impl SystemBuilder {
         }
 
         let mut info = Vec::with_capacity(insts.len());
-        let mut check_idx = Vec::new();
+        let mut outs = Vec::new();
         for (i, inst) in insts.iter().enumerate() {
             let rate = resolve_rate(inst, rates[i], h)?;
-            let start = check_idx.len() as u32;
+            let start = outs.len() as u32;
             for (vr, v) in inst.spec().vars.iter().enumerate() {
                 if matches!(v.causality, Causality::Output | Causality::Local) {
-                    check_idx.push(vr as u32);
+                    outs.push(vr as u32);
                 }
             }
-            let check = (start, check_idx.len() as u32);
             let ft = inst.spec().has_feedthrough();
-            info.push(InstInfo { rate, ft, check, check_ev: (0, 0) });
+            info.push(InstInfo { rate, ft, outs: (start, outs.len() as u32) });
         }
-        let n_held = check_idx.len();
-        for (i, inst) in insts.iter().enumerate() {
-            let start = check_idx.len() as u32;
-            for (vr, v) in inst.spec().vars.iter().enumerate() {
-                if v.causality == Causality::Local || !v.depends_on.is_empty() {
-                    check_idx.push(vr as u32);
-                }
-            }
-            info[i].check_ev = (start, check_idx.len() as u32);
-        }
-        let mut sched = sched;
-        for ev in &mut sched.events {
-            ev.rate = info[ev.inst as usize].rate;
-            ev.check = info[ev.inst as usize].check_ev;
-        }
+        let n_held = outs.len();
         let slow = (0..insts.len() as u32).filter(|&i| info[i as usize].rate > 1).collect();
         let jconns = match coupling {
             Coupling::Jacobi => {
@@ -241,18 +226,18 @@ impl SystemBuilder {
             }
             Coupling::GaussSeidel => Vec::new(),
         };
+        let gs_ops = sched.ops(&info.iter().map(|f| f.rate).collect::<Vec<_>>());
         let core = Core {
             insts,
             info,
-            check_idx,
+            outs,
             held: vec![0.0; n_held],
             pending: vec![0.0; n_held],
             slow,
             conns,
             driver,
             events: sched.events,
-            ev_copies: sched.copies,
-            late: sched.late,
+            gs_ops,
             jconns,
             coupling,
             h,

@@ -72,7 +72,9 @@ pub enum Error {
     /// A sampled block whose sample time is not an integer multiple of the base step.
     #[error("sampled instance '{instance}': sample time {ts} s is not an integer multiple of the base step {base} s")]
     SampleTimeNotMultiple { instance: String, ts: f64, base: f64 },
-    /// An output or local became NaN or infinite; the run stops.
+    /// An output or local became NaN or infinite; the run stops. Found where
+    /// the value leaves its instance (a connection, a recorder row) or by the
+    /// sweep at the end of a run call.
     #[error(
         "non-finite value: instance '{instance}' ({kind}) {var} = {value} at t = {time} s \
          (after {during} at base step {step})"
@@ -82,11 +84,12 @@ pub enum Error {
         kind: String,
         var: String,
         value: f64,
-        /// Time the value belongs to (`t_k` after evaluate, `t_k + m·h` after do_step).
+        /// Time the value was found at (`t_k`; after `do_step` from `t_{k−m}` it is the step's end).
         time: f64,
-        /// Base step count `k` at which the call was made.
+        /// Base step count of the call that made it (`k` for evaluate, `k − m` for
+        /// do_step), or the step count at the end-of-run check.
         step: u64,
-        /// `"initialization"`, `"evaluate"` or `"do_step"`.
+        /// `"initialization"`, `"evaluate"`, `"do_step"` or `"the end-of-run check"`.
         during: &'static str,
     },
     /// A time that is not `t0 + k·h` for an integer `k` (within 1e-9 relative).

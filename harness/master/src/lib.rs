@@ -20,10 +20,15 @@
 //!   k += 1; publish the outputs of slow instances whose macro step ends at k
 //!   manipulators(k)
 //!   communication point at t_k: for each evaluate event (feedthrough order), if active:
-//!       copy its inputs from sources already final, evaluate(t_k), check finite
+//!       copy its inputs from sources already final (each value checked finite), evaluate(t_k)
 //!     then the remaining ("late") copies into active instances
 //!   observers(k)
 //! ```
+//!
+//! Non-finite values are refused where they leave an instance (connection
+//! transfers, recorder rows), naming the source variable and the call that made
+//! it; a sweep of every output and local at the end of each run call catches the
+//! values nobody reads.
 //!
 //! [`mod@bench`] assembles the paper-000 test bench (plain `TwoMass`, or the split
 //! layout rotor — Backlash — drive — Shaft — load) from

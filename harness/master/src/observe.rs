@@ -115,6 +115,10 @@ impl Columns {
         self.ids = self.wanted.iter().map(|(p, _)| sys.resolve(p)).collect::<Result<_, _>>()?;
         Ok(())
     }
+    /// Every recorded value finite, else [`Error::NonFinite`] (nothing is recorded).
+    fn check(&self, sys: &SystemView<'_>) -> Result<(), Error> {
+        self.ids.iter().try_for_each(|id| sys.checked(*id).map(|_| ()))
+    }
     fn on_grid(&self, first: u64, k: u64) -> bool {
         k >= first && (k - first) % self.every == 0
     }
@@ -247,12 +251,17 @@ impl Recorder {
         w.flush().map_err(|source| Error::Io { target: target.to_string(), source })
     }
 
-    fn push(&mut self, k: u64, t: f64, sys: &SystemView<'_>) {
+    /// Append the row at `k`; false if a value in it is not finite.
+    fn push(&mut self, k: u64, t: f64, sys: &SystemView<'_>) -> bool {
         self.time.push(t);
         self.ks.push(k);
+        let mut ok = true;
         for (col, id) in self.data.iter_mut().zip(&self.cols.ids) {
-            col.push(sys.value(*id));
+            let x = sys.value(*id);
+            ok &= x.is_finite();
+            col.push(x);
         }
+        ok
     }
     fn pop(&mut self) {
         self.time.pop();
@@ -261,11 +270,15 @@ impl Recorder {
             col.pop();
         }
     }
-    fn mark_last(&mut self, k: u64, t: f64, sys: &SystemView<'_>) {
+    fn mark_last(&mut self, k: u64, t: f64, sys: &SystemView<'_>) -> Result<(), Error> {
         if self.ks.last() != Some(&k) {
-            self.push(k, t, sys);
+            if !self.push(k, t, sys) {
+                self.pop();
+                return self.cols.check(sys);
+            }
             self.provisional = true;
         }
+        Ok(())
     }
 }
 
@@ -289,17 +302,17 @@ impl Observer for Recorder {
         if k < first {
             self.first = Some(k);
         }
-        if self.cols.on_grid(self.first.unwrap_or(k), k) {
-            self.push(k, t, sys);
+        if self.cols.on_grid(self.first.unwrap_or(k), k) && !self.push(k, t, sys) {
+            self.pop();
+            self.cols.check(sys)?;
         }
         Ok(())
     }
     fn pause(&mut self, k: u64, t: f64, sys: &SystemView<'_>) -> Result<(), Error> {
-        self.mark_last(k, t, sys);
-        Ok(())
+        self.mark_last(k, t, sys)
     }
     fn finish(&mut self, k: u64, t: f64, sys: &SystemView<'_>) -> Result<(), Error> {
-        self.mark_last(k, t, sys);
+        self.mark_last(k, t, sys)?;
         self.provisional = false;
         Ok(())
     }
@@ -386,6 +399,7 @@ impl<W: Write + Send + 'static> Observer for StreamRecorder<W> {
     }
     fn observe(&mut self, k: u64, t: f64, sys: &SystemView<'_>) -> Result<(), Error> {
         let first = *self.first.get_or_insert(k);
+        self.cols.check(sys)?;
         for (x, id) in self.last.iter_mut().zip(&self.cols.ids) {
             *x = sys.value(*id);
         }

@@ -47,9 +47,34 @@ pub(crate) struct CopyIn {
 pub(crate) struct Event {
     pub inst: u32,
     pub copies: (u32, u32),
-    /// Filled in at build once rates are known: the instance's rate and check range.
-    pub rate: u32,
-    pub check: (u32, u32),
+}
+
+/// One operation of the Gauss–Seidel communication point: the schedule
+/// flattened at build (events with their copies, then the late copies), so the
+/// step loop walks one array. Both act only when the destination is active.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Op {
+    /// Transfer a connection into an instance of step multiple `rate`.
+    Copy { c: Conn, rate: u32 },
+    /// Evaluate an instance of step multiple `rate`.
+    Eval { inst: u32, rate: u32 },
+}
+
+impl Schedule {
+    /// The flat operation list; `rates[i]` is the step multiple of instance `i`.
+    pub(crate) fn ops(&self, rates: &[u32]) -> Vec<Op> {
+        let mut ops = Vec::new();
+        for ev in &self.events {
+            let rate = rates[ev.inst as usize];
+            for cp in &self.copies[ev.copies.0 as usize..ev.copies.1 as usize] {
+                let c = Conn { src: cp.src, src_vr: cp.src_vr, dst: ev.inst, dst_vr: cp.dst_vr };
+                ops.push(Op::Copy { c, rate });
+            }
+            ops.push(Op::Eval { inst: ev.inst, rate });
+        }
+        ops.extend(self.late.iter().map(|&c| Op::Copy { c, rate: rates[c.dst as usize] }));
+        ops
+    }
 }
 
 pub(crate) struct Schedule {
@@ -120,7 +145,7 @@ pub(crate) fn gauss_seidel(insts: &[Instance], conns: &[Conn]) -> Result<Schedul
         for y in now {
             fin[i][y as usize] = true;
         }
-        events.push(Event { inst: i as u32, copies: (start, copies.len() as u32), rate: 1, check: (0, 0) });
+        events.push(Event { inst: i as u32, copies: (start, copies.len() as u32) });
     }
     let late = conns.iter().zip(&copied).filter(|(_, &c)| !c).map(|(c, _)| *c).collect();
     Ok(Schedule { events, copies, late })

@@ -7,11 +7,11 @@
 use crate::error::Error;
 use crate::manipulate::Manipulator;
 use crate::observe::{Handle, Observer};
-use crate::schedule::{Conn, CopyIn, Event};
+use crate::schedule::{Conn, Event, Op};
 use crate::view::{path_of, split_path, SystemMut, SystemView, VarId};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
-use torsion_core::{Instance, Snapshot};
+use torsion_core::{Causality, Instance, Snapshot};
 
 /// How connections are coupled within one base step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -34,10 +34,8 @@ pub(crate) struct InstInfo {
     pub rate: u32,
     /// The spec declares direct feedthrough (only those are evaluated).
     pub ft: bool,
-    /// Range in `check_idx` of its outputs and locals (checked after `do_step`).
-    pub check: (u32, u32),
-    /// Range in `check_idx` of its feedthrough outputs and locals (checked after `evaluate`).
-    pub check_ev: (u32, u32),
+    /// Range in `outs` of its outputs and locals.
+    pub outs: (u32, u32),
 }
 
 /// A Jacobi transfer, done at steps `k % period == 0` (`period = lcm(m_src, m_dst)`).
@@ -51,10 +49,11 @@ pub(crate) struct JConn {
 pub(crate) struct Core {
     pub insts: Vec<Instance>,
     pub info: Vec<InstInfo>,
-    /// Value references to check, per instance (ranges in `info`); the `check`
-    /// ranges come first, so `held`/`pending` can be indexed like them.
-    pub check_idx: Vec<u32>,
-    /// Scratch: pre-step outputs/locals of a slow instance (indexed like `check_idx`).
+    /// Value references of the outputs and locals, per instance (ranges in
+    /// `info`): what a slow instance holds and publishes, and what the
+    /// end-of-run check sweeps.
+    pub outs: Vec<u32>,
+    /// Scratch: pre-step outputs/locals of a slow instance (indexed like `outs`).
     pub held: Vec<f64>,
     /// Post-step outputs/locals of slow instances, published at the end of their macro step.
     pub pending: Vec<f64>,
@@ -64,8 +63,8 @@ pub(crate) struct Core {
     /// `driver[i][vr]`: index in `conns` of the connection into that input.
     pub driver: Vec<Vec<Option<u32>>>,
     pub events: Vec<Event>,
-    pub ev_copies: Vec<CopyIn>,
-    pub late: Vec<Conn>,
+    /// The Gauss–Seidel communication point as one operation list.
+    pub gs_ops: Vec<Op>,
     pub jconns: Vec<JConn>,
     pub coupling: Coupling,
     pub h: f64,
@@ -78,53 +77,73 @@ fn active(rate: u32, k: u64) -> bool {
     rate == 1 || k % rate as u64 == 0
 }
 
-#[inline(always)]
-fn copy(insts: &mut [Instance], src: u32, src_vr: u32, dst: u32, dst_vr: u32) {
-    let x = insts[src as usize].values()[src_vr as usize];
-    insts[dst as usize].parts().1[dst_vr as usize] = x;
+/// Where a non-finite value was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Seen {
+    /// On its way through a connection, or read by a recorder, at step `k`:
+    /// it was made by the last `evaluate` (feedthrough output) or `do_step`.
+    Leaving,
+    /// By the sweep at the end of a run call (an output nobody reads).
+    RunEnd,
 }
 
+/// Step `k` and the time grid `(t0, h)`: where in the run a value is looked at.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct At {
+    pub k: u64,
+    pub t0: f64,
+    pub h: f64,
+}
+
+/// The [`Error::NonFinite`] of value `vr` of instance `i`, found at `at.k`.
 #[cold]
 #[inline(never)]
-fn non_finite(inst: &mut Instance, vr: u32, at: (f64, f64, u64), step: u64, during: &'static str) -> Error {
-    let value = inst.values()[vr as usize];
-    let time = at.0 + (at.2 as f64) * at.1;
-    let _ = inst.check_finite(); // marks the instance Failed
+pub(crate) fn non_finite(insts: &[Instance], info: &[InstInfo], i: u32, vr: u32, at: At, seen: Seen) -> Error {
+    let inst = &insts[i as usize];
+    let var = &inst.spec().vars[vr as usize];
+    let m = info[i as usize].rate as u64;
+    let (during, step) = match seen {
+        Seen::RunEnd => ("the end-of-run check", at.k),
+        Seen::Leaving if var.causality == Causality::Output && !var.depends_on.is_empty() => ("evaluate", at.k),
+        Seen::Leaving if at.k >= m => ("do_step", at.k - m),
+        Seen::Leaving => ("initialization", 0),
+    };
     Error::NonFinite {
         instance: inst.name().to_string(),
         kind: inst.kind().to_string(),
-        var: inst.spec().vars[vr as usize].name.to_string(),
-        value,
-        time,
+        var: var.name.to_string(),
+        value: inst.values()[vr as usize],
+        time: at.t0 + (at.k as f64) * at.h,
         step,
         during,
     }
 }
 
-/// Error if a value of instance `i` at indices `idx[r]` is not finite; `at =
-/// (t0, h, k_value)` gives the time of the values. Branch-free over the values;
-/// the error is built on the cold path.
+/// [`non_finite`], and mark the instance `Failed`.
+#[cold]
+#[inline(never)]
+fn fail(insts: &mut [Instance], info: &[InstInfo], i: u32, vr: u32, at: At, seen: Seen) -> Error {
+    let e = non_finite(insts, info, i, vr, at, seen);
+    let _ = insts[i as usize].check_finite();
+    e
+}
+
+/// Copy `src.src_vr → dst.dst_vr`. A non-finite value is refused here, where
+/// it would leave its instance (the rest is swept by [`Core::sweep`]).
 #[inline(always)]
-fn check(
+fn transfer(
     insts: &mut [Instance],
-    idx: &[u32],
-    i: usize,
-    r: (u32, u32),
-    at: (f64, f64, u64),
-    step: u64,
-    during: &'static str,
+    info: &[InstInfo],
+    (src, src_vr): (u32, u32),
+    (dst, dst_vr): (u32, u32),
+    at: At,
 ) -> Result<(), Error> {
-    let v = insts[i].values();
-    let idx = &idx[r.0 as usize..r.1 as usize];
-    let mut ok = true;
-    for &j in idx {
-        ok &= v.get(j as usize).is_some_and(|x| x.is_finite());
+    let x = insts[src as usize].values()[src_vr as usize];
+    if !x.is_finite() {
+        return Err(fail(insts, info, src, src_vr, at, Seen::Leaving));
     }
-    if ok {
-        return Ok(());
-    }
-    let j = idx.iter().copied().find(|&j| !v[j as usize].is_finite()).unwrap_or(0);
-    Err(non_finite(&mut insts[i], j, at, step, during))
+    insts[dst as usize].parts().1[dst_vr as usize] = x;
+    Ok(())
 }
 
 /// `k` with `t0 + k·h == t` within 1e-9 relative, or an error.
@@ -148,26 +167,29 @@ impl Core {
         self.t0 + (k as f64) * self.h
     }
 
+    #[inline(always)]
+    fn at(&self, k: u64) -> At {
+        At { k, t0: self.t0, h: self.h }
+    }
+
     /// Gauss–Seidel communication-point phase at step `k`.
     pub(crate) fn comm_gs(&mut self, k: u64) -> Result<(), Error> {
         let t = self.time_at(k);
-        let (t0, h) = (self.t0, self.h);
-        let Core { insts, info, check_idx, events, ev_copies, late, .. } = self;
-        for ev in events.iter() {
-            if !active(ev.rate, k) {
-                continue;
-            }
-            let i = ev.inst as usize;
-            for cp in &ev_copies[ev.copies.0 as usize..ev.copies.1 as usize] {
-                copy(insts, cp.src, cp.src_vr, ev.inst, cp.dst_vr);
-            }
-            let (b, v) = insts[i].parts();
-            b.evaluate(t, v);
-            check(insts, check_idx, i, ev.check, (t0, h, k), k, "evaluate")?;
-        }
-        for c in late.iter() {
-            if active(info[c.dst as usize].rate, k) {
-                copy(insts, c.src, c.src_vr, c.dst, c.dst_vr);
+        let at = self.at(k);
+        let Core { insts, info, gs_ops, .. } = self;
+        for op in gs_ops.iter() {
+            match *op {
+                Op::Copy { c, rate } => {
+                    if active(rate, k) {
+                        transfer(insts, info, (c.src, c.src_vr), (c.dst, c.dst_vr), at)?;
+                    }
+                }
+                Op::Eval { inst, rate } => {
+                    if active(rate, k) {
+                        let (b, v) = insts[inst as usize].parts();
+                        b.evaluate(t, v);
+                    }
+                }
             }
         }
         Ok(())
@@ -177,19 +199,17 @@ impl Core {
     /// outputs with the inputs as they are (from the previous transfer), then transfer.
     pub(crate) fn comm_jacobi(&mut self, k: u64) -> Result<(), Error> {
         let t = self.time_at(k);
-        let (t0, h) = (self.t0, self.h);
-        let Core { insts, info, check_idx, jconns, .. } = self;
-        for i in 0..insts.len() {
-            let inf = info[i];
+        let at = self.at(k);
+        let Core { insts, info, jconns, .. } = self;
+        for (inst, inf) in insts.iter_mut().zip(info.iter()) {
             if inf.ft && active(inf.rate, k) {
-                let (b, v) = insts[i].parts();
+                let (b, v) = inst.parts();
                 b.evaluate(t, v);
-                check(insts, check_idx, i, inf.check_ev, (t0, h, k), k, "evaluate")?;
             }
         }
         for j in jconns.iter() {
             if j.period == 1 || k % j.period == 0 {
-                copy(insts, j.c.src, j.c.src_vr, j.c.dst, j.c.dst_vr);
+                transfer(insts, info, (j.c.src, j.c.src_vr), (j.c.dst, j.c.dst_vr), at)?;
             }
         }
         Ok(())
@@ -207,30 +227,25 @@ impl Core {
     /// visible until the end of its macro step.
     pub(crate) fn do_steps(&mut self, k: u64) -> Result<(), Error> {
         let t = self.time_at(k);
-        let (t0, h) = (self.t0, self.h);
-        let Core { insts, info, check_idx, held, pending, .. } = self;
-        for i in 0..insts.len() {
-            let inf = info[i];
+        let h = self.h;
+        let Core { insts, info, outs, held, pending, .. } = self;
+        for (inst, inf) in insts.iter_mut().zip(info.iter()) {
             let m = inf.rate;
             if m == 1 {
-                let (b, v) = insts[i].parts();
+                let (b, v) = inst.parts();
                 if let Err(source) = b.do_step(t, h, v) {
-                    return Err(block_error(&insts[i], t, source));
+                    return Err(block_error(inst, t, source));
                 }
-                check(insts, check_idx, i, inf.check, (t0, h, k + 1), k, "do_step")?;
             } else if k % m as u64 == 0 {
-                let r = inf.check.0 as usize..inf.check.1 as usize;
-                let idx = &check_idx[r.clone()];
-                let v = insts[i].values();
+                let r = inf.outs.0 as usize..inf.outs.1 as usize;
+                let idx = &outs[r.clone()];
+                let (b, v) = inst.parts();
                 for (x, &j) in held[r.clone()].iter_mut().zip(idx) {
                     *x = v[j as usize];
                 }
-                let (b, v) = insts[i].parts();
                 if let Err(source) = b.do_step(t, m as f64 * h, v) {
-                    return Err(block_error(&insts[i], t, source));
+                    return Err(block_error(inst, t, source));
                 }
-                check(insts, check_idx, i, inf.check, (t0, h, k + m as u64), k, "do_step")?;
-                let v = insts[i].parts().1;
                 for ((p, x), &j) in pending[r.clone()].iter_mut().zip(&held[r]).zip(idx) {
                     *p = v[j as usize];
                     v[j as usize] = *x;
@@ -242,17 +257,34 @@ impl Core {
 
     /// Publish the pending outputs of slow instances whose macro step ends at `k`.
     pub(crate) fn publish(&mut self, k: u64) {
-        let Core { insts, info, check_idx, pending, slow, .. } = self;
+        let Core { insts, info, outs, pending, slow, .. } = self;
         for &i in slow.iter() {
             let inf = info[i as usize];
             if k % inf.rate as u64 == 0 {
-                let r = inf.check.0 as usize..inf.check.1 as usize;
+                let r = inf.outs.0 as usize..inf.outs.1 as usize;
                 let v = insts[i as usize].parts().1;
-                for (&p, &j) in pending[r.clone()].iter().zip(&check_idx[r]) {
+                for (&p, &j) in pending[r.clone()].iter().zip(&outs[r]) {
                     v[j as usize] = p;
                 }
             }
         }
+    }
+
+    /// The end-of-run check: every output and local of every instance finite.
+    /// Values that leave an instance (connections, recorders) are checked as
+    /// they leave, at their step; this sweep catches the ones nobody reads.
+    pub(crate) fn sweep(&mut self) -> Result<(), Error> {
+        let at = self.at(self.k);
+        let Core { insts, info, outs, .. } = self;
+        for (i, (inst, inf)) in insts.iter().zip(info.iter()).enumerate() {
+            let v = inst.values();
+            if let Some(&j) =
+                outs[inf.outs.0 as usize..inf.outs.1 as usize].iter().find(|&&j| !v[j as usize].is_finite())
+            {
+                return Err(fail(insts, info, i as u32, j, at, Seen::RunEnd));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -522,6 +554,8 @@ impl System {
                 return self.guard(Err(e));
             }
         }
+        let r = self.core.sweep();
+        self.guard(r)?;
         self.pause_observers()?;
         Ok(RunResult { steps: self.core.k - k0, step_count: self.core.k, time: self.time(), wall: start.elapsed() })
     }

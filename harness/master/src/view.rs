@@ -2,7 +2,7 @@
 //! a system given to observers and manipulators.
 
 use crate::error::Error;
-use crate::system::Core;
+use crate::system::{non_finite, At, Core, Seen};
 use torsion_core::{Causality, Instance, ValueRef, VarType};
 
 /// A variable resolved to indices: instance index and value reference.
@@ -99,6 +99,18 @@ impl<'a> SystemView<'a> {
     #[inline]
     pub fn value(&self, id: VarId) -> f64 {
         self.core.insts[id.inst as usize].values()[id.vr as usize]
+    }
+    /// Value of a resolved variable, or [`Error::NonFinite`] if it is NaN or
+    /// infinite (as a connection would refuse it: instance, variable, value,
+    /// and the call that made it). The recorders read through this.
+    #[inline]
+    pub fn checked(&self, id: VarId) -> Result<f64, Error> {
+        let x = self.value(id);
+        if x.is_finite() {
+            return Ok(x);
+        }
+        let at = At { k: self.core.k, t0: self.core.t0, h: self.core.h };
+        Err(non_finite(&self.core.insts, &self.core.info, id.inst, id.vr, at, Seen::Leaving))
     }
     /// Value of `instance.variable` (slow path: resolves the name).
     pub fn get(&self, path: &str) -> Result<f64, Error> {

@@ -92,7 +92,7 @@ fn base_step_start_time_names_and_phases_are_checked() {
 }
 
 #[test]
-fn nan_in_do_step_stops_the_run_at_its_step_with_instance_variable_and_time() {
+fn nan_from_do_step_stops_the_run_where_it_leaves_its_instance() {
     let (t0, h) = (1.0, 0.5);
     let mut b = builder(vec![integ("x"), bad("bad", 7.0)], &[("bad.y", "x.u")]);
     let rec = b.observe(Recorder::new().record("bad.y", "y"));
@@ -110,9 +110,12 @@ fn nan_in_do_step_stops_the_run_at_its_step_with_instance_variable_and_time() {
     }
     let msg = e.to_string();
     assert!(msg.contains("'bad'") && msg.contains("y = NaN") && msg.contains("t = 4.5"), "{msg}");
-    assert_eq!(sys.step_count(), 6);
+    // the 7th step was taken; its NaN was refused by the connection bad.y -> x.u at t_7
+    assert_eq!(sys.step_count(), 7);
+    assert_eq!(sys.instance("bad").unwrap().phase(), torsion_core::Phase::Failed);
+    assert_eq!(sys.get("x.u").unwrap(), 6.0, "x.u keeps the last finite value");
     assert!(sys.observer(rec).unwrap().series("y").unwrap().iter().all(|y| y.is_finite()), "no NaN recorded");
-    assert!(matches!(sys.step(), Err(Error::Failed { step: 6, .. })));
+    assert!(matches!(sys.step(), Err(Error::Failed { step: 7, .. })));
     assert!(matches!(sys.set("x.u", 1.0), Err(Error::Failed { .. })));
     // rollback clears the failure
     sys.restore(&snap).unwrap();
@@ -121,17 +124,52 @@ fn nan_in_do_step_stops_the_run_at_its_step_with_instance_variable_and_time() {
 }
 
 #[test]
-fn nan_in_evaluate_is_caught_at_the_communication_point() {
-    // u_k = 0.35 - 0.1 k is first negative at k = 4
-    let b = builder(vec![ramp("src", -1.0, 0.35), sqrt("sq")], &[("src.y", "sq.u")]);
-    let mut sys = b.build(0.1, 0.0).unwrap();
-    match sys.run_steps(10).unwrap_err() {
+fn nan_from_evaluate_is_caught_at_its_communication_point_when_connected_or_recorded() {
+    // u_k = 0.35 - 0.1 k is first negative at k = 4: sq.y = sqrt(u) is NaN at t_4
+    let expect = |e: Error| match e {
         Error::NonFinite { instance, var, time, step, during, .. } => {
             assert_eq!((instance.as_str(), var.as_str(), during, step), ("sq", "y", "evaluate", 4));
             assert_eq!(time, 0.0 + 4.0 * 0.1);
         }
         other => panic!("{other}"),
+    };
+    let connected =
+        builder(vec![ramp("src", -1.0, 0.35), sqrt("sq"), integ("x")], &[("src.y", "sq.u"), ("sq.y", "x.u")]);
+    let mut sys = connected.build(0.1, 0.0).unwrap();
+    expect(sys.run_steps(10).unwrap_err());
+    assert_eq!(sys.step_count(), 4);
+
+    let mut recorded = builder(vec![ramp("src", -1.0, 0.35), sqrt("sq")], &[("src.y", "sq.u")]);
+    let rec = recorded.observe(Recorder::new().record("sq.y", "y"));
+    let mut sys = recorded.build(0.1, 0.0).unwrap();
+    expect(sys.run_steps(10).unwrap_err());
+    assert_eq!(sys.observer(rec).unwrap().len(), 4, "rows t_0..t_3, the NaN row is not recorded");
+}
+
+#[test]
+fn nan_nobody_reads_is_caught_by_the_end_of_run_check() {
+    // sq.y is neither connected nor recorded: it is NaN from t_4 on and is found when the
+    // run call ends (docs/architecture.md, "Errors"): at once for single steps.
+    let b = || builder(vec![ramp("src", -1.0, 0.35), sqrt("sq")], &[("src.y", "sq.u")]);
+    let mut sys = b().build(0.1, 0.0).unwrap();
+    match sys.run_steps(10).unwrap_err() {
+        Error::NonFinite { instance, var, value, step, during, .. } => {
+            assert_eq!((instance.as_str(), var.as_str(), during, step), ("sq", "y", "the end-of-run check", 10));
+            assert!(value.is_nan());
+        }
+        other => panic!("{other}"),
     }
+    assert!(matches!(sys.step(), Err(Error::Failed { step: 10, .. })));
+    let mut sys = b().build(0.1, 0.0).unwrap();
+    let mut k = 0;
+    let e = loop {
+        match sys.step() {
+            Ok(_) => k += 1,
+            Err(e) => break e,
+        }
+    };
+    assert_eq!(k, 3, "steps to t_1..t_3 succeed");
+    assert!(matches!(e, Error::NonFinite { step: 4, .. }), "{e}");
 }
 
 #[test]
@@ -155,4 +193,28 @@ fn block_errors_in_do_step_name_the_instance() {
     assert!(matches!(sys.step(), Err(Error::Terminated)));
     assert!(matches!(sys.terminate(), Err(Error::Terminated)));
     assert_eq!(sys.instance("g").unwrap().phase(), torsion_core::Phase::Terminated);
+}
+
+#[test]
+fn nan_from_a_slow_instance_names_its_macro_step_in_both_couplings() {
+    // bad at rate 2 takes do_steps at k = 0, 2, 4, ...; its 7th (from t_12) gives NaN, published
+    // at k = 14 and refused by the connection into x.u there
+    for coupling in [Coupling::GaussSeidel, Coupling::Jacobi] {
+        let mut b = builder(vec![integ("x"), bad("bad", 7.0)], &[("bad.y", "x.u")]);
+        b.rate("bad", 2).unwrap();
+        b.coupling(coupling);
+        let mut sys = b.build(0.5, 0.0).unwrap();
+        match sys.run_steps(100).unwrap_err() {
+            Error::NonFinite { instance, var, time, step, during, .. } => {
+                assert_eq!(
+                    (instance.as_str(), var.as_str(), during, step),
+                    ("bad", "y", "do_step", 12),
+                    "{coupling:?}"
+                );
+                assert_eq!(time, 14.0 * 0.5, "{coupling:?}");
+            }
+            other => panic!("{coupling:?}: {other}"),
+        }
+        assert_eq!(sys.step_count(), 14, "{coupling:?}");
+    }
 }
