@@ -8,6 +8,9 @@
 //!   sample (state-only), logs the `(t, h)` of every `do_step`;
 //! - `Bad`: `y` becomes NaN after `n_bad` steps; `Sqrt`: `y = sqrt(u)` (NaN for `u < 0`);
 //! - `Typed`: integer/boolean inputs and outputs; `Sink`: an input without start value.
+//!
+//! The stateless ones (`Gain`, `TwoPath`, `Sqrt`, `Typed`, `Sink`) are one `Pure` block with
+//! their equations as function pointers.
 
 mod errors;
 mod jacobi;
@@ -22,33 +25,31 @@ use crate::*;
 use std::sync::{Arc, LazyLock, Mutex};
 use torsion_core::{check_sample_step, restore_into, Block, BlockError, BlockSpec, Instance, VarSpec};
 
-// ---------------------------------------------------------------- Gain
-pub(crate) struct Gain {
-    k: f64,
+// ---------------------------------------------------------------- Pure (stateless)
+/// A stateless block: `eval` writes the feedthrough outputs (in `initialize` and
+/// `evaluate`), `step` the state-free rest (in `initialize` and `do_step`).
+pub(crate) struct Pure {
+    spec: &'static BlockSpec,
+    eval: fn(&mut [f64]),
+    step: fn(&mut [f64]),
 }
-static GAIN: LazyLock<BlockSpec> = LazyLock::new(|| {
-    BlockSpec::new(
-        "Gain",
-        "y = k u",
-        vec![VarSpec::tunable("k", "1", 2.0), VarSpec::input("u", "", 0.0), VarSpec::output("y", "").feedthrough(&[1])],
-    )
-});
-impl Block for Gain {
+impl Block for Pure {
     fn spec(&self) -> &BlockSpec {
-        &GAIN
+        self.spec
     }
-    fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
-        self.k = v[0];
+    fn configure(&mut self, _v: &[f64]) -> Result<(), BlockError> {
         Ok(())
     }
-    fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        self.evaluate(t0, v);
+    fn initialize(&mut self, _t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        (self.eval)(v);
+        (self.step)(v);
         Ok(())
     }
     fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
-        v[2] = self.k * v[1];
+        (self.eval)(v)
     }
-    fn do_step(&mut self, _t: f64, _h: f64, _v: &mut [f64]) -> Result<(), BlockError> {
+    fn do_step(&mut self, _t: f64, _h: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        (self.step)(v);
         Ok(())
     }
     fn state(&self, _out: &mut Vec<f64>) {}
@@ -56,8 +57,21 @@ impl Block for Gain {
         restore_into(&mut [], s)
     }
 }
+fn pure(name: &str, spec: &'static BlockSpec, eval: fn(&mut [f64]), step: fn(&mut [f64])) -> Instance {
+    Instance::new(name, Box::new(Pure { spec, eval, step }))
+}
+fn nothing(_v: &mut [f64]) {}
+
+/// `Gain`: `y = k u` (k tunable).
+static GAIN: LazyLock<BlockSpec> = LazyLock::new(|| {
+    BlockSpec::new(
+        "Gain",
+        "y = k u",
+        vec![VarSpec::tunable("k", "1", 2.0), VarSpec::input("u", "", 0.0), VarSpec::output("y", "").feedthrough(&[1])],
+    )
+});
 pub(crate) fn gain(name: &str, k: f64) -> Instance {
-    let mut i = Instance::new(name, Box::new(Gain { k: 0.0 }));
+    let mut i = pure(name, &GAIN, |v| v[2] = v[0] * v[1], nothing);
     i.set("k", k).unwrap();
     i
 }
@@ -141,7 +155,6 @@ pub(crate) fn ramp(name: &str, a: f64, b: f64) -> Instance {
 }
 
 // ---------------------------------------------------------------- TwoPath
-pub(crate) struct TwoPath;
 static TWO: LazyLock<BlockSpec> = LazyLock::new(|| {
     BlockSpec::new(
         "TwoPath",
@@ -154,31 +167,12 @@ static TWO: LazyLock<BlockSpec> = LazyLock::new(|| {
         ],
     )
 });
-impl Block for TwoPath {
-    fn spec(&self) -> &BlockSpec {
-        &TWO
-    }
-    fn configure(&mut self, _v: &[f64]) -> Result<(), BlockError> {
-        Ok(())
-    }
-    fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        self.evaluate(t0, v);
-        Ok(())
-    }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+pub(crate) fn two_path(name: &str) -> Instance {
+    let eval = |v: &mut [f64]| {
         v[2] = v[0] + 1.0;
         v[3] = 3.0 * v[1];
-    }
-    fn do_step(&mut self, _t: f64, _h: f64, _v: &mut [f64]) -> Result<(), BlockError> {
-        Ok(())
-    }
-    fn state(&self, _out: &mut Vec<f64>) {}
-    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
-        restore_into(&mut [], s)
-    }
-}
-pub(crate) fn two_path(name: &str) -> Instance {
-    Instance::new(name, Box::new(TwoPath))
+    };
+    pure(name, &TWO, eval, nothing)
 }
 
 // ---------------------------------------------------------------- Probe (sampled)
@@ -295,7 +289,6 @@ pub(crate) fn bad(name: &str, n_bad: f64) -> Instance {
     i
 }
 
-pub(crate) struct Sqrt;
 static SQRT: LazyLock<BlockSpec> = LazyLock::new(|| {
     BlockSpec::new(
         "Sqrt",
@@ -303,34 +296,11 @@ static SQRT: LazyLock<BlockSpec> = LazyLock::new(|| {
         vec![VarSpec::input("u", "", 1.0), VarSpec::output("y", "").feedthrough(&[0])],
     )
 });
-impl Block for Sqrt {
-    fn spec(&self) -> &BlockSpec {
-        &SQRT
-    }
-    fn configure(&mut self, _v: &[f64]) -> Result<(), BlockError> {
-        Ok(())
-    }
-    fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        self.evaluate(t0, v);
-        Ok(())
-    }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
-        v[1] = v[0].sqrt();
-    }
-    fn do_step(&mut self, _t: f64, _h: f64, _v: &mut [f64]) -> Result<(), BlockError> {
-        Ok(())
-    }
-    fn state(&self, _out: &mut Vec<f64>) {}
-    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
-        restore_into(&mut [], s)
-    }
-}
 pub(crate) fn sqrt(name: &str) -> Instance {
-    Instance::new(name, Box::new(Sqrt))
+    pure(name, &SQRT, |v| v[1] = v[0].sqrt(), nothing)
 }
 
 // ---------------------------------------------------------------- Typed, Sink
-pub(crate) struct Typed;
 static TYPED: LazyLock<BlockSpec> = LazyLock::new(|| {
     BlockSpec::new(
         "Typed",
@@ -343,54 +313,15 @@ static TYPED: LazyLock<BlockSpec> = LazyLock::new(|| {
         ],
     )
 });
-impl Block for Typed {
-    fn spec(&self) -> &BlockSpec {
-        &TYPED
-    }
-    fn configure(&mut self, _v: &[f64]) -> Result<(), BlockError> {
-        Ok(())
-    }
-    fn initialize(&mut self, _t0: f64, _v: &mut [f64]) -> Result<(), BlockError> {
-        Ok(())
-    }
-    fn do_step(&mut self, _t: f64, _h: f64, _v: &mut [f64]) -> Result<(), BlockError> {
-        Ok(())
-    }
-    fn state(&self, _out: &mut Vec<f64>) {}
-    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
-        restore_into(&mut [], s)
-    }
-}
 pub(crate) fn typed(name: &str) -> Instance {
-    Instance::new(name, Box::new(Typed))
+    pure(name, &TYPED, nothing, nothing)
 }
 
-pub(crate) struct Sink;
 static SINK: LazyLock<BlockSpec> = LazyLock::new(|| {
     BlockSpec::new("Sink", "must be driven", vec![VarSpec::input("u", "", 0.0).no_start(), VarSpec::local("seen", "")])
 });
-impl Block for Sink {
-    fn spec(&self) -> &BlockSpec {
-        &SINK
-    }
-    fn configure(&mut self, _v: &[f64]) -> Result<(), BlockError> {
-        Ok(())
-    }
-    fn initialize(&mut self, _t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        v[1] = v[0];
-        Ok(())
-    }
-    fn do_step(&mut self, _t: f64, _h: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        v[1] = v[0];
-        Ok(())
-    }
-    fn state(&self, _out: &mut Vec<f64>) {}
-    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
-        restore_into(&mut [], s)
-    }
-}
 pub(crate) fn sink(name: &str) -> Instance {
-    Instance::new(name, Box::new(Sink))
+    pure(name, &SINK, nothing, |v| v[1] = v[0])
 }
 
 /// Builder with the given instances (in order) and connections.
