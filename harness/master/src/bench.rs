@@ -261,16 +261,25 @@ pub fn bench_wiring(p: &BenchParams, layout: Layout, names: &BenchNames) -> Benc
 /// of range (naming the `Backlash` instance, variable, value and range).
 pub fn add_bench(b: &mut SystemBuilder, name: &str, p: &BenchParams, layout: Layout) -> Result<BenchPorts, Error> {
     let w = bench_wiring(p, layout, &BenchNames::prefixed(name));
-    let args = Args::new();
-    let insts =
-        w.parts.iter().map(|q| instantiate(&q.name, q.kind, &args, &q.params)).collect::<Result<Vec<_>, _>>()?;
-    for inst in insts {
-        b.add(inst)?;
-    }
-    for (src, dst) in &w.connections {
-        b.connect(src, dst)?;
-    }
+    w.add_to(b)?;
     Ok(w.ports)
+}
+
+impl BenchWiring {
+    /// Instantiate every part (all checked before any is added), add them to `b`
+    /// in order, then make the connections.
+    pub fn add_to(&self, b: &mut SystemBuilder) -> Result<(), Error> {
+        let args = Args::new();
+        let insts =
+            self.parts.iter().map(|q| instantiate(&q.name, q.kind, &args, &q.params)).collect::<Result<Vec<_>, _>>()?;
+        for inst in insts {
+            b.add(inst)?;
+        }
+        for (src, dst) in &self.connections {
+            b.connect(src, dst)?;
+        }
+        Ok(())
+    }
 }
 
 /// The connections of the two-port `link` (Shaft or Backlash) between inertias `a` and `bb`:
@@ -372,12 +381,7 @@ mod tests {
             .iter()
             .all(|(a, b)| w.ports.instances.contains(&inst(a)) && w.ports.instances.contains(&inst(b))));
         let mut b = SystemBuilder::new();
-        for q in &w.parts {
-            b.add(instantiate(&q.name, q.kind, &Args::new(), &q.params).unwrap()).unwrap();
-        }
-        for (src, dst) in &w.connections {
-            b.connect(src, dst).unwrap();
-        }
+        w.add_to(&mut b).unwrap();
         let sys = b.build(1e-4, 0.0).unwrap();
         assert_eq!(sys.connections().len(), 12);
         assert_eq!(sys.get("gear.alpha").unwrap(), 0.02);

@@ -2,14 +2,17 @@
 //! bench of 000 Sec. IV ([`torsion_blocks::plant::bench`]) as a closed-loop [`System`].
 //!
 //! # Layouts (all quantities referred to the motor side)
+//! The bench mechanics are [`torsion_harness::bench::bench_wiring`] (the blocks, parameters and
+//! wiring of `add_bench`) replayed into the description, so that every run instantiates them
+//! afresh; the instances are named `plant` or `rotor`, `gear`, `drive`, `shaft`, `load` as
+//! documented in `docs/scripting.md`.
+//!
 //! Two-mass (default): `ref (Step) → ctrl (IP/MIP/MIPD) → plant (TwoMass, exact ZOH)`, the motor
 //! angle through `enc` (Encoder, 8000 ppr, count difference at `Ts`) back to `ctrl.y`. Every block
 //! is either sampled at `Ts` or exact for inputs held over a step, so the default base step is `Ts`.
 //!
 //! Split (with `backlash > 0` or `split: true`), as on the bench (the gear between the rotor and
-//! the drive-side inertia), the layout of `torsion_harness::bench::add_bench` with
-//! `Layout::Split(Mesh::suggested(p, alpha))` (same blocks, parameters and wiring; the instances
-//! are named `rotor`, `gear`, `drive`, `shaft`, `load` as documented in `docs/scripting.md`):
+//! the drive-side inertia), `Layout::Split(Mesh::suggested(p, alpha))`:
 //! `rotor (Inertia Jm0) — gear (Backlash α, Km, cm, pd) — drive (Inertia j_drive) —
 //! shaft (Shaft ks) — load (Inertia jl)`, with the suggested mesh `Km = 100 ks`, `cm = 2·0.1·ω_g·J_g`
 //! ([`torsion_blocks::plant::bench::SplitLayout`]). The inertias integrate with the mesh and shaft
@@ -20,10 +23,10 @@
 
 use super::design::Gains;
 use super::system::System;
-use super::{check_options, err, int, opt_bool, opt_num, type_of, Res};
+use super::{check_options, err, fmap, int, opt_bool, opt_num, type_of, Res};
 use rhai::{CustomType, Dynamic, Engine, Map, TypeBuilder};
 use torsion_blocks::plant::bench::{BenchParams, SplitLayout};
-use torsion_harness::bench::DEFAULT_PD;
+use torsion_harness::bench::{bench_wiring, BenchNames, Layout, Mesh};
 
 /// The script's `Bench`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,8 +70,17 @@ impl CustomType for Bench {
 const OPTIONS: &[&str] =
     &["step", "t_step", "h", "limit", "encoder", "backlash", "split", "method", "load_torque", "t_load"];
 
-fn m(pairs: &[(&str, f64)]) -> Map {
-    pairs.iter().map(|(k, v)| ((*k).into(), Dynamic::from_float(*v))).collect()
+/// The script's instance names of the bench mechanics (`docs/scripting.md`).
+fn names() -> BenchNames {
+    let n = |s: &str| s.to_string();
+    BenchNames {
+        two_mass: n("plant"),
+        rotor: n("rotor"),
+        mesh: n("gear"),
+        drive: n("drive"),
+        shaft: n("shaft"),
+        load: n("load"),
+    }
 }
 
 /// Physical gains from a `Gains` object (must be physical) or a map `#{ kp, ki, kd, td }`.
@@ -113,7 +125,7 @@ pub fn bench_system(b: &Bench, controller: &str, gains: &Dynamic, opts: &Map) ->
         return err(format!("{W}: option 'backlash' = {backlash} must be >= 0 (rad, motor side)"));
     }
     let mut sys = System::new(h)?;
-    sys.add("ref", "Step", &m(&[("t_step", t_step), ("amplitude", step)]))?;
+    sys.add("ref", "Step", &fmap(&[("t_step", t_step), ("amplitude", step)]))?;
     let mut cp = vec![("Ts", p.ts), ("Kp", g.kp), ("Ki", g.ki), ("u_min", -limit), ("u_max", limit)];
     if kind != "IP" {
         cp.push(("Td", g.td));
@@ -128,49 +140,29 @@ pub fn bench_system(b: &Bench, controller: &str, gains: &Dynamic, opts: &Map) ->
     if let Some(method) = opts.get("method") {
         cp.push(("method", int(method, "bench_system: option 'method'")? as f64));
     }
-    sys.add("ctrl", kind, &m(&cp))?;
-    sys.add("enc", "Encoder", &m(&[("Ts", p.ts), ("ppr", p.ppr as f64)]))?;
-    let (motor, load, tau_in, dist_in) = if split {
-        let s = &b.s;
-        sys.add("rotor", "Inertia", &m(&[("J", s.j_rotor)]))?;
-        sys.add("gear", "Backlash", &m(&[("alpha", backlash), ("Km", s.km), ("cm", s.cm), ("pd", DEFAULT_PD)]))?;
-        sys.add("drive", "Inertia", &m(&[("J", s.j_drive)]))?;
-        sys.add("shaft", "Shaft", &m(&[("Ks", s.ks), ("b", 0.0)]))?;
-        sys.add("load", "Inertia", &m(&[("J", s.j_load)]))?;
-        for (a, bb, mesh) in [("rotor", "drive", "gear"), ("drive", "load", "shaft")] {
-            sys.connect(&format!("{a}.phi"), &format!("{mesh}.phi_a"))?;
-            sys.connect(&format!("{a}.w"), &format!("{mesh}.w_a"))?;
-            sys.connect(&format!("{bb}.phi"), &format!("{mesh}.phi_b"))?;
-            sys.connect(&format!("{bb}.w"), &format!("{mesh}.w_b"))?;
-        }
-        sys.connect("gear.tau_a", "rotor.tau2")?;
-        sys.connect("gear.tau_b", "drive.tau1")?;
-        sys.connect("shaft.tau_a", "drive.tau2")?;
-        sys.connect("shaft.tau_b", "load.tau1")?;
-        ("rotor", "load", "rotor.tau1", "load.tau2")
-    } else {
-        let mut pp: Vec<(&str, f64)> = p.two_mass_params();
-        pp.retain(|(n, _)| !["b", "bm", "bl"].contains(n));
-        sys.add("plant", "TwoMass", &m(&pp))?;
-        ("plant", "plant", "plant.tau_m", "plant.tau_l")
-    };
-    let (phi_m, w_m, w_l) = if split {
-        (format!("{motor}.phi"), format!("{motor}.w"), format!("{load}.w"))
-    } else {
-        ("plant.phi_m".to_string(), "plant.w_m".to_string(), "plant.w_l".to_string())
-    };
+    sys.add("ctrl", kind, &fmap(&cp))?;
+    sys.add("enc", "Encoder", &fmap(&[("Ts", p.ts), ("ppr", p.ppr as f64)]))?;
+    let layout = if split { Layout::Split(Mesh::suggested(p, backlash)) } else { Layout::TwoMass };
+    let wiring = bench_wiring(p, layout, &names());
+    for part in &wiring.parts {
+        sys.add(&part.name, part.kind, &fmap(&part.params))?;
+    }
+    for (src, dst) in &wiring.connections {
+        sys.connect(src, dst)?;
+    }
+    let ports = &wiring.ports;
     sys.connect("ref.y", "ctrl.r")?;
-    sys.connect(&phi_m, "enc.phi")?;
-    sys.connect(if encoder { "enc.w" } else { &w_m }, "ctrl.y")?;
-    sys.connect("ctrl.u", tau_in)?;
+    sys.connect(&ports.phi_m, "enc.phi")?;
+    sys.connect(if encoder { "enc.w" } else { &ports.w_m }, "ctrl.y")?;
+    sys.connect("ctrl.u", &ports.tau_m)?;
     if load_torque != 0.0 {
-        sys.add("dist", "Step", &m(&[("t_step", t_load), ("amplitude", load_torque)]))?;
-        sys.connect("dist.y", dist_in)?;
+        sys.add("dist", "Step", &fmap(&[("t_step", t_load), ("amplitude", load_torque)]))?;
+        sys.connect("dist.y", &ports.tau_l)?;
     }
     for (path, alias) in [
         ("ref.y", "w_ref"),
-        (w_m.as_str(), "w_m"),
-        (w_l.as_str(), "w_l"),
+        (ports.w_m.as_str(), "w_m"),
+        (ports.w_l.as_str(), "w_l"),
         ("enc.w", "w_meas"),
         ("ctrl.u_unsat", "tau_cmd"),
         ("ctrl.u", "tau"),

@@ -8,7 +8,7 @@
 
 use super::bench::Bench;
 use super::system::Series;
-use super::{err, finite, Res};
+use super::{err, finite, fmap, Res};
 use rhai::plugin::*;
 use rhai::{CustomType, Engine, Map, TypeBuilder};
 use torsion_design::{ClosedLoop, Controller};
@@ -112,10 +112,6 @@ fn de<T>(r: Result<T, torsion_design::DesignError>, what: &str) -> Res<T> {
     r.or_else(|e| err(format!("{what}: {e}")))
 }
 
-fn fmap(pairs: &[(&str, f64)]) -> Map {
-    pairs.iter().map(|(k, v)| ((*k).into(), Dynamic::from_float(*v))).collect()
-}
-
 fn tf_step(t: &torsion_design::Tf, t_end: &Dynamic, dt: &Dynamic, name: &str) -> Res<Series> {
     let (t_end, dt) = (finite(t_end, "t_end")?, finite(dt, "dt")?);
     if !(t_end > 0.0 && dt > 0.0 && t_end / dt <= 2e6) {
@@ -138,6 +134,15 @@ fn pid(kp: &Dynamic, ki: &Dynamic, kd: &Dynamic, tau: &Dynamic, wp: f64, wd: f64
     );
     de(c.check(), "2DoF PID")?;
     Ok(c)
+}
+
+/// The 001 loops (eqs. 13, 14, 22) of the normalized plant `(r, ξ_z)` under the 2DoF PID
+/// `(kp, ki, kd, τ)` with set-point weights `(w_p, w_d)`: the script's arguments in that order.
+fn loops(a: [&Dynamic; 8], what: &str) -> Res<torsion_design::ClosedLoops> {
+    let [r, xi_z, kp, ki, kd, tau, wp, wd] = a;
+    let p = plant(r, xi_z)?;
+    let c = pid(kp, ki, kd, tau, finite(wp, "wp")?, finite(wd, "wd")?)?;
+    de(torsion_design::closed_loop::normalized_loops(&p, &c), what)
 }
 
 #[export_module]
@@ -285,9 +290,7 @@ pub mod design_api {
         wd: Dynamic,
         m_t: Dynamic,
     ) -> Res<Map> {
-        let p = plant(&r, &xi_z)?;
-        let c = pid(&kp, &ki, &kd, &tau, finite(&wp, "wp")?, finite(&wd, "wd")?)?;
-        let l = de(torsion_design::closed_loop::normalized_loops(&p, &c), "j1")?;
+        let l = loops([&r, &xi_z, &kp, &ki, &kd, &tau, &wp, &wd], "j1")?;
         let e = de(torsion_design::indices::j1_of(&l.pl, finite(&m_t, "m_t")?), "j1")?;
         let mut m = fmap(&[("peak", e.peak.gain)]);
         m.insert("j1".into(), e.j1.map_or(Dynamic::UNIT, Dynamic::from_float));
@@ -347,9 +350,7 @@ pub mod design_api {
         t_end: Dynamic,
         dt: Dynamic,
     ) -> Res<Series> {
-        let p = plant(&r, &xi_z)?;
-        let c = pid(&kp, &ki, &kd, &tau, finite(&wp, "wp")?, finite(&wd, "wd")?)?;
-        let l = de(torsion_design::closed_loop::normalized_loops(&p, &c), "loop_step")?;
+        let l = loops([&r, &xi_z, &kp, &ki, &kd, &tau, &wp, &wd], "loop_step")?;
         let t = match output {
             "load" => l.pl,
             "motor" => l.pm,

@@ -102,6 +102,11 @@ pub fn to_array(v: &[f64]) -> rhai::Array {
     v.iter().map(|&x| Dynamic::from_float(x)).collect()
 }
 
+/// `(name, number)` pairs to a script map.
+pub fn fmap(pairs: &[(&str, f64)]) -> Map {
+    pairs.iter().map(|(k, v)| ((*k).into(), Dynamic::from_float(*v))).collect()
+}
+
 /// Check that an option map only has the names in `allowed`.
 pub fn check_options(opts: &Map, what: &str, allowed: &[&str]) -> Res<()> {
     for k in opts.keys() {
