@@ -49,10 +49,24 @@
 //!   that the discrete correction of the accumulator does not overshoot.
 //!
 //! `e = r − y`; `Ki > 0`, so the sign of the integrator input is that of `e`.
+//!
+//! # The block
+//! [`Controller`] is the one [`Block`] implementation of every controller kind;
+//! a kind supplies a [`Law`] (its variable table, its gains, their continuous
+//! realization and the two maps onto continuous coordinates). Evaluation:
+//! `initialize(t0)` sets `x̂(t0)` by [`Law::initial_hat`] and writes the outputs;
+//! `evaluate(t)` writes `u`, `u_unsat`, `at_limit` and the local `i_term = x̂₀`
+//! from the state and the current `[r, y]` (idempotent); `do_step(t, Ts)` only
+//! advances the state `t_k → t_{k+1}` with `[r, y]` held. Every output (and
+//! `i_term`) depends on the current `r` and `y`, so none is state-only: the
+//! caller evaluates at `t + Ts` once the new inputs are there (the master does at
+//! every communication point, an [`torsion_core::Instance`] right after its
+//! `do_step` and again whenever an input changes). Until then the values in `v`
+//! are those of the last evaluation.
 
 use crate::lti::{Method, StateSpace};
 use nalgebra::DMatrix;
-use torsion_core::BlockError;
+use torsion_core::{check_sample_step, restore_into, Block, BlockError, BlockSpec, VarSpec};
 
 /// Largest number of controller states.
 pub const NX: usize = 2;
@@ -209,9 +223,17 @@ impl Engine {
     /// `u_unsat = Cd xd + Dd w`.
     #[inline]
     pub fn unsat(&self, w: [f64; 2]) -> f64 {
+        self.sample(w).u_unsat
+    }
+
+    /// [`Engine::unsat`] for `N = n` states (`n` is 1 or 2 once configured, 0 before): the loops
+    /// over the states unroll and need no bounds checks; the operations and their order are
+    /// those of the general formula.
+    #[inline(always)]
+    fn unsat_n<const N: usize>(&self, w: [f64; 2]) -> f64 {
         let m = &self.m;
         let mut s = m.dd[0] * w[0] + m.dd[1] * w[1];
-        for i in 0..m.n {
+        for i in 0..N {
             s += m.cd[i] * self.x[i];
         }
         s
@@ -220,7 +242,16 @@ impl Engine {
     /// Output, limited output, limit flag and integral term at the current instant.
     #[inline]
     pub fn sample(&self, w: [f64; 2]) -> Sample {
-        let uu = self.unsat(w);
+        match self.m.n {
+            1 => self.sample_n::<1>(w),
+            2 => self.sample_n::<2>(w),
+            _ => self.sample_n::<0>(w),
+        }
+    }
+
+    #[inline(always)]
+    fn sample_n<const N: usize>(&self, w: [f64; 2]) -> Sample {
+        let uu = self.unsat_n::<N>(w);
         let (lo, hi) = (self.lim.u_min, self.lim.u_max);
         let (u, at_limit) = if uu > hi {
             (hi, 1.0)
@@ -267,7 +298,17 @@ impl Engine {
     /// Advance `t_k → t_{k+1}` with `w` held, deciding the anti-windup correction at `t_k`.
     #[inline]
     pub fn advance(&mut self, w: [f64; 2]) {
-        let s = self.sample(w);
+        match self.m.n {
+            1 => self.advance_n::<1>(w),
+            2 => self.advance_n::<2>(w),
+            _ => self.advance_n::<0>(w),
+        }
+    }
+
+    /// [`Engine::advance`] for `N = n` states (see [`Engine::unsat_n`]).
+    #[inline(always)]
+    fn advance_n<const N: usize>(&mut self, w: [f64; 2]) {
+        let s = self.sample_n::<N>(w);
         let m = &self.m;
         let c = match self.lim.aw {
             AntiWindup::None => 0.0,
@@ -282,14 +323,190 @@ impl Engine {
             AntiWindup::BackCalculation => self.lim.kaw * (s.u - s.u_unsat),
         };
         let mut xn = [0.0; NX];
-        for (i, xni) in xn.iter_mut().enumerate().take(m.n) {
+        for (i, xni) in xn.iter_mut().enumerate().take(N) {
             let mut acc = m.bd[i][0] * w[0] + m.bd[i][1] * w[1] + m.bd[i][2] * c;
-            for j in 0..m.n {
+            for j in 0..N {
                 acc += m.ad[i][j] * self.x[j];
             }
             *xni = acc;
         }
         self.x = xn;
+    }
+}
+
+/// Value-reference offsets from [`Law::U_MIN`] of the variables every controller
+/// kind has, in this order (`Ts` and `method` are value references 0 and 1).
+pub mod slot {
+    pub const U_MIN: usize = 0;
+    pub const U_MAX: usize = 1;
+    pub const AW: usize = 2;
+    pub const KAW: usize = 3;
+    pub const I0: usize = 4;
+    pub const R: usize = 5;
+    pub const Y: usize = 6;
+    pub const U: usize = 7;
+    pub const U_UNSAT: usize = 8;
+    pub const AT_LIMIT: usize = 9;
+    pub const I_TERM: usize = 10;
+}
+
+/// What a controller kind supplies to [`Controller`].
+pub trait Law: Copy + Eq + std::fmt::Debug + Send + 'static {
+    /// Physical gains.
+    type Gains: Copy + PartialEq + std::fmt::Debug + Send;
+    /// Value reference of `u_min`; the rest of [`slot`] follows.
+    const U_MIN: usize;
+    /// The variable table of this kind.
+    fn spec(self) -> &'static BlockSpec;
+    /// The gains in `v` (checked by [`check_params`] before).
+    fn gains(self, v: &[f64]) -> Self::Gains;
+    /// Continuous realization with inputs `[r, y, c]` and output `u_unsat`.
+    fn realization(g: &Self::Gains) -> Result<StateSpace, BlockError>;
+    /// Continuous state `x̂(t0)` for the initial integral term `i0` and inputs `w = [r, y]`.
+    fn initial_hat(g: &Self::Gains, i0: f64, w: [f64; 2]) -> [f64; NX];
+    /// Bumpless retune: `x̂` under the gains `new` with the same `u_unsat` as `x̂` under `old`.
+    fn map_hat(old: &Self::Gains, new: &Self::Gains, xh: [f64; NX], w: [f64; 2]) -> [f64; NX];
+}
+
+/// The realization `ss` with inputs `[r, y, c]` restricted to the inputs `[r, y]` (no anti-windup correction).
+pub fn without_correction(ss: StateSpace) -> Result<StateSpace, BlockError> {
+    StateSpace::new(ss.a, ss.b.columns(0, 2).into_owned(), ss.c, ss.d.columns(0, 2).into_owned())
+}
+
+/// The variable table of a controller kind: `Ts`, `method` (value references 0 and 1), the kind's
+/// `gains` rows, the rows of [`slot`] (`u_min` … `i_term`, so [`Law::U_MIN`] is `2 + gains.len()`),
+/// then the kind's `extra` rows.
+pub fn controller_vars(gains: Vec<VarSpec>, extra: Vec<VarSpec>) -> Vec<VarSpec> {
+    let u_min = 2 + gains.len();
+    let ft = [u_min + slot::R, u_min + slot::Y];
+    let mut vars = vec![
+        VarSpec::param("Ts", "s", 1e-3).positive().describe("sample time"),
+        VarSpec::param("method", "1", 0.0)
+            .integer()
+            .range(0.0, 3.0)
+            .describe("discretization: 0 Tustin, 1 backward Euler, 2 forward Euler, 3 zero-order hold"),
+    ];
+    vars.extend(gains);
+    vars.extend([
+        VarSpec::tunable("u_min", "N.m", -1e9).describe("lower output limit"),
+        VarSpec::tunable("u_max", "N.m", 1e9).describe("upper output limit"),
+        VarSpec::param("aw", "1", 1.0)
+            .integer()
+            .range(0.0, 2.0)
+            .describe("anti-windup: 0 none, 1 conditional integration (clamping), 2 back-calculation"),
+        VarSpec::tunable("Kaw", "1/s", 0.0).non_negative().describe("back-calculation gain (aw = 2), 0 < Kaw Ts <= 1"),
+        VarSpec::param("i0", "N.m", 0.0).describe("initial value of the integral term"),
+        VarSpec::input("r", "rad/s", 0.0).describe("reference speed"),
+        VarSpec::input("y", "rad/s", 0.0).no_start().describe("measured motor speed"),
+        VarSpec::output("u", "N.m").discrete().feedthrough(&ft).describe("torque command, limited"),
+        VarSpec::output("u_unsat", "N.m").discrete().feedthrough(&ft).describe("torque command before the limit"),
+        VarSpec::output("at_limit", "1")
+            .integer()
+            .range(-1.0, 1.0)
+            .discrete()
+            .feedthrough(&ft)
+            .describe("+1 above u_max, -1 below u_min, 0 inside"),
+        VarSpec::local("i_term", "N.m").discrete().describe("integral-term value Ki * integral of (r - y)"),
+    ]);
+    vars.extend(extra);
+    vars
+}
+
+/// A sampled controller block of kind `K` (see the module doc, "The block").
+#[derive(Debug, Clone)]
+pub struct Controller<K: Law> {
+    kind: K,
+    gains: K::Gains,
+    ts: f64,
+    method: Method,
+    eng: Engine,
+}
+
+impl<K: Law> Controller<K> {
+    /// Unconfigured block of `kind`; `gains` only until the first `configure`.
+    pub(crate) fn with(kind: K, gains: K::Gains) -> Self {
+        Controller { kind, gains, ts: 1e-3, method: Method::Tustin, eng: Engine::default() }
+    }
+    pub fn kind(&self) -> K {
+        self.kind
+    }
+    /// Gains in force (after `configure`).
+    pub fn gains(&self) -> K::Gains {
+        self.gains
+    }
+    /// Discrete matrices in force (after `configure`).
+    pub fn mats(&self) -> &Mats {
+        &self.eng.m
+    }
+    /// Discretization method in force (after `configure`).
+    pub fn method(&self) -> Method {
+        self.method
+    }
+    #[inline(always)]
+    fn w(v: &[f64]) -> [f64; 2] {
+        [v[K::U_MIN + slot::R], v[K::U_MIN + slot::Y]]
+    }
+}
+
+impl<K: Law> Block for Controller<K> {
+    fn spec(&self) -> &BlockSpec {
+        self.kind.spec()
+    }
+    fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
+        check_params(self.spec(), v)?;
+        let ts = v[0];
+        let method = Method::from_code(v[1])?;
+        let at = |s: usize| v[K::U_MIN + s];
+        let lim = Limits {
+            u_min: at(slot::U_MIN),
+            u_max: at(slot::U_MAX),
+            aw: AntiWindup::from_code(at(slot::AW))?,
+            kaw: at(slot::KAW),
+        };
+        lim.check(ts)?;
+        let gains = self.kind.gains(v);
+        let mats = Mats::new(&K::realization(&gains)?, ts, method)?;
+        if self.eng.ready {
+            let w = Self::w(v);
+            let xh = K::map_hat(&self.gains, &gains, self.eng.hat(w), w);
+            self.eng.m = mats;
+            self.eng.set_hat(xh, w);
+        } else {
+            self.eng.m = mats;
+        }
+        self.eng.lim = lim;
+        (self.gains, self.ts, self.method) = (gains, ts, method);
+        Ok(())
+    }
+    fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        let w = Self::w(v);
+        self.eng.set_hat(K::initial_hat(&self.gains, v[K::U_MIN + slot::I0], w), w);
+        self.evaluate(t0, v);
+        Ok(())
+    }
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+        let s = self.eng.sample(Self::w(v));
+        let o = &mut v[K::U_MIN + slot::U..=K::U_MIN + slot::I_TERM];
+        o.copy_from_slice(&[s.u, s.u_unsat, s.at_limit, s.i_term]);
+    }
+    /// Advance the state only; every output depends on `r`, `y` (see the module doc).
+    fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        check_sample_step(h, self.ts)?;
+        self.eng.advance(Self::w(v));
+        Ok(())
+    }
+    fn sample_time(&self) -> Option<f64> {
+        Some(self.ts)
+    }
+    fn state(&self, out: &mut Vec<f64>) {
+        out.extend_from_slice(&self.eng.x[..self.eng.m.n]);
+    }
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
+        let mut x = [0.0; NX];
+        restore_into(&mut x[..self.eng.m.n], s)?;
+        self.eng.x = x;
+        self.eng.ready = true;
+        Ok(())
     }
 }
 

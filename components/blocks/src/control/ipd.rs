@@ -41,6 +41,8 @@
 //! `u_unsat`, `at_limit` are discrete outputs with direct feedthrough from `r`
 //! and `y` (declared for every kind and method; for some combinations, e.g. MIP
 //! with forward Euler or ZOH, the actual coefficient of `r` or `y` is zero).
+//! `do_step` advances the state only; the outputs at `t + Ts` are written by
+//! `evaluate` with the inputs present then (see [`super::engine`], "The block").
 //! `initialize` sets the integral term to `i0` and the filter at rest for the
 //! initial inputs (`u_unsat(t0) = i0 − Kp y(t0)`). Retuning (`Kp`, `Ki`, `Kd`,
 //! `Td` between steps) is bumpless: `u_unsat` does not change at the retune
@@ -55,11 +57,11 @@
 //! unlimited command [N·m], `at_limit` (−1/0/+1); local `i_term` integral-term
 //! value [N·m]; MIP and MIPD also `Td` [s], MIPD also `Kd` [N·m·s²/rad].
 
-use super::engine::{check_params, AntiWindup, Engine, Limits, Mats, NX};
-use crate::lti::{Method, StateSpace};
+use super::engine::{controller_vars, without_correction, Controller, Law, NX};
+use crate::lti::StateSpace;
 use nalgebra::DMatrix;
 use std::sync::LazyLock;
-use torsion_core::{check_sample_step, restore_into, Block, BlockError, BlockSpec, VarSpec};
+use torsion_core::{BlockError, BlockSpec, VarSpec};
 
 /// Which of the three controllers of 000 Fig. 2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -108,8 +110,7 @@ impl IpdGains {
 
     /// Continuous realization with inputs `[r, y]` and output `u_unsat`.
     pub fn state_space(&self) -> Result<StateSpace, BlockError> {
-        let ss = self.state_space_aw()?;
-        StateSpace::new(ss.a, ss.b.columns(0, 2).into_owned(), ss.c, ss.d.columns(0, 2).into_owned())
+        without_correction(self.state_space_aw()?)
     }
 
     /// Continuous realization with inputs `[r, y, c]` (`c` adds to the integrator input).
@@ -132,39 +133,12 @@ impl IpdGains {
             )
         }
     }
-
-    /// Continuous state with integral term `i0` and the filter at rest for `w = [r, y]`.
-    fn initial_hat(&self, i0: f64, w: [f64; 2]) -> [f64; NX] {
-        if self.td == 0.0 {
-            [i0, 0.0]
-        } else {
-            [i0, i0 - self.kp * w[1] + self.kd / self.td * w[1]]
-        }
-    }
-
-    /// Retune map (bumpless): keep `u_unsat`. With a filter (m-IP, m-IPD) the integral term and the filter
-    /// output `u_unsat = xf − (Kd/Td) y` are kept; without one (IP, `u_unsat = xi − Kp y`) the integral
-    /// term absorbs the proportional change: `xi ← xi + (Kp_new − Kp_old) y`.
-    fn map_hat(&self, new: &IpdGains, xh: [f64; NX], w: [f64; 2]) -> [f64; NX] {
-        let uf = if self.td == 0.0 { xh[0] - self.kp * w[1] } else { xh[1] - self.kd / self.td * w[1] };
-        if new.td == 0.0 {
-            return [uf + new.kp * w[1], 0.0];
-        }
-        [xh[0], uf + new.kd / new.td * w[1]]
-    }
 }
 
-/// IP / m-IP / m-IPD controller block.
-#[derive(Debug, Clone)]
-pub struct Ipd {
-    kind: IpdKind,
-    gains: IpdGains,
-    ts: f64,
-    method: Method,
-    eng: Engine,
-}
+/// IP / m-IP / m-IPD controller block: the shared [`Controller`] with the law of this module.
+pub type Ipd = Controller<IpdKind>;
 
-impl Ipd {
+impl Controller<IpdKind> {
     pub const TS: usize = 0;
     pub const METHOD: usize = 1;
     pub const KP: usize = 2;
@@ -186,32 +160,7 @@ impl Ipd {
     pub const KD: usize = 16;
 
     pub fn new(kind: IpdKind) -> Self {
-        Ipd {
-            kind,
-            gains: IpdGains { kp: 0.0, ki: 0.0, kd: 0.0, td: 0.0 },
-            ts: 1e-3,
-            method: Method::Tustin,
-            eng: Engine::default(),
-        }
-    }
-    pub fn kind(&self) -> IpdKind {
-        self.kind
-    }
-    /// Gains in force (after `configure`).
-    pub fn gains(&self) -> IpdGains {
-        self.gains
-    }
-    /// Discrete matrices in force (after `configure`).
-    pub fn mats(&self) -> &Mats {
-        &self.eng.m
-    }
-    /// Discretization method in force (after `configure`).
-    pub fn method(&self) -> Method {
-        self.method
-    }
-
-    fn w(v: &[f64]) -> [f64; 2] {
-        [v[Self::R], v[Self::Y]]
+        Controller::with(kind, IpdGains { kp: 0.0, ki: 0.0, kd: 0.0, td: 0.0 })
     }
 }
 
@@ -223,43 +172,20 @@ fn ipd_spec(kind: IpdKind) -> BlockSpec {
             (kp, 4.0 / 21.0, kp / 4.0)
         }
     };
-    let ft = [Ipd::R, Ipd::Y];
-    let mut vars = vec![
-        VarSpec::param("Ts", "s", 1e-3).positive().describe("sample time"),
-        VarSpec::param("method", "1", 0.0)
-            .integer()
-            .range(0.0, 3.0)
-            .describe("discretization: 0 Tustin, 1 backward Euler, 2 forward Euler, 3 zero-order hold"),
+    let gains = vec![
         VarSpec::tunable("Kp", "N.m.s/rad", kp).non_negative().describe("proportional gain on the measurement y"),
         VarSpec::tunable("Ki", "N.m/rad", ki).positive().describe("integral gain on the error r - y"),
-        VarSpec::tunable("u_min", "N.m", -1e9).describe("lower output limit"),
-        VarSpec::tunable("u_max", "N.m", 1e9).describe("upper output limit"),
-        VarSpec::param("aw", "1", 1.0)
-            .integer()
-            .range(0.0, 2.0)
-            .describe("anti-windup: 0 none, 1 conditional integration (clamping), 2 back-calculation"),
-        VarSpec::tunable("Kaw", "1/s", 0.0).non_negative().describe("back-calculation gain (aw = 2), 0 < Kaw Ts <= 1"),
-        VarSpec::param("i0", "N.m", 0.0).describe("initial value of the integral term"),
-        VarSpec::input("r", "rad/s", 0.0).describe("reference speed"),
-        VarSpec::input("y", "rad/s", 0.0).no_start().describe("measured motor speed"),
-        VarSpec::output("u", "N.m").discrete().feedthrough(&ft).describe("torque command, limited"),
-        VarSpec::output("u_unsat", "N.m").discrete().feedthrough(&ft).describe("torque command before the limit"),
-        VarSpec::output("at_limit", "1")
-            .integer()
-            .range(-1.0, 1.0)
-            .discrete()
-            .feedthrough(&ft)
-            .describe("+1 above u_max, -1 below u_min, 0 inside"),
-        VarSpec::local("i_term", "N.m").discrete().describe("integral-term value Ki * integral of (r - y)"),
     ];
+    let mut extra = Vec::new();
     if kind != IpdKind::Ip {
-        vars.push(VarSpec::tunable("Td", "s", td).positive().describe("time constant of the output filter"));
+        extra.push(VarSpec::tunable("Td", "s", td).positive().describe("time constant of the output filter"));
     }
     if kind == IpdKind::Mipd {
-        vars.push(
+        extra.push(
             VarSpec::tunable("Kd", "N.m.s2/rad", 0.0).describe("derivative gain on y (negative in the 000 design)"),
         );
     }
+    let vars = controller_vars(gains, extra);
     let desc = match kind {
         IpdKind::Ip => "IP speed controller u = (Ki/s)(r - y) - Kp y, sampled (000 Fig. 2a)",
         IpdKind::Mip => "m-IP speed controller u = [(Ki/s)(r - y) - Kp y]/(Td s + 1), sampled (000 Fig. 2b)",
@@ -272,76 +198,45 @@ static SPEC_IP: LazyLock<BlockSpec> = LazyLock::new(|| ipd_spec(IpdKind::Ip));
 static SPEC_MIP: LazyLock<BlockSpec> = LazyLock::new(|| ipd_spec(IpdKind::Mip));
 static SPEC_MIPD: LazyLock<BlockSpec> = LazyLock::new(|| ipd_spec(IpdKind::Mipd));
 
-impl Block for Ipd {
-    fn spec(&self) -> &BlockSpec {
-        match self.kind {
+impl Law for IpdKind {
+    type Gains = IpdGains;
+    const U_MIN: usize = Ipd::U_MIN;
+    fn spec(self) -> &'static BlockSpec {
+        match self {
             IpdKind::Ip => &SPEC_IP,
             IpdKind::Mip => &SPEC_MIP,
             IpdKind::Mipd => &SPEC_MIPD,
         }
     }
-    fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
-        check_params(self.spec(), v)?;
-        let ts = v[Self::TS];
-        let method = Method::from_code(v[Self::METHOD])?;
-        let lim = Limits {
-            u_min: v[Self::U_MIN],
-            u_max: v[Self::U_MAX],
-            aw: AntiWindup::from_code(v[Self::AW])?,
-            kaw: v[Self::KAW],
-        };
-        lim.check(ts)?;
-        let gains = IpdGains {
-            kp: v[Self::KP],
-            ki: v[Self::KI],
-            kd: if self.kind == IpdKind::Mipd { v[Self::KD] } else { 0.0 },
-            td: if self.kind == IpdKind::Ip { 0.0 } else { v[Self::TD] },
-        };
-        let mats = Mats::new(&gains.state_space_aw()?, ts, method)?;
-        if self.eng.ready {
-            let w = Self::w(v);
-            let xh = self.gains.map_hat(&gains, self.eng.hat(w), w);
-            self.eng.m = mats;
-            self.eng.set_hat(xh, w);
-        } else {
-            self.eng.m = mats;
+    fn gains(self, v: &[f64]) -> IpdGains {
+        IpdGains {
+            kp: v[Ipd::KP],
+            ki: v[Ipd::KI],
+            kd: if self == IpdKind::Mipd { v[Ipd::KD] } else { 0.0 },
+            td: if self == IpdKind::Ip { 0.0 } else { v[Ipd::TD] },
         }
-        self.eng.lim = lim;
-        (self.gains, self.ts, self.method) = (gains, ts, method);
-        Ok(())
     }
-    fn initialize(&mut self, _t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        let w = Self::w(v);
-        self.eng.set_hat(self.gains.initial_hat(v[Self::I0], w), w);
-        self.evaluate(_t0, v);
-        Ok(())
+    fn realization(g: &IpdGains) -> Result<StateSpace, BlockError> {
+        g.state_space_aw()
     }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
-        let s = self.eng.sample(Self::w(v));
-        v[Self::U] = s.u;
-        v[Self::U_UNSAT] = s.u_unsat;
-        v[Self::AT_LIMIT] = s.at_limit;
-        v[Self::I_TERM] = s.i_term;
+    /// Continuous state with integral term `i0` and the filter at rest for `w = [r, y]`.
+    fn initial_hat(g: &IpdGains, i0: f64, w: [f64; 2]) -> [f64; NX] {
+        if g.td == 0.0 {
+            [i0, 0.0]
+        } else {
+            [i0, i0 - g.kp * w[1] + g.kd / g.td * w[1]]
+        }
     }
-    fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        check_sample_step(h, self.ts)?;
-        self.eng.advance(Self::w(v));
-        self.evaluate(t + h, v);
-        Ok(())
-    }
-    fn sample_time(&self) -> Option<f64> {
-        Some(self.ts)
-    }
-    fn state(&self, out: &mut Vec<f64>) {
-        out.extend_from_slice(&self.eng.x[..self.eng.m.n]);
-    }
-    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
-        let n = self.eng.m.n;
-        let mut x = [0.0; NX];
-        restore_into(&mut x[..n], s)?;
-        self.eng.x = x;
-        self.eng.ready = true;
-        Ok(())
+
+    /// Retune map (bumpless): keep `u_unsat`. With a filter (m-IP, m-IPD) the integral term and the filter
+    /// output `u_unsat = xf − (Kd/Td) y` are kept; without one (IP, `u_unsat = xi − Kp y`) the integral
+    /// term absorbs the proportional change: `xi ← xi + (Kp_new − Kp_old) y`.
+    fn map_hat(old: &IpdGains, new: &IpdGains, xh: [f64; NX], w: [f64; 2]) -> [f64; NX] {
+        let uf = if old.td == 0.0 { xh[0] - old.kp * w[1] } else { xh[1] - old.kd / old.td * w[1] };
+        if new.td == 0.0 {
+            return [uf + new.kp * w[1], 0.0];
+        }
+        [xh[0], uf + new.kd / new.td * w[1]]
     }
 }
 
@@ -349,8 +244,9 @@ impl Block for Ipd {
 mod tests {
     use super::*;
     use crate::control::testutil::*;
+    use crate::lti::Method;
     use nalgebra::Complex;
-    use torsion_core::Instance;
+    use torsion_core::{Block, Instance};
 
     const H: f64 = 1e-3;
 
@@ -622,6 +518,8 @@ mod tests {
                     v[Ipd::Y] = 0.5 * (0.1 * k as f64).sin();
                     b.do_step(k as f64 * H, H, &mut v).unwrap();
                 }
+                // do_step only advances the state: the outputs at t_40 come from evaluate.
+                b.evaluate(40.0 * H, &mut v);
                 let u = v[Ipd::U];
                 v[Ipd::KP] *= 1.7;
                 v[Ipd::KI] *= 0.6;

@@ -8,7 +8,8 @@
 //!   controller's continuous state space by `method` (0 Tustin, 1 backward Euler,
 //!   2 forward Euler, 3 ZOH) through [`crate::lti`], output limit with
 //!   anti-windup (`aw`: 0 none, 1 conditional integration, 2 back-calculation),
-//!   and the continuous-coordinate map used for initialization and bumpless retuning.
+//!   and the continuous-coordinate map used for initialization and bumpless retuning,
+//!   and the one `Block` implementation [`Controller`] of all kinds (a kind is a [`Law`]).
 //!
 //! Documentation with equations, variables, the discretization table and the
 //! m-IPD stability result at `Ts = 1 ms`: `docs/blocks/control.md`.
@@ -19,7 +20,7 @@ pub mod engine;
 pub mod ipd;
 pub mod pid2dof;
 
-pub use engine::{AntiWindup, Limits, Mats};
+pub use engine::{AntiWindup, Controller, Law, Limits, Mats};
 pub use ipd::{Ipd, IpdGains, IpdKind};
 pub use pid2dof::{Pid2Dof, Pid2DofGains, Pid2DofKind};
 
@@ -91,5 +92,107 @@ mod tests {
         assert!(!has("IP", "Kd") && !has("MIP", "Kd") && has("MIPD", "Kd"));
         assert!(!has("PI2DoF", "Kd") && has("PID2DoF", "Kd") && has("PID2DoF", "tau") && has("PID2DoF", "wd"));
         assert!(has("PI2DoF", "wp") && has("PID2DoF", "wp"));
+    }
+
+    /// Every kind keeps the variables the shared [`super::Controller`] reads at the offsets of
+    /// [`super::engine::slot`] from its `u_min`.
+    #[test]
+    fn every_controller_kind_has_the_shared_layout() {
+        use super::engine::slot;
+        let names = ["u_min", "u_max", "aw", "Kaw", "i0", "r", "y", "u", "u_unsat", "at_limit", "i_term"];
+        let offs = [
+            slot::U_MIN,
+            slot::U_MAX,
+            slot::AW,
+            slot::KAW,
+            slot::I0,
+            slot::R,
+            slot::Y,
+            slot::U,
+            slot::U_UNSAT,
+            slot::AT_LIMIT,
+            slot::I_TERM,
+        ];
+        use super::{Ipd, IpdKind, Pid2Dof, Pid2DofKind};
+        use torsion_core::Block;
+        // the public value-reference constants name the rows of the tables
+        let mipd = Ipd::new(IpdKind::Mipd);
+        for (n, vr) in [("u_min", Ipd::U_MIN), ("r", Ipd::R), ("i_term", Ipd::I_TERM), ("Td", Ipd::TD), ("Kd", Ipd::KD)]
+        {
+            assert_eq!(mipd.spec().vars[vr].name, n, "MIPD");
+        }
+        let pid = Pid2Dof::new(Pid2DofKind::Pid);
+        for (n, vr) in [
+            ("wp", Pid2Dof::WP),
+            ("u_min", Pid2Dof::U_MIN),
+            ("y", Pid2Dof::Y),
+            ("Kd", Pid2Dof::KD),
+            ("wd", Pid2Dof::WD),
+        ] {
+            assert_eq!(pid.spec().vars[vr].name, n, "PID2DoF");
+        }
+        for k in ["IP", "MIP", "MIPD", "PI2DoF", "PID2DoF"] {
+            let b = create(k, &Args::new()).unwrap();
+            let spec = b.spec();
+            let base = spec.vr("u_min").unwrap() as usize;
+            assert_eq!((spec.vr("Ts"), spec.vr("method")), (Some(0), Some(1)), "{k}");
+            for (n, o) in names.iter().zip(offs) {
+                assert_eq!(spec.vars[base + o].name, *n, "{k}: offset {o}");
+            }
+        }
+    }
+
+    /// `do_step` only advances the state; the outputs at `t + Ts` are those of `evaluate` with the
+    /// new state and the inputs present then. Through an `Instance` (as through the FMI layer, which
+    /// steps and reads through one) a `get` after `do_step` therefore gives exactly the output of an
+    /// independent block that is stepped and then evaluated explicitly: with the held inputs right after
+    /// the step, and with the new inputs after they are set.
+    #[test]
+    fn instance_outputs_after_do_step_equal_an_explicit_evaluate() {
+        use crate::lti::Method;
+        use torsion_core::Instance;
+        let h = 1e-3;
+        for k in ["IP", "MIP", "MIPD", "PI2DoF", "PID2DoF"] {
+            for m in Method::ALL {
+                let mut params = vec![("method", m.code() as f64), ("u_max", 0.3), ("u_min", -0.3), ("r", 1.0)];
+                if k == "MIPD" {
+                    params.push(("Kd", -0.01));
+                }
+                if k == "PID2DoF" {
+                    params.extend([("Kd", 0.02), ("wd", 0.5)]);
+                }
+                let mut inst = Instance::new("c", create(k, &Args::new()).unwrap());
+                inst.set("y", 0.0).unwrap();
+                crate::control::testutil::set_all(&mut inst, &params);
+                inst.initialize(0.0).unwrap();
+                let mut b = create(k, &Args::new()).unwrap();
+                let mut v = inst.values().to_vec();
+                b.configure(&v).unwrap();
+                b.initialize(0.0, &mut v).unwrap();
+                let spec = b.spec().clone();
+                let outs = ["u", "u_unsat", "at_limit", "i_term"].map(|n| spec.vr(n).unwrap() as usize);
+                let y = spec.vr("y").unwrap() as usize;
+                let mut moved = 0;
+                for n in 0..400 {
+                    let t = n as f64 * h;
+                    inst.do_step(t, h).unwrap();
+                    b.do_step(t, h, &mut v).unwrap();
+                    b.evaluate(t + h, &mut v);
+                    for &o in &outs {
+                        assert_eq!(inst.values()[o].to_bits(), v[o].to_bits(), "{k} {m:?} step {n}: held inputs");
+                    }
+                    let yn = 2.0 * (1.0 - (-(t + h) / 0.05).exp()) + 0.1 * (40.0 * t).sin();
+                    inst.set("y", yn).unwrap();
+                    v[y] = yn;
+                    b.evaluate(t + h, &mut v);
+                    for (i, &o) in outs.iter().enumerate() {
+                        let got = inst.get(&spec.vars[o].name).unwrap();
+                        assert_eq!(got.to_bits(), v[o].to_bits(), "{k} {m:?} step {n}: {}", spec.vars[o].name);
+                        moved += usize::from(i == 0 && n > 0 && got != 0.0);
+                    }
+                }
+                assert!(moved > 300, "{k} {m:?}: the output moves ({moved} non-zero samples)");
+            }
+        }
     }
 }

@@ -27,7 +27,8 @@
 //! `τ < Ts/2`).
 //!
 //! Semantics: sampled block; `u`, `u_unsat`, `at_limit` have direct feedthrough
-//! from `r` and `y`. `initialize` sets the integral term to `i0` and the
+//! from `r` and `y`; `do_step` advances the state only, the outputs at `t + Ts`
+//! are written by `evaluate` (see [`super::engine`], "The block"). `initialize` sets the integral term to `i0` and the
 //! derivative filter at rest (`xd = wd r − y`, `g = 0`). Retuning is bumpless:
 //! `u_unsat` does not change at the retune instant. The filtered derivative `g`
 //! is kept, and the integral term absorbs the change of the proportional and
@@ -40,11 +41,11 @@
 //! outputs `u`, `u_unsat` [N·m], `at_limit`; local `i_term` [N·m]; PID2DoF also
 //! `Kd` [N·m·s²/rad], `tau` [s], `wd` [1].
 
-use super::engine::{check_params, AntiWindup, Engine, Limits, Mats, NX};
-use crate::lti::{Method, StateSpace};
+use super::engine::{controller_vars, without_correction, Controller, Law, NX};
+use crate::lti::StateSpace;
 use nalgebra::DMatrix;
 use std::sync::LazyLock;
-use torsion_core::{check_sample_step, restore_into, Block, BlockError, BlockSpec, VarSpec};
+use torsion_core::{BlockError, BlockSpec, VarSpec};
 
 /// PI (001 eq. 12) or PID (001 eq. 25).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -91,8 +92,7 @@ impl Pid2DofGains {
 
     /// Continuous realization with inputs `[r, y]` and output `u_unsat`.
     pub fn state_space(&self) -> Result<StateSpace, BlockError> {
-        let ss = self.state_space_aw()?;
-        StateSpace::new(ss.a, ss.b.columns(0, 2).into_owned(), ss.c, ss.d.columns(0, 2).into_owned())
+        without_correction(self.state_space_aw()?)
     }
 
     /// Continuous realization with inputs `[r, y, c]` (`c` adds to the integrator input).
@@ -115,38 +115,12 @@ impl Pid2DofGains {
             )
         }
     }
-
-    fn initial_hat(&self, i0: f64, w: [f64; 2]) -> [f64; NX] {
-        [i0, if self.tau == 0.0 { 0.0 } else { self.wd * w[0] - w[1] }]
-    }
-
-    /// Retune map (bumpless): keep `u_unsat` and the filtered derivative `g`; the integral term absorbs
-    /// the change of the proportional and derivative terms on the current signals:
-    /// `xi ← xi + Kp_old (wp_old r − y) − Kp_new (wp_new r − y) + (Kd_old − Kd_new) g`.
-    fn map_hat(&self, new: &Pid2DofGains, xh: [f64; NX], w: [f64; 2]) -> [f64; NX] {
-        let [r, y] = w;
-        let g = if self.tau == 0.0 { 0.0 } else { (self.wd * r - y - xh[1]) / self.tau };
-        let u = self.kp * (self.wp * r - y) + xh[0] + self.kd * g;
-        let g_new = if new.tau == 0.0 { 0.0 } else { g };
-        let xi = u - new.kp * (new.wp * r - y) - new.kd * g_new;
-        if new.tau == 0.0 {
-            return [xi, 0.0];
-        }
-        [xi, new.wd * r - y - new.tau * g_new]
-    }
 }
 
-/// 2DoF PI / PID controller block.
-#[derive(Debug, Clone)]
-pub struct Pid2Dof {
-    kind: Pid2DofKind,
-    gains: Pid2DofGains,
-    ts: f64,
-    method: Method,
-    eng: Engine,
-}
+/// 2DoF PI / PID controller block: the shared [`Controller`] with the law of this module.
+pub type Pid2Dof = Controller<Pid2DofKind>;
 
-impl Pid2Dof {
+impl Controller<Pid2DofKind> {
     pub const TS: usize = 0;
     pub const METHOD: usize = 1;
     pub const KP: usize = 2;
@@ -171,70 +145,23 @@ impl Pid2Dof {
     pub const WD: usize = 18;
 
     pub fn new(kind: Pid2DofKind) -> Self {
-        Pid2Dof {
-            kind,
-            gains: Pid2DofGains { kp: 0.0, ki: 0.0, wp: 1.0, kd: 0.0, tau: 0.0, wd: 0.0 },
-            ts: 1e-3,
-            method: Method::Tustin,
-            eng: Engine::default(),
-        }
-    }
-    pub fn kind(&self) -> Pid2DofKind {
-        self.kind
-    }
-    /// Gains in force (after `configure`).
-    pub fn gains(&self) -> Pid2DofGains {
-        self.gains
-    }
-    /// Discrete matrices in force (after `configure`).
-    pub fn mats(&self) -> &Mats {
-        &self.eng.m
-    }
-    /// Discretization method in force (after `configure`).
-    pub fn method(&self) -> Method {
-        self.method
-    }
-    fn w(v: &[f64]) -> [f64; 2] {
-        [v[Self::R], v[Self::Y]]
+        Controller::with(kind, Pid2DofGains { kp: 0.0, ki: 0.0, wp: 1.0, kd: 0.0, tau: 0.0, wd: 0.0 })
     }
 }
 
 fn pid_spec(kind: Pid2DofKind) -> BlockSpec {
-    let ft = [Pid2Dof::R, Pid2Dof::Y];
-    let mut vars = vec![
-        VarSpec::param("Ts", "s", 1e-3).positive().describe("sample time"),
-        VarSpec::param("method", "1", 0.0)
-            .integer()
-            .range(0.0, 3.0)
-            .describe("discretization: 0 Tustin, 1 backward Euler, 2 forward Euler, 3 zero-order hold"),
+    let gains = vec![
         VarSpec::tunable("Kp", "N.m.s/rad", 1.0).non_negative().describe("proportional gain"),
         VarSpec::tunable("Ki", "N.m/rad", 1.0).positive().describe("integral gain on the error r - y"),
         VarSpec::tunable("wp", "1", 1.0).range(0.0, 1.0).describe("setpoint weight of the proportional part"),
-        VarSpec::tunable("u_min", "N.m", -1e9).describe("lower output limit"),
-        VarSpec::tunable("u_max", "N.m", 1e9).describe("upper output limit"),
-        VarSpec::param("aw", "1", 1.0)
-            .integer()
-            .range(0.0, 2.0)
-            .describe("anti-windup: 0 none, 1 conditional integration (clamping), 2 back-calculation"),
-        VarSpec::tunable("Kaw", "1/s", 0.0).non_negative().describe("back-calculation gain (aw = 2), 0 < Kaw Ts <= 1"),
-        VarSpec::param("i0", "N.m", 0.0).describe("initial value of the integral term"),
-        VarSpec::input("r", "rad/s", 0.0).describe("reference speed"),
-        VarSpec::input("y", "rad/s", 0.0).no_start().describe("measured motor speed"),
-        VarSpec::output("u", "N.m").discrete().feedthrough(&ft).describe("torque command, limited"),
-        VarSpec::output("u_unsat", "N.m").discrete().feedthrough(&ft).describe("torque command before the limit"),
-        VarSpec::output("at_limit", "1")
-            .integer()
-            .range(-1.0, 1.0)
-            .discrete()
-            .feedthrough(&ft)
-            .describe("+1 above u_max, -1 below u_min, 0 inside"),
-        VarSpec::local("i_term", "N.m").discrete().describe("integral-term value Ki * integral of (r - y)"),
     ];
+    let mut extra = Vec::new();
     if kind == Pid2DofKind::Pid {
-        vars.push(VarSpec::tunable("Kd", "N.m.s2/rad", 0.0).describe("derivative gain"));
-        vars.push(VarSpec::tunable("tau", "s", 0.01).positive().describe("derivative filter time constant"));
-        vars.push(VarSpec::tunable("wd", "1", 0.0).range(0.0, 1.0).describe("setpoint weight of the derivative part"));
+        extra.push(VarSpec::tunable("Kd", "N.m.s2/rad", 0.0).describe("derivative gain"));
+        extra.push(VarSpec::tunable("tau", "s", 0.01).positive().describe("derivative filter time constant"));
+        extra.push(VarSpec::tunable("wd", "1", 0.0).range(0.0, 1.0).describe("setpoint weight of the derivative part"));
     }
+    let vars = controller_vars(gains, extra);
     let desc = match kind {
         Pid2DofKind::Pi => "2DoF PI speed controller u = Kp (wp r - y) + (Ki/s)(r - y), sampled (001 eq. 12)",
         Pid2DofKind::Pid => {
@@ -247,78 +174,47 @@ fn pid_spec(kind: Pid2DofKind) -> BlockSpec {
 static SPEC_PI: LazyLock<BlockSpec> = LazyLock::new(|| pid_spec(Pid2DofKind::Pi));
 static SPEC_PID: LazyLock<BlockSpec> = LazyLock::new(|| pid_spec(Pid2DofKind::Pid));
 
-impl Block for Pid2Dof {
-    fn spec(&self) -> &BlockSpec {
-        match self.kind {
+impl Law for Pid2DofKind {
+    type Gains = Pid2DofGains;
+    const U_MIN: usize = Pid2Dof::U_MIN;
+    fn spec(self) -> &'static BlockSpec {
+        match self {
             Pid2DofKind::Pi => &SPEC_PI,
             Pid2DofKind::Pid => &SPEC_PID,
         }
     }
-    fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
-        check_params(self.spec(), v)?;
-        let ts = v[Self::TS];
-        let method = Method::from_code(v[Self::METHOD])?;
-        let lim = Limits {
-            u_min: v[Self::U_MIN],
-            u_max: v[Self::U_MAX],
-            aw: AntiWindup::from_code(v[Self::AW])?,
-            kaw: v[Self::KAW],
-        };
-        lim.check(ts)?;
-        let pid = self.kind == Pid2DofKind::Pid;
-        let gains = Pid2DofGains {
-            kp: v[Self::KP],
-            ki: v[Self::KI],
-            wp: v[Self::WP],
-            kd: if pid { v[Self::KD] } else { 0.0 },
-            tau: if pid { v[Self::TAU] } else { 0.0 },
-            wd: if pid { v[Self::WD] } else { 0.0 },
-        };
-        let mats = Mats::new(&gains.state_space_aw()?, ts, method)?;
-        if self.eng.ready {
-            let w = Self::w(v);
-            let xh = self.gains.map_hat(&gains, self.eng.hat(w), w);
-            self.eng.m = mats;
-            self.eng.set_hat(xh, w);
-        } else {
-            self.eng.m = mats;
+    fn gains(self, v: &[f64]) -> Pid2DofGains {
+        let pid = self == Pid2DofKind::Pid;
+        Pid2DofGains {
+            kp: v[Pid2Dof::KP],
+            ki: v[Pid2Dof::KI],
+            wp: v[Pid2Dof::WP],
+            kd: if pid { v[Pid2Dof::KD] } else { 0.0 },
+            tau: if pid { v[Pid2Dof::TAU] } else { 0.0 },
+            wd: if pid { v[Pid2Dof::WD] } else { 0.0 },
         }
-        self.eng.lim = lim;
-        (self.gains, self.ts, self.method) = (gains, ts, method);
-        Ok(())
     }
-    fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        let w = Self::w(v);
-        self.eng.set_hat(self.gains.initial_hat(v[Self::I0], w), w);
-        self.evaluate(t0, v);
-        Ok(())
+    fn realization(g: &Pid2DofGains) -> Result<StateSpace, BlockError> {
+        g.state_space_aw()
     }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
-        let s = self.eng.sample(Self::w(v));
-        v[Self::U] = s.u;
-        v[Self::U_UNSAT] = s.u_unsat;
-        v[Self::AT_LIMIT] = s.at_limit;
-        v[Self::I_TERM] = s.i_term;
+    /// Continuous state with integral term `i0` and the derivative filter at rest (`g = 0`).
+    fn initial_hat(g: &Pid2DofGains, i0: f64, w: [f64; 2]) -> [f64; NX] {
+        [i0, if g.tau == 0.0 { 0.0 } else { g.wd * w[0] - w[1] }]
     }
-    fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        check_sample_step(h, self.ts)?;
-        self.eng.advance(Self::w(v));
-        self.evaluate(t + h, v);
-        Ok(())
-    }
-    fn sample_time(&self) -> Option<f64> {
-        Some(self.ts)
-    }
-    fn state(&self, out: &mut Vec<f64>) {
-        out.extend_from_slice(&self.eng.x[..self.eng.m.n]);
-    }
-    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
-        let n = self.eng.m.n;
-        let mut x = [0.0; NX];
-        restore_into(&mut x[..n], s)?;
-        self.eng.x = x;
-        self.eng.ready = true;
-        Ok(())
+
+    /// Retune map (bumpless): keep `u_unsat` and the filtered derivative `g`; the integral term absorbs
+    /// the change of the proportional and derivative terms on the current signals:
+    /// `xi ← xi + Kp_old (wp_old r − y) − Kp_new (wp_new r − y) + (Kd_old − Kd_new) g`.
+    fn map_hat(old: &Pid2DofGains, new: &Pid2DofGains, xh: [f64; NX], w: [f64; 2]) -> [f64; NX] {
+        let [r, y] = w;
+        let g = if old.tau == 0.0 { 0.0 } else { (old.wd * r - y - xh[1]) / old.tau };
+        let u = old.kp * (old.wp * r - y) + xh[0] + old.kd * g;
+        let g_new = if new.tau == 0.0 { 0.0 } else { g };
+        let xi = u - new.kp * (new.wp * r - y) - new.kd * g_new;
+        if new.tau == 0.0 {
+            return [xi, 0.0];
+        }
+        [xi, new.wd * r - y - new.tau * g_new]
     }
 }
 
@@ -326,8 +222,9 @@ impl Block for Pid2Dof {
 mod tests {
     use super::*;
     use crate::control::testutil::*;
+    use crate::lti::Method;
     use nalgebra::Complex;
-    use torsion_core::Instance;
+    use torsion_core::{Block, Instance};
 
     const H: f64 = 1e-3;
 

@@ -17,6 +17,7 @@ use crate::lti::{Method, StateSpace};
 use torsion_core::BlockError;
 
 /// Whether the cached step `hc` may be reused for `h`.
+#[inline]
 fn same_step(h: f64, hc: f64) -> bool {
     (h - hc).abs() <= 1e-12 * hc
 }
@@ -42,11 +43,19 @@ impl<const N: usize> FixedZoh<N> {
         self.h = f64::NAN;
     }
 
-    /// Discretize for step `h` unless the cached matrices already are for `h`.
+    /// Discretize for step `h` unless the cached matrices already are for `h` (the test is
+    /// inlined into the step; the discretization is out of line).
+    #[inline]
     pub(crate) fn ensure(&mut self, h: f64) -> Result<(), BlockError> {
         if same_step(h, self.h) {
             return Ok(());
         }
+        self.discretize(h)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn discretize(&mut self, h: f64) -> Result<(), BlockError> {
         let ss = self.ss.as_ref().ok_or_else(|| BlockError::Other("plant stepped before configure".into()))?;
         let d = ss.discretize(h, Method::Zoh)?;
         for i in 0..N {
@@ -99,11 +108,19 @@ impl DynZoh {
         self.h = f64::NAN;
     }
 
-    /// Discretize for step `h` unless the cached matrices already are for `h`.
+    /// Discretize for step `h` unless the cached matrices already are for `h` (as
+    /// [`FixedZoh::ensure`]).
+    #[inline]
     pub(crate) fn ensure(&mut self, h: f64) -> Result<(), BlockError> {
         if same_step(h, self.h) {
             return Ok(());
         }
+        self.discretize(h)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn discretize(&mut self, h: f64) -> Result<(), BlockError> {
         let ss = self.ss.as_ref().ok_or_else(|| BlockError::Other("plant stepped before configure".into()))?;
         let d = ss.discretize(h, Method::Zoh)?;
         let n = self.n;

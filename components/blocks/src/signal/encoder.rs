@@ -58,7 +58,10 @@
 //! `E(counts_k, counts_{k−1})` from these two stored counts only; `do_step` writes
 //! them too (the `Block` contract for outputs that depend on the state only). In both modes
 //! `initialize` takes the previous count(s) from the initial input (an initial
-//! unknown may depend on inputs), so the first speed reading is 0.
+//! unknown may depend on inputs), so the first speed reading is 0. The count of
+//! the last angle counted is cached (a pure cache keyed by the bits of `φ`): at a
+//! sample instant `evaluate` and `do_step` see the same held `φ`, so `count` runs
+//! once per sample.
 //! Counts are stored as `f64` (exact below 2^53); `get_integer` returns `i32`,
 //! which covers ±268 435 revolutions at `ppr = 8000`.
 //!
@@ -84,6 +87,12 @@ pub struct Encoder {
     prev2: f64,
     /// Output timing: `false` feedthrough (`latch = 0`), `true` latched (`latch = 1`).
     latch: bool,
+    /// `(φ bits, count(φ))` of the last angle counted: a pure cache of [`Encoder::count`] for the
+    /// current `ppr`, not state. At a sample instant `evaluate` and `do_step` see the same held `φ`,
+    /// so the count (two libm calls, `round` and `floor`) is computed once per sample; any other
+    /// `φ` (e.g. a `do_step` after an input change without `evaluate`) is counted afresh.
+    /// Starts as `(bits of 0.0, 0.0)`, a true pair (`count(0) = 0` for every `ppr`).
+    cached: (u64, f64),
 }
 
 impl Encoder {
@@ -96,7 +105,7 @@ impl Encoder {
 
     /// Feedthrough encoder (`latch = 0`).
     pub fn new() -> Self {
-        Encoder { ts: 1e-3, ppr: 8000.0, prev: 0.0, prev2: 0.0, latch: false }
+        Encoder { ts: 1e-3, ppr: 8000.0, prev: 0.0, prev2: 0.0, latch: false, cached: (0, 0.0) }
     }
 
     /// Latched encoder (`latch = 1`): outputs of the previous sample, no feedthrough.
@@ -123,9 +132,18 @@ impl Encoder {
         snap(phi * ppr / TAU, 1.0).floor()
     }
 
-    fn write(&self, v: &mut [f64]) {
-        let (c, c1) =
-            if self.latch { (self.prev, self.prev2) } else { (Self::count(v[Self::PHI], self.ppr), self.prev) };
+    /// [`Encoder::count`] of `phi` for the configured `ppr`, through the cache.
+    #[inline]
+    fn counted(&mut self, phi: f64) -> f64 {
+        if phi.to_bits() != self.cached.0 {
+            self.cached = (phi.to_bits(), Self::count(phi, self.ppr));
+        }
+        self.cached.1
+    }
+
+    #[inline]
+    fn write(&mut self, v: &mut [f64]) {
+        let (c, c1) = if self.latch { (self.prev, self.prev2) } else { (self.counted(v[Self::PHI]), self.prev) };
         v[Self::COUNTS] = c;
         v[Self::PHI_MEAS] = c * TAU / self.ppr;
         v[Self::W] = (c - c1) * TAU / (self.ppr * self.ts);
@@ -178,10 +196,11 @@ impl Block for Encoder {
     fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
         self.ts = v[Self::TS];
         self.ppr = v[Self::PPR];
+        self.cached = (0, 0.0);
         Ok(())
     }
     fn initialize(&mut self, _t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        self.prev = Self::count(v[Self::PHI], self.ppr);
+        self.prev = self.counted(v[Self::PHI]);
         self.prev2 = self.prev;
         self.write(v);
         Ok(())
@@ -192,7 +211,7 @@ impl Block for Encoder {
     fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
         check_sample_step(h, self.ts)?;
         self.prev2 = self.prev;
-        self.prev = Self::count(v[Self::PHI], self.ppr);
+        self.prev = self.counted(v[Self::PHI]);
         if self.latch {
             self.write(v);
         }
@@ -480,5 +499,49 @@ mod tests {
         f.set("phi", 0.0).unwrap();
         f.initialize(0.0).unwrap();
         assert!(b.restore(&f.snapshot()).is_err());
+    }
+
+    /// The count cache is invisible: driven with the angle changing before or after `evaluate`,
+    /// with `evaluate` called 0, 1 or 2 times per sample (FMI `DoStep` without `GetReal`, repeated
+    /// reads), both modes give exactly the formulas [1] of the module doc evaluated with
+    /// [`Encoder::count`] directly; in particular `do_step` commits the count of the angle present at
+    /// the step, not of the last evaluated one.
+    #[test]
+    fn encoder_count_cache_never_changes_a_result() {
+        let (ts, ppr) = (1e-3, 8000.0);
+        let e = |c: f64, c1: f64| [c, c * TAU / ppr, (c - c1) * TAU / (ppr * ts)];
+        for latched in [false, true] {
+            let mut b = if latched { Encoder::latched() } else { Encoder::new() };
+            let mut v = b.spec().start_values();
+            v[Encoder::PHI] = angle(0);
+            b.configure(&v).unwrap();
+            b.initialize(0.0, &mut v).unwrap();
+            // reference: the counts committed by do_step (feedthrough: counts_{k-1}; latched: k, k-1)
+            let mut prev = Encoder::count(angle(0), ppr);
+            let mut st = Vec::new();
+            for k in 1..600 {
+                let evals = k % 3;
+                for _ in 0..evals {
+                    b.evaluate(0.0, &mut v);
+                }
+                // the angle moves after the evaluations in every other sample: do_step sees a new one
+                if k % 2 == 0 {
+                    v[Encoder::PHI] = angle(k) + 0.3;
+                }
+                let prev2 = prev;
+                prev = Encoder::count(v[Encoder::PHI], ppr);
+                b.do_step(0.0, ts, &mut v).unwrap();
+                st.clear();
+                b.state(&mut st);
+                assert_eq!(st[0], prev, "latched = {latched}, sample {k}: committed count");
+                v[Encoder::PHI] = angle(k);
+                for _ in 0..2 {
+                    b.evaluate(0.0, &mut v);
+                    let want = if latched { e(prev, prev2) } else { e(Encoder::count(angle(k), ppr), prev) };
+                    let got = [v[Encoder::COUNTS], v[Encoder::PHI_MEAS], v[Encoder::W]];
+                    assert_eq!(got, want, "latched = {latched}, sample {k}");
+                }
+            }
+        }
     }
 }
