@@ -77,8 +77,9 @@ pub fn restore_into(dst: &mut [f64], s: &[f64]) -> Result<(), BlockError> {
 }
 
 /// Helper for sampled blocks: `h` must equal `ts` to within 1e-9 relative.
+#[inline]
 pub fn check_sample_step(h: f64, ts: f64) -> Result<(), BlockError> {
-    if (h - ts).abs() <= 1e-9 * ts {
+    if h == ts || (h - ts).abs() <= 1e-9 * ts {
         Ok(())
     } else {
         Err(BlockError::StepMismatch { h, ts })

@@ -214,7 +214,8 @@ impl Instance {
         self.set_values(&[vr], &[value], ty)
     }
 
-    /// Make outputs consistent with the current parameters and inputs.
+    /// Make outputs consistent with the current parameters and inputs; a
+    /// non-finite result is an error (and phase `Failed`), never a value handed out.
     fn refresh(&mut self) -> Result<(), Error> {
         if self.phase == Phase::Initialization && !self.configured {
             self.configure_and_initialize()?;
@@ -222,6 +223,7 @@ impl Instance {
         if self.stale && matches!(self.phase, Phase::Initialization | Phase::Stepping) {
             self.block.evaluate(self.time, &mut self.values);
             self.stale = false;
+            self.check_finite()?;
         }
         Ok(())
     }
@@ -354,6 +356,12 @@ impl Instance {
     /// Step from the current time by `h`.
     pub fn step(&mut self, h: f64) -> Result<(), Error> {
         self.do_step(self.time, h)
+    }
+
+    /// Put the instance in phase `Failed` (a master found one of its values
+    /// non-finite); only `get` and `reset` are allowed afterwards.
+    pub fn fail(&mut self) {
+        self.phase = Phase::Failed;
     }
 
     /// Error (and phase `Failed`) if an output or local is NaN or infinite.

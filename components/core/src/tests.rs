@@ -163,3 +163,16 @@ fn reset_returns_to_start_values() {
     assert_eq!(i.phase(), Phase::Instantiated);
     assert_eq!(i.values()[K], 2.0);
 }
+
+#[test]
+fn a_non_finite_feedthrough_output_is_an_error_on_get_not_a_value() {
+    // z = k u = 2 * 1e308 overflows to inf: the lazy evaluate of get must refuse it
+    let mut i = inst();
+    i.initialize(0.0).unwrap();
+    i.set_real(&[U as ValueRef], &[1e308]).unwrap();
+    let mut z = [0.0];
+    let e = i.get_real(&[Z as ValueRef], &mut z).unwrap_err();
+    assert!(matches!(&e, Error::Block { source: BlockError::NonFinite { var, .. }, .. } if var == "z"), "{e}");
+    assert_eq!(z, [0.0], "nothing handed out");
+    assert_eq!(i.phase(), Phase::Failed);
+}

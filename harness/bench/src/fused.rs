@@ -219,10 +219,10 @@ pub fn master(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
 
 /// A minimal generic loop over the same five registry instances (`dyn Block` through
 /// [`torsion_core::Instance::parts`]), with the master's evaluation order and copies resolved
-/// to indices, rate 1 only, no schedule or observers; with `check`, the master's finite check of
-/// every output and local after each `do_step` and of every feedthrough output after each
-/// `evaluate`. It splits the master's cost into dispatch, copies and checks
-/// (docs/performance.md); not a replacement of the master.
+/// to indices, rate 1 only, no schedule or observers; with `check`, a finite check of every
+/// output and local after each `do_step` and of every feedthrough output after each `evaluate`
+/// (what the master did before it checked values only where they leave an instance). It splits
+/// the cost into dispatch, copies and checks (docs/performance.md); not a replacement of the master.
 pub fn dyn_loop(e: &BenchExperiment, steps: u64, check: bool) -> Result<Final, Error> {
     use torsion_blocks::instantiate;
     use torsion_core::{Causality, Instance};

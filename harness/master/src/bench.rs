@@ -266,8 +266,9 @@ pub fn add_bench(b: &mut SystemBuilder, name: &str, p: &BenchParams, layout: Lay
 }
 
 impl BenchWiring {
-    /// Instantiate every part (all checked before any is added), add them to `b`
-    /// in order, then make the connections.
+    /// Instantiate every part (a bad parameter fails before anything is added),
+    /// add them to `b` in order, then make the connections. A failing add or
+    /// connect (e.g. a name already in `b`) leaves `b` partly filled: drop it.
     pub fn add_to(&self, b: &mut SystemBuilder) -> Result<(), Error> {
         let args = Args::new();
         let insts =

@@ -302,7 +302,12 @@ impl Observer for Recorder {
         if k < first {
             self.first = Some(k);
         }
-        if self.cols.on_grid(self.first.unwrap_or(k), k) && !self.push(k, t, sys) {
+        if !self.cols.on_grid(self.first.unwrap_or(k), k) {
+            // off the decimation grid: nothing recorded, but the values are looked at
+            // every point, as the connections are (so the error names the right step)
+            return self.cols.check(sys);
+        }
+        if !self.push(k, t, sys) {
             self.pop();
             self.cols.check(sys)?;
         }

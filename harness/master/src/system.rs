@@ -80,11 +80,15 @@ fn active(rate: u32, k: u64) -> bool {
 /// Where a non-finite value was found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Seen {
-    /// On its way through a connection, or read by a recorder, at step `k`:
-    /// it was made by the last `evaluate` (feedthrough output) or `do_step`.
+    /// On a connection or by a recorder at step `k` (every connection is looked
+    /// at every base step, whether or not its destination is active): it was
+    /// made by the `evaluate` at `k` (feedthrough output) or by the `do_step`
+    /// that ended at `k`.
     Leaving,
     /// By the sweep at the end of a run call (an output nobody reads).
     RunEnd,
+    /// In the kept-aside outputs of a slow instance whose macro step is not over.
+    Pending,
 }
 
 /// Step `k` and the time grid `(t0, h)`: where in the run a value is looked at.
@@ -95,54 +99,49 @@ pub(crate) struct At {
     pub h: f64,
 }
 
-/// The [`Error::NonFinite`] of value `vr` of instance `i`, found at `at.k`.
+/// The [`Error::NonFinite`] of `value` of variable `vr` of instance `i`, found at `at.k`.
 #[cold]
 #[inline(never)]
-pub(crate) fn non_finite(insts: &[Instance], info: &[InstInfo], i: u32, vr: u32, at: At, seen: Seen) -> Error {
+pub(crate) fn non_finite(
+    insts: &[Instance],
+    info: &[InstInfo],
+    (i, vr, value): (u32, u32, f64),
+    at: At,
+    seen: Seen,
+) -> Error {
     let inst = &insts[i as usize];
     let var = &inst.spec().vars[vr as usize];
     let m = info[i as usize].rate as u64;
-    let (during, step) = match seen {
-        Seen::RunEnd => ("the end-of-run check", at.k),
-        Seen::Leaving if var.causality == Causality::Output && !var.depends_on.is_empty() => ("evaluate", at.k),
-        Seen::Leaving if at.k >= m => ("do_step", at.k - m),
-        Seen::Leaving => ("initialization", 0),
+    let (during, step, k_time) = match seen {
+        Seen::RunEnd => ("the end-of-run check", at.k, at.k),
+        Seen::Pending => ("do_step", at.k - at.k % m, at.k - at.k % m + m),
+        Seen::Leaving if var.causality == Causality::Output && !var.depends_on.is_empty() => ("evaluate", at.k, at.k),
+        Seen::Leaving if at.k >= m => ("do_step", at.k - m, at.k),
+        Seen::Leaving => ("initialization", 0, at.k),
     };
     Error::NonFinite {
         instance: inst.name().to_string(),
         kind: inst.kind().to_string(),
         var: var.name.to_string(),
-        value: inst.values()[vr as usize],
-        time: at.t0 + (at.k as f64) * at.h,
+        value,
+        time: at.t0 + (k_time as f64) * at.h,
         step,
         during,
     }
 }
 
-/// [`non_finite`], and mark the instance `Failed`.
-#[cold]
-#[inline(never)]
-fn fail(insts: &mut [Instance], info: &[InstInfo], i: u32, vr: u32, at: At, seen: Seen) -> Error {
-    let e = non_finite(insts, info, i, vr, at, seen);
-    let _ = insts[i as usize].check_finite();
-    e
-}
-
-/// Copy `src.src_vr → dst.dst_vr`. A non-finite value is refused here, where
-/// it would leave its instance (the rest is swept by [`Core::sweep`]).
+/// Look at connection `src.src_vr → dst.dst_vr` and, with `copy`, transfer it.
+/// A non-finite value is refused here, where it would leave its instance (the
+/// rest is swept by [`Core::sweep`]).
 #[inline(always)]
-fn transfer(
-    insts: &mut [Instance],
-    info: &[InstInfo],
-    (src, src_vr): (u32, u32),
-    (dst, dst_vr): (u32, u32),
-    at: At,
-) -> Result<(), Error> {
-    let x = insts[src as usize].values()[src_vr as usize];
+fn transfer(insts: &mut [Instance], info: &[InstInfo], c: &Conn, at: At, copy: bool) -> Result<(), Error> {
+    let x = insts[c.src as usize].values()[c.src_vr as usize];
     if !x.is_finite() {
-        return Err(fail(insts, info, src, src_vr, at, Seen::Leaving));
+        return Err(non_finite(insts, info, (c.src, c.src_vr, x), at, Seen::Leaving));
     }
-    insts[dst as usize].parts().1[dst_vr as usize] = x;
+    if copy {
+        insts[c.dst as usize].parts().1[c.dst_vr as usize] = x;
+    }
     Ok(())
 }
 
@@ -179,11 +178,7 @@ impl Core {
         let Core { insts, info, gs_ops, .. } = self;
         for op in gs_ops.iter() {
             match *op {
-                Op::Copy { c, rate } => {
-                    if active(rate, k) {
-                        transfer(insts, info, (c.src, c.src_vr), (c.dst, c.dst_vr), at)?;
-                    }
-                }
+                Op::Copy { c, rate } => transfer(insts, info, &c, at, active(rate, k))?,
                 Op::Eval { inst, rate } => {
                     if active(rate, k) {
                         let (b, v) = insts[inst as usize].parts();
@@ -208,9 +203,7 @@ impl Core {
             }
         }
         for j in jconns.iter() {
-            if j.period == 1 || k % j.period == 0 {
-                transfer(insts, info, (j.c.src, j.c.src_vr), (j.c.dst, j.c.dst_vr), at)?;
-            }
+            transfer(insts, info, &j.c, at, j.period == 1 || k % j.period == 0)?;
         }
         Ok(())
     }
@@ -270,18 +263,27 @@ impl Core {
         }
     }
 
-    /// The end-of-run check: every output and local of every instance finite.
-    /// Values that leave an instance (connections, recorders) are checked as
-    /// they leave, at their step; this sweep catches the ones nobody reads.
-    pub(crate) fn sweep(&mut self) -> Result<(), Error> {
+    /// The end-of-run check: every output and local of every instance finite,
+    /// and the kept-aside outputs of slow instances. Values that leave an
+    /// instance (connections, recorders) are checked as they leave, at their
+    /// step; this sweep catches the ones nobody reads, if still non-finite.
+    pub(crate) fn sweep(&self) -> Result<(), Error> {
         let at = self.at(self.k);
-        let Core { insts, info, outs, .. } = self;
+        let Core { insts, info, outs, pending, slow, .. } = self;
         for (i, (inst, inf)) in insts.iter().zip(info.iter()).enumerate() {
             let v = inst.values();
             if let Some(&j) =
                 outs[inf.outs.0 as usize..inf.outs.1 as usize].iter().find(|&&j| !v[j as usize].is_finite())
             {
-                return Err(fail(insts, info, i as u32, j, at, Seen::RunEnd));
+                return Err(non_finite(insts, info, (i as u32, j, v[j as usize]), at, Seen::RunEnd));
+            }
+        }
+        for &i in slow.iter() {
+            let r = info[i as usize].outs;
+            for (&x, &j) in pending[r.0 as usize..r.1 as usize].iter().zip(&outs[r.0 as usize..r.1 as usize]) {
+                if !x.is_finite() {
+                    return Err(non_finite(insts, info, (i, j, x), at, Seen::Pending));
+                }
             }
         }
         Ok(())
@@ -418,9 +420,7 @@ impl System {
         let id = crate::view::resolve_in(&self.core.insts, i, v)?;
         self.core.set_checked(id, value)?;
         if self.core.coupling == Coupling::GaussSeidel {
-            let k = self.core.k;
-            let r = self.core.comm_gs(k);
-            self.guard(r)?;
+            self.recompute()?;
         }
         Ok(())
     }
@@ -435,14 +435,29 @@ impl System {
         Ok(())
     }
 
+    /// Fail the system on a runtime error (not on an observer's I/O error); a
+    /// non-finite value also fails the instance it belongs to.
     #[cold]
     fn guard<T>(&mut self, r: Result<T, Error>) -> Result<T, Error> {
         if let Err(e) = &r {
             if !matches!(e, Error::Io { .. } | Error::Csv { .. } | Error::Other(_) | Error::Recorder { .. }) {
                 self.failed = Some((self.core.k, e.to_string()));
             }
+            if let Error::NonFinite { instance, .. } = e {
+                if let Some(inst) = self.core.insts.iter_mut().find(|i| i.name() == instance) {
+                    inst.fail();
+                }
+            }
         }
         r
+    }
+
+    /// Gauss–Seidel: recompute the communication point at the current step
+    /// (after a set), then sweep as at the end of a run call.
+    fn recompute(&mut self) -> Result<(), Error> {
+        let k = self.core.k;
+        let r = self.core.comm_gs(k).and_then(|_| self.core.sweep());
+        self.guard(r)
     }
 
     fn run_manipulators(&mut self, k: u64) -> Result<(), Error> {
@@ -490,6 +505,7 @@ impl System {
                 }
             }
         }
+        self.core.sweep()?;
         let view = SystemView { core: &self.core };
         for o in self.observers.iter_mut().flatten() {
             o.attach(&view)?;
@@ -554,9 +570,8 @@ impl System {
                 return self.guard(Err(e));
             }
         }
-        let r = self.core.sweep();
+        let r = self.core.sweep().and_then(|_| self.pause_observers());
         self.guard(r)?;
-        self.pause_observers()?;
         Ok(RunResult { steps: self.core.k - k0, step_count: self.core.k, time: self.time(), wall: start.elapsed() })
     }
 
@@ -578,8 +593,7 @@ impl System {
             let k = self.core.k;
             let t = self.time();
             m.before(k, t, &mut SystemMut { core: &mut self.core })?;
-            let r = self.core.comm_gs(k);
-            self.guard(r)?;
+            self.recompute()?;
         }
         self.manipulators.push(Some(Box::new(m)));
         Ok(Handle::new(self.manipulators.len() - 1, self.id))

@@ -110,7 +110,7 @@ impl<'a> SystemView<'a> {
             return Ok(x);
         }
         let at = At { k: self.core.k, t0: self.core.t0, h: self.core.h };
-        Err(non_finite(&self.core.insts, &self.core.info, id.inst, id.vr, at, Seen::Leaving))
+        Err(non_finite(&self.core.insts, &self.core.info, (id.inst, id.vr, x), at, Seen::Leaving))
     }
     /// Value of `instance.variable` (slow path: resolves the name).
     pub fn get(&self, path: &str) -> Result<f64, Error> {

@@ -60,7 +60,8 @@
 //! advances the state `t_k → t_{k+1}` with `[r, y]` held. Every output (and
 //! `i_term`) depends on the current `r` and `y`, so none is state-only: the
 //! caller evaluates at `t + Ts` once the new inputs are there (the master does at
-//! every communication point, an [`torsion_core::Instance`] right after its
+//! every communication point where the instance is active, an
+//! [`torsion_core::Instance`] right after its
 //! `do_step` and again whenever an input changes). Until then the values in `v`
 //! are those of the last evaluation.
 

@@ -64,7 +64,7 @@ const RUST_ROWS: [(&str, &str, RunFn); 8] = [
     ("fused", "(1) hand-fused equations, static, no master (floor)", fused::equations),
     ("blocks", "(1b) library block structs, static dispatch, no master", fused::blocks),
     ("dyn", "(1c) minimal loop over dyn Block instances, no checks", dyn_nocheck),
-    ("dyn-check", "(1d) (1c) + the master's finite checks", dyn_check),
+    ("dyn-check", "(1d) (1c) + finite checks of every output after every call", dyn_check),
     ("master", "(2) torsion master, recording off", fused::master),
     ("master-rec", "(2b) torsion master, Recorder of 6 columns", master_recorded),
     ("master-jacobi", "(2c) torsion master, Jacobi coupling (libcosim's algorithm)", master_jacobi),

@@ -218,3 +218,61 @@ fn nan_from_a_slow_instance_names_its_macro_step_in_both_couplings() {
         assert_eq!(sys.step_count(), 14, "{coupling:?}");
     }
 }
+
+/// The `(instance, var, during, step, time)` of a `NonFinite` error.
+fn nan_facts(e: Error) -> (String, String, &'static str, u64, f64) {
+    match e {
+        Error::NonFinite { instance, var, during, step, time, .. } => (instance, var, during, step, time),
+        other => panic!("{other}"),
+    }
+}
+
+#[test]
+fn nan_into_a_slow_reader_is_refused_at_its_step_not_at_the_reader_s_sample() {
+    // bad (rate 1) is NaN after its 3rd do_step (from t_2); the probe reads it only every 10th
+    // step (Ts = 10 h), but the connection is looked at every base step
+    for coupling in [Coupling::GaussSeidel, Coupling::Jacobi] {
+        let (p, _) = probe("p", 1.0);
+        let mut b = builder(vec![bad("bad", 3.0), p], &[("bad.y", "p.u")]);
+        b.coupling(coupling);
+        let mut sys = b.build(0.1, 0.0).unwrap();
+        assert_eq!(sys.rate("p"), Some(10));
+        let (i, v, during, step, time) = nan_facts(sys.run_steps(50).unwrap_err());
+        assert_eq!((i.as_str(), v.as_str(), during, step), ("bad", "y", "do_step", 2), "{coupling:?}");
+        assert!((time - 0.3).abs() < 1e-12, "{coupling:?}: {time}");
+        assert_eq!(sys.step_count(), 3, "{coupling:?}");
+    }
+}
+
+#[test]
+fn nan_in_a_decimated_recording_is_found_at_its_step() {
+    let mut b = builder(vec![bad("bad", 3.0)], &[]);
+    let rec = b.observe(Recorder::new().every(5).record("bad.y", "y"));
+    let mut sys = b.build(0.1, 0.0).unwrap();
+    let (_, _, during, step, _) = nan_facts(sys.run_steps(50).unwrap_err());
+    assert_eq!((during, step), ("do_step", 2));
+    assert_eq!(sys.observer(rec).unwrap().steps(), &[0], "only the row at t_0 (every 5th)");
+}
+
+#[test]
+fn nan_kept_aside_by_a_slow_instance_is_found_when_the_run_call_ends() {
+    // bad at rate 4: its first do_step (from t_0, to t_4) gives NaN, kept aside until k = 4;
+    // a run call ending at k = 2 must not return Ok
+    let mut b = builder(vec![bad("bad", 1.0), integ("x")], &[("bad.y", "x.u")]);
+    b.rate("bad", 4).unwrap();
+    let mut sys = b.build(0.1, 0.0).unwrap();
+    let (i, v, during, step, time) = nan_facts(sys.run_steps(2).unwrap_err());
+    assert_eq!((i.as_str(), v.as_str(), during, step), ("bad", "y", "do_step", 0));
+    assert!((time - 0.4).abs() < 1e-12, "the value belongs to t_4: {time}");
+    assert!(matches!(sys.step(), Err(Error::Failed { .. })));
+}
+
+#[test]
+fn a_set_that_makes_an_unread_output_non_finite_is_refused() {
+    let mut sys = builder(vec![sqrt("sq")], &[]).build(0.1, 0.0).unwrap();
+    sys.run_steps(2).unwrap();
+    let (i, v, during, step, _) = nan_facts(sys.set("sq.u", -1.0).unwrap_err());
+    assert_eq!((i.as_str(), v.as_str(), during, step), ("sq", "y", "the end-of-run check", 2));
+    assert_eq!(sys.instance("sq").unwrap().phase(), torsion_core::Phase::Failed);
+    assert!(matches!(sys.step(), Err(Error::Failed { step: 2, .. })));
+}
