@@ -12,6 +12,9 @@
 //! - [`blocks`]: the library's block structs (`Step`, `Ipd`, `Saturation`, `TwoMass`, `Encoder`)
 //!   called through their `Block` methods on concrete types (static dispatch, inlinable), with
 //!   the same copies as the master but no `dyn`, no finite checks, no schedule.
+//! - [`enum_loop`]: the same block structs in a list of instances of an `enum` of the five kinds,
+//!   stepped by the generic loop of [`dyn_loop`] (same event list) with `match` dispatch: static
+//!   dispatch over the built-in kinds without unrolling the loop over instances.
 //!
 //! One base step of the master (see `torsion_harness`): `do_step(t_k, h)` of every block, then
 //! the communication point at `t_{k+1}`: `enc.phi ← plant.phi_m`, evaluate the encoder;
@@ -153,9 +156,25 @@ type Values<'a> = (&'a [f64], &'a mut [f64], &'a mut [f64], &'a mut [f64], &'a m
 /// An evaluate event: the instance and its copies `(src instance, src vr, dst vr)`.
 type Event = (usize, Vec<(usize, usize, usize)>);
 
-/// The IP (or m-IP) bench experiment through the library's block structs with static dispatch
-/// and the master's copies (module docs); `steps` base steps.
-pub fn blocks(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
+/// The late copy after the events: `(src instance, src vr, dst instance, dst vr)`.
+type Late = (usize, usize, usize, usize);
+
+/// The master's communication point of the experiment resolved to indices, for the instances
+/// `ref, ctrl, sat, plant, enc` (0..5) and `vr(instance, name)`: the evaluate events in order,
+/// then the late copy `plant.tau_m ← sat.y`.
+fn schedule(vr: impl Fn(usize, &str) -> Result<usize, Error>) -> Result<(Vec<Event>, Late), Error> {
+    let events: Vec<Event> = vec![
+        (4, vec![(3, vr(3, "phi_m")?, vr(4, "phi")?)]),
+        (1, vec![(0, vr(0, "y")?, vr(1, "r")?), (4, vr(4, "w")?, vr(1, "y")?)]),
+        (2, vec![(1, vr(1, "u")?, vr(2, "u")?)]),
+    ];
+    Ok((events, (2, vr(2, "y")?, 3, vr(3, "tau_m")?)))
+}
+
+/// The five configured and initialized block structs of the experiment with their value vectors.
+type Library = ((Step, Vec<f64>), (Ipd, Vec<f64>), (Saturation, Vec<f64>), (TwoMass, Vec<f64>), (Encoder, Vec<f64>));
+
+fn library_blocks(e: &BenchExperiment) -> Result<Library, Error> {
     let (mut src, mut vr) = step_source(e)?;
     let (mut ctrl, mut vc) = controller(e)?;
     let mut sat = Saturation::new();
@@ -174,12 +193,20 @@ pub fn blocks(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
     ve[Encoder::TS] = e.ts;
     ve[Encoder::PPR] = e.ppr;
     enc.configure(&ve)?;
-    let h = e.h;
     src.initialize(0.0, &mut vr)?;
     ctrl.initialize(0.0, &mut vc)?;
     sat.initialize(0.0, &mut vs)?;
     plant.initialize(0.0, &mut vp)?;
     enc.initialize(0.0, &mut ve)?;
+    Ok(((src, vr), (ctrl, vc), (sat, vs), (plant, vp), (enc, ve)))
+}
+
+/// The IP (or m-IP) bench experiment through the library's block structs with static dispatch
+/// and the master's copies (module docs); `steps` base steps.
+pub fn blocks(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
+    let ((mut src, mut vr), (mut ctrl, mut vc), (mut sat, mut vs), (mut plant, mut vp), (mut enc, mut ve)) =
+        library_blocks(e)?;
+    let h = e.h;
     #[inline(always)]
     fn comm(
         t: f64,
@@ -243,14 +270,7 @@ pub fn dyn_loop(e: &BenchExperiment, steps: u64, check: bool) -> Result<Final, E
     for i in &mut insts {
         i.initialize(0.0)?;
     }
-    let vr = |i: usize, n: &str| insts[i].vr(n).map(|v| v as usize);
-    // (evaluated instance, [(src instance, src vr, dst vr)]), then the late copy into the plant
-    let events: Vec<Event> = vec![
-        (4, vec![(3, vr(3, "phi_m")?, vr(4, "phi")?)]),
-        (1, vec![(0, vr(0, "y")?, vr(1, "r")?), (4, vr(4, "w")?, vr(1, "y")?)]),
-        (2, vec![(1, vr(1, "u")?, vr(2, "u")?)]),
-    ];
-    let late = (2, vr(2, "y")?, 3, vr(3, "tau_m")?);
+    let (events, late) = schedule(|i, n| Ok(insts[i].vr(n)? as usize))?;
     let checked = |i: &Instance, ev: bool| -> Vec<usize> {
         let s = i.spec();
         (0..s.vars.len())
@@ -298,5 +318,89 @@ pub fn dyn_loop(e: &BenchExperiment, steps: u64, check: bool) -> Result<Final, E
         comm(&mut insts, ((k + 1) as f64) * h)?;
     }
     let v = insts[3].values();
+    Ok([v[TwoMass::W_M], v[TwoMass::W_L], v[TwoMass::PHI_M], v[TwoMass::TAU_M]])
+}
+
+/// One of the library's block kinds of the experiment, dispatched by `match` ([`enum_loop`]).
+enum Kind {
+    Step(Step),
+    Ctrl(Ipd),
+    Sat(Saturation),
+    Plant(TwoMass),
+    Enc(Encoder),
+}
+
+impl Kind {
+    fn block(&self) -> &dyn Block {
+        match self {
+            Kind::Step(b) => b,
+            Kind::Ctrl(b) => b,
+            Kind::Sat(b) => b,
+            Kind::Plant(b) => b,
+            Kind::Enc(b) => b,
+        }
+    }
+
+    #[inline(always)]
+    fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), torsion_core::BlockError> {
+        match self {
+            Kind::Step(b) => b.do_step(t, h, v),
+            Kind::Ctrl(b) => b.do_step(t, h, v),
+            Kind::Sat(b) => b.do_step(t, h, v),
+            Kind::Plant(b) => b.do_step(t, h, v),
+            Kind::Enc(b) => b.do_step(t, h, v),
+        }
+    }
+
+    #[inline(always)]
+    fn evaluate(&mut self, t: f64, v: &mut [f64]) {
+        match self {
+            Kind::Step(b) => b.evaluate(t, v),
+            Kind::Ctrl(b) => b.evaluate(t, v),
+            Kind::Sat(b) => b.evaluate(t, v),
+            Kind::Plant(b) => b.evaluate(t, v),
+            Kind::Enc(b) => b.evaluate(t, v),
+        }
+    }
+}
+
+/// [`dyn_loop`] without checks, with the instances a list of `(Kind, values)` instead of
+/// `Box<dyn Block>`: the same generic loop and event list, `match` dispatch over the built-in
+/// kinds (each arm inlinable). Measures what static dispatch alone saves (docs/performance.md).
+pub fn enum_loop(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
+    let (src, ctrl, sat, plant, enc) = library_blocks(e)?;
+    let mut insts: Vec<(Kind, Vec<f64>)> = vec![
+        (Kind::Step(src.0), src.1),
+        (Kind::Ctrl(ctrl.0), ctrl.1),
+        (Kind::Sat(sat.0), sat.1),
+        (Kind::Plant(plant.0), plant.1),
+        (Kind::Enc(enc.0), enc.1),
+    ];
+    let (events, late) = schedule(|i, n| {
+        let b = insts[i].0.block();
+        b.spec().vr(n).map(|v| v as usize).ok_or_else(|| Error::BadSweep { what: format!("no variable '{n}'") })
+    })?;
+    let comm = |insts: &mut Vec<(Kind, Vec<f64>)>, t: f64| {
+        for (i, copies) in &events {
+            for &(s, sv, dv) in copies {
+                let x = insts[s].1[sv];
+                insts[*i].1[dv] = x;
+            }
+            let (b, v) = &mut insts[*i];
+            b.evaluate(t, v);
+        }
+        let x = insts[late.0].1[late.1];
+        insts[late.2].1[late.3] = x;
+    };
+    comm(&mut insts, 0.0);
+    let h = e.h;
+    for k in 0..steps {
+        let t = (k as f64) * h;
+        for (b, v) in insts.iter_mut() {
+            b.do_step(t, h, v)?;
+        }
+        comm(&mut insts, ((k + 1) as f64) * h);
+    }
+    let v = &insts[3].1;
     Ok([v[TwoMass::W_M], v[TwoMass::W_L], v[TwoMass::PHI_M], v[TwoMass::TAU_M]])
 }
