@@ -15,6 +15,10 @@
 //! - [`enum_loop`]: the same block structs in a list of instances of an `enum` of the five kinds,
 //!   stepped by the generic loop of [`dyn_loop`] (same event list) with `match` dispatch: static
 //!   dispatch over the built-in kinds without unrolling the loop over instances.
+//! - [`arena_loop`]: [`dyn_loop`] without checks (same event list, `dyn Block` from the
+//!   registry) with the value vectors of all blocks back to back in one flat arena and every
+//!   copy a precomputed pair of absolute indices. (The events flattened further into one
+//!   `Copy`/`Eval` op list, the shape of the master's schedule, measured the same Ir/step.)
 //!
 //! One base step of the master (see `torsion_harness`): `do_step(t_k, h)` of every block, then
 //! the communication point at `t_{k+1}`: `enc.phi ← plant.phi_m`, evaluate the encoder;
@@ -244,6 +248,28 @@ pub fn master(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
     Ok([sys.get("plant.w_m")?, sys.get("plant.w_l")?, sys.get("plant.phi_m")?, sys.get("plant.tau_m")?])
 }
 
+/// The five registry instances of the experiment as `(name, kind, parameters)`, in the order
+/// `ref, ctrl, sat, plant, enc` of [`schedule`]. ([`dyn_loop`] keeps its own literal copy of
+/// this list: building its instances from here changed the code generated for its hot loop by
+/// +42 Ir/step, which would move the (1c) row for a reason unrelated to what it measures.)
+type Setup = Vec<(&'static str, &'static str, Vec<(&'static str, f64)>)>;
+
+fn registry_setup(e: &BenchExperiment) -> Setup {
+    let lim = e.torque_limit;
+    let p = e.plant;
+    let mut ctrl = vec![("Ts", e.ts), ("Kp", e.kp), ("Ki", e.ki), ("u_min", -lim), ("u_max", lim), ("aw", 1.0)];
+    if e.ctrl == Ctrl::Mip {
+        ctrl.push(("Td", e.td));
+    }
+    vec![
+        ("ref", "Step", vec![("t_step", 0.0), ("y0", 0.0), ("amplitude", e.step)]),
+        ("ctrl", e.ctrl.kind(), ctrl),
+        ("sat", "Saturation", vec![("lo", -lim), ("hi", lim)]),
+        ("plant", "TwoMass", vec![("Jm", p.jm), ("Jl", p.jl), ("Ks", p.ks)]),
+        ("enc", "Encoder", vec![("Ts", e.ts), ("ppr", e.ppr)]),
+    ]
+}
+
 /// A minimal generic loop over the same five registry instances (`dyn Block` through
 /// [`torsion_core::Instance::parts`]), with the master's evaluation order and copies resolved
 /// to indices, rate 1 only, no schedule or observers; with `check`, a finite check of every
@@ -251,9 +277,9 @@ pub fn master(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
 /// (what the master did before it checked values only where they leave an instance). It splits
 /// the cost into dispatch, copies and checks (docs/performance.md); not a replacement of the master.
 pub fn dyn_loop(e: &BenchExperiment, steps: u64, check: bool) -> Result<Final, Error> {
-    use torsion_blocks::instantiate;
     use torsion_core::{Causality, Instance};
     let a = torsion_blocks::Args::new();
+    use torsion_blocks::instantiate;
     let lim = e.torque_limit;
     let p = e.plant;
     let mut ctrl = vec![("Ts", e.ts), ("Kp", e.kp), ("Ki", e.ki), ("u_min", -lim), ("u_max", lim), ("aw", 1.0)];
@@ -403,4 +429,84 @@ pub fn enum_loop(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
     }
     let v = &insts[3].1;
     Ok([v[TwoMass::W_M], v[TwoMass::W_L], v[TwoMass::PHI_M], v[TwoMass::TAU_M]])
+}
+
+/// The five registry blocks of the experiment (no [`torsion_core::Instance`]) with their value
+/// vectors back to back in one arena: `(blocks, arena, ranges)`, block `i` owning
+/// `arena[ranges[i].0..ranges[i].1]`. Each block is created by `torsion_blocks::create`, its
+/// parameters set by name, then configured, initialized and evaluated at `t0 = 0` (what
+/// `Instance::initialize` does, without the phase machine and range checks).
+type Arena = (Vec<Box<dyn Block>>, Vec<f64>, Vec<(usize, usize)>);
+
+fn arena_blocks(e: &BenchExperiment) -> Result<Arena, Error> {
+    let a = torsion_blocks::Args::new();
+    let (mut blocks, mut arena, mut ranges) = (Vec::new(), Vec::new(), Vec::new());
+    for (name, kind, params) in registry_setup(e) {
+        let mut b = torsion_blocks::create(kind, &a)?;
+        let mut v = b.spec().start_values();
+        for (n, x) in params {
+            let vr = b.spec().vr(n).ok_or_else(|| Error::BadSweep { what: format!("{name}: no variable '{n}'") })?;
+            v[vr as usize] = x;
+        }
+        b.configure(&v)?;
+        b.initialize(0.0, &mut v)?;
+        b.evaluate(0.0, &mut v);
+        ranges.push((arena.len(), arena.len() + v.len()));
+        arena.extend_from_slice(&v);
+        blocks.push(b);
+    }
+    Ok((blocks, arena, ranges))
+}
+
+/// [`schedule`] resolved to absolute arena indices: per event `(block, its range, copies
+/// (src, dst))`, and the late copy `(src, dst)`.
+type ArenaEvent = (usize, (usize, usize), Vec<(usize, usize)>);
+
+fn arena_schedule(
+    blocks: &[Box<dyn Block>],
+    ranges: &[(usize, usize)],
+) -> Result<(Vec<ArenaEvent>, (usize, usize)), Error> {
+    let (events, late) = schedule(|i, n| {
+        blocks[i].spec().vr(n).map(|v| v as usize).ok_or_else(|| Error::BadSweep { what: format!("no variable '{n}'") })
+    })?;
+    let abs = |i: usize, vr: usize| ranges[i].0 + vr;
+    let events = events
+        .into_iter()
+        .map(|(i, copies)| (i, ranges[i], copies.into_iter().map(|(s, sv, dv)| (abs(s, sv), abs(i, dv))).collect()))
+        .collect();
+    Ok((events, (abs(late.0, late.1), abs(late.2, late.3))))
+}
+
+/// The plant's final values from the arena.
+fn arena_final(arena: &[f64], ranges: &[(usize, usize)]) -> Final {
+    let v = &arena[ranges[3].0..ranges[3].1];
+    [v[TwoMass::W_M], v[TwoMass::W_L], v[TwoMass::PHI_M], v[TwoMass::TAU_M]]
+}
+
+/// [`dyn_loop`] without checks over one flat value arena (module docs): the same registry
+/// blocks behind `dyn Block`, the same event list, but every copy `arena[dst] = arena[src]`
+/// with precomputed absolute indices and every call on `&mut arena[lo..hi]`. Measures what two
+/// levels of `Vec` (instances, then their values) cost the generic loop (docs/performance.md).
+pub fn arena_loop(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
+    let (mut blocks, mut arena, ranges) = arena_blocks(e)?;
+    let (events, late) = arena_schedule(&blocks, &ranges)?;
+    let comm = |blocks: &mut [Box<dyn Block>], arena: &mut [f64], t: f64| {
+        for (i, (lo, hi), copies) in &events {
+            for &(s, d) in copies {
+                arena[d] = arena[s];
+            }
+            blocks[*i].evaluate(t, &mut arena[*lo..*hi]);
+        }
+        arena[late.1] = arena[late.0];
+    };
+    comm(&mut blocks, &mut arena, 0.0);
+    let h = e.h;
+    for k in 0..steps {
+        let t = (k as f64) * h;
+        for (b, &(lo, hi)) in blocks.iter_mut().zip(&ranges) {
+            b.do_step(t, h, &mut arena[lo..hi])?;
+        }
+        comm(&mut blocks, &mut arena, ((k + 1) as f64) * h);
+    }
+    Ok(arena_final(&arena, &ranges))
 }

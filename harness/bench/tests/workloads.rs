@@ -19,9 +19,11 @@ fn hand_fused_loops_reproduce_the_master_bit_for_bit() {
     assert_eq!(fused::dyn_loop(&e, n, false).unwrap(), m);
     assert_eq!(fused::dyn_loop(&e, n, true).unwrap(), m);
     assert_eq!(fused::enum_loop(&e, n).unwrap(), m);
+    assert_eq!(fused::arena_loop(&e, n).unwrap(), m);
     let mip = BenchExperiment::for_q(Ctrl::Mip, 0.6705).unwrap();
     assert_eq!(fused::blocks(&mip, 1000).unwrap(), fused::master(&mip, 1000).unwrap());
     assert_eq!(fused::enum_loop(&mip, 1000).unwrap(), fused::master(&mip, 1000).unwrap());
+    assert_eq!(fused::arena_loop(&mip, 1000).unwrap(), fused::master(&mip, 1000).unwrap());
     assert!(fused::equations(&mip, 10).is_err(), "the equations are written for IP only");
 }
 

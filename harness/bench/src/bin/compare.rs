@@ -11,7 +11,8 @@
 //! 1. the hand-fused equations (`torsion_bench::fused::equations`, the floor), and the library's
 //!    block structs with static dispatch (`fused::blocks`); the minimal generic loop over the
 //!    same instances through `dyn Block` (`fused::dyn_loop`, with and without finite checks) and
-//!    through an enum of the built-in kinds (`fused::enum_loop`);
+//!    through an enum of the built-in kinds (`fused::enum_loop`), over one flat value arena
+//!    (`fused::arena_loop`);
 //! 2. torsion's master, without and with an in-memory recorder of 6 columns;
 //! 3. libcosim (libcosimpy) running torsion's exported FMUs (`python/libcosim_ip.py`);
 //! 4. FMPy driving the exported plant FMU with the controller in Python (`python/fmpy_ip.py`);
@@ -62,12 +63,13 @@ fn dyn_check(e: &BenchExperiment, steps: u64) -> Result<[f64; 4], torsion_bench:
     fused::dyn_loop(e, steps, true)
 }
 
-const RUST_ROWS: [(&str, &str, RunFn); 9] = [
+const RUST_ROWS: [(&str, &str, RunFn); 10] = [
     ("fused", "(1) hand-fused equations, static, no master (floor)", fused::equations),
     ("blocks", "(1b) library block structs, static dispatch, no master", fused::blocks),
     ("dyn", "(1c) minimal loop over dyn Block instances, no checks", dyn_nocheck),
     ("dyn-check", "(1d) (1c) + finite checks of every output after every call", dyn_check),
     ("enum", "(1e) (1c) with an enum of the library's blocks instead of dyn Block", fused::enum_loop),
+    ("arena", "(1f) (1c) with one flat value arena and absolute copy indices", fused::arena_loop),
     ("master", "(2) torsion master, recording off", fused::master),
     ("master-rec", "(2b) torsion master, Recorder of 6 columns", master_recorded),
     ("master-jacobi", "(2c) torsion master, Jacobi coupling (libcosim's algorithm)", master_jacobi),
