@@ -236,7 +236,6 @@ impl SystemBuilder {
             slow,
             conns,
             driver,
-            events: sched.events,
             gs_ops,
             jconns,
             coupling,

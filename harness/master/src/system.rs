@@ -7,7 +7,7 @@
 use crate::error::Error;
 use crate::manipulate::Manipulator;
 use crate::observe::{Handle, Observer};
-use crate::schedule::{Conn, Event, Op};
+use crate::schedule::{Conn, Op};
 use crate::view::{path_of, split_path, SystemMut, SystemView, VarId};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
@@ -62,7 +62,6 @@ pub(crate) struct Core {
     pub conns: Vec<Conn>,
     /// `driver[i][vr]`: index in `conns` of the connection into that input.
     pub driver: Vec<Vec<Option<u32>>>,
-    pub events: Vec<Event>,
     /// The Gauss–Seidel communication point as one operation list.
     pub gs_ops: Vec<Op>,
     pub jconns: Vec<JConn>,
@@ -368,7 +367,14 @@ impl System {
     pub fn evaluation_order(&self) -> Vec<&str> {
         let c = &self.core;
         match c.coupling {
-            Coupling::GaussSeidel => c.events.iter().map(|e| c.insts[e.inst as usize].name()).collect(),
+            Coupling::GaussSeidel => c
+                .gs_ops
+                .iter()
+                .filter_map(|op| match op {
+                    Op::Eval { inst, .. } => Some(c.insts[*inst as usize].name()),
+                    Op::Copy { .. } => None,
+                })
+                .collect(),
             Coupling::Jacobi => c.insts.iter().zip(&c.info).filter(|(_, f)| f.ft).map(|(i, _)| i.name()).collect(),
         }
     }
