@@ -161,21 +161,39 @@ impl BenchExperiment {
         (self.t_end / self.h).round() as u64
     }
 
+    /// Controller parameters: with `limited`, the torque limits with clamping anti-windup;
+    /// without, no limit (±1e9 N·m, the block's default) and anti-windup off.
+    fn ctrl_params(&self, limited: bool) -> Vec<(&'static str, f64)> {
+        let lim = self.torque_limit;
+        let mut c = vec![("Ts", self.ts), ("Kp", self.kp), ("Ki", self.ki)];
+        if limited {
+            c.extend([("u_min", -lim), ("u_max", lim), ("aw", 1.0)]);
+        } else {
+            c.push(("aw", 0.0));
+        }
+        if self.ctrl == Ctrl::Mip {
+            c.push(("Td", self.td));
+        }
+        c
+    }
+
+    /// `ref`, `ctrl` and `plant` added to a new builder (with or without the limit), unconnected.
+    fn base_builder(&self, limited: bool) -> Result<SystemBuilder, Error> {
+        let a = Args::new();
+        let p = self.plant;
+        let mut b = SystemBuilder::new();
+        b.add(instantiate("ref", "Step", &a, &[("t_step", 0.0), ("y0", 0.0), ("amplitude", self.step)])?)?;
+        b.add(instantiate("ctrl", self.ctrl.kind(), &a, &self.ctrl_params(limited))?)?;
+        b.add(instantiate("plant", "TwoMass", &a, &[("Jm", p.jm), ("Jl", p.jl), ("Ks", p.ks)])?)?;
+        Ok(b)
+    }
+
     /// The five instances, connected, not yet built (add observers, then `build(self.h, 0.0)`).
     pub fn builder(&self) -> Result<SystemBuilder, Error> {
         let a = Args::new();
         let lim = self.torque_limit;
-        let mut ctrl =
-            vec![("Ts", self.ts), ("Kp", self.kp), ("Ki", self.ki), ("u_min", -lim), ("u_max", lim), ("aw", 1.0)];
-        if self.ctrl == Ctrl::Mip {
-            ctrl.push(("Td", self.td));
-        }
-        let p = self.plant;
-        let mut b = SystemBuilder::new();
-        b.add(instantiate("ref", "Step", &a, &[("t_step", 0.0), ("y0", 0.0), ("amplitude", self.step)])?)?;
-        b.add(instantiate("ctrl", self.ctrl.kind(), &a, &ctrl)?)?;
+        let mut b = self.base_builder(true)?;
         b.add(instantiate("sat", "Saturation", &a, &[("lo", -lim), ("hi", lim)])?)?;
-        b.add(instantiate("plant", "TwoMass", &a, &[("Jm", p.jm), ("Jl", p.jl), ("Ks", p.ks)])?)?;
         b.add(instantiate("enc", "Encoder", &a, &[("Ts", self.ts), ("ppr", self.ppr)])?)?;
         for (s, d) in [
             ("ref.y", "ctrl.r"),
@@ -199,16 +217,7 @@ impl BenchExperiment {
     /// limit (controller limits ±1e9 N·m, anti-windup off), no saturation block.
     /// Instances `ref`, `ctrl`, `plant`.
     pub fn linear_builder(&self) -> Result<SystemBuilder, Error> {
-        let a = Args::new();
-        let mut ctrl = vec![("Ts", self.ts), ("Kp", self.kp), ("Ki", self.ki), ("aw", 0.0)];
-        if self.ctrl == Ctrl::Mip {
-            ctrl.push(("Td", self.td));
-        }
-        let p = self.plant;
-        let mut b = SystemBuilder::new();
-        b.add(instantiate("ref", "Step", &a, &[("t_step", 0.0), ("y0", 0.0), ("amplitude", self.step)])?)?;
-        b.add(instantiate("ctrl", self.ctrl.kind(), &a, &ctrl)?)?;
-        b.add(instantiate("plant", "TwoMass", &a, &[("Jm", p.jm), ("Jl", p.jl), ("Ks", p.ks)])?)?;
+        let mut b = self.base_builder(false)?;
         for (s, d) in [("ref.y", "ctrl.r"), ("plant.w_m", "ctrl.y"), ("ctrl.u", "plant.tau_m")] {
             b.connect(s, d)?;
         }
