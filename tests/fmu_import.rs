@@ -740,3 +740,158 @@ fn torsion_blocks_lists_an_fmus_variables_like_a_native_kind() {
     assert!(!o.status.success() && err.starts_with("error: FMU ") && err.contains("cli_bad.fmu"), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
 }
+
+// ───────────────────────────── in an SSP ─────────────────────────────
+
+/// The IP loop of 000 Sec. IV around the foreign C plant (FMI 2.0) as a description:
+/// native `ref`, `ctrl` (IP, ±3.84 N·m) and `enc`, `plant` = `Kind::Fmu(fmu)`; Jacobi
+/// coupling (libcosim's); every output of the plant and the controller recorded.
+fn c_plant_loop(fmu: &Path) -> torsion_master::SystemDesc {
+    use torsion_master::{Connection, InstanceDesc, Kind, Record, SystemDesc};
+    let b = BenchParams::new(0, 5, 4).unwrap();
+    let (kp, ki) = ip_gains(&b);
+    let lim = b.torque_limit;
+    let mut d = SystemDesc::new(b.ts);
+    d.coupling = Coupling::Jacobi;
+    d.instances.push(InstanceDesc::block("ref", "Step").with(&[("amplitude", 10.0), ("t_step", 0.5 * b.ts)]));
+    d.instances.push(InstanceDesc::block("ctrl", "IP").with(&[
+        ("Kp", kp),
+        ("Ki", ki),
+        ("Ts", b.ts),
+        ("u_max", lim),
+        ("u_min", -lim),
+    ]));
+    d.instances.push(InstanceDesc::block("enc", "Encoder").with(&[("Ts", b.ts), ("ppr", b.ppr as f64)]));
+    let mut plant =
+        InstanceDesc::block("plant", "TwoMass").with(&[("Jm", b.jm), ("Jl", b.jl), ("Ks", b.ks), ("n_sub", 5.0)]);
+    plant.kind = Kind::Fmu(fmu.display().to_string());
+    d.instances.push(plant);
+    for (from, to) in [("ref.y", "ctrl.r"), ("enc.w", "ctrl.y"), ("ctrl.u", "plant.tau"), ("plant.phi_m", "enc.phi")] {
+        d.connections.push(Connection { from: from.into(), to: to.into() });
+    }
+    for p in ["plant.w_m", "plant.phi_m", "plant.w_l", "plant.tau_s", "ctrl.u", "enc.w"] {
+        d.recording.vars.push(Record { path: p.into(), alias: p.into() });
+    }
+    d
+}
+
+fn record_run(d: &torsion_master::SystemDesc, t_end: f64) -> Vec<(String, Vec<f64>)> {
+    let sim = d.simulate(t_end, |_| {}).unwrap();
+    d.recording.vars.iter().map(|r| (r.path.clone(), sim.recorder.series(&r.alias).unwrap().to_vec())).collect()
+}
+
+/// A system with a foreign (non-torsion) FMU leaves as SSP and comes back: the import
+/// makes the C plant a `Kind::Fmu` instance whose file lives in the import cache (not in
+/// a folder that disappears with the import), the imported system reproduces the
+/// original run bit for bit, re-export gives the same SSD, and libcosim runs the same
+/// `.ssp` (Jacobi, like torsion) to ≤ 1e-9 on every recorded variable.
+#[test]
+fn an_ssp_with_a_foreign_c_fmu_round_trips_and_runs_in_libcosim() {
+    let fmu = c_fmu("c2_ssp", &CFmu { can_state: true, ..Default::default() });
+    let d = c_plant_loop(&fmu);
+    let t_end = 1.5;
+    let ours = record_run(&d, t_end);
+    let w_m = &ours.iter().find(|(p, _)| p == "plant.w_m").unwrap().1;
+    assert!((w_m.last().unwrap() - 10.0).abs() < 0.5, "the IP loop closes around the C plant: {}", w_m.last().unwrap());
+
+    let dir = fresh("ssp_foreign");
+    let ssp = dir.join("c_loop.ssp");
+    let opts = torsion_ssp::ExportOptions { stop_time: Some(t_end), ..Default::default() };
+    let ex = torsion_ssp::export(&d, &ssp, &opts).unwrap();
+    assert!(ex.entries.iter().any(|e| e == "resources/c2_ssp.fmu"), "the C FMU is packed: {:?}", ex.entries);
+    let ssd1 = read_entry(&ssp, "SystemStructure.ssd");
+
+    let back = torsion_ssp::import(&ssp).unwrap();
+    let plant = back.instances.iter().find(|i| i.name == "plant").unwrap();
+    let torsion_master::Kind::Fmu(rel) = &plant.kind else { panic!("the C plant came back as {:?}", plant.kind) };
+    let cached = back.fmu_path(rel);
+    assert!(cached.starts_with(torsion_ssp::import::cache_root()), "{} is in the import cache", cached.display());
+    assert_eq!(std::fs::read(&cached).unwrap(), std::fs::read(&fmu).unwrap(), "the cached FMU is the packed one");
+    assert!(
+        plant.params.0.contains(&("n_sub".to_string(), 5.0)),
+        "the parameter binding came back: {:?}",
+        plant.params
+    );
+    // Importing again reuses the cache entry (no second copy per import).
+    let again = torsion_ssp::import(&ssp).unwrap();
+    assert_eq!(again.instances[3].kind, plant.kind);
+    // The original is gone: the imported system runs from the cache alone.
+    let ssp_only = dir.join("moved.ssp");
+    std::fs::rename(&ssp, &ssp_only).unwrap();
+    let theirs = record_run(&back, t_end);
+    assert_eq!(ours, theirs, "the imported system reproduces the original run bit for bit");
+
+    let ssp2 = dir.join("c_loop_again.ssp");
+    torsion_ssp::export(&back, &ssp2, &opts).unwrap();
+    assert_eq!(ssd1, read_entry(&ssp2, "SystemStructure.ssd"), "export → import → export gives the same SSD");
+
+    // libcosim from the .ssp alone (harness/ssp/tests/python/ssp_check.py).
+    let observe: Vec<Value> = d
+        .recording
+        .vars
+        .iter()
+        .map(|r| {
+            let (i, v) = r.path.split_once('.').unwrap();
+            json!([i, v])
+        })
+        .collect();
+    let steps = d.steps_to(t_end).unwrap();
+    let job = json!({"validate": [ssp_only], "libcosim": [{"ssp": ssp_only, "steps": steps, "h": d.base_step, "observe": observe}]});
+    let (jp, rp) = (dir.join("job.json"), dir.join("result.json"));
+    std::fs::write(&jp, job.to_string()).unwrap();
+    let out = Command::new(python())
+        .arg(root().join("harness/ssp/tests/python/ssp_check.py"))
+        .arg(&jp)
+        .arg(&rp)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "ssp_check.py: {}", String::from_utf8_lossy(&out.stderr));
+    let res: Value = serde_json::from_slice(&std::fs::read(&rp).unwrap()).unwrap();
+    for (p, problems) in res["validate"].as_object().unwrap() {
+        assert!(problems.as_array().unwrap().is_empty(), "{p} fails the SSP 1.0 schema: {problems}");
+    }
+    let lc = &res["libcosim"][0]["series"];
+    for (path, y) in &ours {
+        let l: Vec<f64> = serde_json::from_value(lc[path].clone()).unwrap();
+        let at: Vec<usize> = serde_json::from_value(lc[format!("{path}#step")].clone()).unwrap();
+        assert_eq!(at.len(), y.len(), "{path}: libcosim samples every step");
+        let diff = at.iter().zip(&l).map(|(&n, x)| (x - y[n]).abs()).fold(0.0, f64::max);
+        eprintln!("libcosim {path}: max |libcosim − torsion Jacobi| = {diff:.3e}");
+        assert!(diff <= 1e-9, "{path}: libcosim vs torsion Jacobi {diff}");
+    }
+}
+
+/// Two different FMUs with the same file name are packed as two entries (`plant.fmu`,
+/// `plant_2.fmu`), each component keeping its own; the same FMU twice is packed once.
+#[test]
+fn an_ssp_keeps_different_fmus_of_the_same_file_name_apart() {
+    use torsion_master::{InstanceDesc, Kind, SystemDesc};
+    let a = c_fmu("same_a", &CFmu { can_state: true, ..Default::default() });
+    let b = c_fmu("same_b", &CFmu { can_state: false, ..Default::default() });
+    let dir = fresh("ssp_same_name");
+    for (sub, src) in [("a", &a), ("b", &b)] {
+        std::fs::create_dir_all(dir.join(sub)).unwrap();
+        std::fs::copy(src, dir.join(sub).join("plant.fmu")).unwrap();
+    }
+    let mut d = SystemDesc::new(1e-3);
+    for (name, sub) in [("p1", "a"), ("p2", "b"), ("p3", "a")] {
+        let mut i = InstanceDesc::block(name, "TwoMass");
+        i.kind = Kind::Fmu(format!("{sub}/plant.fmu"));
+        d.instances.push(i);
+    }
+    d.base_dir = Some(dir.clone());
+    let ssp = dir.join("two.ssp");
+    let ex = torsion_ssp::export(&d, &ssp, &Default::default()).unwrap();
+    let fmus: Vec<&String> = ex.entries.iter().filter(|e| e.ends_with(".fmu")).collect();
+    assert_eq!(fmus, ["resources/plant.fmu", "resources/plant_2.fmu"], "{:?}", ex.entries);
+    assert_eq!(read_entry(&ssp, "resources/plant.fmu"), std::fs::read(&a).unwrap());
+    assert_eq!(read_entry(&ssp, "resources/plant_2.fmu"), std::fs::read(&b).unwrap());
+    let back = torsion_ssp::import(&ssp).unwrap();
+    let bytes = |i: usize| {
+        let Kind::Fmu(p) = &back.instances[i].kind else { panic!("{:?}", back.instances[i].kind) };
+        std::fs::read(back.fmu_path(p)).unwrap()
+    };
+    assert_eq!(bytes(0), std::fs::read(&a).unwrap());
+    assert_eq!(bytes(1), std::fs::read(&b).unwrap());
+    assert_eq!(bytes(2), std::fs::read(&a).unwrap());
+}

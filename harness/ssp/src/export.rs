@@ -112,14 +112,24 @@ fn build(desc: &SystemDesc, opts: &ExportOptions, file: &str, scratch: &Path) ->
             }
             Kind::Fmu(path) => {
                 let full = desc.base_dir.as_deref().unwrap_or(Path::new("")).join(path);
-                let stem = Path::new(path).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
-                let entry = format!("resources/{stem}");
-                if !fmus.iter().any(|f| f.entry == entry) {
-                    let bytes = std::fs::read(&full)
-                        .map_err(|e| Error::Io { file: full.display().to_string(), msg: e.to_string() })?;
-                    fmus.push(FmuFile { entry: entry.clone(), bytes });
+                let name = Path::new(path).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+                let bytes = std::fs::read(&full)
+                    .map_err(|e| Error::Io { file: full.display().to_string(), msg: e.to_string() })?;
+                // the FMU under its own file name; another FMU of the same name gets `_2`, `_3`, …
+                let (stem, ext) = name.rsplit_once('.').unwrap_or((&name, "fmu"));
+                let mut n = 1;
+                loop {
+                    let entry =
+                        if n == 1 { format!("resources/{name}") } else { format!("resources/{stem}_{n}.{ext}") };
+                    match fmus.iter().find(|f| f.entry == entry) {
+                        Some(f) if f.bytes == bytes => break entry,
+                        Some(_) => n += 1,
+                        None => {
+                            fmus.push(FmuFile { entry: entry.clone(), bytes });
+                            break entry;
+                        }
+                    }
                 }
-                entry
             }
         };
         let mut connectors = Vec::new();

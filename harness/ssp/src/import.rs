@@ -6,7 +6,9 @@
 //! element (with its line) and what is wrong. Then every component's FMU is looked up in
 //! the archive: a torsion FMU (one with `resources/torsion.json`) becomes a native block
 //! of its kind and structural arguments, any other FMU a `Kind::Fmu` instance; connectors,
-//! bindings and connections are checked against the FMUs' variables.
+//! bindings and connections are checked against the FMUs' variables. FMUs whose files
+//! must outlive the import (foreign FMUs, torsion FMUs with resource-file arguments) go to
+//! the import cache [`cache_root`].
 
 use crate::error::Error;
 use crate::fmu::{fmu_variables, torsion_config, FmuVar};
@@ -503,17 +505,67 @@ pub fn import_ssd(text: &str, file: &str) -> R<Ssd> {
     parse(text, file, None).map(|p| p.ssd)
 }
 
-fn scratch(file: &str) -> R<PathBuf> {
+/// Folder of the import cache: `$TMPDIR/torsion-ssp-fmus`.
+pub fn cache_root() -> PathBuf {
+    std::env::temp_dir().join("torsion-ssp-fmus")
+}
+
+fn fnv1a(b: &[u8]) -> u64 {
+    b.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &x| (h ^ u64::from(x)).wrapping_mul(0x0000_0100_0000_01b3))
+}
+
+/// The cache entry of the FMU `bytes` named `name` (its file name in the archive): the
+/// folder `cache_root()/<key>` holding `<name>` and, when `resources` is set, the FMU's
+/// `resources/` tree. `<key>` is the FNV-1a hash and length of the bytes; the folder is
+/// reused when its `<name>` has the same bytes (another `<key>-N` otherwise), so one FMU
+/// is unpacked once per machine, whatever the number of imports, and a file found there
+/// is never overwritten. Files are written under a temporary name and renamed, the FMU
+/// itself last (its presence marks a complete entry), so concurrent imports (shards of a
+/// study) do not see half-written files. Returns the key (folder name).
+fn cache_fmu(bytes: &[u8], name: &str, resources: bool, file: &str) -> R<String> {
+    let root = cache_root();
+    let io = |p: &Path, e: std::io::Error| Error::Io { file: file.to_string(), msg: format!("{}: {e}", p.display()) };
+    let base = format!("{:016x}-{}", fnv1a(bytes), bytes.len());
+    for n in 1..=16 {
+        let key = if n == 1 { base.clone() } else { format!("{base}-{n}") };
+        let dir = root.join(&key);
+        let fmu = dir.join(name);
+        match std::fs::read(&fmu) {
+            Ok(b) if b == bytes => return Ok(key),
+            Ok(_) => continue,
+            Err(_) => {}
+        }
+        std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
+        if resources {
+            unpack_resources(bytes, file, &dir.join("resources"))?;
+        }
+        write_new(&fmu, bytes).map_err(|e| io(&fmu, e))?;
+        return Ok(key);
+    }
+    Err(Error::Io {
+        file: file.to_string(),
+        msg: format!("{}: 16 cache entries with this hash hold other files", root.join(base).display()),
+    })
+}
+
+/// Write `bytes` to `p` through a temporary file and a rename; an existing `p` with the
+/// same bytes is left alone.
+fn write_new(p: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::sync::atomic::{AtomicU64, Ordering};
     static N: AtomicU64 = AtomicU64::new(0);
-    let d = std::env::temp_dir().join(format!(
-        "torsion-ssp-import-{}-{}",
+    if std::fs::read(p).is_ok_and(|b| b == bytes) {
+        return Ok(());
+    }
+    let tmp = p.with_file_name(format!(
+        ".{}.{}-{}.partial",
+        p.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default(),
         std::process::id(),
         N.fetch_add(1, Ordering::Relaxed)
     ));
-    std::fs::create_dir_all(&d)
-        .map_err(|e| Error::Io { file: file.to_string(), msg: format!("cannot create {}: {e}", d.display()) })?;
-    Ok(d)
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, p).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
 }
 
 /// Unpack every entry under `resources/` of the FMU `bytes` into `dir`.
@@ -533,15 +585,18 @@ fn unpack_resources(bytes: &[u8], file: &str, dir: &Path) -> R<()> {
             if let Some(parent) = p.parent() {
                 let _ = std::fs::create_dir_all(parent);
             }
-            std::fs::write(&p, b).map_err(|e| Error::Io { file: p.display().to_string(), msg: e.to_string() })?;
+            write_new(&p, &b).map_err(|e| Error::Io { file: p.display().to_string(), msg: e.to_string() })?;
         }
     }
     Ok(())
 }
 
 /// Read the `.ssp` archive (or a folder holding `SystemStructure.ssd`) at `path` into a
-/// checked description (module doc). Foreign FMUs are unpacked from the archive into a
-/// scratch folder, which becomes the description's `base_dir`.
+/// checked description (module doc). A foreign FMU is copied out of the archive into the
+/// import cache ([`cache_root`], one folder per distinct FMU, see `cache_fmu`), which
+/// becomes the description's `base_dir`; its instance is `Kind::Fmu("<key>/<file>")`.
+/// The description therefore stays runnable after `import` returns, in this and in later
+/// processes; the cache is never cleaned by torsion (delete the folder to reclaim it).
 pub fn import(path: &Path) -> R<SystemDesc> {
     let file = path.display().to_string();
     let archive = if path.is_dir() {
@@ -564,13 +619,8 @@ pub fn import(path: &Path) -> R<SystemDesc> {
     let mut desc = SystemDesc::new(ssd.base_step);
     desc.start_time = ssd.start_time;
     desc.stop_time = ssd.stop_time;
-    let mut scratch_dir: Option<PathBuf> = None;
-    let get_scratch = |scratch_dir: &mut Option<PathBuf>| -> R<PathBuf> {
-        if scratch_dir.is_none() {
-            *scratch_dir = Some(scratch(&file)?);
-        }
-        Ok(scratch_dir.clone().unwrap())
-    };
+    let mut uses_cache = false;
+    let file_name = |source: &str| Path::new(source).file_name().map(|f| f.to_string_lossy().into_owned());
     let mut vars_of: Vec<Vec<FmuVar>> = Vec::new();
     for (ci, comp) in ssd.components.iter().enumerate() {
         let (label, klabels, blabels) = &p.labels[ci];
@@ -583,9 +633,9 @@ pub fn import(path: &Path) -> R<SystemDesc> {
             Some(cfg) => {
                 let needs_files = cfg.args.values().any(|a| matches!(a, torsion_fmi::config::ArgValue::Resource(_)));
                 let res = if needs_files {
-                    let d = get_scratch(&mut scratch_dir)?.join(&comp.name).join("resources");
-                    unpack_resources(&bytes, &fmu_file, &d)?;
-                    Some(d)
+                    let name = file_name(&comp.source).unwrap_or_else(|| "model.fmu".into());
+                    let key = cache_fmu(&bytes, &name, true, &fmu_file)?;
+                    Some(cache_root().join(key).join("resources"))
                 } else {
                     None
                 };
@@ -612,16 +662,16 @@ pub fn import(path: &Path) -> R<SystemDesc> {
             }
             None => {
                 let vars = fmu_variables(&bytes, &fmu_file)?;
-                let d = get_scratch(&mut scratch_dir)?;
-                let target = d.join(&comp.source);
-                if let Some(parent) = target.parent() {
-                    let _ = std::fs::create_dir_all(parent);
-                }
-                if !target.exists() {
-                    std::fs::write(&target, &bytes)
-                        .map_err(|e| Error::Io { file: target.display().to_string(), msg: e.to_string() })?;
-                }
-                (Kind::Fmu(comp.source.clone()), Default::default(), Default::default(), vars)
+                let Some(name) = file_name(&comp.source) else {
+                    return Err(Error::at(
+                        &ssd_file,
+                        label.clone(),
+                        format!("source=\"{}\" names no file", comp.source),
+                    ));
+                };
+                let key = cache_fmu(&bytes, &name, false, &fmu_file)?;
+                uses_cache = true;
+                (Kind::Fmu(format!("{key}/{name}")), Default::default(), Default::default(), vars)
             }
         };
         for (k, kl) in comp.connectors.iter().zip(klabels) {
@@ -730,7 +780,7 @@ pub fn import(path: &Path) -> R<SystemDesc> {
             }
         }
     }
-    desc.base_dir = scratch_dir;
+    desc.base_dir = uses_cache.then(cache_root);
     if desc.instances.iter().all(|i| matches!(i.kind, Kind::Block(_))) {
         desc.check().map_err(|e| Error::Master { file: file.clone(), source: Box::new(e) })?;
     }
