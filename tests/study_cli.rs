@@ -110,3 +110,31 @@ fn bad_shard_and_thread_options_are_clear_errors() {
     let (ok, text) = torsion(&["merge", &out, "--out", &tmp.path().join("m").display().to_string()], &[]);
     assert!(!ok && text.contains("no *.shard.json found"), "{text}");
 }
+
+/// A shard's sidecar is one of the runner's outputs: listed in the manifest (so the next run
+/// may replace or remove it), refused when a file of that name is not the runner's, and a
+/// user's file of that name is never removed by an unsharded run.
+#[test]
+fn shard_sidecars_are_in_the_manifest_and_user_files_of_that_name_are_left_alone() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("o");
+    run("mc.rhai", &out, &["--shard", "1/2"], &[]);
+    let side = out.join("mc/mc.shard.json");
+    assert!(side.is_file());
+    let manifest = String::from_utf8(read(out.join("mc/.torsion-manifest"))).unwrap();
+    assert!(manifest.lines().any(|l| l == "mc.shard.json"), "the sidecar is in the manifest:\n{manifest}");
+    // Rerun sharded: the runner's own sidecar is replaced; unsharded: it is removed with the
+    // rest of the previous run's files.
+    run("mc.rhai", &out, &["--shard", "1/2"], &[]);
+    run("mc.rhai", &out, &[], &[]);
+    assert!(!side.exists(), "the previous run's sidecar is cleaned by the manifest");
+    // A user's file of the sidecar's name: an unsharded run leaves it, a sharded one refuses it.
+    std::fs::write(&side, "mine").unwrap();
+    run("mc.rhai", &out, &[], &[]);
+    assert_eq!(read(side.clone()), b"mine");
+    let f = fixture("mc.rhai");
+    let (ok, text) = torsion(&["run", f.to_str().unwrap(), "--out", out.to_str().unwrap(), "--shard", "0/2"], &[]);
+    assert!(!ok, "{text}");
+    assert!(text.contains("mc.shard.json") && text.contains("was not written by torsion run"), "{text}");
+    assert_eq!(read(side), b"mine");
+}

@@ -126,32 +126,32 @@ impl Table {
         w.into_inner().map_err(|x| StudyError::Bad { what: format!("writing the table: {x}") })
     }
 
-    /// Write the CSV to `path`; a shard also writes its sidecar (`<stem>.shard.json`), an
-    /// unsharded table removes a stale one.
+    /// Write the CSV to `path`; a shard also writes its sidecar ([`Table::sidecar_path`],
+    /// `<stem>.shard.json`, the file [`merge`] looks for). Nothing else is touched: a stale
+    /// sidecar of an earlier sharded run is left to the runner's manifest.
     pub fn write_csv(&self, path: &Path) -> Result<(), StudyError> {
         std::fs::write(path, self.to_csv()?).map_err(io(path))?;
-        let side = sidecar_path(path);
-        match self.shard {
-            Some(s) => {
-                let csv = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-                let sc = Sidecar {
-                    format: SIDECAR.into(),
-                    study: self.fingerprint.clone(),
-                    shard: s.index,
-                    shards: s.count,
-                    rows: self.total,
-                    csv,
-                };
-                let text = serde_json::to_string_pretty(&sc).expect("a sidecar serializes") + "\n";
-                std::fs::write(&side, text).map_err(io(&side))?;
-            }
-            None => {
-                if side.exists() {
-                    std::fs::remove_file(&side).map_err(io(&side))?;
-                }
-            }
+        if let Some(s) = self.shard {
+            let side = sidecar_path(path);
+            let csv = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let sc = Sidecar {
+                format: SIDECAR.into(),
+                study: self.fingerprint.clone(),
+                shard: s.index,
+                shards: s.count,
+                rows: self.total,
+                csv,
+            };
+            let text = serde_json::to_string_pretty(&sc).expect("a sidecar serializes") + "\n";
+            std::fs::write(&side, text).map_err(io(&side))?;
         }
         Ok(())
+    }
+
+    /// The sidecar [`Table::write_csv`] writes next to `csv` for a shard's table
+    /// (`None` for an unsharded table).
+    pub fn sidecar_path(&self, csv: &Path) -> Option<PathBuf> {
+        self.shard.map(|_| sidecar_path(csv))
     }
 
     /// Quantile `p ∈ [0, 1]` of column `name` over the rows where it is a number

@@ -174,11 +174,17 @@ fn run_study(st: Study, name: String, what: &str) -> Res<Table> {
     std::fs::create_dir_all(&dir)
         .or_else(|e| err(format!("cannot create the output folder {}: {e}", dir.display())))?;
     let path = dir.join(format!("{name}.csv"));
+    let side = t.sidecar_path(&path);
     context::claim_output(&path, what)?;
+    if let Some(s) = &side {
+        context::claim_output(s, what)?;
+    }
     t.write_csv(&path).or_else(|e| err(format!("{what}: {e}")))?;
-    context::charge_output(std::fs::metadata(&path).map_or(0, |m| m.len()), what)?;
     let csv = path.display().to_string();
-    context::with(|c| c.outputs.push(csv.clone()));
+    for p in std::iter::once(&path).chain(&side) {
+        context::charge_output(std::fs::metadata(p).map_or(0, |m| m.len()), what)?;
+        context::with(|c| c.outputs.push(p.display().to_string()));
+    }
     Ok(Table { t: Rc::new(t), csv })
 }
 
