@@ -10,7 +10,12 @@
 //! - `torsion simulate FILE.json` — a saved system description ([`torsion::simulate`]);
 //! - `torsion sweep` — the parallel q sweep ([`torsion::sweep`]);
 //! - `torsion merge DIR... --out DIR` — merge sharded study tables ([`torsion::study`]).
-#![forbid(unsafe_code)]
+
+mod heap;
+
+/// The heap counter behind `torsion run --max-memory` (see `heap`).
+#[global_allocator]
+static HEAP: heap::Counting = heap::Counting;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -55,6 +60,7 @@ enum Command {
 
 fn main() -> ExitCode {
     torsion::cli::install_print_failure_hook();
+    torsion_script::set_memory_probe(heap::in_use);
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Blocks { fmu: Some(path), .. } => {

@@ -1,5 +1,5 @@
 //! `torsion run [PATH...] [--out DIR] [--filter TEXT] [--threads N] [--shard K/N] [--timeout S]
-//! [--max-output BYTES] [--max-runs N] [--allow-read DIR]`: the rhai experiment scripts through
+//! [--max-output BYTES] [--max-runs N] [--max-memory BYTES] [--allow-read DIR]`: the rhai experiment scripts through
 //! [`torsion_script::run_all`] (the runner lives in the `torsion-script` library; see
 //! `docs/scripting.md` and the limits in `docs/reliability.md`). Prints the table and
 //! `N passed, M failed`; exit code 1 on any failure.
@@ -16,6 +16,10 @@ pub const MAX_TIMEOUT_S: f64 = 86_400.0;
 pub const MAX_OUTPUT_BYTES: u64 = 1 << 40;
 /// Largest `--max-runs`.
 pub const MAX_RUNS: u64 = 1_000_000;
+/// Smallest `--max-memory` (bytes): 16 MiB.
+pub const MIN_MEMORY_BYTES: u64 = 16 << 20;
+/// Largest `--max-memory` (bytes): 1 TiB.
+pub const MAX_MEMORY_BYTES: u64 = 1 << 40;
 
 /// Arguments of `torsion run`.
 #[derive(clap::Args, Debug)]
@@ -46,6 +50,11 @@ pub struct RunArgs {
           default_value_t = torsion_script::runner::DEFAULT_MAX_RUNS,
           value_parser = cli::u64_in(1, MAX_RUNS))]
     pub max_runs: u64,
+    /// Heap bytes each script may add (strings, arrays, maps, tables, runs in flight), [2^24, 2^40].
+    #[arg(long, value_name = "BYTES", allow_negative_numbers = true,
+          default_value_t = torsion_script::runner::DEFAULT_MAX_MEMORY,
+          value_parser = cli::u64_in(MIN_MEMORY_BYTES, MAX_MEMORY_BYTES))]
+    pub max_memory: u64,
     /// A folder scripts may read besides their own (repeatable; must exist).
     #[arg(long, value_name = "DIR")]
     pub allow_read: Vec<PathBuf>,
@@ -65,6 +74,7 @@ pub fn main(args: RunArgs) -> anyhow::Result<ExitCode> {
         timeout: Duration::from_secs_f64(args.timeout),
         max_output_bytes: args.max_output,
         max_runs: args.max_runs,
+        max_memory: args.max_memory,
         ..torsion_script::Limits::default()
     };
     let opts = torsion_script::RunnerOptions {

@@ -80,6 +80,7 @@ fn numeric_options_are_bounded_and_negative_values_are_values() {
         (vec!["run", "--timeout", "-5"], "allowed: (0, 86400] s"),
         (vec!["run", "--max-output", "0"], "allowed: an integer in [1, 1099511627776]"),
         (vec!["run", "--max-runs", "-1"], "not an integer in [1, 1000000]"),
+        (vec!["run", "--max-memory", "1000"], "allowed: an integer in [16777216, 1099511627776]"),
     ] {
         let o = torsion(&args, dir.path());
         let e = stderr(&o);
@@ -134,4 +135,32 @@ fn export_fmu_onto_a_folder_is_refused_without_leftovers() {
     let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(left, vec![std::ffi::OsString::from("f")]);
     assert_eq!(std::fs::read_dir(dir.path().join("f")).unwrap().count(), 0);
+}
+
+/// The memory limit of `torsion run` (the binary counts its heap): filling an array costs
+/// O(n) — a million pushes finish long before the 60 s time limit, where rhai's per-value
+/// size check made them O(n²) (about 700 s) — and growth that the operation limit cannot
+/// see (each `push` of an array copies it) stops at `--max-memory` with the script's line.
+#[test]
+fn scripts_are_bounded_by_heap_bytes_at_a_linear_cost() {
+    let dir = tempfile::tempdir().unwrap();
+    let fill = "let a = [];\nfor i in 0..1000000 { a.push(i); }\nassert_true(\"1e6 items\", a.len() == 1000000);\n";
+    std::fs::write(dir.path().join("fill.rhai"), fill).unwrap();
+    let o = torsion(&["run", "fill.rhai", "--out", "o1", "--timeout", "60"], dir.path());
+    assert!(o.status.success(), "{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
+    let grow = "let b = [];\nfor i in 0..1000 { b.push(i); }\nlet a = [];\nloop { a.push(b); }\n";
+    std::fs::write(dir.path().join("grow.rhai"), grow).unwrap();
+    let o = torsion(&["run", "grow.rhai", "--out", "o2", "--max-memory", "100000000"], dir.path());
+    assert_eq!(o.status.code(), Some(1));
+    let summary = std::fs::read_to_string(dir.path().join("o2/summary.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    let e = &v["scripts"][0]["error"];
+    let m = e["message"].as_str().unwrap();
+    assert_eq!(e["line"], 4, "{m}");
+    assert!(
+        m.contains("memory limit") && m.contains("the limit is 100000000 bytes") && m.contains("--max-memory"),
+        "{m}"
+    );
+    let added: u64 = m.split(" bytes of heap").next().unwrap().rsplit('(').next().unwrap().parse().unwrap();
+    assert!((100_000_000..150_000_000).contains(&added), "stopped within one operation of the limit: {m}");
 }

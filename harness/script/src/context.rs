@@ -9,6 +9,8 @@ use indicatif::ProgressBar;
 use serde::Serialize;
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 /// One assertion as recorded by an `assert_*` call.
@@ -63,6 +65,8 @@ pub(crate) struct RunLimits {
     pub max_runs: u64,
     /// Bytes of `log.txt` text.
     pub max_log_bytes: usize,
+    /// Heap bytes the script may add (with a memory probe, [`set_memory_probe`]).
+    pub max_memory: u64,
     /// Recorded assertions and metrics (each).
     pub max_records: usize,
 }
@@ -77,6 +81,7 @@ impl Default for RunLimits {
             max_output_bytes: l.max_output_bytes,
             max_runs: l.max_runs,
             max_log_bytes: l.max_log_bytes,
+            max_memory: l.max_memory,
             max_records: l.max_records,
         }
     }
@@ -177,6 +182,7 @@ impl Scope {
         show_progress: bool,
         allow_read: &[PathBuf],
     ) -> Scope {
+        start_memory(usize::try_from(limits.max_memory).unwrap_or(usize::MAX));
         CTX.with(|c| *c.borrow_mut() = Some(Ctx::new(script_dir, out_dir, limits, show_progress, allow_read)));
         Scope
     }
@@ -210,6 +216,59 @@ pub(crate) fn with<R>(f: impl FnOnce(&mut Ctx) -> R) -> R {
         });
         f(ctx)
     })
+}
+
+/// The process's heap counter (bytes in use), when the binary installs one
+/// ([`set_memory_probe`]).
+static MEMORY_PROBE: OnceLock<fn() -> usize> = OnceLock::new();
+/// Heap bytes in use when the current script started.
+static MEMORY_BASE: AtomicUsize = AtomicUsize::new(0);
+/// Heap bytes the current script may add ([`crate::Limits::max_memory`]).
+static MEMORY_MAX: AtomicUsize = AtomicUsize::new(usize::MAX);
+/// Heap bytes added by the script when the memory limit stopped it.
+static MEMORY_SEEN: AtomicUsize = AtomicUsize::new(0);
+
+/// Install the process's heap counter `probe` (bytes currently allocated; the `torsion`
+/// binary counts them in its global allocator). From then on every script is bounded by
+/// [`crate::Limits::max_memory`]: the heap it adds is checked after every rhai operation,
+/// and rhai's own per-value size limits are off (their check walks a whole array or map
+/// after every change, so filling an array costs O(n²)). Without a probe (the library
+/// used on its own) the per-value limits of [`crate::api::EngineLimits`] bound memory
+/// instead. Only the first call has an effect.
+pub fn set_memory_probe(probe: fn() -> usize) {
+    let _ = MEMORY_PROBE.set(probe);
+}
+
+/// Whether a heap counter is installed ([`set_memory_probe`]).
+pub(crate) fn has_memory_probe() -> bool {
+    MEMORY_PROBE.get().is_some()
+}
+
+/// Start counting the heap of a script allowed to add `max` bytes.
+fn start_memory(max: usize) {
+    if let Some(p) = MEMORY_PROBE.get() {
+        MEMORY_BASE.store(p(), Ordering::Relaxed);
+        MEMORY_MAX.store(max, Ordering::Relaxed);
+    }
+}
+
+/// The script has added more heap than its limit (checked by the engine's progress hook).
+pub(crate) fn over_memory() -> bool {
+    let Some(p) = MEMORY_PROBE.get() else { return false };
+    let added = p().saturating_sub(MEMORY_BASE.load(Ordering::Relaxed));
+    if added > MEMORY_MAX.load(Ordering::Relaxed) {
+        MEMORY_SEEN.store(added, Ordering::Relaxed);
+        return true;
+    }
+    false
+}
+
+/// The message of a script stopped by its memory limit of `max` bytes.
+pub(crate) fn memory_message(max: u64) -> String {
+    format!(
+        "script exceeded the memory limit ({} bytes of heap added by the script, the limit is {max} bytes; `torsion run --max-memory BYTES` changes it) (stopped)",
+        MEMORY_SEEN.load(Ordering::Relaxed)
+    )
 }
 
 /// The script's wall time is up (checked by the engine's progress hook).

@@ -22,6 +22,7 @@ pub mod plot;
 pub mod qsweep;
 pub mod runner;
 
+pub use context::set_memory_probe;
 pub use context::{charge_output, check_deadline, claim_output, resolve_read, sandbox_args, MANIFEST, MAX_READ_BYTES};
 pub use context::{Assertion, Metric};
 pub use runner::{

@@ -33,6 +33,9 @@ pub struct Limits {
     pub max_runs: u64,
     /// Bytes of `log.txt` text kept (`print`, `debug`); the rest is dropped with a note.
     pub max_log_bytes: usize,
+    /// Heap bytes one script may add (`torsion run --max-memory`); enforced when the
+    /// process counts its heap ([`crate::set_memory_probe`]).
+    pub max_memory: u64,
     /// Assertions, and key metrics, one script may record (each).
     pub max_records: usize,
 }
@@ -43,6 +46,8 @@ pub const DEFAULT_TIMEOUT_S: u64 = 300;
 pub const DEFAULT_MAX_OUTPUT: u64 = 2 << 30;
 /// Default number of output files of one script.
 pub const DEFAULT_MAX_RUNS: u64 = 10_000;
+/// Default heap one script may add (bytes): 2 GiB.
+pub const DEFAULT_MAX_MEMORY: u64 = 2 << 30;
 
 impl Default for Limits {
     fn default() -> Self {
@@ -54,6 +59,7 @@ impl Default for Limits {
             max_output_bytes: DEFAULT_MAX_OUTPUT,
             max_runs: DEFAULT_MAX_RUNS,
             max_log_bytes: 1 << 20,
+            max_memory: DEFAULT_MAX_MEMORY,
             max_records: 100_000,
         }
     }
@@ -68,6 +74,7 @@ impl Limits {
             max_output_bytes: self.max_output_bytes,
             max_runs: self.max_runs,
             max_log_bytes: self.max_log_bytes,
+            max_memory: self.max_memory,
             max_records: self.max_records,
         }
     }
@@ -218,6 +225,9 @@ fn runtime_error(e: &rhai::EvalAltResult, limits: &Limits) -> ScriptError {
                 "script exceeded the call depth limit ({}): runaway recursion? (stopped)",
                 limits.engine.max_call_levels
             )
+        }
+        rhai::EvalAltResult::ErrorTerminated(why, _) if why.to_string() == "memory limit" => {
+            context::memory_message(limits.max_memory)
         }
         rhai::EvalAltResult::ErrorTerminated(..) => context::timeout_message(limits.timeout),
         rhai::EvalAltResult::ErrorDataTooLarge(what, _) => {

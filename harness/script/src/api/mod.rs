@@ -162,21 +162,29 @@ pub fn opt_bool(opts: &Map, name: &str, what: &str) -> Res<Option<bool>> {
 
 /// The sandboxed engine with the whole API registered.
 pub fn engine(limits: &EngineLimits) -> Engine {
+    let per_value = !crate::context::has_memory_probe();
     let mut e = Engine::new();
     e.set_max_operations(limits.max_operations)
         .set_max_call_levels(limits.max_call_levels)
         .set_max_expr_depths(limits.max_expr_depth.0, limits.max_expr_depth.1)
-        .set_max_string_size(limits.max_string_size)
-        .set_max_array_size(limits.max_array_size)
-        .set_max_map_size(limits.max_map_size)
+        // with a heap counter, the memory limit replaces the per-value limits (their checks are O(n) per change)
+        .set_max_string_size(if per_value { limits.max_string_size } else { 0 })
+        .set_max_array_size(if per_value { limits.max_array_size } else { 0 })
+        .set_max_map_size(if per_value { limits.max_map_size } else { 0 })
         .set_strict_variables(true)
         .set_fail_on_invalid_map_property(true);
     // no file access through `import`
     e.set_module_resolver(rhai::module_resolvers::DummyModuleResolver::new());
     e.on_print(crate::context::push_log);
     e.on_debug(|s, _, pos| crate::context::push_log(&format!("[debug {pos}] {s}")));
-    // the wall-time limit: checked every 1024 operations
-    e.on_progress(|ops| (ops % 1024 == 0 && crate::context::timed_out()).then(|| Dynamic::from("time limit")));
+    // the memory limit: after every operation; the wall-time limit: every 1024 operations
+    e.on_progress(|ops| {
+        if crate::context::over_memory() {
+            Some(Dynamic::from("memory limit"))
+        } else {
+            (ops % 1024 == 0 && crate::context::timed_out()).then(|| Dynamic::from("time limit"))
+        }
+    });
     system::register(&mut e);
     bench::register(&mut e);
     design::register(&mut e);
