@@ -9,19 +9,44 @@ use thiserror::Error;
 pub enum BlockError {
     /// A parameter (or input) is outside the allowed range.
     #[error("{var} = {} is out of range: allowed {allowed}", crate::Num(*.value))]
-    OutOfRange { var: String, value: f64, allowed: String },
+    OutOfRange {
+        /// Name of the variable (or of the quantity, e.g. `step size h`).
+        var: String,
+        /// The rejected value.
+        value: f64,
+        /// The allowed range in words, e.g. `finite real in (0, inf)`.
+        allowed: String,
+    },
     /// Two or more parameters are inconsistent with each other.
     #[error("inconsistent parameters: {what}")]
-    Inconsistent { what: String },
+    Inconsistent {
+        /// Which parameters contradict each other and how, as a sentence.
+        what: String,
+    },
     /// A value became NaN or infinite.
     #[error("{var} became non-finite ({value})")]
-    NonFinite { var: String, value: f64 },
+    NonFinite {
+        /// Name of the variable.
+        var: String,
+        /// Its value (NaN or ±inf).
+        value: f64,
+    },
     /// A sampled block was stepped with a step that is not its sample time.
     #[error("step size {h} s does not match the sample time {ts} s")]
-    StepMismatch { h: f64, ts: f64 },
+    StepMismatch {
+        /// The step size given (s).
+        h: f64,
+        /// The block's sample time (s).
+        ts: f64,
+    },
     /// A state snapshot of the wrong shape was given.
     #[error("state snapshot has {got} values, expected {expected}")]
-    BadState { expected: usize, got: usize },
+    BadState {
+        /// Number of values the block's state has.
+        expected: usize,
+        /// Number of values given.
+        got: usize,
+    },
     /// Anything else, with a full sentence.
     #[error("{0}")]
     Other(String),
@@ -32,6 +57,7 @@ impl BlockError {
     pub fn out_of_range(var: &str, value: f64, allowed: impl Into<String>) -> Self {
         BlockError::OutOfRange { var: var.to_string(), value, allowed: allowed.into() }
     }
+    /// Error for parameters inconsistent with each other, `what` saying which and how.
     pub fn inconsistent(what: impl Into<String>) -> Self {
         BlockError::Inconsistent { what: what.into() }
     }
@@ -40,9 +66,14 @@ impl BlockError {
 /// Lifecycle state of an [`crate::Instance`] (FMI 2.0 Co-Simulation states).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Phase {
+    /// Constructed or reset: parameters and inputs may be set.
     Instantiated,
+    /// Between `enter_initialization(t0)` and `exit_initialization`: parameters and inputs may be
+    /// set; a get first configures and initializes the block with the current parameters.
     Initialization,
+    /// After `exit_initialization`: `do_step` is allowed; inputs and tunable parameters may be set.
     Stepping,
+    /// After `terminate`: values can still be read; only `reset` leaves this phase.
     Terminated,
     /// A previous call failed; only get, reset and drop are allowed.
     Failed,
@@ -53,23 +84,90 @@ pub enum Phase {
 pub enum Error {
     /// The block reported an error.
     #[error("instance '{instance}' ({kind}) at t = {time} s: {source}")]
-    Block { instance: String, kind: String, time: f64, source: BlockError },
+    Block {
+        /// Instance name.
+        instance: String,
+        /// Block kind.
+        kind: String,
+        /// Time of the instance when the error arose (s).
+        time: f64,
+        /// The block's error.
+        source: BlockError,
+    },
     /// A value reference beyond the variable table.
     #[error("instance '{instance}' ({kind}): unknown value reference {vr} (the block has {count} variables)")]
-    UnknownValueRef { instance: String, kind: String, vr: u32, count: usize },
+    UnknownValueRef {
+        /// Instance name.
+        instance: String,
+        /// Block kind.
+        kind: String,
+        /// The value reference given.
+        vr: u32,
+        /// Number of variables in the table (valid references are `0..count`).
+        count: usize,
+    },
     /// A variable name not in the table.
     #[error("instance '{instance}' ({kind}): no variable named '{name}'; known: {known}")]
-    UnknownVariable { instance: String, kind: String, name: String, known: String },
+    UnknownVariable {
+        /// Instance name.
+        instance: String,
+        /// Block kind.
+        kind: String,
+        /// The name given.
+        name: String,
+        /// Comma-separated names of the table.
+        known: String,
+    },
     /// A set or get that the variable's causality, type or the lifecycle phase forbids.
     #[error("instance '{instance}' ({kind}): cannot {action} '{var}' in phase {phase:?}: {why}")]
-    Forbidden { instance: String, kind: String, action: &'static str, var: String, phase: Phase, why: String },
+    Forbidden {
+        /// Instance name.
+        instance: String,
+        /// Block kind.
+        kind: String,
+        /// `"set"` or `"get"`.
+        action: &'static str,
+        /// Variable name.
+        var: String,
+        /// Lifecycle phase at the call.
+        phase: Phase,
+        /// Why the call is refused, in words.
+        why: String,
+    },
     /// A value that is not allowed for the variable.
     #[error("instance '{instance}' ({kind}): {var} = {} is out of range: allowed {allowed}", crate::Num(*.value))]
-    OutOfRange { instance: String, kind: String, var: String, value: f64, allowed: String },
+    OutOfRange {
+        /// Instance name.
+        instance: String,
+        /// Block kind.
+        kind: String,
+        /// Variable name.
+        var: String,
+        /// The rejected value.
+        value: f64,
+        /// The allowed range in words ([`crate::VarSpec::range_text`]).
+        allowed: String,
+    },
     /// A lifecycle call in the wrong phase (e.g. `do_step` before initialization).
     #[error("instance '{instance}' ({kind}): '{call}' is not allowed in phase {phase:?}")]
-    IllegalCall { instance: String, kind: String, call: &'static str, phase: Phase },
+    IllegalCall {
+        /// Instance name.
+        instance: String,
+        /// Block kind.
+        kind: String,
+        /// Name of the lifecycle call, e.g. `do_step`.
+        call: &'static str,
+        /// Lifecycle phase at the call.
+        phase: Phase,
+    },
     /// Slices of different lengths passed to get/set.
     #[error("instance '{instance}': {refs} value references but {values} values")]
-    LengthMismatch { instance: String, refs: usize, values: usize },
+    LengthMismatch {
+        /// Instance name.
+        instance: String,
+        /// Number of value references.
+        refs: usize,
+        /// Number of values (or of output slots).
+        values: usize,
+    },
 }

@@ -42,12 +42,19 @@ pub struct Instance {
 /// values, the block's internal state, phase and time (FMI `GetFMUstate`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Snapshot {
+    /// Block kind of the instance it was taken from.
     pub kind: String,
+    /// The value vector, indexed by value reference.
     pub values: Vec<f64>,
+    /// The block's internal state ([`Block::state`]).
     pub internal: Vec<f64>,
+    /// Lifecycle phase.
     pub phase: Phase,
+    /// Start time of the experiment (s).
     pub t0: f64,
+    /// Current communication point (s).
     pub time: f64,
+    /// Whether the block was configured and initialized with the current parameters.
     pub configured: bool,
 }
 
@@ -67,15 +74,19 @@ impl Instance {
         }
     }
 
+    /// Instance name.
     pub fn name(&self) -> &str {
         &self.name
     }
+    /// The block's variable table.
     pub fn spec(&self) -> &BlockSpec {
         self.block.spec()
     }
+    /// Block kind.
     pub fn kind(&self) -> &str {
         &self.block.spec().kind
     }
+    /// Lifecycle phase.
     pub fn phase(&self) -> Phase {
         self.phase
     }
@@ -310,6 +321,7 @@ impl Instance {
     pub fn get_real(&mut self, vrs: &[ValueRef], out: &mut [f64]) -> Result<(), Error> {
         self.get_values(vrs, out, VarType::Real)
     }
+    /// Get integer variables by value reference (evaluates feedthrough outputs if inputs changed).
     pub fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i32]) -> Result<(), Error> {
         let mut v = vec![0.0; vrs.len()];
         self.get_values(vrs, &mut v, VarType::Integer)?;
@@ -318,6 +330,7 @@ impl Instance {
         }
         Ok(())
     }
+    /// Get boolean variables by value reference (evaluates feedthrough outputs if inputs changed).
     pub fn get_boolean(&mut self, vrs: &[ValueRef], out: &mut [bool]) -> Result<(), Error> {
         let mut v = vec![0.0; vrs.len()];
         self.get_values(vrs, &mut v, VarType::Boolean)?;

@@ -16,9 +16,6 @@
 //! - [`fmt`]: numbers in messages ([`fmt_num`], about 6 significant digits);
 //! - [`mod@log`]: log records of running blocks ([`log::LogSink`], [`log::MemoryLog`]).
 #![forbid(unsafe_code)]
-// The workspace lint `missing_docs = "warn"` flags 78 public items here (mostly struct fields,
-// variants and associated constants) not yet documented: allowed until they are (docs/reliability.md).
-#![allow(missing_docs)]
 
 pub mod block;
 pub mod error;

@@ -13,17 +13,24 @@ use std::sync::{Arc, Mutex, OnceLock};
 /// Severity of a log record (FMI status of the logger call).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Level {
+    /// Information (FMI status OK or Pending).
     Info,
+    /// Warning (FMI status Warning).
     Warning,
+    /// Error (FMI status Discard, Error, Fatal or one outside the enumeration).
     Error,
 }
 
 /// One message: which instance said it, under which category, how severe.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct LogRecord {
+    /// Name of the instance that logged it.
     pub instance: String,
+    /// Log category, e.g. the category of an FMU's logger call.
     pub category: String,
+    /// Severity.
     pub level: Level,
+    /// The message text.
     pub message: String,
 }
 
@@ -35,6 +42,7 @@ impl std::fmt::Display for LogRecord {
 
 /// Where log records go. Called from whichever thread the block runs on.
 pub trait LogSink: Send + Sync {
+    /// Take one record.
     fn record(&self, r: LogRecord);
 }
 

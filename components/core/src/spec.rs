@@ -22,6 +22,8 @@ pub struct BlockSpec {
 }
 
 impl BlockSpec {
+    /// A variable-step block kind with its variable table (checked by [`BlockSpec::validate`]
+    /// in debug builds).
     pub fn new(kind: &'static str, description: &'static str, vars: Vec<VarSpec>) -> Self {
         let spec =
             BlockSpec { kind: Cow::Borrowed(kind), description: Cow::Borrowed(description), vars, variable_step: true };
@@ -62,6 +64,7 @@ impl BlockSpec {
     pub fn vr(&self, name: &str) -> Option<ValueRef> {
         self.vars.iter().position(|v| v.name == name).map(|i| i as ValueRef)
     }
+    /// The variable with value reference `vr`.
     pub fn var(&self, vr: ValueRef) -> Option<&VarSpec> {
         self.vars.get(vr as usize)
     }

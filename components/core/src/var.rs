@@ -42,20 +42,28 @@ pub enum Variability {
 /// Type of a variable's value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum VarType {
+    /// Real number.
     Real,
+    /// Integer, stored as a whole `f64`.
     Integer,
+    /// Boolean, stored as 0.0 or 1.0.
     Boolean,
 }
 
 /// One row of a block's variable table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VarSpec {
+    /// Variable name, unique in the table.
     pub name: Cow<'static, str>,
+    /// Who sets or reads it.
     pub causality: Causality,
+    /// When it may change.
     pub variability: Variability,
+    /// Value type.
     pub ty: VarType,
     /// Unit symbol in SI (e.g. `rad/s`, `N.m`, `kg.m2`); empty when dimensionless.
     pub unit: Cow<'static, str>,
+    /// Start value (the value after instantiation and reset).
     pub start: f64,
     /// Lower bound (inclusive unless `min_open`).
     pub min: f64,
@@ -65,6 +73,7 @@ pub struct VarSpec {
     pub min_open: bool,
     /// The upper bound itself is not allowed.
     pub max_open: bool,
+    /// One-line description.
     pub description: Cow<'static, str>,
     /// For outputs: the inputs (value references) this output depends on
     /// *directly* at the same time instant (direct feedthrough). Empty for
@@ -113,18 +122,22 @@ impl VarSpec {
     pub fn local(name: impl Into<Cow<'static, str>>, unit: &'static str) -> Self {
         Self::new(name, Causality::Local, Variability::Continuous).unit(unit)
     }
+    /// Set the unit symbol.
     pub fn unit(mut self, unit: &'static str) -> Self {
         self.unit = Cow::Borrowed(unit);
         self
     }
+    /// Set the start value.
     pub fn start(mut self, start: f64) -> Self {
         self.start = start;
         self
     }
+    /// Set the description.
     pub fn describe(mut self, text: &'static str) -> Self {
         self.description = Cow::Borrowed(text);
         self
     }
+    /// Set the description from an owned string.
     pub fn describe_owned(mut self, text: String) -> Self {
         self.description = Cow::Owned(text);
         self
@@ -152,20 +165,24 @@ impl VarSpec {
         self.has_start = false;
         self
     }
+    /// Make it an integer variable.
     pub fn integer(mut self) -> Self {
         self.ty = VarType::Integer;
         self
     }
+    /// Make it a boolean variable, range `[0, 1]`.
     pub fn boolean(mut self) -> Self {
         self.ty = VarType::Boolean;
         self.min = 0.0;
         self.max = 1.0;
         self
     }
+    /// Variability `Discrete`: changes only at sample instants.
     pub fn discrete(mut self) -> Self {
         self.variability = Variability::Discrete;
         self
     }
+    /// Set the variability.
     pub fn variability(mut self, v: Variability) -> Self {
         self.variability = v;
         self
