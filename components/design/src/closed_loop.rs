@@ -32,8 +32,11 @@ use serde::{Deserialize, Serialize};
 /// The 2DoF PID of 001 eq. 25 (PI, eq. 12, when `kd = 0`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Pid2Dof {
+    /// Proportional gain `K_p` (N.m.s/rad; normalized `K̂_p` for [`normalized_loops`]).
     pub kp: f64,
+    /// Integral gain `K_i` (N.m/rad; normalized `K̂_i`).
     pub ki: f64,
+    /// Derivative gain `K_d` (N.m.s2/rad; normalized `K̂_d`); 0 for the PI.
     pub kd: f64,
     /// Derivative filter time constant `τ ≥ 0` (unused when `kd = 0`).
     pub tau: f64,

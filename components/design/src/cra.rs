@@ -72,7 +72,14 @@ pub enum Fix {
     /// `gain = value`.
     Value(Gain, f64),
     /// `gain = k · of` (e.g. eq. 39: `T_d* = K_p*/4` is `Ratio { gain: Td, of: Kp, k: 0.25 }`).
-    Ratio { gain: Gain, of: Gain, k: f64 },
+    Ratio {
+        /// The constrained gain.
+        gain: Gain,
+        /// The gain it is proportional to.
+        of: Gain,
+        /// The factor.
+        k: f64,
+    },
 }
 
 impl Controller {
@@ -90,7 +97,9 @@ impl Controller {
 /// A selected design.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Design {
+    /// The controller kind.
     pub controller: Controller,
+    /// Inertia ratio `q = Jm/(Jm+Jl)` (eq. 5).
     pub q: f64,
     /// Normalized gains of the selected candidate.
     pub gains: Gains,

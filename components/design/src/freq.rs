@@ -29,7 +29,9 @@ use serde::{Deserialize, Serialize};
 /// A peak of `|G(iω)|`: its value and where (`omega = ∞` for the high-frequency limit).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Peak {
+    /// The peak value `|G(iω)|`.
     pub gain: f64,
+    /// The `ω` where it is attained (`∞` for the high-frequency limit).
     pub omega: f64,
 }
 

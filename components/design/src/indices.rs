@@ -32,16 +32,22 @@ pub const DEFAULT_M_T: f64 = std::f64::consts::SQRT_2;
 /// `J1` of one loop: bandwidth, peak, and `J1` (`None` when the peak is `≥ M_T`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct J1Eval {
+    /// −3 dB bandwidth of `P_l^cl` (`None` when `|P_l^cl(iω)|` never drops below `|P_l^cl(0)|/√2`).
     pub bandwidth: Option<f64>,
+    /// `‖P_l^cl‖∞` and where it is attained.
     pub peak: Peak,
+    /// `J1`: the bandwidth when the peak is `< M_T`, else `None`.
     pub j1: Option<f64>,
 }
 
 /// `J1` at one `ω*` of the PI parametrization.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct J1Point {
+    /// The assigned `ω*`.
     pub w_s: f64,
+    /// The PI placed there.
     pub gains: PiPlacement,
+    /// `J1` of its loop.
     pub eval: J1Eval,
 }
 

@@ -49,9 +49,6 @@
 //! Transfer functions ([`Tf`]): `.step(t_end, dt)` and `.impulse(..)` (exact ZOH), `.freq(w)`,
 //! `.freq_response(&w)`, `.hinf_norm()`, `.bandwidth_3db()`, `.poles()`, `.dc_gain()`.
 #![forbid(unsafe_code)]
-// The workspace lint `missing_docs = "warn"` flags 95 public items here (mostly struct fields,
-// variants and associated constants) not yet documented: allowed until they are (docs/reliability.md).
-#![allow(missing_docs)]
 // `!(x > 0.0)` is used on purpose throughout: it rejects NaN, which `x <= 0.0` would let through.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 

@@ -95,7 +95,9 @@ fn plant(q: f64) -> Tf {
 /// A validated normalized closed loop.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClosedLoop {
+    /// The controller kind.
     pub controller: Controller,
+    /// Inertia ratio `q = Jm/(Jm+Jl)` (eq. 5), in `(0, 1)`.
     pub q: f64,
     /// Normalized gains (absent ones are 0).
     pub gains: Gains,

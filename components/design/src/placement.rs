@@ -52,9 +52,13 @@ use serde::{Deserialize, Serialize};
 /// A PI placement: gains and the unassigned factor `s² + c₁ s + c₀` of `a_cl`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PiPlacement {
+    /// Normalized `K_p`.
     pub kp: f64,
+    /// Normalized `K_i`.
     pub ki: f64,
+    /// `c₁ = p₃ + p₄` of the second pole pair (eq. 15).
     pub c1: f64,
+    /// `c₀ = p₃ p₄` of the second pole pair (eq. 15).
     pub c0: f64,
 }
 
@@ -74,10 +78,15 @@ pub enum Limit {
 /// The admissible range of eq. 16 and the first roots found in `(0, 1]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OmegaMax {
+    /// `ω*_max`, the upper end of the admissible range.
     pub w_max: f64,
+    /// What sets `ω*_max`.
     pub limit: Limit,
+    /// First root of `num_p/ω*` in `(0, 1]`.
     pub root_num_p: Option<f64>,
+    /// First root of `num_i/ω*²` in `(0, 1]`.
     pub root_num_i: Option<f64>,
+    /// First root of `den_{p,i}` in `(0, 1]`.
     pub root_den: Option<f64>,
 }
 

@@ -33,6 +33,7 @@ impl Poly {
         c.reverse();
         Poly::new(&c)
     }
+    /// The constant polynomial `x`.
     pub fn constant(x: f64) -> Self {
         Poly::new(&[x])
     }
@@ -48,12 +49,15 @@ impl Poly {
     pub fn coeff(&self, i: usize) -> f64 {
         self.c.get(i).copied().unwrap_or(0.0)
     }
+    /// Degree (0 for a constant, also for the zero polynomial).
     pub fn degree(&self) -> usize {
         self.c.len() - 1
     }
+    /// Whether every coefficient is 0.
     pub fn is_zero(&self) -> bool {
         self.c.iter().all(|&x| x == 0.0)
     }
+    /// Coefficient of the highest power.
     pub fn leading(&self) -> f64 {
         *self.c.last().unwrap_or(&0.0)
     }
@@ -65,12 +69,14 @@ impl Poly {
     pub fn eval_c(&self, z: Complex<f64>) -> Complex<f64> {
         self.c.iter().rev().fold(Complex::new(0.0, 0.0), |acc, &a| acc * z + a)
     }
+    /// `dp/ds`.
     pub fn derivative(&self) -> Poly {
         if self.c.len() <= 1 {
             return Poly::constant(0.0);
         }
         Poly::new(&self.c.iter().enumerate().skip(1).map(|(i, &a)| a * i as f64).collect::<Vec<_>>())
     }
+    /// `k · p`.
     pub fn scale(&self, k: f64) -> Poly {
         Poly::new(&self.c.iter().map(|&a| a * k).collect::<Vec<_>>())
     }

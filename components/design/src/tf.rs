@@ -29,20 +29,27 @@ pub const MAX_SAMPLES: usize = 10_000_000;
 /// A continuous-time SISO transfer function.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Tf {
+    /// Numerator `num(s)`.
     pub num: Poly,
+    /// Denominator `den(s)`.
     pub den: Poly,
 }
 
 /// A controllable-canonical state-space realization `ẋ = A x + B u`, `y = C x + D u`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Realization {
+    /// `A` (n×n, companion form of the monic `den`).
     pub a: DMatrix<f64>,
+    /// `B = e_n`.
     pub b: DVector<f64>,
+    /// `C = [c₀ … c_{n−1}]`, the coefficients of `num − D·den` (with `den` made monic).
     pub c: DVector<f64>,
+    /// `D = b_n`, the direct feedthrough.
     pub d: f64,
 }
 
 impl Tf {
+    /// `num(s)/den(s)` (not checked or reduced).
     pub fn new(num: Poly, den: Poly) -> Self {
         Tf { num, den }
     }

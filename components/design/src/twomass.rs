@@ -59,14 +59,18 @@ pub struct TwoMass {
 /// The normalized plant of 001 eq. 10: resonance ratio `r > 1`, antiresonance damping `0 < ξ_z < 1`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct NormalizedPlant {
+    /// Resonance ratio `r = ω_n/ω_z = √(1 + Jl/Jm)` (eq. 5).
     pub r: f64,
+    /// Antiresonance damping `ξ_z = b/(2√(k Jl))` (eq. 4).
     pub xi_z: f64,
 }
 
 /// The units of a normalization: `ω_z` (rad/s, the time unit is `1/ω_z`) and `Jm` (kg.m2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Scaling {
+    /// Antiresonance `ω_z = √(k/Jl)` (rad/s).
     pub omega_z: f64,
+    /// Motor inertia `Jm` (kg.m2).
     pub jm: f64,
 }
 

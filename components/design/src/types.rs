@@ -40,9 +40,11 @@ impl Controller {
             Controller::Mipd => &[Gain::Kp, Gain::Ki, Gain::Kd, Gain::Td],
         }
     }
+    /// Names of its gains, comma-separated, e.g. `K_p*, K_i*`.
     pub fn gain_names(self) -> String {
         self.gains().iter().map(|g| g.name()).collect::<Vec<_>>().join(", ")
     }
+    /// Whether the controller has gain `g`.
     pub fn has(self, g: Gain) -> bool {
         self.gains().contains(&g)
     }
@@ -67,6 +69,7 @@ impl Controller {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("unknown controller kind '{name}'; known kinds: IP, MIP, MIPD")]
 pub struct UnknownController {
+    /// The name given.
     pub name: String,
 }
 
@@ -91,13 +94,18 @@ impl fmt::Display for Controller {
 /// A controller gain (used to name gains in errors and in ratio assignment).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Gain {
+    /// Proportional gain `K_p` (on the speed `ω`).
     Kp,
+    /// Integral gain `K_i` (on the error `r − ω`).
     Ki,
+    /// Derivative gain `K_d` (on the speed `ω`; m-IPD only).
     Kd,
+    /// Time constant `T_d` of the output filter `1/(T_d s + 1)` (m-IP, m-IPD).
     Td,
 }
 
 impl Gain {
+    /// The four gains, in the order `K_p, K_i, K_d, T_d`.
     pub const ALL: [Gain; 4] = [Gain::Kp, Gain::Ki, Gain::Kd, Gain::Td];
     /// Name as printed for the normalized gain, e.g. `K_p*`.
     pub fn name(self) -> &'static str {
@@ -120,13 +128,18 @@ impl fmt::Display for Gain {
 /// normalized (starred) or physical gains; which one is meant is the caller's context.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Gains {
+    /// `K_p`: dimensionless `K_p*`, or N.m.s/rad (000 eq. 7).
     pub kp: f64,
+    /// `K_i`: dimensionless `K_i*`, or N.m/rad (000 eq. 8).
     pub ki: f64,
+    /// `K_d`: dimensionless `K_d*`, or N.m.s2/rad (000 eq. 9).
     pub kd: f64,
+    /// `T_d`: dimensionless `T_d*`, or s (000 eq. 10).
     pub td: f64,
 }
 
 impl Gains {
+    /// The value of gain `g`.
     pub fn get(&self, g: Gain) -> f64 {
         match g {
             Gain::Kp => self.kp,
@@ -135,6 +148,7 @@ impl Gains {
             Gain::Td => self.td,
         }
     }
+    /// Set gain `g` to `v`.
     pub fn set(&mut self, g: Gain, v: f64) {
         match g {
             Gain::Kp => self.kp = v,
@@ -156,17 +170,34 @@ impl fmt::Display for Gains {
 pub enum RouthViolation {
     /// A coefficient is not positive (necessary condition).
     #[error("coefficient a_{index} = {value} is not positive (necessary condition)")]
-    Coefficient { index: usize, value: f64 },
+    Coefficient {
+        /// Power `i` of the coefficient `a_i` of `sⁱ`.
+        index: usize,
+        /// The coefficient, with the sign that makes the leading one positive.
+        value: f64,
+    },
     /// A first-column entry of the Routh table is not positive.
     #[error("Routh table row s^{power}: first-column entry {value} is not positive ({sign_changes} sign changes: that many roots in the right half-plane, when no entry is zero)")]
-    FirstColumn { power: usize, value: f64, sign_changes: usize },
+    FirstColumn {
+        /// The row `s^power` of the entry.
+        power: usize,
+        /// The entry.
+        value: f64,
+        /// Number of sign changes in the first column.
+        sign_changes: usize,
+    },
 }
 
 /// Why a real solution is not admissible.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum Rejection {
     /// A gain (or `q + K_d*`) that must be positive is not.
-    NonPositive { name: &'static str, value: f64 },
+    NonPositive {
+        /// Name of the quantity, e.g. `K_i*` or `q + K_d*`.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
     /// The closed loop is not stable.
     Unstable(RouthViolation),
 }
