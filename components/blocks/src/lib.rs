@@ -16,9 +16,6 @@
 //! - [`signal`]: encoder, quantizer, saturation, sources;
 //! - [`control`]: the papers' sampled controllers.
 #![forbid(unsafe_code)]
-// The workspace lint `missing_docs = "warn"` flags 258 public items here (mostly struct fields,
-// variants and associated constants) not yet documented: allowed until they are (docs/reliability.md).
-#![allow(missing_docs)]
 
 /// The value-reference constants of a block kind and the names of their variables, from one declaration:
 /// `value_refs! { JM = 0 => "Jm", ... }` gives `pub const JM: usize = 0;` for every entry (attributes and

@@ -29,9 +29,13 @@ use torsion_core::BlockError;
 /// Discretization method of a sampled linear model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Method {
+    /// Zero-order hold (code 3): exact for inputs held over the step.
     Zoh,
+    /// Tustin (bilinear, code 0).
     Tustin,
+    /// Backward Euler (code 1).
     BackwardEuler,
+    /// Forward Euler (code 2).
     ForwardEuler,
 }
 
@@ -53,6 +57,7 @@ impl Method {
             )
         })
     }
+    /// Lower-case name for messages: `zoh`, `tustin`, `backward_euler`, `forward_euler`.
     pub fn name(self) -> &'static str {
         match self {
             Method::Zoh => "zoh",
@@ -66,19 +71,28 @@ impl Method {
 /// Continuous state-space model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateSpace {
+    /// `A` (n×n).
     pub a: DMatrix<f64>,
+    /// `B` (n×m).
     pub b: DMatrix<f64>,
+    /// `C` (p×n).
     pub c: DMatrix<f64>,
+    /// `D` (p×m).
     pub d: DMatrix<f64>,
 }
 
 /// Discrete state-space model `x[k+1] = Ad x[k] + Bd u[k]`, `y[k] = Cd x[k] + Dd u[k]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Discrete {
+    /// `Ad` (n×n).
     pub ad: DMatrix<f64>,
+    /// `Bd` (n×m).
     pub bd: DMatrix<f64>,
+    /// `Cd` (p×n).
     pub cd: DMatrix<f64>,
+    /// `Dd` (p×m).
     pub dd: DMatrix<f64>,
+    /// Step `h` (s).
     pub h: f64,
 }
 
@@ -103,6 +117,7 @@ impl StateSpace {
         Ok(StateSpace { a, b, c, d })
     }
 
+    /// Number of states `n`.
     pub fn states(&self) -> usize {
         self.a.nrows()
     }

@@ -15,9 +15,11 @@ use torsion_core::{Block, BlockError, Error as CoreError, Instance};
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(untagged)]
 pub enum Arg {
+    /// A number, e.g. the `n` of a chain.
     Num(f64),
     /// Points `(x, y)`, e.g. a time table.
     Table(Vec<(f64, f64)>),
+    /// Text, e.g. a file path.
     Text(String),
 }
 
@@ -26,6 +28,7 @@ pub type Args = BTreeMap<String, Arg>;
 
 /// One registered block kind.
 pub struct KindInfo {
+    /// Kind name, e.g. `TwoMass`.
     pub kind: &'static str,
     /// One line: what the block is.
     pub summary: &'static str,
@@ -38,12 +41,33 @@ pub struct KindInfo {
 /// Errors of block construction.
 #[derive(Debug, Error)]
 pub enum BuildError {
+    /// No kind of that name is registered.
     #[error("unknown block kind '{kind}'; known kinds: {known}")]
-    UnknownKind { kind: String, known: String },
+    UnknownKind {
+        /// The name given.
+        kind: String,
+        /// Comma-separated registered kinds.
+        known: String,
+    },
+    /// A structural argument the kind does not accept.
     #[error("block kind '{kind}': unknown structural argument '{arg}'; accepted: {accepted}")]
-    UnknownArg { kind: String, arg: String, accepted: String },
+    UnknownArg {
+        /// The kind.
+        kind: String,
+        /// The argument name given.
+        arg: String,
+        /// Comma-separated accepted argument names.
+        accepted: String,
+    },
+    /// The kind's constructor refused the arguments.
     #[error("block kind '{kind}': {source}")]
-    Block { kind: String, source: BlockError },
+    Block {
+        /// The kind.
+        kind: String,
+        /// The constructor's error.
+        source: BlockError,
+    },
+    /// Setting a parameter of the new instance failed.
     #[error(transparent)]
     Instance(#[from] CoreError),
 }
@@ -54,6 +78,7 @@ pub struct Registry {
 }
 
 impl Registry {
+    /// Add a kind (its name must not be registered yet).
     pub fn add(&mut self, info: KindInfo) {
         debug_assert!(self.kinds.iter().all(|k| k.kind != info.kind), "duplicate kind {}", info.kind);
         self.kinds.push(info);

@@ -102,8 +102,11 @@ impl AntiWindup {
 /// Output limit and anti-windup settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
+    /// Lower output limit (N·m).
     pub u_min: f64,
+    /// Upper output limit (N·m).
     pub u_max: f64,
+    /// Anti-windup scheme.
     pub aw: AntiWindup,
     /// Back-calculation gain, 1/s.
     pub kaw: f64,
@@ -138,15 +141,21 @@ impl Limits {
 /// Discrete matrices and continuous-coordinate maps, in fixed arrays.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Mats {
+    /// Number of states in use (1 or 2; 0 before the first discretization).
     pub n: usize,
+    /// `Ad`.
     pub ad: [[f64; NX]; NX],
     /// Columns `r`, `y`, `c`.
     pub bd: [[f64; 3]; NX],
+    /// `Cd`.
     pub cd: [f64; NX],
     /// Columns `r`, `y` (the correction `c` never reaches the output directly).
     pub dd: [f64; 2],
+    /// `P` of `x̂ = P xd + Q w` (module doc).
     pub p: [[f64; NX]; NX],
+    /// `Q` of `x̂ = P xd + Q w`, columns `r`, `y`.
     pub q: [[f64; 2]; NX],
+    /// `P⁻¹`.
     pub pinv: [[f64; NX]; NX],
     /// Continuous integrator input row `B[0]` for `r`, `y` (`[Ki, −Ki]`).
     pub b_int: [f64; 2],
@@ -228,8 +237,11 @@ impl Mats {
 /// The engine: matrices, discrete state, limits.
 #[derive(Debug, Clone, Default)]
 pub struct Engine {
+    /// Discrete matrices and coordinate maps.
     pub m: Mats,
+    /// Discrete state `xd` (entries beyond `m.n` unused).
     pub x: [f64; NX],
+    /// Output limit and anti-windup.
     pub lim: Limits,
     /// A state exists (initialized or restored): a reconfigure maps it.
     pub ready: bool,
@@ -238,8 +250,11 @@ pub struct Engine {
 /// Values computed at one sample instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
+    /// Limited command `min(max(u_unsat, u_min), u_max)` (N·m).
     pub u: f64,
+    /// Command before the limit (N·m).
     pub u_unsat: f64,
+    /// `+1` above `u_max`, `−1` below `u_min`, else 0.
     pub at_limit: f64,
     /// Integral-term value `x̂₀` (N·m).
     pub i_term: f64,
@@ -364,16 +379,27 @@ impl Engine {
 /// kind has, in this order (`Ts` and `method` are value references 0 and 1).
 pub mod slot {
     value_refs! {
+        /// Offset of `u_min`: lower output limit (tunable, N·m).
         U_MIN = 0 => "u_min",
+        /// Offset of `u_max`: upper output limit (tunable, N·m).
         U_MAX = 1 => "u_max",
+        /// Offset of `aw`: anti-windup scheme code ([`AntiWindup`](super::AntiWindup)).
         AW = 2 => "aw",
+        /// Offset of `Kaw`: back-calculation gain (tunable, 1/s).
         KAW = 3 => "Kaw",
+        /// Offset of `i0`: integral term at `t0` (N·m).
         I0 = 4 => "i0",
+        /// Offset of input `r`: reference speed (rad/s).
         R = 5 => "r",
+        /// Offset of input `y`: measured motor speed (rad/s).
         Y = 6 => "y",
+        /// Offset of output `u`: limited torque command (N·m).
         U = 7 => "u",
+        /// Offset of output `u_unsat`: torque command before the limit (N·m).
         U_UNSAT = 8 => "u_unsat",
+        /// Offset of output `at_limit`: `+1` above `u_max`, `−1` below `u_min`, else 0.
         AT_LIMIT = 9 => "at_limit",
+        /// Offset of local `i_term`: integral-term value `x̂₀` (N·m).
         I_TERM = 10 => "i_term",
     }
 }
@@ -455,6 +481,7 @@ impl<K: Law> Controller<K> {
     pub(crate) fn with(kind: K, gains: K::Gains) -> Self {
         Controller { kind, gains, ts: 1e-3, method: Method::Tustin, eng: Engine::default() }
     }
+    /// The controller kind.
     pub fn kind(&self) -> K {
         self.kind
     }

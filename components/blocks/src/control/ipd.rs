@@ -51,11 +51,11 @@
 //! `ΔKp·y` for a `Kp` change, so `i_term` is the integrator state and equals
 //! `Ki ∫e` only up to such shifts. See `docs/blocks/control.md`.
 //!
-//! Variables: `Ts` [s], `method`, `Kp` [N·m·s/rad], `Ki` [N·m/rad], `u_min`,
+//! Variables: `Ts` \[s\], `method`, `Kp` [N·m·s/rad], `Ki` [N·m/rad], `u_min`,
 //! `u_max` [N·m], `aw`, `Kaw` [1/s], `i0` [N·m]; inputs `r` reference speed,
 //! `y` measured motor speed [rad/s]; outputs `u` limited torque command, `u_unsat`
 //! unlimited command [N·m], `at_limit` (−1/0/+1); local `i_term` integral-term
-//! value [N·m]; MIP and MIPD also `Td` [s], MIPD also `Kd` [N·m·s²/rad].
+//! value [N·m]; MIP and MIPD also `Td` \[s\], MIPD also `Kd` [N·m·s²/rad].
 
 use super::engine::{controller_vars, without_correction, Controller, Law, NX};
 use crate::lti::StateSpace;
@@ -125,27 +125,43 @@ pub type Ipd = Controller<Kind>;
 
 impl Controller<Kind> {
     value_refs! {
+        /// Parameter `Ts`: sample time (s, > 0); `do_step` requires `h = Ts`.
         TS = 0 => "Ts",
+        /// Parameter `method` (integer): discretization, 0 Tustin, 1 backward Euler, 2 forward Euler, 3 ZOH.
         METHOD = 1 => "method",
+        /// Parameter `Kp` (tunable): proportional gain on the measurement `y` (N·m·s/rad, ≥ 0).
         KP = 2 => "Kp",
+        /// Parameter `Ki` (tunable): integral gain on the error `r − y` (N·m/rad, > 0).
         KI = 3 => "Ki",
+        /// Parameter `u_min` (tunable): lower output limit (N·m).
         U_MIN = 4 => "u_min",
+        /// Parameter `u_max` (tunable): upper output limit (N·m, ≥ `u_min`).
         U_MAX = 5 => "u_max",
+        /// Parameter `aw` (integer): anti-windup, 0 none, 1 conditional integration, 2 back-calculation.
         AW = 6 => "aw",
+        /// Parameter `Kaw` (tunable): back-calculation gain (1/s, `0 < Kaw Ts ≤ 1` when `aw = 2`).
         KAW = 7 => "Kaw",
+        /// Parameter `i0`: integral term at `t0` (N·m).
         I0 = 8 => "i0",
+        /// Input `r`: reference speed (rad/s).
         R = 9 => "r",
+        /// Input `y`: measured motor speed (rad/s); must be connected.
         Y = 10 => "y",
+        /// Output `u`: torque command limited to `[u_min, u_max]` (N·m).
         U = 11 => "u",
+        /// Output `u_unsat`: torque command before the limit (N·m).
         U_UNSAT = 12 => "u_unsat",
+        /// Output `at_limit` (integer): `+1` when `u_unsat > u_max`, `−1` when `u_unsat < u_min`, else 0.
         AT_LIMIT = 13 => "at_limit",
+        /// Local `i_term`: integral-term value, the integrator state `x̂₀` (N·m).
         I_TERM = 14 => "i_term",
-        /// MIP and MIPD only.
+        /// Parameter `Td` (tunable): time constant of the output filter (s, > 0). MIP and MIPD only.
         TD = 15 => "Td",
-        /// MIPD only.
+        /// Parameter `Kd` (tunable): derivative gain on `y` (N·m·s²/rad, either sign). MIPD only.
         KD = 16 => "Kd",
     }
 
+    /// An unconfigured controller of `kind`; its gains are read from the value vector at `configure`.
     pub fn new(kind: Kind) -> Self {
         Controller::with(kind, IpdGains { kp: 0.0, ki: 0.0, kd: 0.0, td: 0.0 })
     }

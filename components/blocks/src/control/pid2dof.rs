@@ -36,10 +36,10 @@
 //! (zero for `Ki`, `tau`, `wd`); `i_term` is therefore the integrator state, equal
 //! to `Ki ∫e` only up to such shifts.
 //!
-//! Variables: `Ts` [s], `method`, `Kp` [N·m·s/rad], `Ki` [N·m/rad], `wp` [1],
+//! Variables: `Ts` \[s\], `method`, `Kp` [N·m·s/rad], `Ki` [N·m/rad], `wp` \[1\],
 //! `u_min`, `u_max` [N·m], `aw`, `Kaw` [1/s], `i0` [N·m]; inputs `r`, `y` [rad/s];
 //! outputs `u`, `u_unsat` [N·m], `at_limit`; local `i_term` [N·m]; PID2DoF also
-//! `Kd` [N·m·s²/rad], `tau` [s], `wd` [1].
+//! `Kd` [N·m·s²/rad], `tau` \[s\], `wd` \[1\].
 
 use super::engine::{controller_vars, without_correction, Controller, Law, NX};
 use crate::lti::StateSpace;
@@ -50,11 +50,14 @@ use torsion_core::{BlockError, BlockSpec, VarSpec};
 /// PI (001 eq. 12) or PID (001 eq. 25).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Pid2DofKind {
+    /// 2DoF PI (001 eq. 12), block kind `PI2DoF`.
     Pi,
+    /// 2DoF PID with filtered derivative (001 eq. 25), block kind `PID2DoF`.
     Pid,
 }
 
 impl Pid2DofKind {
+    /// The block kind: `"PI2DoF"` or `"PID2DoF"`.
     pub fn name(self) -> &'static str {
         match self {
             Pid2DofKind::Pi => "PI2DoF",
@@ -70,11 +73,13 @@ pub struct Pid2DofGains {
     pub kp: f64,
     /// N·m/rad.
     pub ki: f64,
+    /// Setpoint weight of the proportional part, in `[0, 1]`.
     pub wp: f64,
     /// N·m·s²/rad.
     pub kd: f64,
     /// s; 0 = no derivative part.
     pub tau: f64,
+    /// Setpoint weight of the derivative part, in `[0, 1]`.
     pub wd: f64,
 }
 
@@ -122,30 +127,47 @@ pub type Pid2Dof = Controller<Pid2DofKind>;
 
 impl Controller<Pid2DofKind> {
     value_refs! {
+        /// Parameter `Ts`: sample time (s, > 0); `do_step` requires `h = Ts`.
         TS = 0 => "Ts",
+        /// Parameter `method` (integer): discretization, 0 Tustin, 1 backward Euler, 2 forward Euler, 3 ZOH.
         METHOD = 1 => "method",
+        /// Parameter `Kp` (tunable): proportional gain (N·m·s/rad, ≥ 0).
         KP = 2 => "Kp",
+        /// Parameter `Ki` (tunable): integral gain on the error `r − y` (N·m/rad, > 0).
         KI = 3 => "Ki",
+        /// Parameter `wp` (tunable): setpoint weight of the proportional part, in `[0, 1]`.
         WP = 4 => "wp",
+        /// Parameter `u_min` (tunable): lower output limit (N·m).
         U_MIN = 5 => "u_min",
+        /// Parameter `u_max` (tunable): upper output limit (N·m, ≥ `u_min`).
         U_MAX = 6 => "u_max",
+        /// Parameter `aw` (integer): anti-windup, 0 none, 1 conditional integration, 2 back-calculation.
         AW = 7 => "aw",
+        /// Parameter `Kaw` (tunable): back-calculation gain (1/s, `0 < Kaw Ts ≤ 1` when `aw = 2`).
         KAW = 8 => "Kaw",
+        /// Parameter `i0`: integral term at `t0` (N·m).
         I0 = 9 => "i0",
+        /// Input `r`: reference speed (rad/s).
         R = 10 => "r",
+        /// Input `y`: measured motor speed (rad/s); must be connected.
         Y = 11 => "y",
+        /// Output `u`: torque command limited to `[u_min, u_max]` (N·m).
         U = 12 => "u",
+        /// Output `u_unsat`: torque command before the limit (N·m).
         U_UNSAT = 13 => "u_unsat",
+        /// Output `at_limit` (integer): `+1` when `u_unsat > u_max`, `−1` when `u_unsat < u_min`, else 0.
         AT_LIMIT = 14 => "at_limit",
+        /// Local `i_term`: integral-term value, the integrator state `x̂₀` (N·m).
         I_TERM = 15 => "i_term",
-        /// PID2DoF only.
+        /// Parameter `Kd` (tunable): derivative gain (N·m·s²/rad, either sign). PID2DoF only.
         KD = 16 => "Kd",
-        /// PID2DoF only.
+        /// Parameter `tau` (tunable): derivative filter time constant (s, > 0). PID2DoF only.
         TAU = 17 => "tau",
-        /// PID2DoF only.
+        /// Parameter `wd` (tunable): setpoint weight of the derivative part, in `[0, 1]`. PID2DoF only.
         WD = 18 => "wd",
     }
 
+    /// An unconfigured controller of `kind`; its gains are read from the value vector at `configure`.
     pub fn new(kind: Pid2DofKind) -> Self {
         Controller::with(kind, Pid2DofGains { kp: 0.0, ki: 0.0, wp: 1.0, kd: 0.0, tau: 0.0, wd: 0.0 })
     }

@@ -59,20 +59,34 @@ pub struct Backlash {
 }
 
 impl Backlash {
+    /// Parameter `alpha`: backlash half-gap α (rad, ≥ 0); the total free play is 2α.
     pub const ALPHA: usize = 0;
+    /// Parameter `Km`: mesh stiffness (N·m/rad, > 0).
     pub const KM: usize = 1;
+    /// Parameter `cm`: mesh damping once fully engaged (N·m·s/rad, ≥ 0).
     pub const CM: usize = 2;
+    /// Parameter `pd`: penetration over which the damping ramps in linearly (rad, > 0).
     pub const PD: usize = 3;
+    /// Input `phi_a`: angle φa of the drive side a (rad).
     pub const PHI_A: usize = 4;
+    /// Input `w_a`: speed ωa of the drive side a (rad/s).
     pub const W_A: usize = 5;
+    /// Input `phi_b`: angle φb of the load side b (rad).
     pub const PHI_B: usize = 6;
+    /// Input `w_b`: speed ωb of the load side b (rad/s).
     pub const W_B: usize = 7;
+    /// Output `tau_a`: torque on side a, `−τs` (N·m).
     pub const TAU_A: usize = 8;
+    /// Output `tau_b`: torque on side b, `+τs` (N·m).
     pub const TAU_B: usize = 9;
+    /// Output `tau`: mesh torque τs (N·m), positive when side a drives b forward.
     pub const TAU: usize = 10;
+    /// Output `delta`: relative angle `δ = φa − φb` (rad).
     pub const DELTA: usize = 11;
+    /// Output `contact` (integer): `+1` when `δ > α`, `−1` when `δ < −α`, `0` inside the gap.
     pub const CONTACT: usize = 12;
 
+    /// A mesh whose parameters come from the value vector at `configure`.
     pub fn new() -> Self {
         Self::default()
     }

@@ -76,19 +76,32 @@ pub struct Friction {
 }
 
 impl Friction {
+    /// Parameter `bv`: viscous friction coefficient (N·m·s/rad, ≥ 0).
     pub const BV: usize = 0;
+    /// Parameter `Fc`: Coulomb friction torque (N·m, ≥ 0).
     pub const FC: usize = 1;
+    /// Parameter `Fs`: static (breakaway) friction torque (N·m, ≥ `Fc`).
     pub const FS: usize = 2;
+    /// Parameter `ws`: Stribeck speed (rad/s, > 0).
     pub const WS: usize = 3;
+    /// Parameter `w_stick`: half-width of the Karnopp stick band `|ω| < w_stick` (rad/s, > 0).
     pub const W_STICK: usize = 4;
+    /// Parameter `model` (integer): 0 Karnopp stick–slip, 1 tanh-regularized ([`FrictionModel`]).
     pub const MODEL: usize = 5;
+    /// Parameter `eps`: smoothing speed of the regularized law (rad/s, > 0).
     pub const EPS: usize = 6;
+    /// Input `w`: speed ω of the body (rad/s); must be connected.
     pub const W: usize = 7;
+    /// Input `tau_drive`: other external torques on the body, summed with `tau_drive2` into τd (N·m).
     pub const TAU_DRIVE: usize = 8;
+    /// Input `tau_drive2`: other external torques on the body, summed with `tau_drive` into τd (N·m).
     pub const TAU_DRIVE2: usize = 9;
+    /// Output `tau`: friction torque on the body (N·m, positive accelerates it).
     pub const TAU: usize = 10;
+    /// Output `stuck` (boolean): 1 while the Karnopp stick branch is active.
     pub const STUCK: usize = 11;
 
+    /// A friction element whose parameters come from the value vector at `configure`.
     pub fn new() -> Self {
         Self::default()
     }

@@ -60,17 +60,28 @@ pub struct Inertia {
 }
 
 impl Inertia {
+    /// Parameter `J`: moment of inertia (kg·m², > 0).
     pub const J: usize = 0;
+    /// Parameter `b`: viscous friction to ground (N·m·s/rad, ≥ 0).
     pub const B: usize = 1;
+    /// Parameter `phi0`: angle at `t0` (rad).
     pub const PHI0: usize = 2;
+    /// Parameter `w0`: speed at `t0` (rad/s).
     pub const W0: usize = 3;
+    /// Input `tau1`: torque on the body, e.g. the drive (N·m, positive accelerates it).
     pub const TAU1: usize = 4;
+    /// Input `tau2`: torque on the body, e.g. a shaft (N·m, positive accelerates it).
     pub const TAU2: usize = 5;
+    /// Input `tau3`: torque on the body, e.g. friction (N·m, positive accelerates it).
     pub const TAU3: usize = 6;
+    /// Output `phi`: angle φ (rad).
     pub const PHI: usize = 7;
+    /// Output `w`: speed ω (rad/s).
     pub const W: usize = 8;
+    /// Output `a`: acceleration `(tau1 + tau2 + tau3 − b ω)/J` at the current instant (rad/s²).
     pub const A: usize = 9;
 
+    /// A body whose parameters come from the value vector at `configure`.
     pub fn new() -> Self {
         Self::default()
     }

@@ -35,16 +35,26 @@ pub struct Shaft {
 }
 
 impl Shaft {
+    /// Parameter `Ks`: torsional stiffness (N·m/rad, > 0).
     pub const KS: usize = 0;
+    /// Parameter `b`: internal viscous damping of the shaft (N·m·s/rad, ≥ 0).
     pub const B: usize = 1;
+    /// Input `phi_a`: angle φa of the drive side a (rad).
     pub const PHI_A: usize = 2;
+    /// Input `w_a`: speed ωa of the drive side a (rad/s).
     pub const W_A: usize = 3;
+    /// Input `phi_b`: angle φb of the load side b (rad).
     pub const PHI_B: usize = 4;
+    /// Input `w_b`: speed ωb of the load side b (rad/s).
     pub const W_B: usize = 5;
+    /// Output `tau_a`: torque on side a, `−τs` (N·m).
     pub const TAU_A: usize = 6;
+    /// Output `tau_b`: torque on side b, `+τs` (N·m).
     pub const TAU_B: usize = 7;
+    /// Output `tau`: shaft torque `τs = Ks (φa − φb) + b (ωa − ωb)` (N·m).
     pub const TAU: usize = 8;
 
+    /// A shaft whose parameters come from the value vector at `configure`.
     pub fn new() -> Self {
         Self::default()
     }

@@ -75,8 +75,9 @@ pub const JM2: f64 = 3.6573e-3;
 pub const JL0: f64 = 4.1062e-3;
 /// Inertia of each load flywheel `Jl2` (kg.m2) (Table III).
 pub const JL2: f64 = 3.7878e-3;
-/// Number of drive / load flywheels available.
+/// Number of drive flywheels available.
 pub const M_MAX: i64 = 2;
+/// Number of load flywheels available.
 pub const N_MAX: i64 = 5;
 /// Shaft stiffness by diameter, (mm, N.m/rad), gear output side (Table II).
 pub const SHAFTS: [(i64, f64); 5] = [(4, 2.4504), (8, 39.207), (12, 198.49), (16, 627.31), (20, 1531.5)];
@@ -96,10 +97,13 @@ pub const MESH_DAMPING_RATIO: f64 = 0.1;
 /// Invalid bench configuration.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum BenchError {
+    /// The number of drive flywheels `m` (given) is not 0, 1 or 2.
     #[error("number of drive flywheels m = {0} is out of range: allowed 0, 1 or 2")]
     DriveFlywheels(i64),
+    /// The number of load flywheels `n` (given) is not in 0..=5.
     #[error("number of load flywheels n = {0} is out of range: allowed 0, 1, 2, 3, 4 or 5")]
     LoadFlywheels(i64),
+    /// No Table II shaft has the given diameter (mm).
     #[error("no shaft of diameter {0} mm: allowed 4, 8, 12, 16 or 20 mm (000 Table II)")]
     ShaftDiameter(i64),
 }
@@ -107,9 +111,11 @@ pub enum BenchError {
 /// The emulated two-mass system of the bench, referred to the motor side.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BenchParams {
-    /// Drive flywheels, load flywheels, shaft diameter (mm).
+    /// Number of drive flywheels `m` (0..=2).
     pub m: i64,
+    /// Number of load flywheels `n` (0..=5).
     pub n: i64,
+    /// Shaft diameter (mm), one of Table II.
     pub shaft_mm: i64,
     /// Rotor inertia `Jm0` (kg.m2).
     pub jm0: f64,
@@ -129,6 +135,7 @@ pub struct BenchParams {
     pub wa: f64,
     /// Resonance, eq. 2 (rad/s): [`TwoMassParams::wr`].
     pub wr: f64,
+    /// Gear ratio `Ng` (motor speed / gear output speed).
     pub ng: f64,
     /// Motor torque limit (N.m).
     pub torque_limit: f64,

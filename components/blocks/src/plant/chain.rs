@@ -45,57 +45,74 @@ use crate::registry::{num_arg, Args};
 use nalgebra::{DMatrix, SymmetricEigen};
 use torsion_core::{restore_into, Block, BlockError, BlockSpec, VarSpec};
 
-/// Smallest and largest number of masses.
+/// Smallest number of masses.
 pub const N_MIN: usize = 2;
+/// Largest number of masses.
 pub const N_MAX: usize = 16;
 
 /// Value references of an `n`-mass chain (all indices 0-based: mass `i` in `0..n`,
 /// shaft `i` in `0..n−1` joins masses `i` and `i+1`; the names are 1-based).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ChainLayout {
+    /// Number of masses `n`.
     pub n: usize,
 }
 
 impl ChainLayout {
+    /// Value reference of parameter `J<i+1>`: inertia of mass `i` (kg·m², > 0).
     pub fn j(&self, i: usize) -> usize {
         i
     }
+    /// Value reference of parameter `K<i+1>`: stiffness of shaft `i` (N·m/rad, > 0).
     pub fn k(&self, i: usize) -> usize {
         self.n + i
     }
+    /// Value reference of parameter `b<i+1>`: internal damping of shaft `i` (N·m·s/rad, ≥ 0).
     pub fn b(&self, i: usize) -> usize {
         2 * self.n - 1 + i
     }
+    /// Value reference of parameter `bm`: viscous friction on the first mass (N·m·s/rad, ≥ 0).
     pub fn bm(&self) -> usize {
         3 * self.n - 2
     }
+    /// Value reference of parameter `bl`: viscous friction on the last mass (N·m·s/rad, ≥ 0).
     pub fn bl(&self) -> usize {
         3 * self.n - 1
     }
+    /// Value reference of parameter `phi<i+1>_0`: angle of mass `i` at `t0` (rad).
     pub fn phi0(&self, i: usize) -> usize {
         3 * self.n + i
     }
+    /// Value reference of parameter `w<i+1>_0`: speed of mass `i` at `t0` (rad/s).
     pub fn w0(&self, i: usize) -> usize {
         4 * self.n + i
     }
+    /// Value reference of input `tau_m`: motor torque on the first mass (N·m, positive accelerates it).
     pub fn tau_m(&self) -> usize {
         5 * self.n
     }
+    /// Value reference of input `tau_l`: load torque on the last mass (N·m, positive accelerates it).
     pub fn tau_l(&self) -> usize {
         5 * self.n + 1
     }
+    /// Value reference of output `w<i+1>`: speed of mass `i` (rad/s).
     pub fn w(&self, i: usize) -> usize {
         5 * self.n + 2 + i
     }
+    /// Value reference of output `phi<i+1>`: angle of mass `i` (rad).
     pub fn phi(&self, i: usize) -> usize {
         6 * self.n + 2 + i
     }
+    /// Value reference of output `tau_s<i+1>`: torque of shaft `i`, `K (φ_i − φ_{i+1}) + b (ω_i − ω_{i+1})`
+    /// (N·m, positive when mass `i` leads mass `i+1`).
     pub fn tau_s(&self, i: usize) -> usize {
         7 * self.n + 2 + i
     }
+    /// Value reference of local `w_r<i+1>`: undamped resonance `i` (rad/s, ascending in `i`).
     pub fn w_r(&self, i: usize) -> usize {
         8 * self.n + 1 + i
     }
+    /// Value reference of local `w_a<i+1>`: undamped antiresonance `i`, first mass clamped (rad/s, ascending in `i`).
     pub fn w_a(&self, i: usize) -> usize {
         9 * self.n + i
     }
@@ -103,6 +120,7 @@ impl ChainLayout {
     pub fn len(&self) -> usize {
         10 * self.n - 1
     }
+    /// Always `false`: a chain has at least `N_MIN` masses.
     pub fn is_empty(&self) -> bool {
         false
     }
@@ -213,6 +231,7 @@ impl NMassChain {
         Ok(Box::new(Self::new(n as usize)?))
     }
 
+    /// The value references of this chain.
     pub fn layout(&self) -> ChainLayout {
         self.lay
     }

@@ -69,27 +69,47 @@ pub struct TwoMass {
 
 impl TwoMass {
     value_refs! {
+        /// Parameter `Jm`: motor-side inertia (kg·m², > 0).
         JM = 0 => "Jm",
+        /// Parameter `Jl`: load-side inertia (kg·m², > 0).
         JL = 1 => "Jl",
+        /// Parameter `Ks`: shaft stiffness (N·m/rad, > 0).
         KS = 2 => "Ks",
+        /// Parameter `b`: shaft internal damping (N·m·s/rad, ≥ 0).
         B = 3 => "b",
+        /// Parameter `bm`: motor-side viscous friction to ground (N·m·s/rad, ≥ 0).
         BM = 4 => "bm",
+        /// Parameter `bl`: load-side viscous friction to ground (N·m·s/rad, ≥ 0).
         BL = 5 => "bl",
+        /// Parameter `phi_m0`: motor angle at `t0` (rad).
         PHI_M0 = 6 => "phi_m0",
+        /// Parameter `w_m0`: motor speed at `t0` (rad/s).
         W_M0 = 7 => "w_m0",
+        /// Parameter `phi_l0`: load angle at `t0` (rad).
         PHI_L0 = 8 => "phi_l0",
+        /// Parameter `w_l0`: load speed at `t0` (rad/s).
         W_L0 = 9 => "w_l0",
+        /// Input `tau_m`: motor torque τm (N·m, positive accelerates the motor).
         TAU_M = 10 => "tau_m",
+        /// Input `tau_l`: load torque τl (N·m, positive accelerates the load; a braking load is negative).
         TAU_L = 11 => "tau_l",
+        /// Output `w_m`: motor speed ωm (rad/s).
         W_M = 12 => "w_m",
+        /// Output `w_l`: load speed ωl (rad/s).
         W_L = 13 => "w_l",
+        /// Output `phi_m`: motor angle φm (rad).
         PHI_M = 14 => "phi_m",
+        /// Output `phi_l`: load angle φl (rad).
         PHI_L = 15 => "phi_l",
+        /// Output `tau_s`: shaft torque `τs = Ks (φm − φl) + b (ωm − ωl)` (N·m, positive with the motor ahead).
         TAU_S = 16 => "tau_s",
+        /// Local `w_r`: undamped resonance `√(Ks (1/Jm + 1/Jl))` (rad/s).
         W_R = 17 => "w_r",
+        /// Local `w_a`: undamped antiresonance `√(Ks/Jl)` (rad/s).
         W_A = 18 => "w_a",
     }
 
+    /// A plant whose parameters come from the value vector at `configure`.
     pub fn new() -> Self {
         TwoMass { zoh: FixedZoh::new(), x: [0.0; 4], ks: 0.0, b: 0.0 }
     }

@@ -33,7 +33,7 @@
 //!                           y(t_0)     = E(counts_0, counts_0)          (w = 0)
 //! ```
 //!
-//! with `E` the triple `(counts, phi_meas, w)` of [1]. The latched outputs are
+//! with `E` the triple `(counts, phi_meas, w)` of \[1\]. The latched outputs are
 //! the feedthrough outputs delayed by exactly one sample `Ts` (the first value
 //! is repeated), i.e. a speed measurement whose result is available at the next
 //! sample — as in a controller that reads the counter at `t_k` and publishes the
@@ -51,7 +51,7 @@
 //! Jacobi coupling the previous one (one sample late, exactly the latched
 //! outputs, the delay Jacobi adds to every feedthrough block). Before the first
 //! `do_step` every angle is a new sample. The one case where the rule differs
-//! from the plain formula [1]: a sequential master that presents, at the next
+//! from the plain formula \[1\]: a sequential master that presents, at the next
 //! instant, an angle bit-identical to the last one after the count had changed
 //! (the shaft moved one count or more in the previous sample period and not by
 //! one ulp in this one) reads the previous speed instead of 0.
@@ -109,11 +109,17 @@ pub struct Encoder {
 
 impl Encoder {
     value_refs! {
+        /// Parameter `Ts`: sample time (s, > 0).
         TS = 0 => "Ts",
+        /// Parameter `ppr` (integer ≥ 1): counts per revolution, counted ×1.
         PPR = 1 => "ppr",
+        /// Input `phi`: shaft angle φ (rad); must be connected.
         PHI = 2 => "phi",
+        /// Output `counts` (integer, discrete): counter value `floor(φ ppr/2π)`.
         COUNTS = 3 => "counts",
+        /// Output `w` (discrete): speed `(counts_k − counts_{k−1}) 2π/(ppr Ts)` (rad/s).
         W = 4 => "w",
+        /// Output `phi_meas` (discrete): measured angle `counts 2π/ppr` (rad).
         PHI_MEAS = 5 => "phi_meas",
     }
 

@@ -83,13 +83,19 @@ impl Default for Quantizer {
 
 impl Quantizer {
     value_refs! {
+        /// Parameter `q` (tunable): quantization step (unit of `u`, > 0).
         Q = 0 => "q",
+        /// Parameter `mode` (tunable, integer 0..=3): the rounding rule, [`Rounding`].
         MODE = 1 => "mode",
+        /// Parameter `offset` (tunable): the levels are `offset + k q` (unit of `u`).
         OFFSET = 2 => "offset",
+        /// Input `u`: the signal.
         U = 3 => "u",
+        /// Output `y`: the quantized signal `offset + q R((u − offset)/q)`.
         Y = 4 => "y",
     }
 
+    /// A quantizer with the start values: `q = 1`, `offset = 0`, round half away from zero.
     pub fn new() -> Self {
         Quantizer { q: 1.0, offset: 0.0, rule: Rounding::HalfAway }
     }

@@ -38,16 +38,22 @@ impl Default for Saturation {
 
 impl Saturation {
     value_refs! {
+        /// Parameter `lo` (tunable): lower limit, `≤ hi` (unit of `u`; default −3.84).
         LO = 0 => "lo",
+        /// Parameter `hi` (tunable): upper limit, `≥ lo` (unit of `u`; default 3.84).
         HI = 1 => "hi",
+        /// Input `u`: the signal.
         U = 2 => "u",
+        /// Output `y`: `min(max(u, lo), hi)`.
         Y = 3 => "y",
+        /// Output `at_limit` (integer): `−1` when `u < lo`, `+1` when `u > hi`, else 0.
         AT_LIMIT = 4 => "at_limit",
     }
 
     /// Default limit: the 000 bench's servomotor torque limit, N·m (000 Sec. IV).
     pub const BENCH_LIMIT: f64 = 3.84;
 
+    /// A limiter with the bench limits `lo = −3.84`, `hi = 3.84` ([`Saturation::BENCH_LIMIT`]).
     pub fn new() -> Self {
         Saturation { lo: -Self::BENCH_LIMIT, hi: Self::BENCH_LIMIT }
     }

@@ -78,9 +78,12 @@ pub struct Constant {
 
 impl Constant {
     value_refs! {
+        /// Parameter `value` (tunable): the output value.
         VALUE = 0 => "value",
+        /// Output `y = value`.
         Y = 1 => "y",
     }
+    /// `value = 0`.
     pub fn new() -> Self {
         Constant { value: 0.0 }
     }
@@ -88,6 +91,7 @@ impl Constant {
         self.value = v[Self::VALUE];
         Ok(())
     }
+    /// The output at time `t`: `value`.
     pub fn value(&self, _t: f64) -> f64 {
         self.value
     }
@@ -112,11 +116,16 @@ pub struct Step {
 
 impl Step {
     value_refs! {
+        /// Parameter `t_step` (tunable): step instant (s); the new value holds at `t_step`.
         T_STEP = 0 => "t_step",
+        /// Parameter `y0` (tunable): value before the step.
         Y0 = 1 => "y0",
+        /// Parameter `amplitude` (tunable): height of the step.
         AMPLITUDE = 2 => "amplitude",
+        /// Output `y`: `y0`, from `t_step` on `y0 + amplitude`.
         Y = 3 => "y",
     }
+    /// `t_step = 0`, `y0 = 0`, `amplitude = 1`.
     pub fn new() -> Self {
         Step { t_step: 0.0, y0: 0.0, amplitude: 1.0 }
     }
@@ -130,6 +139,7 @@ impl Step {
     pub fn after(&self, t: f64) -> bool {
         t >= self.t_step - STEP_TIME_TOL * self.t_step.abs().max(1.0)
     }
+    /// The output at time `t` (s).
     pub fn value(&self, t: f64) -> f64 {
         if self.after(t) {
             self.y0 + self.amplitude
@@ -164,12 +174,18 @@ pub struct Ramp {
 
 impl Ramp {
     value_refs! {
+        /// Parameter `t_start` (tunable): start of the ramp (s).
         T_START = 0 => "t_start",
+        /// Parameter `slope` (tunable): slope (output unit per second).
         SLOPE = 1 => "slope",
+        /// Parameter `y0` (tunable): value before `t_start`.
         Y0 = 2 => "y0",
+        /// Parameter `t_end` (tunable): end of the ramp (s, `≥ t_start`; default `f64::MAX`, no end).
         T_END = 3 => "t_end",
+        /// Output `y = y0 + slope (min(max(t, t_start), t_end) − t_start)`.
         Y = 4 => "y",
     }
+    /// `t_start = 0`, `slope = 1`, `y0 = 0`, no end.
     pub fn new() -> Self {
         Ramp { t_start: 0.0, slope: 1.0, y0: 0.0, t_end: f64::MAX }
     }
@@ -181,6 +197,7 @@ impl Ramp {
         *self = Ramp { t_start, slope: v[Self::SLOPE], y0: v[Self::Y0], t_end };
         Ok(())
     }
+    /// The output at time `t` (s).
     pub fn value(&self, t: f64) -> f64 {
         self.y0 + self.slope * (t.clamp(self.t_start, self.t_end) - self.t_start)
     }
@@ -212,12 +229,18 @@ pub struct Sine {
 
 impl Sine {
     value_refs! {
+        /// Parameter `amplitude` (tunable): amplitude.
         AMPLITUDE = 0 => "amplitude",
+        /// Parameter `freq` (tunable): frequency (Hz, ≥ 0).
         FREQ = 1 => "freq",
+        /// Parameter `phase` (tunable): phase at `t = 0` (rad).
         PHASE = 2 => "phase",
+        /// Parameter `offset` (tunable): mean value.
         OFFSET = 3 => "offset",
+        /// Output `y = offset + amplitude sin(2π freq t + phase)`.
         Y = 4 => "y",
     }
+    /// `amplitude = 1`, `freq = 1` Hz, `phase = 0`, `offset = 0`.
     pub fn new() -> Self {
         Sine { amplitude: 1.0, freq: 1.0, phase: 0.0, offset: 0.0 }
     }
@@ -226,6 +249,7 @@ impl Sine {
             Sine { amplitude: v[Self::AMPLITUDE], freq: v[Self::FREQ], phase: v[Self::PHASE], offset: v[Self::OFFSET] };
         Ok(())
     }
+    /// The output at time `t` (s).
     pub fn value(&self, t: f64) -> f64 {
         self.offset + self.amplitude * (TAU * self.freq * t + self.phase).sin()
     }

@@ -35,20 +35,72 @@ use torsion_core::{restore_into, Block, BlockError, BlockSpec, VarSpec};
 /// Errors building a [`Table`]. `origin` is `points` or `file '<path>'`.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum TableError {
+    /// No points at all.
     #[error("table {origin} has no points; at least one (t, y) point is needed")]
-    Empty { origin: String },
+    Empty {
+        /// Where the points come from: `points` or `file '<path>'`.
+        origin: String,
+    },
+    /// A `t` or `y` that is NaN or infinite.
     #[error("table {origin}, row {row}: {column} = {value} is not finite; allowed: finite real")]
-    NonFinite { origin: String, row: u64, column: &'static str, value: f64 },
+    NonFinite {
+        /// Where the points come from: `points` or `file '<path>'`.
+        origin: String,
+        /// 1-based point index (`points`) or file line (`file`).
+        row: u64,
+        /// `t` or `y`.
+        column: &'static str,
+        /// The value (NaN or ±inf).
+        value: f64,
+    },
+    /// A time not greater than the previous one.
     #[error("table {origin}, row {row}: t = {t} is not greater than t = {prev} of the previous row; times must be strictly increasing")]
-    NotIncreasing { origin: String, row: u64, t: f64, prev: f64 },
+    NotIncreasing {
+        /// Where the points come from: `points` or `file '<path>'`.
+        origin: String,
+        /// 1-based point index (`points`) or file line (`file`).
+        row: u64,
+        /// The time of this row (s).
+        t: f64,
+        /// The time of the previous row (s).
+        prev: f64,
+    },
+    /// A CSV record without exactly two fields.
     #[error("table {origin}, row {row}: {count} columns; exactly two (t, y) are needed")]
-    Columns { origin: String, row: u64, count: usize },
+    Columns {
+        /// Where the points come from: `points` or `file '<path>'`.
+        origin: String,
+        /// 1-based point index (`points`) or file line (`file`).
+        row: u64,
+        /// Number of fields of the record.
+        count: usize,
+    },
+    /// A CSV field that does not parse as a number (outside a header).
     #[error("table {origin}, row {row}: {column} = '{text}' is not a number")]
-    NotANumber { origin: String, row: u64, column: &'static str, text: String },
+    NotANumber {
+        /// Where the points come from: `points` or `file '<path>'`.
+        origin: String,
+        /// 1-based point index (`points`) or file line (`file`).
+        row: u64,
+        /// `t` or `y`.
+        column: &'static str,
+        /// The field as read.
+        text: String,
+    },
+    /// The file cannot be opened or the CSV reader failed.
     #[error("table {origin}: {message}")]
-    Read { origin: String, message: String },
+    Read {
+        /// Where the points come from: `points` or `file '<path>'`.
+        origin: String,
+        /// The I/O or CSV error.
+        message: String,
+    },
+    /// Not exactly one of the structural arguments `table` and `file`, or one of the wrong type.
     #[error("Table needs exactly one structural argument, 'table' (points) or 'file' (CSV path): {what}")]
-    Args { what: String },
+    Args {
+        /// What is wrong with the arguments.
+        what: String,
+    },
 }
 
 impl From<TableError> for BlockError {
@@ -66,6 +118,7 @@ pub struct Table {
 
 impl Table {
     value_refs! {
+        /// Output `y`: the interpolated value at the current time (unit of what it drives).
         Y = 0 => "y",
     }
 
