@@ -181,7 +181,9 @@ impl BenchNames {
 /// (no structural arguments).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchPart {
+    /// Instance name, e.g. `plant` or `bench_rotor`.
     pub name: String,
+    /// Block kind: `TwoMass`, `Inertia`, `Backlash` or `Shaft`.
     pub kind: &'static str,
     /// Parameters by name, in order.
     pub params: Vec<(&'static str, f64)>,
@@ -192,8 +194,11 @@ pub struct BenchPart {
 /// fresh [`SystemBuilder`] for every run. [`add_bench`] is this replayed once.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchWiring {
+    /// The instances, in insertion order.
     pub parts: Vec<BenchPart>,
+    /// Connections `(src, dst)` as `instance.variable` paths, output to input.
     pub connections: Vec<(String, String)>,
+    /// The paths of the bench's roles.
     pub ports: BenchPorts,
 }
 
@@ -313,26 +318,33 @@ impl BenchWiring {
 /// [`BenchNames::standard`] (`plant`, or `rotor`, `gear`, `drive`, `shaft`, `load`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Experiment {
+    /// The bench: plant, sample time `Ts`, encoder resolution, torque limit.
     pub params: BenchParams,
     /// IP, m-IP or m-IPD (000 Fig. 2); its block kind is `controller.kind()`.
     pub controller: Controller,
-    /// Physical gains `K_p` (N.m.s/rad), `K_i` (N.m/rad), `K_d` (N.m.s²/rad, MIPD), `T_d` (s, MIP/MIPD).
+    /// Proportional gain `K_p` (N.m.s/rad).
     pub kp: f64,
+    /// Integral gain `K_i` (N.m/rad).
     pub ki: f64,
+    /// Derivative gain `K_d` (N.m.s²/rad); MIPD only, else 0.
     pub kd: f64,
+    /// Time constant `T_d` (s); MIP and MIPD only, else 0.
     pub td: f64,
-    /// Speed step amplitude (rad/s) and time (s).
+    /// Speed step amplitude (rad/s).
     pub step: f64,
+    /// Time of the speed step (s).
     pub t_step: f64,
     /// Torque limit (N.m), > 0.
     pub limit: f64,
     /// Close the loop on the encoder's speed (else on the motor speed itself).
     pub encoder: bool,
+    /// Model of the bench's mechanics.
     pub layout: Layout,
     /// Controller discretization method (the block's `method` parameter), if not the default.
     pub method: Option<f64>,
-    /// Load torque step (N.m) and its time (s).
+    /// Load torque step (N.m), onto `tau_l`; 0: no `dist` instance.
     pub load_torque: f64,
+    /// Time of the load torque step (s).
     pub t_load: f64,
     /// Base step (s); `None`: `Ts` for [`Layout::TwoMass`], `Ts/10` for the split layout.
     pub base_step: Option<f64>,

@@ -40,6 +40,7 @@ impl Default for SystemBuilder {
 }
 
 impl SystemBuilder {
+    /// An empty builder: no instances, Gauss–Seidel coupling.
     pub fn new() -> Self {
         SystemBuilder {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),

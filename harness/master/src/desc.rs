@@ -46,37 +46,40 @@ pub const FORMAT: &str = "torsion-system";
 /// The `version` this build reads and writes.
 pub const VERSION: u32 = 1;
 
-/// A whole experiment as data (module doc).
+/// A whole experiment as data (module doc). Each field is the JSON key of the
+/// same name; keys with a default may be left out.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SystemDesc {
-    /// Always [`FORMAT`].
+    /// `format`, required: always [`FORMAT`].
     pub format: String,
-    /// Always [`VERSION`].
+    /// `version`, required: always [`VERSION`].
     pub version: u32,
-    /// A one-line title (free text).
+    /// `title`: a one-line title (free text); default none, not written when none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub title: Option<String>,
-    /// Base step `h` (s), finite and > 0.
+    /// `base_step`, required: base step `h` (s), finite and > 0.
     pub base_step: f64,
-    /// Start time `t0` (s), finite.
+    /// `start_time`: start time `t0` (s), finite; default 0.
     #[serde(default)]
     pub start_time: f64,
-    /// Stop time (s) for `torsion simulate` when `--t-end` is not given.
+    /// `stop_time`: stop time (s) for `torsion simulate` when `--t-end` is not given;
+    /// default none, not written when none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stop_time: Option<f64>,
-    /// `"gauss_seidel"` (default) or `"jacobi"`.
+    /// `coupling`: `"gauss_seidel"` (default) or `"jacobi"`.
     #[serde(default)]
     pub coupling: Coupling,
-    /// Instances in insertion order (names unique).
+    /// `instances`, required: instances in insertion order (names unique).
     pub instances: Vec<InstanceDesc>,
-    /// Connections from an output to an input.
+    /// `connections`: connections from an output to an input; default none.
     #[serde(default)]
     pub connections: Vec<Connection>,
-    /// What a run records.
+    /// `recording`: what a run records; default nothing, every base step.
     #[serde(default)]
     pub recording: Recording,
-    /// Scripted changes, applied by a [`ScheduledSet`].
+    /// `changes`: scripted changes, applied by a [`ScheduledSet`]; default none,
+    /// not written when none.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub changes: Vec<Change>,
     /// Folder that relative paths in the description (FMU files) resolve
@@ -110,13 +113,17 @@ impl Kind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawInstance", into = "RawInstance")]
 pub struct InstanceDesc {
+    /// `name`, required: the instance name in paths (non-empty, no `.`, no whitespace).
     pub name: String,
+    /// `kind`, required: a registry kind, or `"fmu"` with the file in `path`.
     pub kind: Kind,
-    /// Structural (construction-time) arguments.
+    /// `args`: structural (construction-time) arguments, sorted by name; default none.
     pub args: Args,
-    /// Parameter and input start values by variable name, in the order set.
+    /// `params`: parameter and input start values by variable name, in the order set;
+    /// default none (the block's start values).
     pub params: Params,
-    /// Step multiple `m` (`h_i = m·h`); `None`: 1, or derived from the sample time.
+    /// `rate`: step multiple `m` (`h_i = m·h`), ≥ 1; default 1, or derived from the
+    /// sample time of a sampled block.
     pub rate: Option<u32>,
 }
 
@@ -200,6 +207,7 @@ impl Params {
             None => self.0.push((name.to_string(), x)),
         }
     }
+    /// No value set.
     pub fn is_empty(&self) -> bool {
         self.0.is_empty()
     }
@@ -247,7 +255,9 @@ impl<'de> Deserialize<'de> for Params {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Connection {
+    /// `from`: `instance.variable` path of the output.
     pub from: String,
+    /// `to`: `instance.variable` path of the input.
     pub to: String,
 }
 
@@ -255,8 +265,10 @@ pub struct Connection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Recording {
+    /// `every`: decimation, ≥ 1 (base steps between rows); default 1.
     #[serde(default = "one")]
     pub every: u64,
+    /// `vars`: the recorded variables, in column order; default none.
     #[serde(default)]
     pub vars: Vec<Record>,
 }
@@ -275,7 +287,9 @@ impl Default for Recording {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Record {
+    /// `path`: `instance.variable` of any variable.
     pub path: String,
+    /// `alias`: column name; unique, non-empty, not `time`, without quotes or line breaks.
     pub alias: String,
 }
 
@@ -283,14 +297,19 @@ pub struct Record {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Change {
+    /// `t`: time of the change (s), on the grid `t0 + k·h`.
     pub t: f64,
+    /// `path`: `instance.variable` of a parameter or an unconnected input.
     pub path: String,
+    /// `value`: the value set.
     pub value: f64,
 }
 
 /// A finished run of a description: its recorder and the master's run result.
 pub struct Simulation {
+    /// The recorder of [`SystemDesc::recording`], holding the rows of the run.
     pub recorder: Recorder,
+    /// Steps, final time and wall time of the run.
     pub result: RunResult,
     /// [`System::warnings`] of the built system.
     pub warnings: Vec<String>,

@@ -9,45 +9,110 @@ use torsion_core::{Causality, Phase, VarType};
 pub enum Error {
     /// An instance name that cannot be used in `instance.variable` paths.
     #[error("instance name '{name}' is not allowed: {why}")]
-    BadInstanceName { name: String, why: &'static str },
+    BadInstanceName {
+        /// The refused name.
+        name: String,
+        /// What is wrong with it, e.g. "it contains whitespace".
+        why: &'static str,
+    },
     /// Two instances with the same name.
     #[error("an instance named '{name}' was already added")]
-    DuplicateInstance { name: String },
+    DuplicateInstance {
+        /// The name given twice.
+        name: String,
+    },
     /// An instance given to the builder that is no longer freshly instantiated.
     #[error("instance '{name}' is in phase {phase:?}; the builder needs freshly instantiated instances")]
-    NotInstantiated { name: String, phase: Phase },
+    NotInstantiated {
+        /// Name of the instance.
+        name: String,
+        /// The phase it is in instead of `Instantiated`.
+        phase: Phase,
+    },
     /// A path without the `instance.variable` shape.
     #[error("'{path}' is not a variable path: expected 'instance.variable'")]
-    BadPath { path: String },
+    BadPath {
+        /// The path as given.
+        path: String,
+    },
     /// No instance of that name.
     #[error("no instance named '{name}'; known instances: {known}")]
-    UnknownInstance { name: String, known: String },
+    UnknownInstance {
+        /// The instance name asked for.
+        name: String,
+        /// The names of the system's instances, comma-separated, or `(none)`.
+        known: String,
+    },
     /// The instance has no variable of that name.
     #[error("instance '{instance}' ({kind}) has no variable '{name}'; its variables: {known}")]
-    UnknownVariable { instance: String, kind: String, name: String, known: String },
+    UnknownVariable {
+        /// Name of the instance.
+        instance: String,
+        /// Its block kind, e.g. `PI`.
+        kind: String,
+        /// The variable name asked for.
+        name: String,
+        /// The instance's variable names, comma-separated.
+        known: String,
+    },
     /// The source of a connection is not an output.
     #[error("cannot connect from '{path}': it has causality {causality:?}; a connection starts at an output")]
-    NotAnOutput { path: String, causality: Causality },
+    NotAnOutput {
+        /// `instance.variable` path of the source.
+        path: String,
+        /// Its causality.
+        causality: Causality,
+    },
     /// The destination of a connection is not an input.
     #[error("cannot connect to '{path}': it has causality {causality:?}; a connection ends at an input")]
-    NotAnInput { path: String, causality: Causality },
+    NotAnInput {
+        /// `instance.variable` path of the destination.
+        path: String,
+        /// Its causality.
+        causality: Causality,
+    },
     /// Source and destination types differ (only Integer → Real is allowed besides equal types).
     #[error(
         "cannot connect '{src}' ({src_ty:?}) to '{dst}' ({dst_ty:?}): allowed are equal types and Integer to Real"
     )]
-    TypeMismatch { src: String, src_ty: VarType, dst: String, dst_ty: VarType },
+    TypeMismatch {
+        /// `instance.variable` path of the source output.
+        src: String,
+        /// Type of the source.
+        src_ty: VarType,
+        /// `instance.variable` path of the destination input.
+        dst: String,
+        /// Type of the destination.
+        dst_ty: VarType,
+    },
     /// An input with two connections.
     #[error("input '{input}' is driven twice: by '{first}' and by '{second}'")]
-    DrivenTwice { input: String, first: String, second: String },
+    DrivenTwice {
+        /// `instance.variable` path of the input.
+        input: String,
+        /// Source of the connection made first.
+        first: String,
+        /// Source of the refused second connection.
+        second: String,
+    },
     /// Inputs without a meaningful start value (`VarSpec::no_start`) left unconnected.
     #[error("input(s) without a start value must be connected: {}", .inputs.join(", "))]
-    Unconnected { inputs: Vec<String> },
+    Unconnected {
+        /// `instance.variable` paths of the unconnected inputs.
+        inputs: Vec<String>,
+    },
     /// Base step not finite and positive.
     #[error("base step must be a finite number > 0 s, got {h}")]
-    BadBaseStep { h: f64 },
+    BadBaseStep {
+        /// The base step given, s.
+        h: f64,
+    },
     /// Start time not finite.
     #[error("start time must be finite, got {t0}")]
-    BadStartTime { t0: f64 },
+    BadStartTime {
+        /// The start time given, s.
+        t0: f64,
+    },
     /// A cycle of direct-feedthrough dependencies (Gauss–Seidel cannot order it).
     #[error(
         "algebraic loop through {} -> {}: {path}; every output on the loop depends directly on the input before it \
@@ -62,16 +127,37 @@ pub enum Error {
     },
     /// A step multiple of 0.
     #[error("rate of '{instance}': the step multiple must be >= 1, got {multiple}")]
-    BadRate { instance: String, multiple: u32 },
+    BadRate {
+        /// Name of the instance.
+        instance: String,
+        /// The step multiple given.
+        multiple: u32,
+    },
     /// A sampled block whose given rate does not match its sample time.
     #[error(
         "sampled instance '{instance}' has sample time {ts} s, but its rate {multiple} x base step {base} s = {} s",
         *.multiple as f64 * .base
     )]
-    RateMismatch { instance: String, multiple: u32, base: f64, ts: f64 },
+    RateMismatch {
+        /// Name of the instance.
+        instance: String,
+        /// The step multiple given to [`crate::SystemBuilder::rate`].
+        multiple: u32,
+        /// Base step of the system, s.
+        base: f64,
+        /// Sample time of the block, s.
+        ts: f64,
+    },
     /// A sampled block whose sample time is not an integer multiple of the base step.
     #[error("sampled instance '{instance}': sample time {ts} s is not an integer multiple of the base step {base} s")]
-    SampleTimeNotMultiple { instance: String, ts: f64, base: f64 },
+    SampleTimeNotMultiple {
+        /// Name of the instance.
+        instance: String,
+        /// Sample time of the block, s.
+        ts: f64,
+        /// Base step of the system, s.
+        base: f64,
+    },
     /// An output or local became NaN or infinite; the run stops. Found where
     /// the value leaves its instance (a connection, a recorder row) or by the
     /// sweep at the end of a run call.
@@ -80,9 +166,13 @@ pub enum Error {
          (after {during} at base step {step})"
     )]
     NonFinite {
+        /// Name of the instance the value belongs to.
         instance: String,
+        /// Its block kind.
         kind: String,
+        /// Name of the variable.
         var: String,
+        /// The value: NaN, `inf` or `-inf`.
         value: f64,
         /// Time the value was found at (`t_k`; after `do_step` from `t_{k−m}` it is the step's end).
         time: f64,
@@ -94,25 +184,57 @@ pub enum Error {
     },
     /// A time that is not `t0 + k·h` for an integer `k` (within 1e-9 relative).
     #[error("{what} t = {t} s is not on the time grid t0 + k*h (t0 = {t0} s, h = {h} s)")]
-    OffGrid { what: &'static str, t: f64, t0: f64, h: f64 },
+    OffGrid {
+        /// Which time, e.g. `"end time"`, `"scheduled set time"`.
+        what: &'static str,
+        /// The time given, s.
+        t: f64,
+        /// Start time of the system, s.
+        t0: f64,
+        /// Base step of the system, s.
+        h: f64,
+    },
     /// A time before the current time (or before `t0`).
     #[error("{what} t = {t} s is before the current time {now} s")]
-    InThePast { what: &'static str, t: f64, now: f64 },
+    InThePast {
+        /// Which time, e.g. `"end time"`, `"scheduled set step"`.
+        what: &'static str,
+        /// The time given, s.
+        t: f64,
+        /// The current time of the system (or `t0`), s.
+        now: f64,
+    },
     /// A set of an input that a connection overwrites at every communication point.
     #[error("input '{input}' is connected from '{from}'; a value set on it would be overwritten")]
-    ConnectedInput { input: String, from: String },
+    ConnectedInput {
+        /// `instance.variable` path of the input.
+        input: String,
+        /// `instance.variable` path of the output driving it.
+        from: String,
+    },
     /// A previous error stopped the system.
     #[error("the system stopped at base step {step} after an error: {cause}; restore a snapshot to continue")]
-    Failed { step: u64, cause: String },
+    Failed {
+        /// Base step count at which the system failed.
+        step: u64,
+        /// Text of the error that stopped it.
+        cause: String,
+    },
     /// The system was terminated.
     #[error("the system was terminated")]
     Terminated,
     /// A recorder specification problem (alias, decimation).
     #[error("recorder: {what}")]
-    Recorder { what: String },
+    Recorder {
+        /// The problem, e.g. "alias 'w' is used twice".
+        what: String,
+    },
     /// A snapshot taken from a different system.
     #[error("snapshot does not fit this system: {why}")]
-    SnapshotMismatch { why: String },
+    SnapshotMismatch {
+        /// The instance names of the snapshot and of this system.
+        why: String,
+    },
     /// An instance-level error (block error with instance, kind and time; lifecycle; checked set).
     #[error(transparent)]
     Instance(#[from] torsion_core::Error),
@@ -120,34 +242,82 @@ pub enum Error {
     /// argument, bad parameter); boxed to keep `Error` small.
     #[error(transparent)]
     Build(Box<torsion_blocks::BuildError>),
-    /// I/O error while writing results.
+    /// I/O error while reading a description or writing results.
     #[error("I/O error on {target}: {source}")]
-    Io { target: String, source: std::io::Error },
+    Io {
+        /// The file read or written (or the name given to a `write_csv_to`).
+        target: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
     /// CSV error while writing results.
     #[error("CSV error on {target}: {source}")]
-    Csv { target: String, source: csv::Error },
+    Csv {
+        /// The CSV file written (or the name given to a `write_csv_to`).
+        target: String,
+        /// The underlying error.
+        source: csv::Error,
+    },
     /// An error of one element of a [`crate::SystemDesc`], `at` its JSON path
     /// (`instances[2]`, `connections[0]`, `recording.vars[1].alias`).
     #[error("{at}: {source}")]
-    At { at: String, source: Box<Error> },
+    At {
+        /// JSON path of the element, e.g. `connections[0]`.
+        at: String,
+        /// The error of that element.
+        source: Box<Error>,
+    },
     /// An error found while checking the description file `file`.
     #[error("{file}: {source}")]
-    In { file: String, source: Box<Error> },
+    In {
+        /// Path of the description file.
+        file: String,
+        /// The error found in it.
+        source: Box<Error>,
+    },
     /// A description file that is not valid JSON or does not have the shape of a description.
     #[error("{file}:{line}:{column}: at '{path}': {msg}")]
-    Json { file: String, line: usize, column: usize, path: String, msg: String },
+    Json {
+        /// Path of the file, or the name given to [`crate::SystemDesc::from_json`].
+        file: String,
+        /// Line of the error, 1-based.
+        line: usize,
+        /// Column of the error, 1-based.
+        column: usize,
+        /// JSON path of the offending value, e.g. `instances[2].params.Kp` (`.` for the whole document).
+        path: String,
+        /// serde_json's message without its position.
+        msg: String,
+    },
     /// A description whose `format` is not `torsion-system`.
     #[error("not a torsion system description: \"format\" is \"{found}\", expected \"torsion-system\"")]
-    DescFormat { found: String },
+    DescFormat {
+        /// The `format` value found.
+        found: String,
+    },
     /// A description of another version.
     #[error("system description version {found} is not supported; this build reads version {supported}")]
-    DescVersion { found: u32, supported: u32 },
+    DescVersion {
+        /// The `version` value found.
+        found: u32,
+        /// The version this build reads.
+        supported: u32,
+    },
     /// An FMU instance that cannot be opened, instantiated or run (file, function, time).
     #[error(transparent)]
     Fmu(Box<torsion_fmu::FmuError>),
     /// A bench experiment option out of range.
     #[error("bench experiment ({controller}): option '{option}' = {value} is not allowed: {allowed}")]
-    BenchOption { controller: String, option: &'static str, value: f64, allowed: &'static str },
+    BenchOption {
+        /// Block kind of the experiment's controller.
+        controller: String,
+        /// Name of the option, e.g. `limit`, `backlash`.
+        option: &'static str,
+        /// The value given.
+        value: f64,
+        /// The allowed range with its unit, e.g. `> 0 (N.m)`.
+        allowed: &'static str,
+    },
     /// Anything else raised by a user observer or manipulator, as a sentence.
     #[error("{0}")]
     Other(String),

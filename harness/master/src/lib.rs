@@ -37,9 +37,6 @@
 //! See `docs/architecture.md` for the multi-rate semantics, the delay each
 //! connection adds in each [`Coupling`], and error handling.
 #![forbid(unsafe_code)]
-// The workspace lint `missing_docs = "warn"` flags 68 public items here (mostly struct fields,
-// variants and associated constants) not yet documented: allowed until they are (docs/reliability.md).
-#![allow(missing_docs)]
 // `u64::is_multiple_of` needs Rust 1.87; the workspace declares rust-version 1.85.
 #![allow(clippy::manual_is_multiple_of)]
 

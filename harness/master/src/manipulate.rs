@@ -56,6 +56,7 @@ pub struct ScheduledSet {
 }
 
 impl ScheduledSet {
+    /// No scheduled sets.
     pub fn new() -> Self {
         Self::default()
     }

@@ -21,7 +21,7 @@
 //! `+∞` (so any assertion on it fails), never `NaN`.
 //!
 //! # Window statistics
-//! [`mean`], [`rms`], [`std`] (population, `1/N`), [`peak_to_peak`] are sample statistics:
+//! [`mean`], [`rms`], [`std()`] (population, `1/N`), [`peak_to_peak`] are sample statistics:
 //! recorder grids are uniform, so they equal the time averages up to the end-point weight `1/N`.
 //! [`frac_at_limit`]: fraction of samples with `|y| ≥ limit − tol`.
 //!
@@ -37,23 +37,64 @@ use thiserror::Error;
 /// Invalid input of a metric.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum MetricError {
+    /// No samples (in the window, or at or after `t_step`).
     #[error("{metric}: the series is empty{why}")]
-    Empty { metric: &'static str, why: String },
+    Empty {
+        /// The metric, e.g. `step_info`, `rms`.
+        metric: &'static str,
+        /// Where the samples were looked for, e.g. ` after t_step = 2 (last time 1.5)`; may be empty.
+        why: String,
+    },
+    /// Time and value arrays of different lengths.
     #[error("{metric}: time and value arrays differ in length ({t} vs {y})")]
-    Length { metric: &'static str, t: usize, y: usize },
+    Length {
+        /// The metric.
+        metric: &'static str,
+        /// Number of times.
+        t: usize,
+        /// Number of values.
+        y: usize,
+    },
+    /// A NaN or infinite sample.
     #[error("{metric}: value {value} at t = {t} is not finite")]
-    NonFinite { metric: &'static str, t: f64, value: f64 },
+    NonFinite {
+        /// The metric.
+        metric: &'static str,
+        /// Time of the sample (s); NaN for the window statistics, which get no times.
+        t: f64,
+        /// The sample.
+        value: f64,
+    },
+    /// An option out of its range.
     #[error("{metric}: option '{name}' = {value} is out of range: {allowed}")]
-    Option { metric: &'static str, name: &'static str, value: f64, allowed: &'static str },
+    Option {
+        /// The metric.
+        metric: &'static str,
+        /// Name of the option, e.g. `settling`, `limit`.
+        name: &'static str,
+        /// The value given (for `rise`, its lower limit).
+        value: f64,
+        /// The allowed range, e.g. `0 < settling < 1`.
+        allowed: &'static str,
+    },
+    /// `step_info` of a series whose final value equals its initial value (`Δ = 0`).
     #[error("step_info: final value {y_final} equals the initial value {y0}: no step to measure")]
-    NoStep { y0: f64, y_final: f64 },
+    NoStep {
+        /// Initial value `y0`.
+        y0: f64,
+        /// Final value `y_f`.
+        y_final: f64,
+    },
 }
 
 /// Options of [`step_info`] (named thresholds).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOptions {
+    /// Step time (s): samples before it are dropped, times are measured from it; default the first time.
     pub t_step: Option<f64>,
+    /// Initial value `y0`; default the first sample at or after `t_step`.
     pub y0: Option<f64>,
+    /// Final value `y_f`; default the last sample (then `ss_error` is 0).
     pub y_final: Option<f64>,
     /// Settling band relative to `|Δ|` (default 0.02).
     pub settling: f64,
@@ -70,16 +111,28 @@ impl Default for StepOptions {
 /// Result of [`step_info`] (module doc).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepInfo {
+    /// Time from `z = r_lo` to `z = r_hi` (s); `+∞` if `r_hi` is never reached.
     pub rise_time: f64,
+    /// Time from `t_step` after which `|y − y_f| ≤ s·|Δ|` for good (s); 0 if always inside,
+    /// `+∞` if the last sample is outside the band.
     pub settling_time: f64,
+    /// The last sample is inside the settling band.
     pub settled: bool,
+    /// Minimum of `y` from the `r_hi` crossing on; `+∞` if `r_hi` is never reached.
     pub settling_min: f64,
+    /// Maximum of `y` from the `r_hi` crossing on; `−∞` if `r_hi` is never reached.
     pub settling_max: f64,
+    /// `100·max(0, max z − 1)` (% of `|Δ|`).
     pub overshoot: f64,
+    /// `100·max(0, −min z)` (% of `|Δ|`): the initial move against the step.
     pub undershoot: f64,
+    /// `y` at the maximum of `z`.
     pub peak: f64,
+    /// Time of the peak, from `t_step` (s).
     pub peak_time: f64,
+    /// The last sample.
     pub steady_state: f64,
+    /// `y_f − steady_state`; 0 when `y_final` is not given.
     pub ss_error: f64,
 }
 
@@ -234,9 +287,14 @@ pub fn frac_at_limit(y: &[f64], limit: f64, tol: f64) -> Result<f64, MetricError
 /// Result of [`oscillation`] (module doc).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Oscillation {
+    /// Sign changes of `y − level`, counted between samples outside the dead band.
     pub crossings: i64,
+    /// Peak-to-peak `max y − min y`.
     pub p2p: f64,
+    /// `p2p/2`.
     pub amplitude: f64,
+    /// Total variation over net change `Σ|y_{k+1} − y_k| / |y_last − y_first|`: 1 for a
+    /// monotone signal; `+∞` when the signal moves and ends where it began.
     pub tv_ratio: f64,
 }
 

@@ -15,8 +15,11 @@ use std::path::Path;
 
 /// Downcasting support for observers and manipulators held by a system.
 pub trait AsAny: Any {
+    /// `self` as `&dyn Any`, for `downcast_ref`.
     fn as_any(&self) -> &dyn Any;
+    /// `self` as `&mut dyn Any`, for `downcast_mut`.
     fn as_any_mut(&mut self) -> &mut dyn Any;
+    /// The box as `Box<dyn Any>`, for `downcast`.
     fn into_any(self: Box<Self>) -> Box<dyn Any>;
 }
 
@@ -240,6 +243,7 @@ impl Recorder {
     pub fn len(&self) -> usize {
         self.time.len()
     }
+    /// No rows recorded.
     pub fn is_empty(&self) -> bool {
         self.time.is_empty()
     }

@@ -172,6 +172,7 @@ pub struct SystemSnapshot {
     pub step: u64,
     /// Instance names in insertion order (checked on restore).
     pub names: Vec<String>,
+    /// State of each instance, in insertion order.
     pub instances: Vec<Snapshot>,
     /// Pending (not yet published) outputs of slow instances.
     pub pending: Vec<f64>,

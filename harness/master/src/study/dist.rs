@@ -17,9 +17,27 @@ use super::StudyError;
 /// A distribution of one parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Dist {
-    Uniform { lo: f64, hi: f64 },
-    Normal { mean: f64, sd: f64 },
-    LogNormal { mu: f64, sigma: f64 },
+    /// Uniform on `[lo, hi]`.
+    Uniform {
+        /// Lower end.
+        lo: f64,
+        /// Upper end, `≥ lo`.
+        hi: f64,
+    },
+    /// Normal.
+    Normal {
+        /// Mean.
+        mean: f64,
+        /// Standard deviation, `≥ 0`.
+        sd: f64,
+    },
+    /// Lognormal: `exp` of a normal.
+    LogNormal {
+        /// Mean of the underlying normal.
+        mu: f64,
+        /// Standard deviation of the underlying normal, `≥ 0`.
+        sigma: f64,
+    },
 }
 
 impl Dist {
@@ -78,6 +96,7 @@ impl SplitMix64 {
     pub fn for_row(seed: u64, i: u64) -> Self {
         SplitMix64(mix64(seed ^ mix64(i.wrapping_add(0x632B_E59B_D9B4_E019))))
     }
+    /// Next output: advance the state by `0x9E3779B97F4A7C15`, then `mix64` it.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         mix64(self.0)

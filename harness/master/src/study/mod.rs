@@ -52,20 +52,60 @@ pub const DEFAULT_SEED: u64 = 20_240_615;
 /// A bad study specification (each names the option, path or value and the rule).
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum StudyError {
+    /// A varied path that is not a settable parameter of the description, or given twice.
     #[error("parameter '{path}': {why}")]
-    Path { path: String, why: String },
+    Path {
+        /// The path as given, `instance.variable`.
+        path: String,
+        /// What is wrong, e.g. `given twice` or the master's error text.
+        why: String,
+    },
+    /// The values of one grid path: empty, non-finite, or a `zip` length mismatch.
     #[error("grid '{path}': {why}")]
-    Grid { path: String, why: String },
+    Grid {
+        /// The path whose values are wrong.
+        path: String,
+        /// What is wrong, e.g. `value NaN is not finite`.
+        why: String,
+    },
+    /// A distribution with non-finite or out-of-range parameters, or of unknown kind.
     #[error("distribution of '{path}': {why}")]
-    Dist { path: String, why: String },
+    Dist {
+        /// The path the distribution is for.
+        path: String,
+        /// The distribution as given and the rule it breaks.
+        why: String,
+    },
+    /// A metric of an alias that is not recorded, of an unknown name, or without its option.
     #[error("metric '{alias}.{metric}': {why}")]
-    Metric { alias: String, metric: String, why: String },
+    Metric {
+        /// The recorded alias the metric is asked of.
+        alias: String,
+        /// The metric name as given.
+        metric: String,
+        /// What is wrong (with the known names or the recorded aliases).
+        why: String,
+    },
+    /// Any other bad specification (system, `t_end`, bounds, options, threads).
     #[error("{what}")]
-    Bad { what: String },
+    Bad {
+        /// The option, the value and the rule, as a sentence.
+        what: String,
+    },
+    /// A shard specification out of range or not of the form `K/N`.
     #[error("shard '{spec}': {why}")]
-    Shard { spec: String, why: String },
+    Shard {
+        /// The shard as given, e.g. `4/4`.
+        spec: String,
+        /// The rule it breaks.
+        why: String,
+    },
+    /// Shard tables that cannot be merged (missing, of another study, duplicated, unreadable).
     #[error("merge: {what}")]
-    Merge { what: String },
+    Merge {
+        /// The file and what is wrong with it.
+        what: String,
+    },
 }
 
 fn bad<T>(what: impl Into<String>) -> Result<T, StudyError> {
@@ -76,9 +116,25 @@ fn bad<T>(what: impl Into<String>) -> Result<T, StudyError> {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Plan {
     /// Paths with their values: full factorial, or paired (`zip`).
-    Grid { paths: Vec<String>, values: Vec<Vec<f64>>, zip: bool },
+    Grid {
+        /// Parameter paths `instance.variable`, the last varying fastest.
+        paths: Vec<String>,
+        /// The values of each path, finite and non-empty.
+        values: Vec<Vec<f64>>,
+        /// Pair the i-th values of every path (all arrays one length) instead of the full factorial.
+        zip: bool,
+    },
     /// `n` samples of the distributions of `paths`, seeded.
-    MonteCarlo { paths: Vec<String>, dists: Vec<Dist>, n: usize, seed: u64 },
+    MonteCarlo {
+        /// Parameter paths `instance.variable`, drawn in this order.
+        paths: Vec<String>,
+        /// One distribution per path.
+        dists: Vec<Dist>,
+        /// Number of rows, in `[1, MAX_RUNS]`.
+        n: usize,
+        /// Seed of the generator ([`DEFAULT_SEED`] unless given).
+        seed: u64,
+    },
 }
 
 impl Plan {
@@ -140,16 +196,27 @@ impl Plan {
 /// Field of [`crate::metrics::StepInfo`] used as a metric.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StepField {
+    /// `overshoot`: `100·max(0, max z − 1)`, % of the step.
     Overshoot,
+    /// `undershoot`: `100·max(0, −min z)`, % of the step.
     Undershoot,
+    /// `settling_time`: from `t_step` until `y` stays within the settling band (s).
     SettlingTime,
+    /// `rise_time`: from `z = r_lo` to `z = r_hi` (s).
     RiseTime,
+    /// `peak`: `y` at the maximum of `z`.
     Peak,
+    /// `peak_time`: time of the peak from `t_step` (s).
     PeakTime,
+    /// `steady_state`: the last sample.
     SteadyState,
+    /// `settling_min`: minimum of `y` from the `r_hi` crossing on.
     SettlingMin,
+    /// `settling_max`: maximum of `y` from the `r_hi` crossing on.
     SettlingMax,
+    /// `ss_error`: `y_final − steady_state` (0 without `y_final`).
     SsError,
+    /// `settled`: 1 when the last sample is inside the settling band, else 0.
     Settled,
 }
 
@@ -158,17 +225,24 @@ pub enum StepField {
 pub enum Metric {
     /// A `step_info` field (python-control's definitions, [`crate::metrics`]).
     Step(StepField),
-    /// Window statistics (the window of [`MetricOptions::window`], default the whole run).
+    /// `mean`: sample mean over the window of [`MetricOptions::window`] (default the whole
+    /// run), like every window statistic below.
     Mean,
+    /// `rms`: root mean square `√(Σ y²/N)` over the window.
     Rms,
+    /// `std`: population standard deviation `√(Σ (y − ȳ)²/N)` over the window.
     Std,
+    /// `peak_to_peak`: `max − min` over the window.
     PeakToPeak,
+    /// `min`: smallest sample in the window.
     Min,
+    /// `max`: largest sample in the window.
     Max,
+    /// `max_abs`: largest `|y|` in the window.
     MaxAbs,
     /// Fraction of samples in the window with `|y| ≥ limit − tol`.
     FracAtLimit,
-    /// The last sample.
+    /// `final`: the last sample of the run (not windowed).
     Final,
     /// 1 when `|y|` exceeded [`MetricOptions::bound`] or the run stopped on a non-finite value, else 0.
     Diverged,
@@ -208,6 +282,7 @@ impl Metric {
             why: format!("unknown metric; known: {}", METRICS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")),
         })
     }
+    /// The metric's name in [`METRICS`], e.g. `settling_time`.
     pub fn name(&self) -> &'static str {
         METRICS.iter().find(|(_, m)| m == self).map_or("?", |(n, _)| n)
     }
@@ -216,7 +291,9 @@ impl Metric {
 /// One metric column: `alias.metric`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MetricSpec {
+    /// A recorded alias of the description.
     pub alias: String,
+    /// The metric of its samples.
     pub metric: Metric,
 }
 
@@ -250,7 +327,9 @@ impl MetricOptions {
 /// Shard `index` of `count` (0-based: `0 ≤ index < count`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
+    /// `K`: this shard runs the rows `i` with `i mod count = index`.
     pub index: usize,
+    /// `N`: number of shards, in `[1, Shard::MAX]`.
     pub count: usize,
 }
 
@@ -291,6 +370,7 @@ impl Shard {
 pub struct Exec {
     /// Worker threads (`None`: one per core).
     pub threads: Option<usize>,
+    /// Run only this shard's rows (`None`: all rows).
     pub shard: Option<Shard>,
 }
 
@@ -442,6 +522,7 @@ impl Study {
     pub fn len(&self) -> usize {
         self.plan.len()
     }
+    /// No rows.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

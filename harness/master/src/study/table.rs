@@ -31,6 +31,7 @@ pub struct Table {
     pub columns: Vec<String>,
     /// How many of the columns are parameters.
     pub n_params: usize,
+    /// The rows, in run order.
     pub rows: Vec<Row>,
     /// The study's fingerprint.
     pub fingerprint: String,
@@ -176,6 +177,8 @@ fn sidecar_path(csv: &Path) -> PathBuf {
 /// What [`merge`] wrote: per table, the CSV path, the rows and the shards.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MergeReport {
+    /// `(csv, rows, shards)`: the merged CSV written under `out`, its number of rows and
+    /// the number of shards merged into it, in path order.
     pub tables: Vec<(PathBuf, usize, usize)>,
 }
 
