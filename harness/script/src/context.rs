@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 pub struct Assertion {
     /// The message given by the script.
     pub text: String,
+    /// The comparison held.
     pub passed: bool,
     /// Measured value (`NaN` is shown as `null` in JSON).
     pub value: f64,
@@ -23,7 +24,9 @@ pub struct Assertion {
     pub op: String,
     /// Threshold(s): one limit, `[lo, hi]` for `in`, `[expected, tol]` for `near`, none for `true`.
     pub threshold: Vec<f64>,
+    /// Line of the `assert_*` call in the script, 1-based (0 when unknown).
     pub line: usize,
+    /// Column of the call, 1-based (0 when unknown).
     pub column: usize,
 }
 
@@ -43,8 +46,11 @@ impl Assertion {
 /// A key metric reported by `metric(name, value, unit)`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Metric {
+    /// Name given by the script; a later `metric` of the same name replaces it.
     pub name: String,
+    /// The value.
     pub value: f64,
+    /// Unit as given, e.g. `s`, `%` (free text, may be empty).
     pub unit: String,
 }
 

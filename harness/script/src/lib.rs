@@ -11,9 +11,6 @@
 //!
 //! The whole script API with examples: `docs/scripting.md`.
 #![forbid(unsafe_code)]
-// The workspace lint `missing_docs = "warn"` flags 155 public items here (mostly struct fields,
-// variants and associated constants) not yet documented: allowed until they are (docs/reliability.md).
-#![allow(missing_docs)]
 
 pub mod api;
 mod context;

@@ -9,18 +9,26 @@ use std::path::Path;
 /// One line of a figure.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Line {
+    /// Legend entry.
     pub label: String,
+    /// Abscissae.
     pub x: Vec<f64>,
+    /// Ordinates, one per abscissa.
     pub y: Vec<f64>,
 }
 
 /// A figure: lines on one pair of axes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FigureData {
+    /// File stem (a checked file name): the figure is written as `<name>.svg`.
     pub name: String,
+    /// Title above the plot.
     pub title: String,
+    /// Label of the x axis with its unit, e.g. `time [s]`.
     pub x_label: String,
+    /// Label of the y axis with its unit, e.g. `speed [rad/s]`.
     pub y_label: String,
+    /// The lines, drawn in order (colours in palette order).
     pub lines: Vec<Line>,
 }
 

@@ -41,7 +41,9 @@ pub struct Metrics {
 pub struct Config {
     /// Total number of runs (split over the controllers).
     pub runs: usize,
+    /// Smallest inertia ratio `q = Jm/(Jm + Jl)`, in (0, 1).
     pub q_min: f64,
+    /// Largest `q`, in `[q_min, 1)`.
     pub q_max: f64,
     /// Block kinds, each `"IP"` or `"MIP"`.
     pub ctrls: Vec<&'static str>,
@@ -112,7 +114,9 @@ pub fn experiment(ctrl: &str, q: f64) -> Result<Experiment, String> {
 /// One run's result.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Run {
+    /// Block kind, `"IP"` or `"MIP"`.
     pub ctrl: &'static str,
+    /// Inertia ratio `q` of the run.
     pub q: f64,
     /// The figures, or the error message of the failed design or simulation.
     pub outcome: Result<Metrics, String>,
@@ -121,9 +125,13 @@ pub struct Run {
 /// All runs in grid order, with the wall time.
 #[derive(Debug, Clone)]
 pub struct Sweep {
+    /// The settings swept.
     pub config: Config,
+    /// One per run, in run order.
     pub runs: Vec<Run>,
+    /// Wall time of all runs.
     pub wall: Duration,
+    /// Worker threads used.
     pub threads: usize,
     /// Base steps simulated in total.
     pub steps: u64,

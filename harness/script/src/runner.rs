@@ -82,6 +82,7 @@ pub struct RunnerOptions {
     pub out: PathBuf,
     /// Keep scripts whose file name contains this text.
     pub filter: Option<String>,
+    /// Sandbox limits of each script.
     pub limits: Limits,
     /// Show progress bars (on a terminal).
     pub progress: bool,
@@ -89,39 +90,56 @@ pub struct RunnerOptions {
     pub allow_read: Vec<PathBuf>,
 }
 
+/// Outcome of one script (module doc); JSON `"pass"`, `"fail"`, `"error"`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Status {
+    /// Ran to the end, asserted something, every assertion held.
     Pass,
+    /// Ran to the end, but an assertion failed or it asserted nothing.
     Fail,
+    /// Did not compile, stopped with a runtime error or a limit, or its outputs could not be written.
     Error,
 }
 
 /// A compile or runtime error with its place in the script.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ScriptError {
+    /// Line in the script, 1-based; 0 when the error has no place (unreadable file, outputs).
     pub line: usize,
+    /// Column, 1-based; 0 when the error has no place.
     pub column: usize,
+    /// The message, with the limit's name or the call chain where there is one.
     pub message: String,
 }
 
 /// The outcome of one script.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ScriptReport {
+    /// Path of the script as given.
     pub script: String,
+    /// Name of its output folder: the file stem, with `_2`, `_3`, ... when stems repeat.
     pub stem: String,
+    /// Pass, fail or error.
     pub status: Status,
+    /// Wall time of the script (s).
     pub wall_s: f64,
+    /// The error that stopped it, or why a script that ran to the end fails (it asserted nothing).
     pub error: Option<ScriptError>,
+    /// Key metrics reported by `metric`, in order.
     pub metrics: Vec<Metric>,
+    /// Assertions recorded, in order.
     pub assertions: Vec<Assertion>,
+    /// Paths of the files the script wrote (runs, tables, figures, FMUs, descriptions).
     pub outputs: Vec<String>,
 }
 
 impl ScriptReport {
+    /// Number of assertions that held.
     pub fn passed_assertions(&self) -> usize {
         self.assertions.iter().filter(|a| a.passed).count()
     }
+    /// Number of assertions that failed.
     pub fn failed_assertions(&self) -> usize {
         self.assertions.len() - self.passed_assertions()
     }
@@ -130,25 +148,63 @@ impl ScriptReport {
 /// All scripts of one runner call.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
+    /// One report per script, in run order.
     pub scripts: Vec<ScriptReport>,
+    /// Scripts with status pass.
     pub passed: usize,
+    /// Scripts with status fail or error.
     pub failed: usize,
 }
 
+/// An error of the runner itself (not of a script): nothing to run, or the output folder.
 #[derive(Debug, Error)]
 pub enum RunnerError {
+    /// A script path that is neither a file nor a folder.
     #[error("{path}: no such script file or folder")]
-    NotFound { path: String },
+    NotFound {
+        /// The path as given.
+        path: String,
+    },
+    /// Reading a folder or writing `summary.json` or the manifest failed.
     #[error("{path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        /// The folder or file.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The paths (after the filter) hold no script.
     #[error("no *.rhai scripts found in {paths}{filter}")]
-    NoScripts { paths: String, filter: String },
+    NoScripts {
+        /// The paths searched, comma-separated.
+        paths: String,
+        /// ` matching '<filter>'`, or empty without a filter.
+        filter: String,
+    },
+    /// `summary.json` could not be serialized.
     #[error("writing {path}: {source}")]
-    Json { path: String, source: serde_json::Error },
+    Json {
+        /// Path of `summary.json`.
+        path: String,
+        /// The underlying error.
+        source: serde_json::Error,
+    },
+    /// An output folder that contains a script's folder or an `--allow-read` folder.
     #[error("--out {out}: {why}; choose an output folder outside the scripts' folders and the data they read")]
-    OutContainsInputs { out: String, why: String },
+    OutContainsInputs {
+        /// The `--out` folder as given.
+        out: String,
+        /// Which folder it contains.
+        why: String,
+    },
+    /// A file the runner would write that exists and is not in the folder's manifest.
     #[error("{path} exists and was not written by torsion run (it is not in {manifest}); it is left alone: move it or choose another --out folder")]
-    Foreign { path: String, manifest: &'static str },
+    Foreign {
+        /// The existing file.
+        path: String,
+        /// File name of the manifest, [`MANIFEST`].
+        manifest: &'static str,
+    },
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> RunnerError + '_ {

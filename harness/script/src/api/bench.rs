@@ -31,11 +31,15 @@ use torsion_master::bench::{Controller, Experiment, Layout, Mesh};
 /// The script's `Bench`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bench {
+    /// The bench parameters (000 Tables II–III), motor side.
     pub p: BenchParams,
+    /// The split layout derived from `p` (inertias, suggested mesh).
     pub s: SplitLayout,
 }
 
 impl Bench {
+    /// `bench(m, n, shaft)`: [`BenchParams::new`] (load configuration `m`, `n`, shaft
+    /// diameter in mm); its error as a script error.
     pub fn new(m: i64, n: i64, shaft: i64) -> Res<Self> {
         let p = BenchParams::new(m, n, shaft).or_else(|e| err(format!("bench({m}, {n}, {shaft}): {e}")))?;
         Ok(Bench { p, s: p.split_layout() })
@@ -113,6 +117,7 @@ pub fn bench_system(b: &Bench, controller: &str, gains: &Dynamic, opts: &Map) ->
     System::from_desc(desc).or_else(|e| err(format!("{W}: {e}")))
 }
 
+/// Register `Bench`, `bench` and `bench_system` with `e`.
 pub fn register(e: &mut Engine) {
     e.build_type::<Bench>();
     e.register_fn("bench", |m: Dynamic, n: Dynamic| {

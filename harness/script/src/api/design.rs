@@ -16,9 +16,13 @@ use torsion_design::{ClosedLoop, Controller};
 /// Controller gains (normalized or physical), with the design they come from.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Gains {
+    /// `K_p` (physical: N.m.s/rad); normalized `K_p* = K_p q/(Jm ω_a)`.
     pub kp: f64,
+    /// `K_i` (physical: N.m/rad); normalized `K_i* = K_i q/(Jm ω_a²)`.
     pub ki: f64,
+    /// `K_d` (physical: N.m.s²/rad, MIPD only); normalized `K_d* = K_d q/Jm`.
     pub kd: f64,
+    /// `T_d` (physical: s, MIP and MIPD); normalized `T_d* = T_d ω_a`.
     pub td: f64,
     /// `"IP"`, `"MIP"`, `"MIPD"` or `""` (gains given by hand).
     pub controller: String,
@@ -28,6 +32,7 @@ pub struct Gains {
     pub tau: f64,
     /// `γ_1..` of the designed closed loop.
     pub ratios: Vec<f64>,
+    /// The gains are the normalized (starred) ones of 000 eqs. 7–10, not physical.
     pub normalized: bool,
 }
 
@@ -132,6 +137,7 @@ fn loops(a: [&Dynamic; 8], what: &str) -> Res<torsion_design::ClosedLoops> {
     de(torsion_design::closed_loop::normalized_loops(&p, &c), what)
 }
 
+/// The design functions as rhai functions (registered by [`register`]).
 #[export_module]
 pub mod design_api {
     use super::*;
@@ -356,6 +362,7 @@ fn physical_of(g: &Gains, jm: f64, wa: f64, q: f64) -> Res<Gains> {
     Ok(Gains { kp: p.kp, ki: p.ki, kd: p.kd, td: p.td, normalized: false, ..g.clone() })
 }
 
+/// Register `Gains` and the design functions with `e`.
 pub fn register(e: &mut Engine) {
     e.build_type::<Gains>();
     e.register_global_module(exported_module!(design_api).into());

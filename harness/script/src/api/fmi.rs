@@ -2,7 +2,7 @@
 //! `export_fmu(kind, params, name, fmi)` (`fmi` = 2 or 3: FMI 2.0 or FMI 3.0).
 //!
 //! Writes `DIR/<script-stem>/<name>.fmu` (the script's output folder only) through
-//! [`torsion_fmi::export`], with the map's numbers baked as start values; a name that is
+//! [`torsion_fmi::export()`], with the map's numbers baked as start values; a name that is
 //! a numeric structural argument of the kind (`n` of `NMassChain`, `latch` of `Encoder`)
 //! sets that argument instead, as `torsion export-fmu --set` does. Returns the path.
 
@@ -71,6 +71,7 @@ mod fmi_api {
     }
 }
 
+/// Register `export_fmu` with `e`.
 pub fn register(e: &mut Engine) {
     e.register_global_module(exported_module!(fmi_api).into());
 }

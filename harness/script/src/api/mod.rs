@@ -1,7 +1,7 @@
 //! The rhai engine with torsion's script API (`docs/scripting.md`).
 //!
 //! - [`system`]: `system(h)`, `System` (a description of a co-simulation), `Run`, `Series`;
-//! - [`bench`]: `bench(m, n)`, `bench_system(...)` (the 000 test bench);
+//! - [`mod@bench`]: `bench(m, n)`, `bench_system(...)` (the 000 test bench);
 //! - [`design`]: the design functions of both papers (`design_ip`, `pi_place`, `j1`, ...);
 //! - [`report`]: metrics, assertions, key metrics, files, figures, progress;
 //! - [`study`]: `sweep`, `monte_carlo` and their result `Table` (parallel, sharded).
@@ -24,11 +24,17 @@ pub type Res<T> = Result<T, Box<EvalAltResult>>;
 /// Engine limits (sandbox).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EngineLimits {
+    /// rhai operations per script (default 50 000 000).
     pub max_operations: u64,
+    /// Depth of nested function calls (default 64).
     pub max_call_levels: usize,
+    /// Expression nesting depth at global level and inside functions (default 64, 32).
     pub max_expr_depth: (usize, usize),
+    /// Bytes of one string (default 1 MiB).
     pub max_string_size: usize,
+    /// Items of one array, nested arrays included (default 1 000 000).
     pub max_array_size: usize,
+    /// Entries of one object map (default 10 000).
     pub max_map_size: usize,
 }
 

@@ -147,6 +147,8 @@ fn compare(ctx: &NativeCallContext, text: &str, v: &Dynamic, lim: &Dynamic, op: 
     record(ctx, text, x, op, vec![l], pass)
 }
 
+/// The metric, assertion, file, figure and progress functions as rhai functions
+/// (registered by [`register`]).
 #[export_module]
 pub mod report_api {
     use super::*;
@@ -179,32 +181,39 @@ pub mod report_api {
         }
         Ok(ScriptStepInfo(wrap(metrics::step_info(&s.t, &s.y, &o))?))
     }
+    /// Root mean square `√(Σ y²/N)` of the series' samples.
     #[rhai_fn(return_raw)]
     pub fn rms(s: Dynamic) -> Res<f64> {
         wrap(metrics::rms(&series_of(&s, "rms")?.y))
     }
+    /// Population standard deviation `√(Σ (y − ȳ)²/N)` of the samples.
     #[rhai_fn(return_raw)]
     pub fn std(s: Dynamic) -> Res<f64> {
         wrap(metrics::std(&series_of(&s, "std")?.y))
     }
+    /// Sample mean.
     #[rhai_fn(return_raw)]
     pub fn mean(s: Dynamic) -> Res<f64> {
         wrap(metrics::mean(&series_of(&s, "mean")?.y))
     }
+    /// `max − min` of the samples.
     #[rhai_fn(return_raw)]
     pub fn peak_to_peak(s: Dynamic) -> Res<f64> {
         wrap(metrics::peak_to_peak(&series_of(&s, "peak_to_peak")?.y))
     }
+    /// Fraction of samples with `|y| ≥ limit − 1e-9·limit`.
     #[rhai_fn(name = "frac_at_limit", return_raw)]
     pub fn frac_at_limit_default(s: Dynamic, limit: Dynamic) -> Res<f64> {
         let l = finite(&limit, "frac_at_limit: limit")?;
         wrap(metrics::frac_at_limit(&series_of(&s, "frac_at_limit")?.y, l, 1e-9 * l.abs()))
     }
+    /// Fraction of samples with `|y| ≥ limit − tol` (`limit > 0`, `0 ≤ tol < limit`).
     #[rhai_fn(return_raw)]
     pub fn frac_at_limit(s: Dynamic, limit: Dynamic, tol: Dynamic) -> Res<f64> {
         let (l, t) = (finite(&limit, "frac_at_limit: limit")?, finite(&tol, "frac_at_limit: tol")?);
         wrap(metrics::frac_at_limit(&series_of(&s, "frac_at_limit")?.y, l, t))
     }
+    /// Oscillation measures with level = the mean and band = 2 % of the peak-to-peak.
     #[rhai_fn(name = "oscillation", return_raw)]
     pub fn oscillation_default(s: Dynamic) -> Res<ScriptOscillation> {
         oscillation(s, Map::new())
@@ -219,28 +228,36 @@ pub mod report_api {
         Ok(ScriptOscillation(wrap(o)?))
     }
 
+    /// Record the assertion `value < limit` with its text and place; `true` when it holds.
+    /// Like every assertion, a NaN or `()` value fails, and a failed assertion does not stop
+    /// the script.
     #[rhai_fn(return_raw)]
     pub fn assert_lt(ctx: NativeCallContext, text: &str, value: Dynamic, limit: Dynamic) -> Res<bool> {
         compare(&ctx, text, &value, &limit, "<")
     }
+    /// Record the assertion `value <= limit`.
     #[rhai_fn(return_raw)]
     pub fn assert_le(ctx: NativeCallContext, text: &str, value: Dynamic, limit: Dynamic) -> Res<bool> {
         compare(&ctx, text, &value, &limit, "<=")
     }
+    /// Record the assertion `value > limit`.
     #[rhai_fn(return_raw)]
     pub fn assert_gt(ctx: NativeCallContext, text: &str, value: Dynamic, limit: Dynamic) -> Res<bool> {
         compare(&ctx, text, &value, &limit, ">")
     }
+    /// Record the assertion `value >= limit`.
     #[rhai_fn(return_raw)]
     pub fn assert_ge(ctx: NativeCallContext, text: &str, value: Dynamic, limit: Dynamic) -> Res<bool> {
         compare(&ctx, text, &value, &limit, ">=")
     }
+    /// Record the assertion `lo <= value <= hi`.
     #[rhai_fn(return_raw)]
     pub fn assert_between(ctx: NativeCallContext, text: &str, value: Dynamic, lo: Dynamic, hi: Dynamic) -> Res<bool> {
         let x = measured(&value, &format!("assertion '{text}': value"))?;
         let (lo, hi) = (finite(&lo, "assert_between: lo")?, finite(&hi, "assert_between: hi")?);
         record(&ctx, text, x, "in", vec![lo, hi], lo <= x && x <= hi)
     }
+    /// Record the assertion `|value − expected| <= tol` (`tol ≥ 0`).
     #[rhai_fn(return_raw)]
     pub fn assert_near(
         ctx: NativeCallContext,
@@ -256,6 +273,7 @@ pub mod report_api {
         }
         record(&ctx, text, x, "near", vec![e, t], (x - e).abs() <= t)
     }
+    /// Record the assertion that `cond` (a bool) is true.
     #[rhai_fn(return_raw)]
     pub fn assert_true(ctx: NativeCallContext, text: &str, cond: Dynamic) -> Res<bool> {
         let Ok(b) = cond.as_bool() else {
@@ -269,6 +287,8 @@ pub mod report_api {
     pub fn metric_plain(name: &str, value: Dynamic) -> Res<()> {
         metric(name, value, "")
     }
+    /// A key metric with its unit (free text, e.g. `"%"`); a later metric of the same name
+    /// replaces it.
     #[rhai_fn(return_raw)]
     pub fn metric(name: &str, value: Dynamic, unit: &str) -> Res<()> {
         let v = measured(&value, &format!("metric '{name}'"))?;
@@ -412,6 +432,7 @@ pub mod report_api {
     }
 }
 
+/// Register `StepInfo`, `Oscillation`, `Figure` and the report functions with `e`.
 pub fn register(e: &mut Engine) {
     e.build_type::<ScriptStepInfo>().build_type::<ScriptOscillation>().build_type::<Figure>();
     e.register_global_module(exported_module!(report_api).into());

@@ -33,7 +33,9 @@ pub fn exec() -> Exec {
 /// The script's `Table`: the rows of a study (or of this shard of it).
 #[derive(Debug, Clone)]
 pub struct Table {
+    /// The rows, shared between the script's copies of the table.
     pub t: Rc<StudyTable>,
+    /// Path of the CSV the study wrote, `<out>/<name>.csv`.
     pub csv: String,
 }
 
@@ -371,6 +373,7 @@ impl CustomType for Table {
     }
 }
 
+/// Register `Table`, `sweep` and `monte_carlo` with `e`.
 pub fn register(e: &mut Engine) {
     e.build_type::<Table>();
     e.register_fn("sweep", |s: System, t: Dynamic, g: Map| sweep(&s, &t, &g, &Map::new()));

@@ -17,6 +17,7 @@ use torsion_master::{Change, Connection, Coupling, Error, InstanceDesc, Kind, Pa
 /// The script's `System`: a handle on a description.
 #[derive(Debug, Clone, PartialEq)]
 pub struct System {
+    /// The description, checked after every edit.
     pub desc: SystemDesc,
 }
 
@@ -45,6 +46,7 @@ pub fn file_stem(name: &str, what: &str) -> Res<String> {
 }
 
 impl System {
+    /// `system(h)`: an empty description with base step `h` (s), finite and > 0.
     pub fn new(h: f64) -> Res<Self> {
         if !(h.is_finite() && h > 0.0) {
             return err(format!("system(h): base step h = {h} must be finite and > 0 (s)"));
@@ -137,6 +139,7 @@ impl System {
         inst.get(v).or_else(err)
     }
 
+    /// Connect output `src` to input `dst` (`instance.variable`), checked by the master.
     pub fn connect(&mut self, src: &str, dst: &str) -> Res<()> {
         self.edit(&format!("connect('{src}', '{dst}')"), |d| {
             d.connections.push(Connection { from: src.to_string(), to: dst.to_string() });
@@ -144,6 +147,7 @@ impl System {
         })
     }
 
+    /// Step instance `name` every `m` base steps, `m` an integer in `[1, 1000000]`.
     pub fn rate(&mut self, name: &str, m: i64) -> Res<()> {
         let i = self.index(name)?;
         if !(1..=1_000_000).contains(&m) {
@@ -155,6 +159,7 @@ impl System {
         })
     }
 
+    /// `coupling(mode)`: `"gauss_seidel"` or `"jacobi"`.
     pub fn set_coupling(&mut self, mode: &str) -> Res<()> {
         self.desc.coupling = match mode {
             "gauss_seidel" => Coupling::GaussSeidel,
@@ -164,6 +169,7 @@ impl System {
         Ok(())
     }
 
+    /// Record variable `path` (`instance.variable`) as column `alias` of every run.
     pub fn record(&mut self, path: &str, alias: &str) -> Res<()> {
         split(path)?;
         self.edit(&format!("record('{path}', '{alias}')"), |d| {
@@ -172,6 +178,7 @@ impl System {
         })
     }
 
+    /// `every(n)`: record every `n`-th base step (first and last always), `n ≥ 1`.
     pub fn set_every(&mut self, n: i64) -> Res<()> {
         if n < 1 {
             return err(format!("every({n}): the decimation must be >= 1"));
@@ -355,14 +362,20 @@ fn to_arg(v: &Dynamic, what: &str) -> Res<Arg> {
 /// The result of one run.
 #[derive(Debug, Clone)]
 pub struct Run {
+    /// Name of the run: as given, or `run<N>` (the script's N-th run); the CSV's file stem.
     pub name: String,
+    /// Times of the recorded rows (s).
     pub time: Rc<Vec<f64>>,
+    /// `(alias, values)` per recorded variable, in recording order, one value per time.
     pub cols: Rc<Vec<(String, Rc<Vec<f64>>)>>,
+    /// Path of the CSV written, `<out>/<name>.csv`.
     pub csv: String,
+    /// Wall-clock time of the simulation (s).
     pub wall: f64,
 }
 
 impl Run {
+    /// The recorded column `alias` as a series named `alias`; error: the recorded aliases.
     pub fn series(&self, alias: &str) -> Res<Series> {
         match self.cols.iter().find(|(a, _)| a == alias) {
             Some((a, y)) => Ok(Series { name: a.clone(), t: self.time.clone(), y: y.clone() }),
@@ -378,12 +391,16 @@ impl Run {
 /// A time series.
 #[derive(Debug, Clone)]
 pub struct Series {
+    /// Name, used in error messages (a run's alias, or as given).
     pub name: String,
+    /// Times (s), non-decreasing.
     pub t: Rc<Vec<f64>>,
+    /// Values, one per time.
     pub y: Rc<Vec<f64>>,
 }
 
 impl Series {
+    /// `series(name, t, y)`: `t` and `y` of one length, `t` non-decreasing.
     pub fn new(name: &str, t: Vec<f64>, y: Vec<f64>) -> Res<Self> {
         if t.len() != y.len() {
             return err(format!("series '{name}': {} times but {} values", t.len(), y.len()));
@@ -399,6 +416,7 @@ impl Series {
         }
         Ok(())
     }
+    /// The samples with `t0 ≤ t ≤ t1` (within 1e-9 relative of `t1`); an empty window is an error.
     pub fn window(&self, t0: f64, t1: f64) -> Res<Series> {
         if t0.is_nan() || t1.is_nan() || t0 > t1 {
             return err(format!("window({t0}, {t1}): need t0 <= t1"));
@@ -413,6 +431,7 @@ impl Series {
         s.nonempty(&format!("window({t0}, {t1})"))?;
         Ok(s)
     }
+    /// The value at time `t`, linearly interpolated; `t` within the series' time range.
     pub fn at(&self, t: f64) -> Res<f64> {
         self.nonempty("at")?;
         let (ts, ys) = (&self.t, &self.y);
@@ -430,6 +449,7 @@ impl Series {
     fn map(&self, f: impl Fn(f64) -> f64) -> Series {
         Series { name: self.name.clone(), t: self.t.clone(), y: Rc::new(self.y.iter().map(|&v| f(v)).collect()) }
     }
+    /// `self − o` sample by sample, named `self-o`; both on the same time grid (1e-9 relative).
     pub fn minus(&self, o: &Series) -> Res<Series> {
         if self.t.len() != o.t.len()
             || self.t.iter().zip(o.t.iter()).any(|(a, b)| (a - b).abs() > 1e-9 * a.abs().max(1.0))
@@ -535,6 +555,7 @@ impl CustomType for Series {
     }
 }
 
+/// Register `System`, `Run`, `Series`, `system`, `load_system` and `series` with `e`.
 pub fn register(e: &mut Engine) {
     e.build_type::<System>().build_type::<Run>().build_type::<Series>();
     e.register_fn("system", |h: Dynamic| System::new(finite(&h, "system(h): h")?));
