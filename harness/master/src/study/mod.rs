@@ -306,7 +306,8 @@ pub struct MetricOptions {
     pub window: Option<(f64, f64)>,
     /// Limit of `frac_at_limit` (> 0).
     pub limit: Option<f64>,
-    /// Tolerance of `frac_at_limit` (default `1e-9·limit`).
+    /// Tolerance of `frac_at_limit`, `0 ≤ tol < limit` ([`Default`]: 0; the script API's
+    /// default is `1e-9·limit`).
     pub tol: f64,
     /// Bound of `diverged` (default `+∞`: only non-finite values count).
     pub bound: f64,
