@@ -22,7 +22,9 @@
 //! mode), and `w_a1 < … < w_a(n−1)` those of the chain with mass 1 clamped (the
 //! zeros `ω_zi` of 001 eq. 6, the antiresonances of the motor-speed response).
 //! `M = diag(J)`, `K` the stiffness matrix of the shafts; computed in `configure`
-//! by the symmetric eigen-decomposition of `M^{-1/2} K M^{-1/2}`.
+//! as the eigenvalues of the symmetric tridiagonal `M^{-1/2} K M^{-1/2}` by
+//! Sturm-count bisection (tests: closed forms of uniform chains, the hand-expanded
+//! three-mass characteristic polynomial).
 //!
 //! # State and discretization
 //! `x = [φ_1, θ_1, …, θ_{n−1}, ω_1, …, ω_n]` with the shaft twists
@@ -42,7 +44,7 @@
 use super::zoh::DynZoh;
 use crate::lti::StateSpace;
 use crate::registry::{num_arg, Args};
-use nalgebra::{DMatrix, SymmetricEigen};
+use nalgebra::DMatrix;
 use torsion_core::{restore_into, Block, BlockError, BlockSpec, VarSpec};
 
 /// Smallest number of masses.
@@ -195,13 +197,54 @@ fn spec_for(n: usize) -> BlockSpec {
     BlockSpec::new("NMassChain", "linear chain of n inertias joined by n-1 damped shafts (ZOH exact)", vars)
 }
 
-/// Square roots of the eigenvalues of `M^{-1/2} K M^{-1/2}`, ascending.
+/// Square roots of the eigenvalues of `S = M^{-1/2} K M^{-1/2}`, ascending, for the
+/// tridiagonal stiffness matrix `K` of a chain (`S` is symmetric tridiagonal:
+/// `S_ii = K_ii/J_i`, `S_i,i+1 = K_i,i+1/√(J_i J_i+1)`).
+///
+/// Each eigenvalue is found by bisection on the Sturm count: the number of eigenvalues
+/// of `S` below `x` is the number of negative pivots `d_1 = S_11 − x`,
+/// `d_i = (S_ii − x) − S_i−1,i² / d_i−1` (LDLᵀ of `S − xI`), inside the Gershgorin
+/// interval, halved until the midpoint is one of its ends (the last bit). No iterative
+/// eigen decomposition is used (see the design crate's `roots` module for why).
 fn modal_frequencies(k: DMatrix<f64>, j: &[f64]) -> Vec<f64> {
     let n = j.len();
-    let s = DMatrix::from_fn(n, n, |r, c| k[(r, c)] / (j[r] * j[c]).sqrt());
-    let mut ev: Vec<f64> = SymmetricEigen::new(s).eigenvalues.iter().map(|l| l.max(0.0).sqrt()).collect();
-    ev.sort_by(f64::total_cmp);
-    ev
+    let diag: Vec<f64> = (0..n).map(|i| k[(i, i)] / j[i]).collect();
+    let off2: Vec<f64> = (1..n).map(|i| k[(i - 1, i)] * k[(i - 1, i)] / (j[i - 1] * j[i])).collect();
+    // eigenvalues of S below x
+    let count = |x: f64| {
+        let mut below = 0;
+        let mut d = 1.0;
+        for i in 0..n {
+            d = diag[i] - x - if i > 0 { off2[i - 1] / d } else { 0.0 };
+            if d == 0.0 {
+                d = -f64::EPSILON * (diag[i].abs() + x.abs()).max(f64::MIN_POSITIVE);
+            }
+            below += usize::from(d < 0.0);
+        }
+        below
+    };
+    let off = |i: usize| off2.get(i).map_or(0.0, |b| b.sqrt());
+    let r = |i: usize| off(i) + if i > 0 { off(i - 1) } else { 0.0 };
+    let lo0 = (0..n).map(|i| diag[i] - r(i)).fold(f64::INFINITY, f64::min);
+    let hi0 = (0..n).map(|i| diag[i] + r(i)).fold(f64::NEG_INFINITY, f64::max);
+    (0..n)
+        .map(|m| {
+            // the (m+1)-th smallest eigenvalue: count(lo) <= m < count(hi)
+            let (mut lo, mut hi) = (lo0 - 1e-300, hi0 + hi0.abs() * f64::EPSILON + 1e-300);
+            loop {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                if count(mid) > m {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            (0.5 * (lo + hi)).max(0.0).sqrt()
+        })
+        .collect()
 }
 
 impl NMassChain {
@@ -521,6 +564,25 @@ mod tests {
         // the simulated free motion follows each hand-derived mode exactly
         check_mode(j, k, wr[0], shape3(j, k, wr[0] * wr[0]), 5e-3);
         check_mode(j, k, wr[1], shape3(j, k, wr[1] * wr[1]), 5e-3);
+    }
+
+    #[test]
+    fn uniform_chains_have_the_closed_form_modes() {
+        // n equal masses J, equal shafts K: free–free λ_k = 4K/J sin²(kπ/2n), k = 0..n−1
+        // (k = 0 the rigid mode); mass 1 clamped leaves m = n − 1 masses tied to ground by
+        // the first shaft: λ_k = 4K/J sin²((2k−1)π/(2(2m+1))), k = 1..m.
+        let (jj, kk) = (2e-3, 3.5);
+        for n in [2usize, 5, 16] {
+            let m = n - 1;
+            let (wr, wa) = NMassChain::undamped_modes(&vec![jj; n], &vec![kk; m]);
+            let w0 = 2.0 * (kk / jj).sqrt();
+            for k in 1..n {
+                let want = w0 * (k as f64 * std::f64::consts::PI / (2 * n) as f64).sin();
+                assert!((wr[k - 1] - want).abs() <= 1e-12 * want, "n = {n}, w_r{k}: {} vs {want}", wr[k - 1]);
+                let want = w0 * ((2 * k - 1) as f64 * std::f64::consts::PI / (2 * (2 * m + 1)) as f64).sin();
+                assert!((wa[k - 1] - want).abs() <= 1e-12 * want, "n = {n}, w_a{k}: {} vs {want}", wa[k - 1]);
+            }
+        }
     }
 
     #[test]
