@@ -25,10 +25,15 @@ use std::sync::{Mutex, MutexGuard};
 
 /// `fmi2Status` / `fmi3Status` (the same values in both versions).
 pub type Status = c_int;
+/// `fmi2OK` / `fmi3OK`.
 pub const OK: Status = 0;
+/// `fmi2Warning` / `fmi3Warning`.
 pub const WARNING: Status = 1;
+/// `fmi2Discard` / `fmi3Discard`.
 pub const DISCARD: Status = 2;
+/// `fmi2Error` / `fmi3Error`: every refused or failed call answers this.
 pub const ERROR: Status = 3;
+/// `fmi2Fatal` / `fmi3Fatal`.
 pub const FATAL: Status = 4;
 
 /// Sanity bound for announced array lengths.
@@ -42,15 +47,21 @@ pub type Logger3 = unsafe extern "C" fn(*mut c_void, Status, *const c_char, *con
 /// Where an instance's messages go.
 #[derive(Clone, Copy)]
 pub enum Sink {
+    /// The `logger` of the FMI 2.0 `fmi2CallbackFunctions` (`None`: messages are dropped).
     Fmi2(Option<Logger2>),
+    /// The `logMessage` callback of FMI 3.0 instantiation (`None`: messages are dropped).
     Fmi3(Option<Logger3>),
 }
 
 /// What an instance pointer points to.
 pub struct Component {
+    /// The `instanceName`, passed to the FMI 2.0 logger.
     pub name: CString,
+    /// The importer's logger.
     pub sink: Sink,
+    /// `componentEnvironment` (FMI 2.0) / `instanceEnvironment` (FMI 3.0), passed back to the logger.
     pub env: *mut c_void,
+    /// The instance itself.
     pub slave: Slave,
 }
 
@@ -90,12 +101,14 @@ pub unsafe fn emit(sink: Sink, env: *mut c_void, name: &CStr, status: Status, ca
 }
 
 impl Component {
+    /// Send `msg` to this instance's logger ([`emit`]).
     pub fn log(&self, status: Status, category: &str, msg: &str) {
         // SAFETY: the sink and environment are what the importer passed at instantiation.
         unsafe { emit(self.sink, self.env, &self.name, status, category, msg) }
     }
 }
 
+/// The message of a caught panic payload (`&str` or `String`, else `"unknown panic"`).
 pub fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
     p.downcast_ref::<&str>()
         .map(|s| s.to_string())

@@ -23,11 +23,14 @@ use torsion_core::{BlockSpec, Causality, VarSpec};
 pub struct Group {
     /// The declared name (the array name, or the variable's own name for a scalar).
     pub name: String,
+    /// Index (= value reference) of the first block variable; the declared value reference.
     pub first: usize,
+    /// Number of block variables covered (1: a scalar).
     pub len: usize,
 }
 
 impl Group {
+    /// `len > 1`: an array variable (`<Dimension start="len"/>`).
     pub fn is_array(&self) -> bool {
         self.len > 1
     }

@@ -74,25 +74,61 @@ pub fn platform() -> &'static str {
 #[derive(Debug, Error)]
 pub enum BinaryError {
     #[error("cannot read the FMU binary {path}: {source}")]
-    Read { path: PathBuf, source: std::io::Error },
+    /// A file could not be read.
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
     #[error("{path} is not a shared library this exporter can read: {why}")]
-    NotALibrary { path: PathBuf, why: String },
+    /// The file does not parse as an ELF, Mach-O or PE object file.
+    NotALibrary {
+        /// The file.
+        path: PathBuf,
+        /// The parser's error.
+        why: String,
+    },
     #[error(
         "{path} does not export the FMI 2.0 and FMI 3.0 Co-Simulation functions exactly: missing [{missing}], unexpected [{extra}]"
     )]
-    Symbols { path: PathBuf, missing: String, extra: String },
+    /// The exported functions differ from [`exported_functions`].
+    Symbols {
+        /// The library.
+        path: PathBuf,
+        /// Expected functions it does not export, comma-separated.
+        missing: String,
+        /// Exported symbols that are not expected, comma-separated.
+        extra: String,
+    },
     #[error(
         "{path} was built from other sources than this exporter (its build tag is not '{tag}'); \
          rebuild it with `cargo build -p torsion-fmi` (same profile as the exporter) or pass the matching binary"
     )]
-    Stale { path: PathBuf, tag: &'static str },
+    /// The library does not contain this exporter's [`BUILD_TAG`].
+    Stale {
+        /// The library.
+        path: PathBuf,
+        /// The build tag looked for.
+        tag: &'static str,
+    },
     #[error(
         "the FMU binary {name} was not found; looked in: {looked}. Build it with `cargo build -p torsion-fmi` \
          (it lands in target/<profile>/), or pass its path with --binary / TORSION_FMI_BINARY"
     )]
-    NotFound { name: String, looked: String },
+    /// No candidate file exists.
+    NotFound {
+        /// The file name looked for ([`file_name`]).
+        name: String,
+        /// The candidate paths, comma-separated.
+        looked: String,
+    },
     #[error("no valid FMU binary found; candidates rejected: {rejected}")]
-    AllRejected { rejected: String },
+    /// Candidate files exist, but each failed [`check`].
+    AllRejected {
+        /// Each candidate's error, `; `-separated.
+        rejected: String,
+    },
 }
 
 /// The defined dynamic (exported) function symbols of a shared library.

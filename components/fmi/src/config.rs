@@ -32,8 +32,11 @@ pub const GENERATOR: &str = concat!("torsion-fmi ", env!("CARGO_PKG_VERSION"));
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ArgValue {
+    /// A number ([`Arg::Num`]).
     Num(f64),
+    /// `(x, y)` rows ([`Arg::Table`]).
     Table(Vec<(f64, f64)>),
+    /// A text ([`Arg::Text`]).
     Text(String),
     /// A file name inside the FMU's `resources/` folder.
     Resource(String),
@@ -42,12 +45,19 @@ pub enum ArgValue {
 /// Content of `resources/torsion.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FmuConfig {
+    /// [`FORMAT`].
     pub format: String,
+    /// [`VERSION`].
     pub version: u32,
+    /// The block kind ([`torsion_blocks::create`]).
     pub kind: String,
+    /// The FMI 2.0 `guid` / FMI 3.0 `instantiationToken`: [`guid_of`] the other fields.
     pub guid: String,
+    /// [`GENERATOR`] of the exporter that wrote it.
     pub generator: String,
+    /// Structural arguments by name.
     pub args: BTreeMap<String, ArgValue>,
+    /// Baked values `(variable name, value)`, applied in order.
     pub values: Vec<(String, f64)>,
 }
 
@@ -80,6 +90,7 @@ impl FmuConfig {
         Ok(cfg)
     }
 
+    /// The pretty-printed JSON of `resources/torsion.json`.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("FmuConfig serializes")
     }

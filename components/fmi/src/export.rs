@@ -47,6 +47,7 @@ pub struct Settings {
 }
 
 impl Settings {
+    /// Nothing baked, the binary located, FMI 2.0 (= [`Settings::default`]).
     pub fn new() -> Self {
         Self::default()
     }
@@ -76,19 +77,63 @@ impl Settings {
 #[derive(Debug, Error)]
 pub enum ExportError {
     #[error("cannot export '{kind}': {source}")]
-    Build { kind: String, source: Box<torsion_blocks::BuildError> },
+    /// The block cannot be built from the structural arguments.
+    Build {
+        /// The block kind.
+        kind: String,
+        /// The builder's error.
+        source: Box<torsion_blocks::BuildError>,
+    },
     #[error("cannot export '{kind}': setting {name} = {value}: {reason}")]
-    Setting { kind: String, name: String, value: f64, reason: String },
+    /// The block refuses a baked value (e.g. an unknown variable or a value out of range).
+    Setting {
+        /// The block kind.
+        kind: String,
+        /// The variable.
+        name: String,
+        /// The value.
+        value: f64,
+        /// The block's message.
+        reason: String,
+    },
     #[error("cannot export '{kind}': the block does not initialize with these settings: {reason}")]
-    Init { kind: String, reason: String },
+    /// The block does not initialize at `t = 0` with the settings.
+    Init {
+        /// The block kind.
+        kind: String,
+        /// The block's message.
+        reason: String,
+    },
     #[error(
         "cannot export '{kind}': structural argument '{arg}' names the file {path}, which cannot be read: {source}"
     )]
-    Resource { kind: String, arg: String, path: PathBuf, source: std::io::Error },
+    /// A file named by a structural argument cannot be read.
+    Resource {
+        /// The block kind.
+        kind: String,
+        /// The argument.
+        arg: String,
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
     #[error("cannot export '{kind}': {source}")]
-    Binary { kind: String, source: BinaryError },
+    /// No valid FMU binary ([`crate::binary`]).
+    Binary {
+        /// The block kind.
+        kind: String,
+        /// Why.
+        source: BinaryError,
+    },
     #[error("cannot write {path}: {why}")]
-    Write { path: PathBuf, why: String },
+    /// The `.fmu` cannot be written.
+    Write {
+        /// The `.fmu` path.
+        path: PathBuf,
+        /// What failed.
+        why: String,
+    },
 }
 
 /// Everything of an FMU except the binary (also used by tests to unpack an FMU by hand).
@@ -96,7 +141,9 @@ pub enum ExportError {
 pub struct Prepared {
     /// The FMI version of the FMU.
     pub fmi: FmiVersion,
+    /// The content of `resources/torsion.json`.
     pub cfg: FmuConfig,
+    /// The block's variable table.
     pub spec: BlockSpec,
     /// Start values by value reference (after the baked settings).
     pub values: Vec<f64>,
@@ -113,6 +160,7 @@ impl Prepared {
     pub fn model_identifier(&self) -> &str {
         &self.spec.kind
     }
+    /// `modelDescription.xml` for [`Prepared::fmi`].
     pub fn model_description(&self) -> String {
         let opt = ModelOptions { guid: &self.cfg.guid, values: &self.values, sample_time: self.sample_time };
         match self.fmi {
@@ -120,6 +168,7 @@ impl Prepared {
             FmiVersion::Fmi3 => model_description3(&self.spec, &opt),
         }
     }
+    /// `documentation/index.html`.
     pub fn documentation(&self) -> String {
         crate::doc::index_html(self.fmi, &self.spec, &self.summary, &self.values, &self.cfg.guid)
     }
@@ -213,14 +262,19 @@ fn sanitize(s: &str) -> String {
 /// The result of [`export`].
 #[derive(Debug, Clone)]
 pub struct Exported {
+    /// The FMI version of the FMU.
     pub fmi: FmiVersion,
     /// The `.fmu` written.
     pub path: PathBuf,
+    /// The block kind.
     pub kind: String,
+    /// `modelIdentifier` (= the kind; the binary's file stem).
     pub model_identifier: String,
+    /// FMI 2.0 `guid` / FMI 3.0 `instantiationToken` ([`FmuConfig::guid`]).
     pub guid: String,
     /// The binary that was packed (after the checks of [`crate::binary`]).
     pub binary: PathBuf,
+    /// Sample time of a sampled block (the `DefaultExperiment` step size).
     pub sample_time: Option<f64>,
     /// Zip entry names, in order.
     pub entries: Vec<String>,

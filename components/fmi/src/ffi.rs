@@ -17,10 +17,15 @@ use crate::slave::{mask, Api, Slave};
 use std::ffi::{c_char, c_int, c_void, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+/// `fmi2Component`: an instance pointer from [`fmi2Instantiate`], looked up in a registry on every call.
 pub type Fmi2Component = *mut c_void;
+/// `fmi2FMUstate`: an FMU-state pointer from [`fmi2GetFMUstate`] or [`fmi2DeSerializeFMUstate`], looked up likewise.
 pub type Fmi2FmuState = *mut c_void;
+/// `fmi2Status` ([`OK`] ... [`FATAL`]).
 pub type Fmi2Status = c_int;
+/// `fmi2Boolean` (C `int`; any non-zero value is true, written as 1).
 pub type Fmi2Boolean = c_int;
+/// `fmi2String`: a NUL-terminated C string.
 pub type Fmi2String = *const c_char;
 
 const CO_SIMULATION: c_int = 1;
@@ -40,25 +45,34 @@ pub type Logger = crate::abi::Logger2;
 /// `fmi2CallbackFunctions`.
 #[repr(C)]
 pub struct CallbackFunctions {
+    /// `logger`: receives every message of the instance (`None`: messages are dropped).
     pub logger: Option<Logger>,
+    /// `allocateMemory`: not used (the FMU allocates with Rust's allocator).
     pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    /// `freeMemory`: not used.
     pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
+    /// `stepFinished`: not used (`fmi2DoStep` is synchronous).
     pub step_finished: Option<unsafe extern "C" fn(*mut c_void, Fmi2Status)>,
+    /// `componentEnvironment`, passed back to the logger.
     pub component_environment: *mut c_void,
 }
 
 // ───────────────────────── inquire platform and version ─────────────────────────
 
+/// `fmi2GetTypesPlatform` (FMI 2.0.4 §2.1.4): `"default"`.
 #[no_mangle]
 pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
     c"default".as_ptr()
 }
 
+/// `fmi2GetVersion` (FMI 2.0.4 §2.1.4): `"2.0"`.
 #[no_mangle]
 pub extern "C" fn fmi2GetVersion() -> *const c_char {
     c"2.0".as_ptr()
 }
 
+/// `fmi2SetDebugLogging` (FMI 2.0.4 §2.1.5): `loggingOn` switches the `logAll` trace of every call;
+/// each of the `n` categories must be `logStatusError` or `logAll` (else Error). Categories do not filter.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetDebugLogging(
     c: Fmi2Component,
@@ -75,6 +89,9 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
 
 // ───────────────────────── creation and destruction ─────────────────────────
 
+/// `fmi2Instantiate` (FMI 2.0.4 §2.1.5): Co-Simulation only (`fmuType` 1); builds the block from
+/// `resources/torsion.json` under the `file:` URI `fmuResourceLocation` after checking `fmuGUID`.
+/// Null on failure, with the reason sent to the logger (to stderr if `functions` is null).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Instantiate(
     instance_name: Fmi2String,
@@ -126,7 +143,8 @@ pub unsafe extern "C" fn fmi2Instantiate(
     std::ptr::null_mut()
 }
 
-/// Frees the instance and every FMU state it created that the importer has not freed.
+/// `fmi2FreeInstance` (FMI 2.0.4 §2.1.5): frees the instance and every FMU state it created that the
+/// importer has not freed. Null is a no-op; a pointer this library did not hand out is reported on stderr.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
     crate::abi::free_instance(c, "fmi2FreeInstance", API)
@@ -134,6 +152,8 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
 
 // ───────────────────────── initialization, termination, reset ─────────────────────────
 
+/// `fmi2SetupExperiment` (FMI 2.0.4 §2.1.6): a finite `startTime` and, if defined, a finite `stopTime >= startTime`;
+/// the tolerance is ignored.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetupExperiment(
     c: Fmi2Component,
@@ -153,6 +173,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     })
 }
 
+/// `fmi2EnterInitializationMode` (FMI 2.0.4 §2.1.6): the block enters initialization at `startTime`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
     call(c, "fmi2EnterInitializationMode", API, mask::ENTER_INITIALIZATION_MODE, |comp| {
@@ -160,6 +181,7 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2St
     })
 }
 
+/// `fmi2ExitInitializationMode` (FMI 2.0.4 §2.1.6): to `StepComplete`, ready for [`fmi2DoStep`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
     call(c, "fmi2ExitInitializationMode", API, mask::EXIT_INITIALIZATION_MODE, |comp| {
@@ -167,11 +189,13 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Sta
     })
 }
 
+/// `fmi2Terminate` (FMI 2.0.4 §2.1.6).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
     call(c, "fmi2Terminate", API, mask::TERMINATE, |comp| comp.slave.terminate().map(|_| OK))
 }
 
+/// `fmi2Reset` (FMI 2.0.4 §2.1.6): back to `Instantiated` with the baked values re-applied; allowed in every state.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status {
     call(c, "fmi2Reset", API, mask::RESET, |comp| comp.slave.reset().map(|_| OK))
@@ -179,6 +203,7 @@ pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status {
 
 // ───────────────────────── get and set values ─────────────────────────
 
+/// `fmi2GetReal` (FMI 2.0.4 §2.1.7): `n` values by value reference.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetReal(c: Fmi2Component, vr: *const u32, n: usize, value: *mut f64) -> Fmi2Status {
     call(c, "fmi2GetReal", API, mask::GET, |comp| {
@@ -186,6 +211,7 @@ pub unsafe extern "C" fn fmi2GetReal(c: Fmi2Component, vr: *const u32, n: usize,
     })
 }
 
+/// `fmi2GetInteger` (FMI 2.0.4 §2.1.7).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetInteger(c: Fmi2Component, vr: *const u32, n: usize, value: *mut c_int) -> Fmi2Status {
     call(c, "fmi2GetInteger", API, mask::GET, |comp| {
@@ -193,6 +219,7 @@ pub unsafe extern "C" fn fmi2GetInteger(c: Fmi2Component, vr: *const u32, n: usi
     })
 }
 
+/// `fmi2GetBoolean` (FMI 2.0.4 §2.1.7): written as 0 / 1.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetBoolean(
     c: Fmi2Component,
@@ -212,6 +239,7 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     })
 }
 
+/// `fmi2GetString` (FMI 2.0.4 §2.1.7): the FMU has no String variables, so any value reference is Error.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetString(
     c: Fmi2Component,
@@ -224,6 +252,8 @@ pub unsafe extern "C" fn fmi2GetString(
     })
 }
 
+/// `fmi2SetReal` (FMI 2.0.4 §2.1.7): a non-finite or out-of-range value, or a variable not settable in
+/// the current state, is Error naming the variable.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetReal(c: Fmi2Component, vr: *const u32, n: usize, value: *const f64) -> Fmi2Status {
     call(c, "fmi2SetReal", API, mask::SET_REAL, |comp| {
@@ -231,6 +261,7 @@ pub unsafe extern "C" fn fmi2SetReal(c: Fmi2Component, vr: *const u32, n: usize,
     })
 }
 
+/// `fmi2SetInteger` (FMI 2.0.4 §2.1.7): range and causality checked as in [`fmi2SetReal`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetInteger(c: Fmi2Component, vr: *const u32, n: usize, value: *const c_int) -> Fmi2Status {
     call(c, "fmi2SetInteger", API, mask::SET_INTEGER, |comp| {
@@ -238,6 +269,7 @@ pub unsafe extern "C" fn fmi2SetInteger(c: Fmi2Component, vr: *const u32, n: usi
     })
 }
 
+/// `fmi2SetBoolean` (FMI 2.0.4 §2.1.7): any non-zero value is true; causality checked as in [`fmi2SetReal`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetBoolean(
     c: Fmi2Component,
@@ -251,6 +283,7 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     })
 }
 
+/// `fmi2SetString` (FMI 2.0.4 §2.1.7): the FMU has no String variables, so any value reference is Error.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetString(
     c: Fmi2Component,
@@ -265,21 +298,27 @@ pub unsafe extern "C" fn fmi2SetString(
 
 // ───────────────────────── FMU state ─────────────────────────
 
+/// `fmi2GetFMUstate` (FMI 2.0.4 §2.1.8): a new state owned by this instance if `*FMUstate` is null,
+/// else the state `*FMUstate` is overwritten.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
     call(c, "fmi2GetFMUstate", API, mask::FMU_STATE, |comp| crate::abi::get_state(comp, state))
 }
 
+/// `fmi2SetFMUstate` (FMI 2.0.4 §2.1.8): restores a state of any instance of this FMU after the checks of
+/// [`crate::fmustate::check_against`]; a refused state leaves the instance as it was.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
     call(c, "fmi2SetFMUstate", API, mask::FMU_STATE, |comp| crate::abi::set_state("fmi2SetFMUstate", comp, state))
 }
 
+/// `fmi2FreeFMUstate` (FMI 2.0.4 §2.1.8): frees `*FMUstate` and sets it to null (null: nothing to free).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
     call(c, "fmi2FreeFMUstate", API, mask::FMU_STATE, |_| crate::abi::free_state(state))
 }
 
+/// `fmi2SerializedFMUstateSize` (FMI 2.0.4 §2.1.8): the length of the serialized JSON.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     c: Fmi2Component,
@@ -289,6 +328,8 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     call(c, "fmi2SerializedFMUstateSize", API, mask::FMU_STATE, |_| crate::abi::state_size(state, size))
 }
 
+/// `fmi2SerializeFMUstate` (FMI 2.0.4 §2.1.8): the JSON ([`crate::fmustate`]) padded with spaces to `size`;
+/// a buffer shorter than [`fmi2SerializedFMUstateSize`] is Error.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SerializeFMUstate(
     c: Fmi2Component,
@@ -301,6 +342,8 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     })
 }
 
+/// `fmi2DeSerializeFMUstate` (FMI 2.0.4 §2.1.8): parses and checks the bytes against this instance
+/// (format, checksum, kind, GUID, ranges: [`crate::fmustate`]) and stores them as [`fmi2GetFMUstate`] does.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     c: Fmi2Component,
@@ -315,6 +358,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 
 // ───────────────────────── unsupported: derivatives ─────────────────────────
 
+/// `fmi2GetDirectionalDerivative` (FMI 2.0.4 §2.1.9): not supported, Error.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: Fmi2Component,
@@ -330,6 +374,7 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     })
 }
 
+/// `fmi2SetRealInputDerivatives` (FMI 2.0.4 §4.2.1): not supported (inputs are held over a step), Error.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     c: Fmi2Component,
@@ -343,6 +388,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     })
 }
 
+/// `fmi2GetRealOutputDerivatives` (FMI 2.0.4 §4.2.1): not supported, Error.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     c: Fmi2Component,
@@ -358,11 +404,15 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
 
 // ───────────────────────── stepping and status ─────────────────────────
 
+/// `fmi2DoStep` (FMI 2.0.4 §4.2.2): one synchronous step from `currentCommunicationPoint`, which must be
+/// the FMU's time, by a finite `communicationStepSize > 0` (for a sampled block: its sample time);
+/// `noSetFMUStatePriorToCurrentPoint` is ignored.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DoStep(c: Fmi2Component, t: f64, h: f64, _no_set_prior: Fmi2Boolean) -> Fmi2Status {
     call(c, "fmi2DoStep", API, mask::DO_STEP, |comp| comp.slave.do_step("fmi2DoStep", t, h).map(|_| OK))
 }
 
+/// `fmi2CancelStep` (FMI 2.0.4 §4.2.2): Error, no step is ever pending.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status {
     call(c, "fmi2CancelStep", API, mask::CANCEL_STEP, |_| {
@@ -370,6 +420,7 @@ pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status {
     })
 }
 
+/// `fmi2GetStatus` (FMI 2.0.4 §4.2.3): Error, [`fmi2DoStep`] never returns `fmi2Pending`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, _kind: c_int, _value: *mut Fmi2Status) -> Fmi2Status {
     call(c, "fmi2GetStatus", API, mask::GET_STATUS, |_| {
@@ -377,6 +428,7 @@ pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, _kind: c_int, _value: *
     })
 }
 
+/// `fmi2GetRealStatus` (FMI 2.0.4 §4.2.3): `fmi2LastSuccessfulTime` (the FMU's time); other kinds are Error.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: c_int, value: *mut f64) -> Fmi2Status {
     call(c, "fmi2GetRealStatus", API, mask::GET_STATUS, |comp| {
@@ -388,6 +440,7 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: c_int, value:
     })
 }
 
+/// `fmi2GetIntegerStatus` (FMI 2.0.4 §4.2.3): Error, no integer status is defined.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: c_int, _value: *mut c_int) -> Fmi2Status {
     call(c, "fmi2GetIntegerStatus", API, mask::GET_STATUS, |_| {
@@ -395,6 +448,7 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: c_int, _va
     })
 }
 
+/// `fmi2GetBooleanStatus` (FMI 2.0.4 §4.2.3): `fmi2Terminated`, always false; other kinds are Error.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Boolean) -> Fmi2Status {
     call(c, "fmi2GetBooleanStatus", API, mask::GET_STATUS, |_| {
@@ -406,6 +460,7 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: c_int, val
     })
 }
 
+/// `fmi2GetStringStatus` (FMI 2.0.4 §4.2.3): Error, [`fmi2DoStep`] never returns `fmi2Pending`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetStringStatus(c: Fmi2Component, kind: c_int, _value: *mut Fmi2String) -> Fmi2Status {
     call(c, "fmi2GetStringStatus", API, mask::GET_STATUS, |_| {

@@ -34,12 +34,17 @@ use std::ffi::{c_char, c_int, c_void, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
+/// `fmi3Instance`: an instance pointer from [`fmi3InstantiateCoSimulation`], looked up in a registry on every call.
 pub type Fmi3Instance = *mut c_void;
+/// `fmi3FMUState`: an FMU-state pointer from [`fmi3GetFMUState`] or [`fmi3DeserializeFMUState`], looked up likewise.
 pub type Fmi3FmuState = *mut c_void;
+/// `fmi3Status` ([`crate::abi::OK`] ... [`crate::abi::FATAL`]).
 pub type Fmi3Status = c_int;
 /// `fmi3Boolean` (C `bool`), read as a byte.
 pub type Fmi3Boolean = u8;
+/// `fmi3String`: a NUL-terminated C string.
 pub type Fmi3String = *const c_char;
+/// `fmi3ValueReference`.
 pub type Fmi3ValueReference = u32;
 const API: Api = Api::Fmi3;
 
@@ -57,11 +62,13 @@ unsafe fn put<T>(p: *mut T, v: T) {
 
 // ───────────────────────── version, logging ─────────────────────────
 
+/// `fmi3GetVersion` (FMI 3.0 §2.2.5): `"3.0"`.
 #[no_mangle]
 pub extern "C" fn fmi3GetVersion() -> *const c_char {
     c"3.0".as_ptr()
 }
 
+/// `fmi3SetDebugLogging` (FMI 3.0 §2.3.1): as `fmi2SetDebugLogging` ([`crate::ffi::fmi2SetDebugLogging`]).
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetDebugLogging(
     c: Fmi3Instance,
@@ -97,6 +104,7 @@ unsafe fn not_provided(func: &str, what: &str, env: *mut c_void, log: Option<Log
     std::ptr::null_mut()
 }
 
+/// `fmi3InstantiateModelExchange` (FMI 3.0 §2.3.1): not provided; null, with the reason sent to the logger.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3InstantiateModelExchange(
     _name: Fmi3String,
@@ -110,6 +118,7 @@ pub unsafe extern "C" fn fmi3InstantiateModelExchange(
     not_provided("fmi3InstantiateModelExchange", "no Model Exchange interface, ", env, log)
 }
 
+/// `fmi3InstantiateScheduledExecution` (FMI 3.0 §2.3.1): not provided; null, with the reason sent to the logger.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     _name: Fmi3String,
@@ -126,6 +135,9 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     not_provided("fmi3InstantiateScheduledExecution", "no Scheduled Execution interface, ", env, log)
 }
 
+/// `fmi3InstantiateCoSimulation` (FMI 3.0 §2.3.1): builds the block from `resources/torsion.json` under
+/// `resourcePath` (an absolute path or a `file:` URI) after checking `instantiationToken`; `eventModeUsed`
+/// must be false and `requiredIntermediateVariables` empty. Null on failure, with the reason sent to the logger.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     instance_name: Fmi3String,
@@ -185,7 +197,8 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     std::ptr::null_mut()
 }
 
-/// Frees the instance and every FMU state it created that the importer has not freed.
+/// `fmi3FreeInstance` (FMI 3.0 §2.3.1): frees the instance and every FMU state it created that the
+/// importer has not freed. Null is a no-op; a pointer this library did not hand out is reported on stderr.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeInstance(c: Fmi3Instance) {
     crate::abi::free_instance(c, "fmi3FreeInstance", API)
@@ -193,6 +206,8 @@ pub unsafe extern "C" fn fmi3FreeInstance(c: Fmi3Instance) {
 
 // ───────────────────────── initialization, termination, reset ─────────────────────────
 
+/// `fmi3EnterInitializationMode` (FMI 3.0 §2.3.2): a finite `startTime` and, if defined, a finite
+/// `stopTime >= startTime`; the tolerance is ignored.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EnterInitializationMode(
     c: Fmi3Instance,
@@ -209,6 +224,7 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     })
 }
 
+/// `fmi3ExitInitializationMode` (FMI 3.0 §2.3.3): to Step Mode, ready for [`fmi3DoStep`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi3ExitInitializationMode(c: Fmi3Instance) -> Fmi3Status {
     call(c, "fmi3ExitInitializationMode", API, mask3::EXIT_INITIALIZATION_MODE, |comp| {
@@ -216,6 +232,7 @@ pub unsafe extern "C" fn fmi3ExitInitializationMode(c: Fmi3Instance) -> Fmi3Stat
     })
 }
 
+/// `fmi3EnterEventMode` (FMI 3.0 §4.2.1): Error, the FMU has no Event Mode.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EnterEventMode(c: Fmi3Instance) -> Fmi3Status {
     call(c, "fmi3EnterEventMode", API, mask3::UNSUPPORTED, |_| {
@@ -223,11 +240,13 @@ pub unsafe extern "C" fn fmi3EnterEventMode(c: Fmi3Instance) -> Fmi3Status {
     })
 }
 
+/// `fmi3Terminate` (FMI 3.0 §2.3.4).
 #[no_mangle]
 pub unsafe extern "C" fn fmi3Terminate(c: Fmi3Instance) -> Fmi3Status {
     call(c, "fmi3Terminate", API, mask3::TERMINATE, |comp| comp.slave.terminate().map(|_| OK))
 }
 
+/// `fmi3Reset` (FMI 3.0 §2.3.1): back to Instantiated with the baked values re-applied; allowed in every state.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3Reset(c: Fmi3Instance) -> Fmi3Status {
     call(c, "fmi3Reset", API, mask3::RESET, |comp| comp.slave.reset().map(|_| OK))
@@ -239,6 +258,8 @@ pub unsafe extern "C" fn fmi3Reset(c: Fmi3Instance) -> Fmi3Status {
 /// independent variable `time`, Int32).
 macro_rules! numeric {
     ($($get:ident, $set:ident, $t:ty, $slave_get:ident, $slave_set:ident;)*) => {$(
+        #[doc = concat!("`", stringify!($get), "` (FMI 3.0 §2.2.7.2): `nValues` values of `nValueReferences` variables")]
+        /// (an array counts all its elements).
         #[no_mangle]
         pub unsafe extern "C" fn $get(
             c: Fmi3Instance,
@@ -253,6 +274,8 @@ macro_rules! numeric {
             })
         }
 
+        #[doc = concat!("`", stringify!($set), "` (FMI 3.0 §2.2.7.2): an array is set whole; a non-finite or out-of-range")]
+        /// value, or a variable not settable in the current state, is Error naming the variable.
         #[no_mangle]
         pub unsafe extern "C" fn $set(
             c: Fmi3Instance,
@@ -275,6 +298,7 @@ numeric! {
     fmi3GetInt32, fmi3SetInt32, i32, get_int32, set_integer;
 }
 
+/// `fmi3GetBoolean` (FMI 3.0 §2.2.7.2): written as bytes 0 / 1.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetBoolean(
     c: Fmi3Instance,
@@ -296,6 +320,7 @@ pub unsafe extern "C" fn fmi3GetBoolean(
     })
 }
 
+/// `fmi3SetBoolean` (FMI 3.0 §2.2.7.2): any non-zero byte is true.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetBoolean(
     c: Fmi3Instance,
@@ -315,6 +340,7 @@ pub unsafe extern "C" fn fmi3SetBoolean(
 /// Get and set functions of the types this FMU has no variables of.
 macro_rules! no_variables {
     ($($get:ident, $set:ident, $ty:literal;)*) => {$(
+        #[doc = concat!("`", stringify!($get), "` (FMI 3.0 §2.2.7.2): the FMU has no ", $ty, " variables, so any value reference is Error.")]
         #[no_mangle]
         pub unsafe extern "C" fn $get(
             c: Fmi3Instance,
@@ -328,6 +354,7 @@ macro_rules! no_variables {
             })
         }
 
+        #[doc = concat!("`", stringify!($set), "` (FMI 3.0 §2.2.7.2): the FMU has no ", $ty, " variables, so any value reference is Error.")]
         #[no_mangle]
         pub unsafe extern "C" fn $set(
             c: Fmi3Instance,
@@ -355,6 +382,7 @@ no_variables! {
     fmi3GetString, fmi3SetString, "String";
 }
 
+/// `fmi3GetBinary` (FMI 3.0 §2.2.7.2): the FMU has no Binary variables, so any value reference is Error.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetBinary(
     c: Fmi3Instance,
@@ -369,6 +397,7 @@ pub unsafe extern "C" fn fmi3GetBinary(
     })
 }
 
+/// `fmi3SetBinary` (FMI 3.0 §2.2.7.2): the FMU has no Binary variables, so any value reference is Error.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetBinary(
     c: Fmi3Instance,
@@ -383,6 +412,7 @@ pub unsafe extern "C" fn fmi3SetBinary(
     })
 }
 
+/// `fmi3GetClock` (FMI 3.0 §2.2.8.4): the FMU has no clocks, so any value reference is Error.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetClock(
     c: Fmi3Instance,
@@ -395,6 +425,7 @@ pub unsafe extern "C" fn fmi3GetClock(
     })
 }
 
+/// `fmi3SetClock` (FMI 3.0 §2.2.8.4): the FMU has no clocks, so any value reference is Error.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetClock(
     c: Fmi3Instance,
@@ -411,7 +442,9 @@ pub unsafe extern "C" fn fmi3SetClock(
 
 /// Functions of features this FMU does not have: `fmi3Error` with the reason.
 macro_rules! unsupported {
-    ($($name:ident ( $($arg:ident : $ty:ty),* ) => $why:literal;)*) => {$(
+    ($($(#[$doc:meta])* $name:ident ( $($arg:ident : $ty:ty),* ) => $why:literal;)*) => {$(
+        $(#[$doc])*
+        #[doc = concat!("Not supported, Error: ", $why, ".")]
         #[no_mangle]
         pub unsafe extern "C" fn $name(c: Fmi3Instance, $($arg: $ty),*) -> Fmi3Status {
             $(let _ = $arg;)*
@@ -423,71 +456,103 @@ macro_rules! unsupported {
 }
 
 unsupported! {
+    /// `fmi3GetNumberOfVariableDependencies` (FMI 3.0 §2.2.9).
     fmi3GetNumberOfVariableDependencies(vr: Fmi3ValueReference, n: *mut usize)
         => "the dependencies are declared in modelDescription.xml (ModelStructure)";
+    /// `fmi3GetVariableDependencies` (FMI 3.0 §2.2.9).
     fmi3GetVariableDependencies(dependent: Fmi3ValueReference, e_dep: *mut usize, independents: *mut Fmi3ValueReference,
         e_ind: *mut usize, kinds: *mut c_int, n: usize)
         => "the dependencies are declared in modelDescription.xml (ModelStructure)";
+    /// `fmi3GetDirectionalDerivative` (FMI 3.0 §2.2.12).
     fmi3GetDirectionalDerivative(unknowns: *const Fmi3ValueReference, n_unknowns: usize, knowns: *const Fmi3ValueReference,
         n_knowns: usize, seed: *const f64, n_seed: usize, sensitivity: *mut f64, n_sensitivity: usize)
         => "providesDirectionalDerivatives is not set";
+    /// `fmi3GetAdjointDerivative` (FMI 3.0 §2.2.12).
     fmi3GetAdjointDerivative(unknowns: *const Fmi3ValueReference, n_unknowns: usize, knowns: *const Fmi3ValueReference,
         n_knowns: usize, seed: *const f64, n_seed: usize, sensitivity: *mut f64, n_sensitivity: usize)
         => "providesAdjointDerivatives is not set";
+    /// `fmi3EnterConfigurationMode` (FMI 3.0 §2.3.2).
     fmi3EnterConfigurationMode() => "the FMU has no structural parameters";
+    /// `fmi3ExitConfigurationMode` (FMI 3.0 §2.3.6).
     fmi3ExitConfigurationMode() => "the FMU has no structural parameters (Configuration Mode is never entered)";
+    /// `fmi3GetIntervalDecimal` (FMI 3.0 §2.2.8.4).
     fmi3GetIntervalDecimal(vr: *const Fmi3ValueReference, nvr: usize, intervals: *mut f64, qualifiers: *mut c_int)
         => "the FMU has no clocks";
+    /// `fmi3GetIntervalFraction` (FMI 3.0 §2.2.8.4).
     fmi3GetIntervalFraction(vr: *const Fmi3ValueReference, nvr: usize, counters: *mut u64, resolutions: *mut u64,
         qualifiers: *mut c_int)
         => "the FMU has no clocks";
+    /// `fmi3GetShiftDecimal` (FMI 3.0 §2.2.8.4).
     fmi3GetShiftDecimal(vr: *const Fmi3ValueReference, nvr: usize, shifts: *mut f64) => "the FMU has no clocks";
+    /// `fmi3GetShiftFraction` (FMI 3.0 §2.2.8.4).
     fmi3GetShiftFraction(vr: *const Fmi3ValueReference, nvr: usize, counters: *mut u64, resolutions: *mut u64)
         => "the FMU has no clocks";
+    /// `fmi3SetIntervalDecimal` (FMI 3.0 §2.2.8.4).
     fmi3SetIntervalDecimal(vr: *const Fmi3ValueReference, nvr: usize, intervals: *const f64) => "the FMU has no clocks";
+    /// `fmi3SetIntervalFraction` (FMI 3.0 §2.2.8.4).
     fmi3SetIntervalFraction(vr: *const Fmi3ValueReference, nvr: usize, counters: *const u64, resolutions: *const u64)
         => "the FMU has no clocks";
+    /// `fmi3SetShiftDecimal` (FMI 3.0 §2.2.8.4).
     fmi3SetShiftDecimal(vr: *const Fmi3ValueReference, nvr: usize, shifts: *const f64) => "the FMU has no clocks";
+    /// `fmi3SetShiftFraction` (FMI 3.0 §2.2.8.4).
     fmi3SetShiftFraction(vr: *const Fmi3ValueReference, nvr: usize, counters: *const u64, resolutions: *const u64)
         => "the FMU has no clocks";
+    /// `fmi3EvaluateDiscreteStates` (FMI 3.0 §2.3.5).
     fmi3EvaluateDiscreteStates() => "providesEvaluateDiscreteStates is not set";
+    /// `fmi3UpdateDiscreteStates` (FMI 3.0 §2.3.5).
     fmi3UpdateDiscreteStates(needs_update: *mut Fmi3Boolean, terminate: *mut Fmi3Boolean, nominals: *mut Fmi3Boolean,
         values: *mut Fmi3Boolean, next_defined: *mut Fmi3Boolean, next_time: *mut f64)
         => "the FMU has no Event Mode (hasEventMode=\"false\")";
+    /// `fmi3GetOutputDerivatives` (FMI 3.0 §4.1.2).
     fmi3GetOutputDerivatives(vr: *const Fmi3ValueReference, nvr: usize, orders: *const i32, values: *mut f64, n: usize)
         => "maxOutputDerivativeOrder = 0";
+    /// `fmi3EnterContinuousTimeMode` (FMI 3.0 §2.3.5).
     fmi3EnterContinuousTimeMode() => "Model Exchange only; this is a Co-Simulation FMU";
+    /// `fmi3CompletedIntegratorStep` (FMI 3.0 §3.2.1).
     fmi3CompletedIntegratorStep(no_set_prior: Fmi3Boolean, enter_event_mode: *mut Fmi3Boolean, terminate: *mut Fmi3Boolean)
         => "Model Exchange only; this is a Co-Simulation FMU";
+    /// `fmi3SetTime` (FMI 3.0 §3.2.1).
     fmi3SetTime(time: f64) => "Model Exchange only; this is a Co-Simulation FMU";
+    /// `fmi3SetContinuousStates` (FMI 3.0 §3.2.1).
     fmi3SetContinuousStates(x: *const f64, nx: usize) => "Model Exchange only; this is a Co-Simulation FMU";
+    /// `fmi3GetContinuousStateDerivatives` (FMI 3.0 §3.2.1).
     fmi3GetContinuousStateDerivatives(dx: *mut f64, nx: usize) => "Model Exchange only; this is a Co-Simulation FMU";
+    /// `fmi3GetEventIndicators` (FMI 3.0 §3.2.1).
     fmi3GetEventIndicators(z: *mut f64, nz: usize) => "Model Exchange only; this is a Co-Simulation FMU";
+    /// `fmi3GetContinuousStates` (FMI 3.0 §2.3.3).
     fmi3GetContinuousStates(x: *mut f64, nx: usize) => "Model Exchange only; this is a Co-Simulation FMU";
+    /// `fmi3GetNominalsOfContinuousStates` (FMI 3.0 §2.3.3).
     fmi3GetNominalsOfContinuousStates(x: *mut f64, nx: usize) => "Model Exchange only; this is a Co-Simulation FMU";
+    /// `fmi3GetNumberOfEventIndicators` (FMI 3.0 §2.3.2).
     fmi3GetNumberOfEventIndicators(n: *mut usize) => "Model Exchange only; this is a Co-Simulation FMU";
+    /// `fmi3GetNumberOfContinuousStates` (FMI 3.0 §2.3.2).
     fmi3GetNumberOfContinuousStates(n: *mut usize) => "Model Exchange only; this is a Co-Simulation FMU";
+    /// `fmi3ActivateModelPartition` (FMI 3.0 §5.2.1).
     fmi3ActivateModelPartition(clock: Fmi3ValueReference, activation_time: f64)
         => "Scheduled Execution only; this is a Co-Simulation FMU";
 }
 
 // ───────────────────────── FMU state ─────────────────────────
 
+/// `fmi3GetFMUState` (FMI 3.0 §2.2.7.4): as [`crate::ffi::fmi2GetFMUstate`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFMUState(c: Fmi3Instance, state: *mut Fmi3FmuState) -> Fmi3Status {
     call(c, "fmi3GetFMUState", API, mask3::FMU_STATE, |comp| crate::abi::get_state(comp, state))
 }
 
+/// `fmi3SetFMUState` (FMI 3.0 §2.2.7.4): as [`crate::ffi::fmi2SetFMUstate`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetFMUState(c: Fmi3Instance, state: Fmi3FmuState) -> Fmi3Status {
     call(c, "fmi3SetFMUState", API, mask3::FMU_STATE, |comp| crate::abi::set_state("fmi3SetFMUState", comp, state))
 }
 
+/// `fmi3FreeFMUState` (FMI 3.0 §2.2.7.4): as [`crate::ffi::fmi2FreeFMUstate`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeFMUState(c: Fmi3Instance, state: *mut Fmi3FmuState) -> Fmi3Status {
     call(c, "fmi3FreeFMUState", API, mask3::FMU_STATE, |_| crate::abi::free_state(state))
 }
 
+/// `fmi3SerializedFMUStateSize` (FMI 3.0 §2.2.7.4): as [`crate::ffi::fmi2SerializedFMUstateSize`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
     c: Fmi3Instance,
@@ -497,6 +562,7 @@ pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
     call(c, "fmi3SerializedFMUStateSize", API, mask3::FMU_STATE, |_| crate::abi::state_size(state, size))
 }
 
+/// `fmi3SerializeFMUState` (FMI 3.0 §2.2.7.4): as [`crate::ffi::fmi2SerializeFMUstate`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SerializeFMUState(
     c: Fmi3Instance,
@@ -509,6 +575,8 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
     })
 }
 
+/// `fmi3DeserializeFMUState` (FMI 3.0 §2.2.7.4): as [`crate::ffi::fmi2DeSerializeFMUstate`]; a state
+/// saved by an FMI 2.0 instance is refused.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3DeserializeFMUState(
     c: Fmi3Instance,
@@ -523,6 +591,7 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
 
 // ───────────────────────── stepping ─────────────────────────
 
+/// `fmi3EnterStepMode` (FMI 3.0 §2.3.5): Error, only allowed in Event Mode, which is never entered.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EnterStepMode(c: Fmi3Instance) -> Fmi3Status {
     call(c, "fmi3EnterStepMode", API, mask3::ENTER_STEP_MODE, |_| {
@@ -530,8 +599,8 @@ pub unsafe extern "C" fn fmi3EnterStepMode(c: Fmi3Instance) -> Fmi3Status {
     })
 }
 
-/// `eventHandlingNeeded`, `terminateSimulation` and `earlyReturn` are always
-/// false, `lastSuccessfulTime` is the time reached; null output pointers are skipped.
+/// `fmi3DoStep` (FMI 3.0 §4.2.1): as [`crate::ffi::fmi2DoStep`]; `eventHandlingNeeded`, `terminateSimulation`
+/// and `earlyReturn` are always false, `lastSuccessfulTime` is the time reached; null output pointers are skipped.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3DoStep(
     c: Fmi3Instance,

@@ -34,9 +34,13 @@ pub const STATE_VERSION: u32 = 2;
 pub struct SavedState {
     /// The FMI version of the instance that saved it.
     pub api: Api,
+    /// GUID / instantiationToken of the FMU that saved it.
     pub guid: String,
+    /// The slave state when saved.
     pub state: State,
+    /// [`crate::slave::Slave::t_start`] when saved.
     pub t_start: f64,
+    /// The instance: phase, times, variable values, internal block state.
     pub snapshot: Snapshot,
 }
 

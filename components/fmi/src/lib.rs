@@ -20,9 +20,6 @@
 //! ```
 //!
 //! See `docs/fmi.md` for the FMU layout, the calling sequence and an FMPy example.
-// The workspace lint `missing_docs = "warn"` flags public items here not yet documented (fields,
-// variants, constants of the ABI): allowed until they are (docs/reliability.md).
-#![allow(missing_docs)]
 pub mod abi;
 pub mod arrays;
 pub mod binary;

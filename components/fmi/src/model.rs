@@ -24,6 +24,7 @@ use torsion_core::{BlockSpec, Causality, VarType, Variability};
 
 /// Options that are not in the [`BlockSpec`].
 pub struct ModelOptions<'a> {
+    /// The FMI 2.0 `guid` / FMI 3.0 `instantiationToken`.
     pub guid: &'a str,
     /// Values by value reference (baked parameters and input starts; others ignored).
     pub values: &'a [f64],

@@ -33,8 +33,10 @@ use torsion_core::{Instance, ValueRef};
 /// An FMI version: of an instance (which function set created it) and of an exported FMU.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Api {
+    /// FMI 2.0 (the `fmi2*` functions).
     #[default]
     Fmi2,
+    /// FMI 3.0 (the `fmi3*` functions).
     Fmi3,
 }
 
@@ -66,14 +68,20 @@ impl Api {
 /// Slave state (the FMI 3.0 Step Mode is `StepComplete`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum State {
+    /// After instantiation and after `Reset`.
     Instantiated,
+    /// Between `EnterInitializationMode` and `ExitInitializationMode`.
     InitializationMode,
+    /// Initialized; `DoStep` is allowed (FMI 3.0 Step Mode).
     StepComplete,
+    /// After `Terminate`.
     Terminated,
+    /// A call returned Error; `Reset` or a stored FMU state recovers.
     Error,
 }
 
 impl State {
+    /// This state's bit in the allowed-state masks ([`INSTANTIATED`] ... [`ERROR`]).
     pub fn bit(self) -> u32 {
         match self {
             State::Instantiated => INSTANTIATED,
@@ -97,10 +105,15 @@ impl State {
     }
 }
 
+/// Mask bit of [`State::Instantiated`].
 pub const INSTANTIATED: u32 = 1;
+/// Mask bit of [`State::InitializationMode`].
 pub const INIT_MODE: u32 = 2;
+/// Mask bit of [`State::StepComplete`].
 pub const STEP_COMPLETE: u32 = 4;
+/// Mask bit of [`State::Terminated`].
 pub const TERMINATED: u32 = 8;
+/// Mask bit of [`State::Error`].
 pub const ERROR: u32 = 16;
 /// `StepInProgress` (FMI 2.0): never entered (no asynchronous steps).
 pub const STEP_IN_PROGRESS: u32 = 32;
@@ -111,23 +124,41 @@ const ALL: u32 = INSTANTIATED | INIT_MODE | STEP_COMPLETE | TERMINATED | ERROR;
 /// Allowed-state masks of the FMI 2.0 functions (Reference-FMUs `MASK_fmi2*`).
 pub mod mask {
     use super::*;
+    /// `fmi2GetTypesPlatform` (not checked: the function takes no instance).
     pub const GET_TYPES_PLATFORM: u32 = ALL;
+    /// `fmi2SetDebugLogging`.
     pub const SET_DEBUG_LOGGING: u32 = ALL;
+    /// `fmi2FreeInstance` (not checked: an instance is freed in any state).
     pub const FREE_INSTANCE: u32 = ALL;
+    /// `fmi2SetupExperiment`.
     pub const SETUP_EXPERIMENT: u32 = INSTANTIATED;
+    /// `fmi2EnterInitializationMode`.
     pub const ENTER_INITIALIZATION_MODE: u32 = INSTANTIATED;
+    /// `fmi2ExitInitializationMode`.
     pub const EXIT_INITIALIZATION_MODE: u32 = INIT_MODE;
+    /// `fmi2Terminate`.
     pub const TERMINATE: u32 = STEP_COMPLETE;
+    /// `fmi2Reset`.
     pub const RESET: u32 = ALL;
+    /// `fmi2GetReal`, `fmi2GetInteger`, `fmi2GetBoolean`, `fmi2GetString`.
     pub const GET: u32 = INIT_MODE | STEP_COMPLETE | TERMINATED | ERROR;
+    /// `fmi2SetReal`.
     pub const SET_REAL: u32 = INSTANTIATED | INIT_MODE | STEP_COMPLETE;
+    /// `fmi2SetInteger`, `fmi2SetBoolean`, `fmi2SetString`.
     pub const SET_INTEGER: u32 = INSTANTIATED | INIT_MODE | STEP_COMPLETE;
+    /// `fmi2GetFMUstate`, `fmi2SetFMUstate`, `fmi2FreeFMUstate` and the serialization functions.
     pub const FMU_STATE: u32 = ALL;
+    /// `fmi2GetDirectionalDerivative` (then refused as unsupported).
     pub const DIRECTIONAL_DERIVATIVE: u32 = INIT_MODE | STEP_COMPLETE | TERMINATED | ERROR;
+    /// `fmi2SetRealInputDerivatives` (then refused as unsupported).
     pub const SET_REAL_INPUT_DERIVATIVES: u32 = INSTANTIATED | INIT_MODE | STEP_COMPLETE;
+    /// `fmi2GetRealOutputDerivatives` (then refused as unsupported).
     pub const GET_REAL_OUTPUT_DERIVATIVES: u32 = STEP_COMPLETE | TERMINATED | ERROR;
+    /// `fmi2DoStep`.
     pub const DO_STEP: u32 = STEP_COMPLETE;
+    /// `fmi2CancelStep`: never allowed, no step is ever in progress.
     pub const CANCEL_STEP: u32 = STEP_IN_PROGRESS;
+    /// `fmi2GetStatus`, `fmi2GetRealStatus`, `fmi2GetIntegerStatus`, `fmi2GetBooleanStatus`, `fmi2GetStringStatus`.
     pub const GET_STATUS: u32 = STEP_COMPLETE | STEP_IN_PROGRESS | TERMINATED | ERROR;
 }
 
@@ -136,28 +167,45 @@ pub mod mask {
 /// the FMU does not have are allowed everywhere and answer Error with the reason.
 pub mod mask3 {
     use super::*;
+    /// `fmi3SetDebugLogging`.
     pub const SET_DEBUG_LOGGING: u32 = ALL;
+    /// `fmi3EnterInitializationMode`.
     pub const ENTER_INITIALIZATION_MODE: u32 = INSTANTIATED;
+    /// `fmi3ExitInitializationMode`.
     pub const EXIT_INITIALIZATION_MODE: u32 = INIT_MODE;
+    /// `fmi3Terminate`.
     pub const TERMINATE: u32 = STEP_COMPLETE;
+    /// `fmi3Reset`.
     pub const RESET: u32 = ALL;
+    /// `fmi3Get{Type}` of every variable type.
     pub const GET: u32 = INIT_MODE | STEP_COMPLETE | TERMINATED | ERROR;
+    /// `fmi3Set{Type}` of every variable type.
     pub const SET: u32 = INSTANTIATED | INIT_MODE | STEP_COMPLETE;
+    /// `fmi3GetFMUState`, `fmi3SetFMUState`, `fmi3FreeFMUState` and the serialization functions.
     pub const FMU_STATE: u32 = ALL;
+    /// `fmi3DoStep`.
     pub const DO_STEP: u32 = STEP_COMPLETE;
-    /// Only from Event Mode, which is never entered.
+    /// `fmi3EnterStepMode`: only from Event Mode, which is never entered.
     pub const ENTER_STEP_MODE: u32 = EVENT_MODE;
+    /// The functions of features the FMU does not have (clocks, Event Mode, ...).
     pub const UNSUPPORTED: u32 = ALL;
 }
 
 /// One FMU instance.
 pub struct Slave {
+    /// The function set that created the instance.
     pub api: Api,
+    /// The FMU's `resources/torsion.json`.
     pub cfg: FmuConfig,
+    /// The FMU's `resources/` folder.
     pub resources: Option<PathBuf>,
+    /// The block instance.
     pub inst: Instance,
+    /// The FMI state.
     pub state: State,
+    /// `startTime` of `fmi2SetupExperiment` / `fmi3EnterInitializationMode` (0 until given, and after `Reset`).
     pub t_start: f64,
+    /// `loggingOn`: also log every call (category `logAll`).
     pub logging_on: bool,
     /// FMI 3.0 arrays: the value references declared in `modelDescription.xml`
     /// with the number of block variables each covers (`crate::arrays`).
@@ -222,18 +270,21 @@ impl Slave {
         Ok(())
     }
 
+    /// `EnterInitializationMode` at [`Slave::t_start`].
     pub fn enter_initialization(&mut self) -> R<()> {
         self.inst.enter_initialization(self.t_start).map_err(|e| e.to_string())?;
         self.state = State::InitializationMode;
         Ok(())
     }
 
+    /// `ExitInitializationMode`.
     pub fn exit_initialization(&mut self) -> R<()> {
         self.inst.exit_initialization().map_err(|e| e.to_string())?;
         self.state = State::StepComplete;
         Ok(())
     }
 
+    /// `DoStep` from `t` (within `1e-9 max(|time|, 1)` of the FMU's time) by a finite `h > 0`.
     pub fn do_step(&mut self, func: &str, t: f64, h: f64) -> R<()> {
         let now = self.inst.time();
         if !t.is_finite() || (t - now).abs() > 1e-9 * now.abs().max(1.0) {
@@ -247,12 +298,14 @@ impl Slave {
         self.inst.do_step(t, h).map_err(|e| e.to_string())
     }
 
+    /// `Terminate`.
     pub fn terminate(&mut self) -> R<()> {
         self.inst.terminate().map_err(|e| e.to_string())?;
         self.state = State::Terminated;
         Ok(())
     }
 
+    /// `Reset`: back to [`State::Instantiated`] with the baked values re-applied.
     pub fn reset(&mut self) -> R<()> {
         self.inst.reset();
         self.t_start = 0.0;
@@ -260,21 +313,27 @@ impl Slave {
         self.cfg.apply_values(&mut self.inst)
     }
 
+    /// Real (FMI 3.0 Float64) values by block value reference.
     pub fn get_real(&mut self, vr: &[ValueRef], out: &mut [f64]) -> R<()> {
         self.inst.get_real(vr, out).map_err(|e| e.to_string())
     }
+    /// Integer (FMI 3.0 Int32) values by block value reference.
     pub fn get_integer(&mut self, vr: &[ValueRef], out: &mut [i32]) -> R<()> {
         self.inst.get_integer(vr, out).map_err(|e| e.to_string())
     }
+    /// Boolean values by block value reference.
     pub fn get_boolean(&mut self, vr: &[ValueRef], out: &mut [bool]) -> R<()> {
         self.inst.get_boolean(vr, out).map_err(|e| e.to_string())
     }
+    /// Set Real (FMI 3.0 Float64) values by block value reference.
     pub fn set_real(&mut self, vr: &[ValueRef], v: &[f64]) -> R<()> {
         self.inst.set_real(vr, v).map_err(|e| e.to_string())
     }
+    /// Set Integer (FMI 3.0 Int32) values by block value reference.
     pub fn set_integer(&mut self, vr: &[ValueRef], v: &[i32]) -> R<()> {
         self.inst.set_integer(vr, v).map_err(|e| e.to_string())
     }
+    /// Set Boolean values by block value reference.
     pub fn set_boolean(&mut self, vr: &[ValueRef], v: &[bool]) -> R<()> {
         self.inst.set_boolean(vr, v).map_err(|e| e.to_string())
     }
@@ -383,6 +442,7 @@ impl Slave {
         }
     }
 
+    /// `GetFMUstate`: an owned copy of the instance and the slave state.
     pub fn save(&self) -> SavedState {
         SavedState {
             api: self.api,
