@@ -29,11 +29,17 @@ use torsion_core::log::{Level, LogRecord, LogSink};
 /// Status of an FMI call (FMI 2: OK, Warning, Discard, Error, Fatal, Pending; FMI 3 without Pending).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
+    /// `fmi2OK` / `fmi3OK` (0).
     Ok,
+    /// `fmi2Warning` / `fmi3Warning` (1): the call succeeded.
     Warning,
+    /// `fmi2Discard` / `fmi3Discard` (2).
     Discard,
+    /// `fmi2Error` / `fmi3Error` (3).
     Error,
+    /// `fmi2Fatal` / `fmi3Fatal` (4): no further call to the instance is made.
     Fatal,
+    /// `fmi2Pending` (5, FMI 2 only): the importer never asks for an asynchronous step.
     Pending,
     /// A value outside the enumeration.
     Unknown(c_int),
@@ -56,8 +62,11 @@ impl Status {
 /// A failed call: the function and what it returned.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Failure {
+    /// The FMI function (or `set` / `get` for a call refused before reaching the FMU).
     pub function: &'static str,
+    /// What happened (`returned Error`, `returned NULL`, `not called: ...`).
     pub outcome: String,
+    /// The instance returned `Fatal` (now or earlier): it is not called again, not even freed.
     pub fatal: bool,
 }
 
@@ -209,16 +218,28 @@ pub struct Library {
 
 /// What [`Library::load`] needs to know about the FMU.
 pub struct LoadSpec<'a> {
+    /// The function set to resolve.
     pub version: FmiVersion,
+    /// Also resolve get, set and free FMU state.
     pub can_get_and_set_state: bool,
+    /// Also resolve the serialization functions (with `can_get_and_set_state`).
     pub can_serialize_state: bool,
+    /// The binary (unpacked).
     pub path: &'a std::path::Path,
 }
 
 /// Why [`Library::load`] failed.
 pub enum LoadError {
+    /// The library cannot be opened: the loader's message.
     Open(String),
-    Missing { symbol: String, why: &'static str },
+    /// A needed function is not exported.
+    Missing {
+        /// The function.
+        symbol: String,
+        /// Why it is needed beyond the base set (the capability that asks for it), or empty.
+        why: &'static str,
+    },
+    /// `GetVersion` or `fmi2GetTypesPlatform` returns an unexpected text: which, and what.
     Mismatch(String),
 }
 
@@ -357,7 +378,9 @@ unsafe fn text(p: *const c_char) -> String {
 
 /// Per-instance logger target (the FMI instance environment).
 pub struct LogEnv {
+    /// The instance name the records carry.
     pub instance: String,
+    /// Where the records go.
     pub sink: Arc<dyn LogSink>,
     /// The last message logged, as `category: text`.
     pub last: Mutex<String>,
@@ -418,11 +441,15 @@ unsafe extern "C" fn log3(env: *mut c_void, status: c_int, category: *const c_ch
 
 /// Everything `instantiate` needs.
 pub struct InstantiateArgs<'a> {
+    /// `instanceName`.
     pub name: &'a str,
+    /// FMI 2 `fmuGUID`, FMI 3 `instantiationToken`.
     pub token: &'a str,
     /// FMI 2: the `file:` URI of `resources`; FMI 3: its path with a trailing separator.
     pub resources: &'a str,
+    /// `loggingOn`.
     pub logging_on: bool,
+    /// The instance environment the logger callbacks receive; owned by the instance.
     pub env: Box<LogEnv>,
 }
 
@@ -528,6 +555,7 @@ impl RawInstance {
         }
     }
 
+    /// The instance's log environment (its last message).
     pub fn log(&self) -> &LogEnv {
         &self.env
     }
@@ -599,12 +627,15 @@ impl RawInstance {
         self.guard(name, r)
     }
 
+    /// `ExitInitializationMode`.
     pub fn exit_init(&mut self) -> Result<(), Failure> {
         self.simple(0)
     }
+    /// `Terminate`.
     pub fn terminate(&mut self) -> Result<(), Failure> {
         self.simple(1)
     }
+    /// `Reset`.
     pub fn reset(&mut self) -> Result<(), Failure> {
         self.simple(2)
     }

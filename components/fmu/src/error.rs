@@ -11,55 +11,154 @@ use thiserror::Error;
 pub enum FmuError {
     /// The file cannot be read.
     #[error("FMU {path}: cannot read the file: {why}")]
-    Read { path: PathBuf, why: String },
+    Read {
+        /// The FMU file.
+        path: PathBuf,
+        /// The I/O error.
+        why: String,
+    },
     /// The file is not a zip archive (or a damaged one).
     #[error("FMU {path}: not an FMU (an FMU is a zip archive): {why}")]
-    NotZip { path: PathBuf, why: String },
+    NotZip {
+        /// The FMU file.
+        path: PathBuf,
+        /// The zip reader's error.
+        why: String,
+    },
     /// The archive has no `modelDescription.xml` at its root.
     #[error("FMU {path}: the archive has no modelDescription.xml at its root (entries: {entries})")]
-    NoModelDescription { path: PathBuf, entries: String },
+    NoModelDescription {
+        /// The FMU file.
+        path: PathBuf,
+        /// The first 8 entries of the archive (`…` if more), or `none`.
+        entries: String,
+    },
     /// The archive cannot be unpacked into the temporary folder.
     #[error("FMU {path}: cannot unpack the archive into a temporary folder: {why}")]
-    Unpack { path: PathBuf, why: String },
+    Unpack {
+        /// The FMU file.
+        path: PathBuf,
+        /// What failed.
+        why: String,
+    },
     /// `modelDescription.xml` is not well-formed XML.
     #[error("FMU {path}: modelDescription.xml is not well-formed XML: {why}")]
-    Xml { path: PathBuf, why: String },
+    Xml {
+        /// The FMU file.
+        path: PathBuf,
+        /// The XML parser's error.
+        why: String,
+    },
     /// `modelDescription.xml` is well-formed but not a usable model description.
     #[error("FMU {path}: modelDescription.xml: {what}")]
-    Description { path: PathBuf, what: String },
+    Description {
+        /// The FMU file.
+        path: PathBuf,
+        /// What is wrong, naming the element or variable.
+        what: String,
+    },
     /// The FMI version is not 2.0 or 3.0.
     #[error(
         "FMU {path}: fmiVersion=\"{version}\" is not supported; torsion imports FMI 2.0 and FMI 3.0 Co-Simulation FMUs"
     )]
-    Version { path: PathBuf, version: String },
+    Version {
+        /// The FMU file.
+        path: PathBuf,
+        /// The `fmiVersion` attribute.
+        version: String,
+    },
     /// The FMU has no Co-Simulation interface.
     #[error(
         "FMU {path}: model '{model}' is a Model Exchange FMU only (no <CoSimulation> element); torsion imports \
          Co-Simulation FMUs (Model Exchange with a solver is not supported yet)"
     )]
-    ModelExchangeOnly { path: PathBuf, model: String },
+    ModelExchangeOnly {
+        /// The FMU file.
+        path: PathBuf,
+        /// The `modelName`.
+        model: String,
+    },
     /// The archive has no binary for this platform.
     #[error("FMU {path}: no binary for this platform: {expected} is not in the archive (binaries present: {present})")]
-    NoBinary { path: PathBuf, expected: String, present: String },
+    NoBinary {
+        /// The FMU file.
+        path: PathBuf,
+        /// The archive entry looked for.
+        expected: String,
+        /// The binaries the archive has (at most 8), or `none`.
+        present: String,
+    },
     /// The binary cannot be loaded.
     #[error("FMU {path}: cannot load the binary {binary}: {why}")]
-    Load { path: PathBuf, binary: String, why: String },
+    Load {
+        /// The FMU file.
+        path: PathBuf,
+        /// The binary's entry in the archive.
+        binary: String,
+        /// The loader's error, or the version or platform the binary reports.
+        why: String,
+    },
     /// The binary does not export a function the importer needs.
     #[error("FMU {path}: the binary {binary} does not export the function {symbol}, which FMI {version} Co-Simulation requires{why}")]
-    MissingSymbol { path: PathBuf, binary: String, symbol: String, version: &'static str, why: &'static str },
+    MissingSymbol {
+        /// The FMU file.
+        path: PathBuf,
+        /// The binary's entry in the archive.
+        binary: String,
+        /// The missing function.
+        symbol: String,
+        /// `"2.0"` or `"3.0"`.
+        version: &'static str,
+        /// Why it is needed beyond the base set (the capability flag that asks for it), or empty.
+        why: &'static str,
+    },
     /// A second instance of an FMU that can be instantiated only once per process.
     #[error(
         "FMU {path}: model '{model}' declares canBeInstantiatedOnlyOncePerProcess=\"true\" and instance '{existing}' \
          is alive; cannot instantiate '{instance}'"
     )]
-    OnlyOnce { path: PathBuf, model: String, existing: String, instance: String },
+    OnlyOnce {
+        /// The FMU file.
+        path: PathBuf,
+        /// The `modelName`.
+        model: String,
+        /// The live instance.
+        existing: String,
+        /// The refused instance.
+        instance: String,
+    },
     /// A function of the FMU failed (status Discard, Error or Fatal, or a NULL instance).
     #[error("instance '{instance}' (FMU {model}): {function} {outcome} at t = {time} s; last log message: {last_log}")]
-    Call { instance: String, model: String, function: &'static str, outcome: String, time: f64, last_log: String },
+    Call {
+        /// The instance name.
+        instance: String,
+        /// The `modelName`.
+        model: String,
+        /// The FMI function.
+        function: &'static str,
+        /// What it returned (`returned Error`, `returned NULL`, ...).
+        outcome: String,
+        /// Simulation time of the call, s.
+        time: f64,
+        /// The last message the FMU logged for the instance, or `(none)`.
+        last_log: String,
+    },
     /// A request the importer refuses (variable not usable, step the FMU cannot take, …).
     #[error("instance '{instance}' (FMU {model}): {what}")]
-    Refused { instance: String, model: String, what: String },
+    Refused {
+        /// The instance name.
+        instance: String,
+        /// The `modelName`.
+        model: String,
+        /// What was refused and why.
+        what: String,
+    },
     /// An instance name that cannot be passed to C.
     #[error("instance name {name:?} is not usable: {why}")]
-    BadName { name: String, why: &'static str },
+    BadName {
+        /// The name.
+        name: String,
+        /// Why (empty, or contains NUL).
+        why: &'static str,
+    },
 }

@@ -20,6 +20,7 @@ use torsion_core::{BlockSpec, Causality, Instance, VarSpec, VarType, Variability
 pub struct VarMap {
     /// The FMU's value reference (torsion's value reference is the row index).
     pub fmi_vr: u32,
+    /// The C type it is exchanged with.
     pub kind: ValueKind,
     /// The model description gives a start value.
     pub has_start: bool,
@@ -222,9 +223,11 @@ impl Fmu {
     pub fn description(&self) -> &ModelDesc {
         &self.desc
     }
+    /// FMI 2.0 or FMI 3.0.
     pub fn version(&self) -> FmiVersion {
         self.desc.version
     }
+    /// `modelName` of the model description.
     pub fn model_name(&self) -> &str {
         &self.desc.model_name
     }

@@ -20,9 +20,6 @@
 //!
 //! See `docs/fmi.md` ("Import") for the variable mapping, the calling sequence,
 //! threads, and the limits.
-// The workspace lint `missing_docs = "warn"` flags public items here not yet documented (fields,
-// variants, constants of the ABI): allowed until they are (docs/reliability.md).
-#![allow(missing_docs)]
 
 pub mod abi;
 pub mod block;

@@ -14,11 +14,14 @@ use std::collections::HashMap;
 /// FMI major version of an FMU.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum FmiVersion {
+    /// FMI 2.0 (`fmiVersion="2.x"`).
     V2,
+    /// FMI 3.0 (`fmiVersion="3.x"`).
     V3,
 }
 
 impl FmiVersion {
+    /// `"2.0"` or `"3.0"`.
     pub fn text(self) -> &'static str {
         match self {
             FmiVersion::V2 => "2.0",
@@ -32,16 +35,27 @@ impl FmiVersion {
 /// (`Enumeration` = I64, `Boolean` = Bool (`bool`)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum ValueKind {
+    /// `double`: FMI 2 `Real`, FMI 3 `Float64`.
     F64,
+    /// `float`: FMI 3 `Float32`.
     F32,
+    /// `int8_t`: FMI 3 `Int8`.
     I8,
+    /// `uint8_t`: FMI 3 `UInt8`.
     U8,
+    /// `int16_t`: FMI 3 `Int16`.
     I16,
+    /// `uint16_t`: FMI 3 `UInt16`.
     U16,
+    /// `int32_t`: FMI 2 `Integer` and `Enumeration`, FMI 3 `Int32`.
     I32,
+    /// `uint32_t`: FMI 3 `UInt32`.
     U32,
+    /// `int64_t`: FMI 3 `Int64` and `Enumeration`.
     I64,
+    /// `uint64_t`: FMI 3 `UInt64`.
     U64,
+    /// `Boolean`: FMI 2 `int`, FMI 3 `bool`.
     Bool,
 }
 
@@ -69,66 +83,101 @@ impl ValueKind {
 /// FMI causality (both versions).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FmiCausality {
+    /// `parameter`.
     Parameter,
+    /// `calculatedParameter`.
     CalculatedParameter,
+    /// `structuralParameter` (FMI 3).
     StructuralParameter,
+    /// `input`.
     Input,
+    /// `output`.
     Output,
+    /// `local` (also when `causality` is absent).
     Local,
+    /// `independent` (the time).
     Independent,
 }
 
 /// FMI variability.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FmiVariability {
+    /// `constant`.
     Constant,
+    /// `fixed`.
     Fixed,
+    /// `tunable`.
     Tunable,
+    /// `discrete` (the default of integer and boolean variables).
     Discrete,
+    /// `continuous` (the default of real variables).
     Continuous,
 }
 
 /// One scalar variable of a supported type.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelVar {
+    /// `name`.
     pub name: String,
+    /// `valueReference`.
     pub vr: u32,
+    /// The C type it is exchanged with.
     pub kind: ValueKind,
+    /// `causality`.
     pub causality: FmiCausality,
+    /// `variability` (or the default of its type).
     pub variability: FmiVariability,
     /// `initial` attribute, if given.
     pub initial: Option<String>,
+    /// `start` (booleans as 0 / 1).
     pub start: Option<f64>,
+    /// `min`, else that of its `declaredType`.
     pub min: Option<f64>,
+    /// `max`, else that of its `declaredType`.
     pub max: Option<f64>,
+    /// `unit`, else that of its `declaredType`, else empty.
     pub unit: String,
+    /// `description` (empty if absent).
     pub description: String,
 }
 
 /// The `<CoSimulation>` element.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CoSim {
+    /// `modelIdentifier`: the binary's file stem (checked to be a plain file name).
     pub model_identifier: String,
+    /// `canHandleVariableCommunicationStepSize`.
     pub can_handle_variable_step: bool,
     /// FMI 3 `fixedInternalStepSize`.
     pub fixed_internal_step: Option<f64>,
+    /// `canGetAndSetFMUstate` (FMI 2) / `canGetAndSetFMUState` (FMI 3).
     pub can_get_and_set_state: bool,
+    /// `canSerializeFMUstate` (FMI 2) / `canSerializeFMUState` (FMI 3).
     pub can_serialize_state: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess`.
     pub only_once_per_process: bool,
+    /// `needsExecutionTool`.
     pub needs_execution_tool: bool,
 }
 
 /// The parts of `modelDescription.xml` the importer uses.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelDesc {
+    /// `fmiVersion`.
     pub version: FmiVersion,
+    /// `modelName` (empty if absent).
     pub model_name: String,
+    /// `description` (empty if absent).
     pub description: String,
     /// FMI 2 `guid`, FMI 3 `instantiationToken`.
     pub token: String,
+    /// The `<CoSimulation>` element.
     pub cs: CoSim,
+    /// `DefaultExperiment` `startTime`.
     pub start_time: Option<f64>,
+    /// `DefaultExperiment` `stopTime`.
     pub stop_time: Option<f64>,
+    /// `DefaultExperiment` `stepSize`.
     pub step_size: Option<f64>,
     /// Supported scalar variables in document order.
     pub vars: Vec<ModelVar>,
@@ -365,9 +414,13 @@ pub fn parse(xml: &str) -> Result<ModelDesc, ParseError> {
 /// Why [`parse`] failed.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParseError {
+    /// Not well-formed XML: the parser's message.
     Xml(String),
+    /// Well-formed but not a usable model description: what is wrong.
     Description(String),
+    /// `fmiVersion` is neither 2.x nor 3.x: its text.
     Version(String),
+    /// No `<CoSimulation>`, only `<ModelExchange>`: the `modelName`.
     ModelExchangeOnly(String),
 }
 
