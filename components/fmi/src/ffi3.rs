@@ -258,8 +258,8 @@ pub unsafe extern "C" fn fmi3Reset(c: Fmi3Instance) -> Fmi3Status {
 /// independent variable `time`, Int32).
 macro_rules! numeric {
     ($($get:ident, $set:ident, $t:ty, $slave_get:ident, $slave_set:ident;)*) => {$(
-        #[doc = concat!("`", stringify!($get), "` (FMI 3.0 §2.2.7.2): `nValues` values of `nValueReferences` variables")]
-        /// (an array counts all its elements).
+        #[doc = concat!("`", stringify!($get), "` (FMI 3.0 §2.2.7.2): `nValues` values of")]
+        /// `nValueReferences` variables (an array counts all its elements).
         #[no_mangle]
         pub unsafe extern "C" fn $get(
             c: Fmi3Instance,
@@ -274,8 +274,8 @@ macro_rules! numeric {
             })
         }
 
-        #[doc = concat!("`", stringify!($set), "` (FMI 3.0 §2.2.7.2): an array is set whole; a non-finite or out-of-range")]
-        /// value, or a variable not settable in the current state, is Error naming the variable.
+        #[doc = concat!("`", stringify!($set), "` (FMI 3.0 §2.2.7.2): an array is set whole; a non-finite")]
+        /// or out-of-range value, or a variable not settable in the current state, is Error naming the variable.
         #[no_mangle]
         pub unsafe extern "C" fn $set(
             c: Fmi3Instance,
@@ -340,7 +340,8 @@ pub unsafe extern "C" fn fmi3SetBoolean(
 /// Get and set functions of the types this FMU has no variables of.
 macro_rules! no_variables {
     ($($get:ident, $set:ident, $ty:literal;)*) => {$(
-        #[doc = concat!("`", stringify!($get), "` (FMI 3.0 §2.2.7.2): the FMU has no ", $ty, " variables, so any value reference is Error.")]
+        #[doc = concat!("`", stringify!($get), "` (FMI 3.0 §2.2.7.2): the FMU has no ", $ty, " variables,")]
+        /// so any value reference is Error.
         #[no_mangle]
         pub unsafe extern "C" fn $get(
             c: Fmi3Instance,
@@ -354,7 +355,8 @@ macro_rules! no_variables {
             })
         }
 
-        #[doc = concat!("`", stringify!($set), "` (FMI 3.0 §2.2.7.2): the FMU has no ", $ty, " variables, so any value reference is Error.")]
+        #[doc = concat!("`", stringify!($set), "` (FMI 3.0 §2.2.7.2): the FMU has no ", $ty, " variables,")]
+        /// so any value reference is Error.
         #[no_mangle]
         pub unsafe extern "C" fn $set(
             c: Fmi3Instance,
