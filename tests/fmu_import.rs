@@ -576,9 +576,9 @@ fn preload_libpython() {
             lib.display()
         );
         use libloading::os::unix::{Library, RTLD_GLOBAL, RTLD_NOW};
-        // SAFETY: loading libpython runs no Python code; the handle is kept for
-        // the life of the process so its symbols stay available to FMU binaries.
         #[allow(unsafe_code)] // dlopen of libpython (workspace lints deny unsafe elsewhere)
+        // SAFETY: dlopen runs only libpython's ELF initializers, which do not start the interpreter
+        // (no Python code runs); the handle is leaked, so its symbols stay loaded for the FMU binaries.
         let l = unsafe { Library::open(Some(&lib), RTLD_NOW | RTLD_GLOBAL) }
             .unwrap_or_else(|e| panic!("cannot load {}: {e}", lib.display()));
         std::mem::forget(l);

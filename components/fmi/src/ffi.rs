@@ -8,7 +8,19 @@
 //! `fmi2Error`, and the instance enters the `Error` state (reset or free it).
 //! Every function first checks the allowed-state mask ([`crate::slave::mask`]);
 //! an illegal call sequence returns `fmi2Error` with a log message.
-#![allow(unsafe_code)] // an FMI C ABI module: each unsafe block carries a `// SAFETY:` comment
+//!
+//! # Safety
+//!
+//! Every entry point has the FMI 2.0 contract. A pointer with an announced length `n` is null or
+//! points to `n` elements valid for the call (null with `n > 0`, misalignment and
+//! `n >` [`crate::abi::MAX_LEN`] are refused); strings are null or NUL-terminated; `functions` of
+//! [`fmi2Instantiate`] is null or points to callbacks whose logger accepts `componentEnvironment`
+//! for the life of the instance; calls on one instance do not overlap. Instance and FMU-state
+//! pointers may be anything: they are looked up in registries, and only those this library handed
+//! out and has not freed are used (an address freed and handed out again is the new object).
+#![allow(unsafe_code)]
+// an FMI C ABI module: each unsafe block carries a `// SAFETY:` comment
+// FMI names; the entry points share the contract of the module's "Safety" section.
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use crate::abi::{call, emit, opt_str, panic_text, register, slice_in, slice_out, Component, Sink};
@@ -121,6 +133,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
         }
         // SAFETY: NUL-terminated strings from the importer (or null, handled).
         let guid = unsafe { opt_str(guid) }.ok_or("fmi2Instantiate: fmuGUID is null")?;
+        // SAFETY: as `fmuGUID`.
         let loc = unsafe { opt_str(resource_location) }
             .ok_or("fmi2Instantiate: fmuResourceLocation is null; this FMU needs its resources/torsion.json")?;
         let dir = crate::uri::file_uri_to_path(&loc)?;
@@ -537,8 +550,9 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let res = dir.path().join("resources");
         p.write_resources(&res).unwrap();
-        // SAFETY (x86-64 / AArch64 SysV): a variadic call that passes only the fixed
-        // arguments is ABI-compatible with this non-variadic callee.
+        // SAFETY: `emit` calls the logger with its five fixed arguments only. Rust's ABI-compatibility
+        // rules do not cover calling a non-variadic function through a variadic pointer; the x86-64
+        // and AArch64 SysV C ABIs pass those fixed arguments as this callee expects them.
         let logger: Logger = unsafe {
             std::mem::transmute::<extern "C" fn(*mut c_void, Fmi2String, Fmi2Status, Fmi2String, Fmi2String), Logger>(
                 record,
@@ -584,6 +598,8 @@ mod tests {
     #[test]
     fn lifecycle_get_set_and_baked_values() {
         let f = sat();
+        // SAFETY: every pointer passed is null (with length 0, or refused by the slice checks) or points to a
+        // live local or buffer of the announced length; names, GUID and URI are NUL-terminated `CStr`s of this test.
         unsafe {
             let c = inst(&f, "sat_life");
             assert!(!c.is_null(), "{:?}", logged("sat_life"));
@@ -609,6 +625,10 @@ mod tests {
     #[test]
     fn illegal_sequences_bad_pointers_and_bad_values_are_errors_with_messages() {
         let f = sat();
+        // SAFETY: the freed `c` and the never-issued `0x1000` are looked up in the instance registry
+        // and refused before any dereference (the freed one unless an instance another test thread creates
+        // meanwhile reuses its address); every other pointer is null (refused by the slice checks) or
+        // points to a live local of the announced length.
         unsafe {
             let c = inst(&f, "sat_bad");
             assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), ERROR);
@@ -658,6 +678,8 @@ mod tests {
     #[test]
     fn instantiate_rejects_wrong_guid_type_and_location() {
         let f = sat();
+        // SAFETY: the strings are NUL-terminated literals or `CString`s of `f`; the callback pointer is
+        // `f.callbacks` (alive for the test) or null (refused).
         unsafe {
             let n = c"sat_guid";
             let c =
@@ -678,6 +700,8 @@ mod tests {
     #[test]
     fn a_panic_inside_an_entry_point_becomes_an_error_and_the_error_state() {
         let f = sat();
+        // SAFETY: `c` is a live instance of this test until `fmi2FreeInstance`; the other pointers point
+        // to live locals of the announced length.
         unsafe {
             let c = inst(&f, "sat_panic");
             let r = call(c, "fmi2Test", API, crate::slave::mask::RESET, |_| -> Result<Fmi2Status, String> {
@@ -705,6 +729,8 @@ mod tests {
     #[test]
     fn fmu_state_get_set_serialize_round_trip_and_instances_are_independent() {
         let f = fmu("TwoMass", Settings::new());
+        // SAFETY: the buffers have the sizes passed; FMU-state pointers are ones the FMU handed out
+        // or the never-issued `0x2000`, which the state registry refuses before any dereference.
         unsafe {
             let a = inst(&f, "tm_a");
             let b = inst(&f, "tm_b");
@@ -752,6 +778,8 @@ mod tests {
     fn deserialization_is_checked_and_unfreed_states_go_with_their_instance() {
         let f = fmu("TwoMass", Settings::new());
         let other = sat();
+        // SAFETY: the byte buffers have the lengths passed and outlive the calls; FMU-state slots are
+        // live locals; `states_owned_by` only compares addresses, so it may see the freed `c`.
         unsafe {
             let c = inst(&f, "tm_state2");
             init(c);

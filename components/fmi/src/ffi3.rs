@@ -23,7 +23,16 @@
 //! `fmi3EvaluateDiscreteStates`), Configuration Mode, clocks, intermediate
 //! update, early return, directional and adjoint derivatives, output
 //! derivatives, variable-dependency queries.
-#![allow(unsafe_code)] // an FMI C ABI module: each unsafe block carries a `// SAFETY:` comment
+//!
+//! # Safety
+//!
+//! Every entry point has the FMI 3.0 contract, checked as in [`crate::ffi`] (its "Safety"
+//! section): pointers with announced lengths, strings, non-overlapping calls on one instance, any
+//! instance or FMU-state pointer. The `logMessage` callback accepts `instanceEnvironment` for the
+//! life of the instance; the output pointers of [`fmi3DoStep`] are null or point to one element.
+#![allow(unsafe_code)]
+// an FMI C ABI module: each unsafe block carries a `// SAFETY:` comment
+// FMI names and signatures; the entry points share the contract of the module's "Safety" section.
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
 use crate::abi::{call, emit, opt_str, panic_text, register, slice_in, slice_out, Component, Logger3, Sink};
@@ -175,6 +184,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
         }
         // SAFETY: NUL-terminated strings from the importer (or null, handled).
         let token = unsafe { opt_str(token) }.ok_or_else(|| format!("{func}: instantiationToken is null"))?;
+        // SAFETY: as `instantiationToken`.
         let loc = unsafe { opt_str(resource_path) }
             .ok_or_else(|| format!("{func}: resourcePath is null; this FMU needs its resources/torsion.json"))?;
         let dir = resource_dir(&loc).map_err(|e| format!("{func}: {e}"))?;
@@ -808,6 +818,9 @@ mod tests {
     #[test]
     fn lifecycle_get_set_reset_and_baked_values() {
         let f = sat();
+        // SAFETY: every pointer passed is null (with length 0, or refused by the slice checks) or points to a
+        // live local or buffer of the announced length; names and tokens are NUL-terminated `CStr`s of this test.
+        // `fmi3GetVersion` returns a static C string.
         unsafe {
             let c = inst(&f, name("s3_life"));
             init(c);
@@ -842,6 +855,10 @@ mod tests {
     fn illegal_sequences_bad_pointers_and_bad_values_are_errors_with_messages() {
         let f = sat();
         let n = "s3_bad";
+        // SAFETY: the freed `c` and the never-issued `0x1000` are looked up in the instance registry
+        // and refused before any dereference (the freed one unless an instance another test thread creates
+        // meanwhile reuses its address); every other pointer is null (refused by the slice checks) or
+        // points to a live local of the announced length.
         unsafe {
             let c = inst(&f, name(n));
             assert_eq!(step(c, 0.0, 0.1), ERROR);
@@ -928,6 +945,8 @@ mod tests {
     #[test]
     fn an_fmi2_instance_is_not_an_fmi3_instance_and_vice_versa() {
         let f = sat();
+        // SAFETY: `c` is a live FMI 3.0 instance; the FMI 2.0 functions find it in the registry as
+        // an FMI 3.0 instance and refuse it without dereferencing it.
         unsafe {
             let c = inst(&f, name("s3_cross"));
             assert_eq!(crate::ffi::fmi2Reset(c), ERROR, "FMI 2.0 function on an FMI 3.0 instance");
@@ -942,6 +961,8 @@ mod tests {
         let f = sat();
         let n = name("s3_inst");
         let s = "s3_inst";
+        // SAFETY: the strings are NUL-terminated (`name` leaks them for the process); `&vr` points
+        // to the one value reference announced; null pointers are announced with length 0 or refused.
         unsafe {
             assert!(inst_with(&f, n, c"{wrong}", false).is_null());
             assert!(has(s, "instantiationToken mismatch: the importer passed {wrong}"), "{:?}", logged(s));
@@ -1014,6 +1035,7 @@ mod tests {
     #[test]
     fn a_panic_inside_an_entry_point_becomes_an_error_and_the_error_state() {
         let f = sat();
+        // SAFETY: `c` is a live instance of this test until `fmi3FreeInstance`.
         unsafe {
             let c = inst(&f, name("s3_panic"));
             let r = call(c, "fmi3Test", API, mask3::RESET, |_| -> Result<Fmi3Status, String> { panic!("boom") });
@@ -1033,6 +1055,7 @@ mod tests {
         let spec = prepare("NMassChain", &Settings::new().arg("n", torsion_blocks::Arg::Num(4.0))).unwrap().spec;
         let vr = |n: &str| spec.vr(n).unwrap();
         let (tau, w, j) = (vr("tau_m"), vr("w1"), vr("J1"));
+        // SAFETY: `c` is a live instance of the test; the value buffers hold the `nValues` announced.
         let drive = |c: Fmi3Instance, k0: usize, k1: usize, out: &mut Vec<[f64; 4]>| unsafe {
             for k in k0..k1 {
                 assert_eq!(fmi3SetFloat64(c, &tau, 1, &(k as f64 * 0.3).sin(), 1), OK);
@@ -1042,6 +1065,9 @@ mod tests {
                 out.push(y);
             }
         };
+        // SAFETY: the value buffers hold at least the `nValues` announced;
+        // FMU-state pointers are ones the FMU handed out or the never-issued `0x2000`, which the
+        // state registry refuses before any dereference.
         unsafe {
             let a = inst(&f, name("c3_a"));
             let b = inst(&f, name("c3_b"));
@@ -1094,6 +1120,8 @@ mod tests {
     #[test]
     fn states_are_freed_with_their_instance_and_cycles_do_not_leak() {
         let f = fmu("TwoMass", Settings::new());
+        // SAFETY: every instance is used only until its `fmi3FreeInstance`; `states_owned_by` only
+        // compares addresses, so it may see the freed `c`; the state slots are live locals.
         unsafe {
             let c = inst(&f, name("tm3_leak"));
             init(c);
@@ -1148,6 +1176,8 @@ mod tests {
         let f = fmu("TwoMass", Settings::new());
         let other = sat();
         let n = "tm3_state";
+        // SAFETY: the byte buffers have the lengths passed and outlive the calls; instances are used only
+        // until their `fmi3FreeInstance`.
         unsafe {
             let c = inst(&f, name(n));
             init(c);

@@ -604,6 +604,7 @@ impl RawInstance {
         let (name, s) = match self.lib.fns {
             // SAFETY: live instance handle.
             Fns::V2(f) => ("fmi2EnterInitializationMode", unsafe { (f.enter_init)(self.c()) }),
+            // SAFETY: live instance handle; the other arguments are plain values.
             Fns::V3(f) => ("fmi3EnterInitializationMode", unsafe {
                 (f.enter_init)(self.c(), false, 0.0, t0, stop.is_some(), stop.unwrap_or(0.0))
             }),
@@ -682,22 +683,24 @@ impl RawInstance {
             return Ok(());
         }
         self.dead("set")?;
+        // `c` is the live instance handle and `p` points to the `n` value references in every call below.
         let (c, n, p) = (self.c(), vrs.len(), vrs.as_ptr());
-        // SAFETY (all arms): `p` points to `n` value references and the value
-        // buffer has `n` elements of the function's C type.
         let (name, s) = match self.lib.fns {
             Fns::V2(f) => match kind {
+                // SAFETY: `c` live, `p` and `vals` hold `n` elements (lengths checked equal above).
                 ValueKind::F64 => ("fmi2SetReal", unsafe { (f.set_real)(c, p, n, vals.as_ptr()) }),
                 ValueKind::Bool => with_buf(n, |b: &mut [c_int]| {
                     for (o, &x) in b.iter_mut().zip(vals) {
                         *o = (x != 0.0) as c_int;
                     }
+                    // SAFETY: `c` live, `p` and the scratch buffer `b` hold `n` elements of the C types.
                     ("fmi2SetBoolean", unsafe { (f.set_boolean)(c, p, n, b.as_ptr()) })
                 }),
                 _ => with_buf(n, |b: &mut [c_int]| {
                     for (o, &x) in b.iter_mut().zip(vals) {
                         *o = x as c_int;
                     }
+                    // SAFETY: as for fmi2SetBoolean.
                     ("fmi2SetInteger", unsafe { (f.set_integer)(c, p, n, b.as_ptr()) })
                 }),
             },
@@ -708,11 +711,14 @@ impl RawInstance {
                             for (o, &x) in b.iter_mut().zip(vals) {
                                 *o = x as $t;
                             }
+                            // SAFETY: `c` live; `p` holds `n` value references, `b` the `n` values
+                            // (nValues = n: scalars only) of the setter's C type `$t`.
                             ($name, unsafe { ($pair.1)(c, p, n, b.as_ptr(), n) })
                         })
                     }};
                 }
                 match kind {
+                    // SAFETY: `c` live; `p` and `vals` hold `n` elements (nValues = n: scalars only).
                     ValueKind::F64 => ("fmi3SetFloat64", unsafe { (f.f64.1)(c, p, n, vals.as_ptr(), n) }),
                     ValueKind::F32 => put!("fmi3SetFloat32", f.f32, f32),
                     ValueKind::I8 => put!("fmi3SetInt8", f.i8, i8),
@@ -727,6 +733,7 @@ impl RawInstance {
                         for (o, &x) in b.iter_mut().zip(vals) {
                             *o = x != 0.0;
                         }
+                        // SAFETY: `c` live; `p` and the `bool` buffer `b` hold `n` elements.
                         ("fmi3SetBoolean", unsafe { (f.boolean.1)(c, p, n, b.as_ptr(), n) })
                     }),
                 }
@@ -745,16 +752,18 @@ impl RawInstance {
             return Ok(());
         }
         self.dead("get")?;
+        // `c` is the live instance handle and `p` points to the `n` value references in every call below.
         let (c, n, p) = (self.c(), vrs.len(), vrs.as_ptr());
-        // SAFETY (all arms): `p` points to `n` value references and the output
-        // buffer has room for `n` elements of the function's C type.
         let (name, s) = match self.lib.fns {
             Fns::V2(f) => match kind {
+                // SAFETY: `c` live; `p` holds `n` value references, `out` room for `n` doubles.
                 ValueKind::F64 => ("fmi2GetReal", unsafe { (f.get_real)(c, p, n, out.as_mut_ptr()) }),
                 k => with_buf(n, |b: &mut [c_int]| {
                     let (name, s) = if k == ValueKind::Bool {
+                        // SAFETY: `c` live; `p` holds `n` value references, `b` room for `n` `fmi2Boolean`s.
                         ("fmi2GetBoolean", unsafe { (f.get_boolean)(c, p, n, b.as_mut_ptr()) })
                     } else {
+                        // SAFETY: `c` live; `p` holds `n` value references, `b` room for `n` `fmi2Integer`s.
                         ("fmi2GetInteger", unsafe { (f.get_integer)(c, p, n, b.as_mut_ptr()) })
                     };
                     for (o, &x) in out.iter_mut().zip(b.iter()) {
@@ -767,6 +776,8 @@ impl RawInstance {
                 macro_rules! take {
                     ($name:literal, $pair:expr, $t:ty) => {{
                         with_buf(n, |b: &mut [$t]| {
+                            // SAFETY: `c` live; `p` holds `n` value references, `b` room for the `n` values
+                            // (nValues = n: scalars only) of the getter's C type `$t`.
                             let s = unsafe { ($pair.0)(c, p, n, b.as_mut_ptr(), n) };
                             for (o, &x) in out.iter_mut().zip(b.iter()) {
                                 *o = x as f64;
@@ -776,6 +787,7 @@ impl RawInstance {
                     }};
                 }
                 match kind {
+                    // SAFETY: `c` live; `p` holds `n` value references, `out` room for `n` doubles.
                     ValueKind::F64 => ("fmi3GetFloat64", unsafe { (f.f64.0)(c, p, n, out.as_mut_ptr(), n) }),
                     ValueKind::F32 => take!("fmi3GetFloat32", f.f32, f32),
                     ValueKind::I8 => take!("fmi3GetInt8", f.i8, i8),
@@ -787,7 +799,9 @@ impl RawInstance {
                     ValueKind::I64 => take!("fmi3GetInt64", f.i64, i64),
                     ValueKind::U64 => take!("fmi3GetUInt64", f.u64, u64),
                     ValueKind::Bool => with_buf(n, |b: &mut [u8]| {
-                        // bool and u8 have the same layout; reading bytes avoids invalid bools.
+                        // SAFETY: `c` live; `p` holds `n` value references, `b` room for `n` bytes, and
+                        // `bool` has the layout of `u8`: the FMU writes `fmi3Boolean`s into bytes, so a value
+                        // other than 0 or 1 is never read as a Rust `bool`.
                         let s = unsafe { (f.boolean.0)(c, p, n, b.as_mut_ptr() as *mut bool, n) };
                         for (o, &x) in out.iter_mut().zip(b.iter()) {
                             *o = (x != 0) as i32 as f64;
