@@ -58,9 +58,9 @@ pub struct Component {
     /// The `instanceName`, passed to the FMI 2.0 logger.
     pub name: CString,
     /// The importer's logger.
-    pub sink: Sink,
+    sink: Sink,
     /// `componentEnvironment` (FMI 2.0) / `instanceEnvironment` (FMI 3.0), passed back to the logger.
-    pub env: *mut c_void,
+    env: *mut c_void,
     /// The instance itself.
     pub slave: Slave,
 }
@@ -101,12 +101,54 @@ pub unsafe fn emit(sink: Sink, env: *mut c_void, name: &CStr, status: Status, ca
 }
 
 impl Component {
+    /// An instance that logs through `sink` with `env`.
+    ///
+    /// # Safety
+    /// `sink` and `env` are what the importer passed at instantiation: [`Component::log`] passes
+    /// `env` to the logger for as long as the component lives.
+    pub unsafe fn new(name: CString, sink: Sink, env: *mut c_void, slave: Slave) -> Component {
+        Component { name, sink, env, slave }
+    }
+
     /// Send `msg` to this instance's logger ([`emit`]).
     pub fn log(&self, status: Status, category: &str, msg: &str) {
-        // SAFETY: the sink and environment are what the importer passed at instantiation.
+        // SAFETY: the sink and environment are the importer's (the contract of `Component::new`,
+        // the only way to set them).
         unsafe { emit(self.sink, self.env, &self.name, status, category, msg) }
     }
 }
+
+/// Safe code can neither make a [`Component`] log through a forged logger or environment nor read
+/// category strings through [`check_categories`]:
+///
+/// ```compile_fail
+/// use torsion_fmi::abi::{Component, Sink};
+/// fn forge(slave: torsion_fmi::slave::Slave) -> Component {
+///     Component { name: Default::default(), sink: Sink::Fmi3(None), env: std::ptr::null_mut(), slave }
+/// }
+/// ```
+///
+/// ```compile_fail
+/// let cats = [c"logAll".as_ptr()];
+/// let _ = torsion_fmi::abi::check_categories("f", &cats);
+/// ```
+///
+/// The same through `unsafe`, with the contracts kept, compiles and runs:
+///
+/// ```
+/// use torsion_fmi::abi::{check_categories, Component, Sink, OK};
+/// use torsion_fmi::{config::FmuConfig, slave::{Api, Slave}};
+/// let cfg = FmuConfig::new("Saturation", Default::default(), vec![]);
+/// let slave = Slave::new(Api::Fmi3, "s", &cfg.guid.clone(), cfg, None, false).unwrap();
+/// // SAFETY: no logger, so `env` is never passed to one.
+/// let c = unsafe { Component::new(c"s".into(), Sink::Fmi3(None), std::ptr::null_mut(), slave) };
+/// c.log(OK, "logAll", "dropped: no logger");
+/// let cats = [c"logAll".as_ptr(), c"logStatusError".as_ptr()];
+/// // SAFETY: NUL-terminated literals.
+/// assert!(unsafe { check_categories("f", &cats) }.is_ok());
+/// ```
+#[cfg(doctest)]
+pub struct SafeCodeCannotReachImporterPointers;
 
 /// The message of a caught panic payload (`&str` or `String`, else `"unknown panic"`).
 pub fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
@@ -281,10 +323,13 @@ pub unsafe fn opt_str(p: *const c_char) -> Option<String> {
     (!p.is_null()).then(|| CStr::from_ptr(p).to_string_lossy().into_owned())
 }
 
-/// The log categories of `modelDescription.xml`.
-pub fn check_categories(func: &str, cats: &[*const c_char]) -> Result<(), String> {
+/// Check that every category is one of `modelDescription.xml` (`logStatusError`, `logAll`).
+///
+/// # Safety
+/// Each pointer of `cats` is null (refused) or a NUL-terminated string.
+pub unsafe fn check_categories(func: &str, cats: &[*const c_char]) -> Result<(), String> {
     for &p in cats {
-        // SAFETY: the importer passes NUL-terminated category names (or null, reported).
+        // SAFETY: `p` is null or NUL-terminated (the contract above).
         let name = unsafe { opt_str(p) }.ok_or_else(|| format!("{func}: a category is a null pointer"))?;
         if name != "logStatusError" && name != "logAll" {
             return Err(format!("{func}: unknown log category '{name}' (known: logStatusError, logAll)"));

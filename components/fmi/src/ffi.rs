@@ -93,7 +93,9 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     categories: *const Fmi2String,
 ) -> Fmi2Status {
     call(c, "fmi2SetDebugLogging", API, mask::SET_DEBUG_LOGGING, |comp| {
-        crate::abi::check_categories("fmi2SetDebugLogging", slice_in(categories, n, "categories")?)?;
+        let cats = slice_in(categories, n, "categories")?;
+        // SAFETY: each of the `n` category names is null or NUL-terminated (the FMI contract).
+        unsafe { crate::abi::check_categories("fmi2SetDebugLogging", cats) }?;
         comp.slave.logging_on = logging_on != 0;
         Ok(OK)
     })
@@ -142,7 +144,8 @@ pub unsafe extern "C" fn fmi2Instantiate(
     let sink = Sink::Fmi2(logger);
     let msg = match r {
         Ok(Ok(slave)) => {
-            let comp = Component { name: cname, sink, env, slave };
+            // SAFETY: `logger` and `componentEnvironment` are the importer's, from `functions`.
+            let comp = unsafe { Component::new(cname, sink, env, slave) };
             if logging_on != 0 {
                 let s = &comp.slave;
                 comp.log(OK, "logAll", &format!("fmi2Instantiate: {} ({}), {BUILD_TAG}", s.cfg.kind, s.cfg.guid));

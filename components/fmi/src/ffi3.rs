@@ -86,7 +86,9 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
     categories: *const Fmi3String,
 ) -> Fmi3Status {
     call(c, "fmi3SetDebugLogging", API, mask3::SET_DEBUG_LOGGING, |comp| {
-        crate::abi::check_categories("fmi3SetDebugLogging", slice_in(categories, n, "categories")?)?;
+        let cats = slice_in(categories, n, "categories")?;
+        // SAFETY: each of the `n` category names is null or NUL-terminated (the FMI contract).
+        unsafe { crate::abi::check_categories("fmi3SetDebugLogging", cats) }?;
         comp.slave.logging_on = b(logging_on);
         Ok(OK)
     })
@@ -193,7 +195,8 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     let sink = Sink::Fmi3(log);
     let msg = match r {
         Ok(Ok(slave)) => {
-            let comp = Component { name: cname, sink, env, slave };
+            // SAFETY: `logMessage` and `instanceEnvironment` are the importer's arguments.
+            let comp = unsafe { Component::new(cname, sink, env, slave) };
             if b(logging_on) {
                 let s = &comp.slave;
                 comp.log(OK, "logAll", &format!("{func}: {} ({}), {BUILD_TAG}", s.cfg.kind, s.cfg.guid));
