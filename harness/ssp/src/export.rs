@@ -22,6 +22,7 @@ pub struct ExportOptions {
 /// What [`export`] wrote.
 #[derive(Debug, Clone)]
 pub struct Exported {
+    /// The `.ssp` written.
     pub path: PathBuf,
     /// Zip entries in order (`SystemStructure.ssd`, then `resources/*.fmu`).
     pub entries: Vec<String>,

@@ -9,9 +9,13 @@ use torsion_fmi::config::FmuConfig;
 /// One `ScalarVariable` of an FMU.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FmuVar {
+    /// Variable name (the SSD connector or binding name).
     pub name: String,
+    /// Parameter, input, output or local.
     pub causality: Causality,
+    /// Real, Integer or Boolean.
     pub ty: VarType,
+    /// Unit name from the model description, if any.
     pub unit: Option<String>,
 }
 

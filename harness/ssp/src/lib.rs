@@ -3,6 +3,8 @@
 //! run, and [`import`] a `.ssp` back into a description (torsion's own FMUs become native
 //! blocks again). The mapping, the supported subset and a worked example: docs/ssp.md.
 
+#![forbid(unsafe_code)]
+
 pub mod error;
 pub mod export;
 pub mod fmu;

@@ -10,10 +10,15 @@ use std::fmt::Write as _;
 use torsion_core::VarType;
 use torsion_fmi::model::xml_escape;
 
-/// Namespaces (prefixes as libcosim expects them: it matches `ssd:`, `ssc:`, `ssv:`, `osp:` literally).
+// Namespaces, written with the prefixes libcosim expects (it matches `ssd:`, `ssc:`, `ssv:`,
+// `osp:` literally).
+/// Namespace of `ssd:` (SSP 1.0 system structure description).
 pub const NS_SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
+/// Namespace of `ssc:` (SSP 1.0 common types: units, connector types).
 pub const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
+/// Namespace of `ssv:` (SSP 1.0 parameter values).
 pub const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+/// Namespace of `osp:` (Open Simulation Platform annotations read by libcosim).
 pub const NS_OSP: &str = "http://opensimulationplatform.com/SSP/OSPAnnotations";
 /// torsion's own annotation (coupling, recording, scripted changes, explicit rates).
 pub const NS_TORSION: &str = "urn:torsion:ssp:experiment:1";
@@ -27,9 +32,11 @@ pub const FMU_TYPE: &str = "application/x-fmu-sharedlibrary";
 /// A connector of a component.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Connector {
+    /// The FMU variable's name.
     pub name: String,
     /// `input`, `output` (torsion writes only these), `parameter`, ...
     pub kind: String,
+    /// `ssc:Real`, `ssc:Integer` or `ssc:Boolean`.
     pub ty: VarType,
     /// Unit name (an entry of [`Ssd::units`]), for reals.
     pub unit: Option<String>,
@@ -38,17 +45,22 @@ pub struct Connector {
 /// One parameter binding value.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Binding {
+    /// The FMU variable's name (parameter or input start value).
     pub name: String,
+    /// `ssv:Real`, `ssv:Integer` or `ssv:Boolean` (written as 0/1).
     pub ty: VarType,
+    /// The value (an integer or 0/1 for those types).
     pub value: f64,
 }
 
 /// An `ssd:Component` (always an FMU).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Component {
+    /// The instance name.
     pub name: String,
     /// `resources/<file>.fmu`.
     pub source: String,
+    /// Inputs and outputs, in the FMU's variable order.
     pub connectors: Vec<Connector>,
     /// Inline parameter values (one `ssd:ParameterBinding` with one `ssv:ParameterSet`).
     pub bindings: Vec<Binding>,
@@ -59,9 +71,11 @@ pub struct Component {
 /// torsion's experiment annotation (what SSP has no element for).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Experiment {
+    /// The description's title.
     pub title: Option<String>,
     /// `gauss_seidel` or `jacobi`.
     pub coupling: String,
+    /// Recording decimation: every `every`-th communication point.
     pub every: u64,
     /// `(path, alias)`.
     pub records: Vec<(String, String)>,
@@ -78,15 +92,19 @@ pub struct Ssd {
     pub name: String,
     /// `ssd:System` `name`.
     pub system: String,
+    /// The components, in instance order.
     pub components: Vec<Component>,
     /// `(startElement, startConnector, endElement, endConnector)`.
     pub connections: Vec<(String, String, String, String)>,
     /// `(unit name, [(base unit, exponent)])`, sorted by name.
     pub units: Vec<(String, Vec<(String, i32)>)>,
+    /// `ssd:DefaultExperiment startTime` (s).
     pub start_time: f64,
+    /// `ssd:DefaultExperiment stopTime` (s), if given.
     pub stop_time: Option<f64>,
     /// `osp:FixedStepAlgorithm baseStepSize`.
     pub base_step: f64,
+    /// torsion's annotation; `None` in a foreign SSD.
     pub experiment: Option<Experiment>,
 }
 
