@@ -340,16 +340,33 @@ pub unsafe fn check_categories(func: &str, cats: &[*const c_char]) -> Result<(),
 
 // ───────────────────────── FMU states ─────────────────────────
 
-/// The saved state behind `s`, if this library created it and has not freed it.
+/// The saved state behind `s`, if this library created it and has not freed it, for
+/// reading (`SetFMUstate`, serialization: several instances may read one state).
 ///
 /// # Safety
 /// `s` is any pointer; it is dereferenced only if registered.
-pub unsafe fn saved<'a>(s: *mut c_void) -> Result<&'a mut SavedState, String> {
+pub unsafe fn saved<'a>(s: *mut c_void) -> Result<&'a SavedState, String> {
+    check_saved(s)?;
+    // SAFETY: registered pointers come from Box::into_raw below and are removed before freeing.
+    Ok(&*(s as *const SavedState))
+}
+
+/// As [`saved`], for overwriting the state (`GetFMUstate` into an existing state).
+///
+/// # Safety
+/// As [`saved`]; the importer does not use the state in another call at the same time
+/// (FMI: a state is passed to one call at a time).
+unsafe fn saved_mut<'a>(s: *mut c_void) -> Result<&'a mut SavedState, String> {
+    check_saved(s)?;
+    // SAFETY: as in `saved`; exclusive by the caller's contract.
+    Ok(&mut *(s as *mut SavedState))
+}
+
+fn check_saved(s: *mut c_void) -> Result<(), String> {
     if s.is_null() || !registry(&STATES).contains_key(&(s as usize)) {
         return Err(format!("FMU state {s:p} is null, already freed, or not created by this FMU"));
     }
-    // SAFETY: registered pointers come from Box::into_raw below and are removed before freeing.
-    Ok(&mut *(s as *mut SavedState))
+    Ok(())
 }
 
 /// Store `s` in the importer's slot: a new state owned by `owner` if the slot is null, else overwrite it.
@@ -363,7 +380,7 @@ pub unsafe fn store_state(owner: &Component, slot: *mut *mut c_void, s: SavedSta
         registry(&STATES).insert(p as usize, owner as *const Component as usize);
         slot[0] = p;
     } else {
-        *saved(slot[0])? = s;
+        *saved_mut(slot[0])? = s;
     }
     Ok(())
 }

@@ -456,12 +456,44 @@ pub struct InstantiateArgs<'a> {
 /// An opaque FMU state owned by an instance (freed with it).
 pub struct FmuState(NonNull<c_void>);
 
+/// A heap value whose address was handed to the FMU: allocated by a `Box` and never
+/// moved as one again (moving a `Box` asserts unique access and would invalidate the
+/// pointer the FMU keeps), freed on drop. Rust reads it through shared references only.
+struct Pinned<T>(NonNull<T>);
+
+impl<T> Pinned<T> {
+    fn new(b: Box<T>) -> Self {
+        Pinned(NonNull::from(Box::leak(b)))
+    }
+    fn as_ptr(&self) -> *mut T {
+        self.0.as_ptr()
+    }
+    fn get(&self) -> &T {
+        // SAFETY: the pointer came from `Box::leak` and stays valid until `drop`; only
+        // shared references are made from it (the FMU's callbacks take `&T` too).
+        unsafe { self.0.as_ref() }
+    }
+    fn into_box(self) -> Box<T> {
+        let p = self.0;
+        std::mem::forget(self);
+        // SAFETY: `p` came from `Box::leak` and `self` is forgotten, so it is freed once.
+        unsafe { Box::from_raw(p.as_ptr()) }
+    }
+}
+
+impl<T> Drop for Pinned<T> {
+    fn drop(&mut self) {
+        // SAFETY: the pointer came from `Box::leak` and is freed only here.
+        drop(unsafe { Box::from_raw(self.0.as_ptr()) });
+    }
+}
+
 /// One live FMU instance (see the module doc).
 pub struct RawInstance {
     lib: Arc<Library>,
     comp: NonNull<c_void>,
-    env: Box<LogEnv>,
-    _callbacks: Option<Box<Callbacks2>>,
+    env: Pinned<LogEnv>,
+    _callbacks: Option<Pinned<Callbacks2>>,
     _strings: [CString; 3],
     states: Vec<FmuState>,
     fatal: bool,
@@ -495,16 +527,17 @@ impl RawInstance {
             (Ok(a), Ok(b), Ok(c)) => [a, b, c],
             (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => return Err((e, env)),
         };
-        let env_ptr = &*env as *const LogEnv as *mut c_void;
+        let env = Pinned::new(env);
+        let env_ptr = env.as_ptr() as *mut c_void;
         let (comp, callbacks) = match lib.fns {
             Fns::V2(f) => {
-                let cb = Box::new(Callbacks2 {
+                let cb = Pinned::new(Box::new(Callbacks2 {
                     logger: Some(torsion_fmu_logger2),
                     allocate_memory: Some(calloc),
                     free_memory: Some(free),
                     step_finished: None,
                     component_environment: env_ptr,
-                });
+                }));
                 // SAFETY: the strings are NUL-terminated and outlive the instance; the
                 // callback struct is boxed and kept for the instance's life; 1 = fmi2CoSimulation.
                 let c = unsafe {
@@ -513,7 +546,7 @@ impl RawInstance {
                         1,
                         strings[1].as_ptr(),
                         strings[2].as_ptr(),
-                        &*cb,
+                        cb.as_ptr(),
                         0,
                         logging_on as c_int,
                     )
@@ -551,13 +584,16 @@ impl RawInstance {
                 states: Vec::new(),
                 fatal: false,
             }),
-            None => Err((Failure { function: fname, outcome: "returned NULL".into(), fatal: false }, env)),
+            None => {
+                drop(callbacks);
+                Err((Failure { function: fname, outcome: "returned NULL".into(), fatal: false }, env.into_box()))
+            }
         }
     }
 
     /// The instance's log environment (its last message).
     pub fn log(&self) -> &LogEnv {
-        &self.env
+        self.env.get()
     }
 
     fn c(&self) -> Comp {
