@@ -55,7 +55,10 @@ pub struct Fmu {
     spec: BlockSpec,
     map: Vec<VarMap>,
     pub(crate) lib: Arc<Library>,
-    /// FMI 2.0: every call into this binary is made under this lock.
+    /// Every call into this binary is made under this lock (docs/fmi.md, "Threads"):
+    /// FMI 3.0 allows different instances to run in parallel only in different
+    /// processes (FMI 3.0.2 §2.2.1); FMI 2.0 allows different threads (FMI 2.0.4 §2.1),
+    /// but FMUs that share state between instances are common, so torsion does not rely on it.
     pub(crate) call_lock: Option<Mutex<()>>,
     /// Names of the live instances.
     pub(crate) live: Mutex<Vec<String>>,
@@ -197,7 +200,7 @@ impl Fmu {
             }
             LoadError::Mismatch(why) => FmuError::Load { path: p(), binary: binary.clone(), why },
         })?;
-        let call_lock = (desc.version == FmiVersion::V2).then(|| Mutex::new(()));
+        let call_lock = Some(Mutex::new(()));
         Ok(Fmu {
             path: path.to_path_buf(),
             desc,
