@@ -1,10 +1,11 @@
 //! `system(h)`, `load_system(path)`, the `System` handle, `Run` results and `Series`.
 //!
 //! A script `System` is a thin handle on a [`SystemDesc`]: every `add`, `set`, `connect`,
-//! `rate`, `coupling`, `record`, `every` and `at` edits a copy of the description and checks it
-//! by replaying it into a [`torsion_master::SystemBuilder`] ([`SystemDesc::builder`], the
-//! master's own checks), so a mistake is reported at its own line and the description is left as
-//! it was. `run` builds the system from the description ([`SystemDesc::simulate`]), runs
+//! `rate`, `record` and `at` edits a copy of the description and checks it by replaying it
+//! into a [`torsion_master::SystemBuilder`] ([`SystemDesc::builder`], the master's own
+//! checks), so a mistake is reported at its own line and the description is left as it was;
+//! `coupling` and `every` check only their own argument (no value of either can make a
+//! description that checked fail) and assign it. `run` builds the system from the description ([`SystemDesc::simulate`]), runs
 //! `0 → t_end` and writes the recorder's CSV; `save` writes the description as JSON.
 
 use super::{err, finite, int, nums, to_array, type_of, Res};
