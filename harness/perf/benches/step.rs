@@ -6,19 +6,22 @@
 //! - `ip_bench`: the master step loop of the IP bench experiment (1000 base steps on a running
 //!   system) with recording off, in-memory `Recorder` and `StreamRecorder` to a sink; the whole
 //!   4 s experiment (build + 4000 steps); the hand-fused loops for reference;
-//! - `backlash`: the split-layout bench with a backlash gear on the 10 µs base step (1000 steps);
+//! - `backlash`: the IP bench experiment in the split layout with a backlash gear on the 10 µs
+//!   base step (1000 steps);
 //! - `scaling_steps`: the IP experiment for 400, 4000, 40 000 steps (build excluded);
 //! - `scaling_blocks`: 1000 steps of a chain of N inertias (2N − 1 blocks);
-//! - `sweep`: the 1000-run q sweep (IP and m-IP, q 0.1..0.9) on all cores.
+//! - `sweep`: the hard-wired 1000-run q sweep (IP and m-IP, q 0.1..0.9) on all cores;
+//! - `study`: a `monte_carlo` row of the study machinery against a row of the hard-wired sweep.
 #![allow(missing_docs)] // criterion_group!/criterion_main! generate undocumented public functions
 
 use criterion::{black_box, criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
 use std::time::Duration;
 use torsion_blocks::{kinds, Arg, Args};
 use torsion_core::Instance;
+use torsion_design::Controller;
 use torsion_master::study::Exec;
-use torsion_perf::experiment::{self, backlash_bench, inertia_chain, BACKLASH_H};
-use torsion_perf::{fused, sweep, BenchExperiment, Ctrl};
+use torsion_perf::experiment::{self, backlash_bench, inertia_chain, steps};
+use torsion_perf::{fused, paper_ip, sweep};
 
 fn do_step(c: &mut Criterion) {
     let mut g = c.benchmark_group("do_step");
@@ -46,51 +49,54 @@ fn do_step(c: &mut Criterion) {
 }
 
 fn ip_bench(c: &mut Criterion) {
-    let e = BenchExperiment::paper_ip().unwrap();
+    let e = paper_ip().unwrap();
+    let d = e.desc().unwrap();
+    let n = steps(&e);
     let mut g = c.benchmark_group("ip_bench");
     g.throughput(Throughput::Elements(1000));
-    let mut sys = e.build().unwrap();
+    let mut sys = d.build().unwrap();
     g.bench_function("master_1000_steps_recording_off", |b| b.iter(|| sys.run_steps(1000).unwrap()));
-    let mut bld = e.builder().unwrap();
-    bld.observe(experiment::recorder(0).every(1));
-    let mut sys_rec = bld.build(e.h, 0.0).unwrap();
+    let mut bld = d.builder().unwrap();
+    bld.observe(d.recorder(0));
+    let mut sys_rec = bld.build(d.base_step, d.start_time).unwrap();
     g.bench_function("master_1000_steps_recorder", |b| b.iter(|| sys_rec.run_steps(1000).unwrap()));
-    let mut bld = e.builder().unwrap();
-    bld.observe(experiment::stream_recorder(std::io::sink()));
-    let mut sys_stream = bld.build(e.h, 0.0).unwrap();
+    let mut bld = d.builder().unwrap();
+    bld.observe(experiment::stream_recorder(&d, std::io::sink()));
+    let mut sys_stream = bld.build(d.base_step, d.start_time).unwrap();
     g.bench_function("master_1000_steps_stream_sink", |b| b.iter(|| sys_stream.run_steps(1000).unwrap()));
-    g.throughput(Throughput::Elements(e.steps()));
-    g.bench_function("whole_4s_master", |b| b.iter(|| fused::master(black_box(&e), e.steps()).unwrap()));
+    g.throughput(Throughput::Elements(n));
+    g.bench_function("whole_4s_master", |b| b.iter(|| fused::master(black_box(&e), n).unwrap()));
     g.bench_function("whole_4s_master_recorder", |b| {
         b.iter(|| {
-            let mut bld = e.builder().unwrap();
-            bld.observe(experiment::recorder(e.steps() as usize + 2));
-            let mut s = bld.build(e.h, 0.0).unwrap();
-            s.run_steps(e.steps()).unwrap();
+            let d = black_box(&e).desc().unwrap();
+            let mut bld = d.builder().unwrap();
+            bld.observe(d.recorder(n as usize + 2));
+            let mut s = bld.build(d.base_step, d.start_time).unwrap();
+            s.run_steps(n).unwrap();
             s
         })
     });
-    g.bench_function("whole_4s_fused_equations", |b| b.iter(|| fused::equations(black_box(&e), e.steps()).unwrap()));
-    g.bench_function("whole_4s_fused_blocks", |b| b.iter(|| fused::blocks(black_box(&e), e.steps()).unwrap()));
-    g.bench_function("build_only", |b| b.iter(|| e.build().unwrap()));
+    g.bench_function("whole_4s_fused_equations", |b| b.iter(|| fused::equations(black_box(&e), n).unwrap()));
+    g.bench_function("whole_4s_fused_blocks", |b| b.iter(|| fused::blocks(black_box(&e), n).unwrap()));
+    g.bench_function("build_only", |b| b.iter(|| black_box(&e).desc().unwrap().build().unwrap()));
     g.finish();
 }
 
 fn backlash(c: &mut Criterion) {
     let mut g = c.benchmark_group("backlash");
     g.throughput(Throughput::Elements(1000));
-    let mut sys = backlash_bench(0.02).unwrap().build(BACKLASH_H, 0.0).unwrap();
+    let mut sys = backlash_bench(0.02).unwrap().desc().unwrap().build().unwrap();
     g.bench_function("split_layout_1000_steps_h10us", |b| b.iter(|| sys.run_steps(1000).unwrap()));
     g.finish();
 }
 
 fn scaling_steps(c: &mut Criterion) {
-    let e = BenchExperiment::paper_ip().unwrap();
+    let d = paper_ip().unwrap().desc().unwrap();
     let mut g = c.benchmark_group("scaling_steps");
     for n in [400u64, 4000, 40_000] {
         g.throughput(Throughput::Elements(n));
         g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, &n| {
-            b.iter_batched_ref(|| e.build().unwrap(), |s| s.run_steps(n).unwrap(), BatchSize::LargeInput)
+            b.iter_batched_ref(|| d.build().unwrap(), |s| s.run_steps(n).unwrap(), BatchSize::LargeInput)
         });
     }
     g.finish();
@@ -115,12 +121,15 @@ fn sweep_1000(c: &mut Criterion) {
 }
 
 /// Per-run cost of a `monte_carlo` row (study machinery, `bench::Experiment::desc`, streamed
-/// `step_info` metrics) against a row of the hard-wired q sweep (`torsion_perf::sweep::run_one`,
-/// the path `torsion sweep` took before the study machinery), and 200 rows on 1 and 2 threads.
+/// `step_info` metrics) against a row of the hard-wired q sweep (`torsion_perf::sweep::run_one`:
+/// the same description, a builder and one online metrics observer), and 200 rows on 1 and 2
+/// threads.
 fn study(c: &mut Criterion) {
     let mut g = c.benchmark_group("study");
     g.sample_size(10).measurement_time(Duration::from_secs(6));
-    g.bench_function("hardwired_sweep_row", |b| b.iter(|| sweep::run_one(black_box(Ctrl::Ip), 0.2751, 4.0).unwrap()));
+    g.bench_function("hardwired_sweep_row", |b| {
+        b.iter(|| sweep::run_one(black_box(Controller::Ip), 0.2751, 4.0).unwrap())
+    });
     let st = experiment::monte_carlo_study(200).unwrap();
     let mut i = 0;
     g.bench_function("monte_carlo_row", |b| {

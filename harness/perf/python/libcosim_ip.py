@@ -1,6 +1,7 @@
-"""libcosim row of compare (row 3): the IP bench experiment as five torsion FMUs (Step, IP,
-Saturation, TwoMass, Encoder; parameters baked at export) in libcosim (libcosimpy 0.0.6), its
-fixed-step algorithm at the 1 ms base step, connected like torsion_perf::experiment.
+"""libcosim row of compare (row 3): the IP bench experiment as torsion FMUs of the description's
+instances (p["instances"], [name, kind] pairs: ref Step, ctrl IP, enc Encoder, plant TwoMass;
+parameters baked at export) in libcosim (libcosimpy 0.0.6), its fixed-step algorithm at the 1 ms
+base step, connected as the description (p["connections"]).
 libcosim's fixed-step algorithm is Jacobi-type (outputs of the previous step), so the trajectory
 compares with torsion's master under Coupling::Jacobi (row master-jacobi), not Gauss-Seidel.
 Parameters as JSON in argv[1]. Prints `ROW name|what|wall s|CPU s|phi_m(t_end)|note`.
@@ -15,26 +16,17 @@ from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
 
-BLOCKS = ["ref", "ctrl", "sat", "plant", "enc"]
-KINDS = {"ref": "Step", "ctrl": "IP", "sat": "Saturation", "plant": "TwoMass", "enc": "Encoder"}
-CONNECTIONS = [
-    ("ref", "y", "ctrl", "r"),
-    ("enc", "w", "ctrl", "y"),
-    ("ctrl", "u", "sat", "u"),
-    ("sat", "y", "plant", "tau_m"),
-    ("plant", "phi_m", "enc", "phi"),
-]
 
 
 def run(p):
     ex = CosimExecution.from_step_size(step_size=int(round(p["h"] * 1e9)))
     idx = {}
-    for b in BLOCKS:
-        slave = CosimLocalSlave(fmu_path=os.path.join(p["fmu_dir"], KINDS[b] + ".fmu"), instance_name=b)
+    for b, kind in p["instances"]:
+        slave = CosimLocalSlave(fmu_path=os.path.join(p["fmu_dir"], kind + ".fmu"), instance_name=b)
         idx[b] = ex.add_local_slave(local_slave=slave)
     vr = {b: {v.name.decode() if isinstance(v.name, bytes) else v.name: v.reference
-              for v in ex.slave_variables(idx[b])} for b in BLOCKS}
-    for s, so, d, di in CONNECTIONS:
+              for v in ex.slave_variables(idx[b])} for b, _ in p["instances"]}
+    for s, so, d, di in p["connections"]:
         ex.connect_real_variables(idx[s], vr[s][so], idx[d], vr[d][di])
     obs = CosimObserver.create_last_value()
     ex.add_observer(observer=obs)
@@ -46,7 +38,7 @@ def run(p):
 
 def main():
     p = json.loads(sys.argv[1])
-    missing = [k for k in KINDS.values() if not os.path.exists(os.path.join(p["fmu_dir"], k + ".fmu"))]
+    missing = [k for _, k in p["instances"] if not os.path.exists(os.path.join(p["fmu_dir"], k + ".fmu"))]
     if missing:
         print("ROW libcosim|(3) libcosim|nan|nan||not measured: FMUs missing: %s" % ", ".join(missing))
         return
@@ -63,8 +55,9 @@ def main():
         cpu.append(time.process_time() - c0)
     wall.sort()
     cpu.sort()
-    print("ROW libcosim|(3) libcosim (libcosimpy 0.0.6): 5 torsion FMUs, fixed-step algorithm|%.6e|%.6e|%.12g|"
-          "CPU of all libcosim threads; compare phi_m with master-jacobi" % (wall[len(wall) // 2], cpu[len(cpu) // 2], phi))
+    print("ROW libcosim|(3) libcosim (libcosimpy 0.0.6): %d torsion FMUs, fixed-step algorithm|%.6e|%.6e|%.12g|"
+          "CPU of all libcosim threads; compare phi_m with master-jacobi"
+          % (len(p["instances"]), wall[len(wall) // 2], cpu[len(cpu) // 2], phi))
     sys.stdout.flush()
 
 

@@ -1,45 +1,79 @@
 //! Hand-fused loops of the IP bench experiment without the master: the floor of the comparison.
 //!
-//! Both loops compute exactly what the master computes for
-//! [`crate::experiment::BenchExperiment`] (Gauss–Seidel coupling, every block at rate 1), with
-//! the same floating-point operations in the same order, so the results are bit-identical
-//! (tested against the master):
+//! Every loop computes exactly what the master computes for the description of a
+//! [`torsion_master::bench::Experiment`] in the two-mass layout with encoder feedback and no
+//! load torque (instances `ref` Step, `ctrl` IP/MIP/MIPD with its own limit, `enc` Encoder,
+//! `plant` TwoMass; Gauss–Seidel coupling, every block at rate 1), with the same
+//! floating-point operations in the same order, so the results are bit-identical (tested
+//! against the master). Each loop configures its blocks from the parameters of that
+//! description ([`Experiment::desc`]):
 //!
 //! - [`equations`]: the equations written out by hand in one loop — discrete IP controller
-//!   (Tustin, clamping anti-windup, `xd⁺ = xd + Bd·[r, y, c]`, `u = Cd xd + Dd [r, y]`), the
-//!   encoder count `floor(φ ppr/2π)` and count difference, the limit, the plant `x⁺ = Ad x + Bd τ`
+//!   (Tustin, clamping anti-windup, `xd⁺ = xd + Bd·[r, y, c]`, `u = clamp(Cd xd + Dd [r, y])`),
+//!   the encoder count `floor(φ ppr/2π)` and count difference, the plant `x⁺ = Ad x + Bd τ`
 //!   (4×4 ZOH matrices) — plain locals and arrays, no trait calls, no checks. This is the floor.
-//! - [`blocks`]: the library's block structs (`Step`, `Ipd`, `Saturation`, `TwoMass`, `Encoder`)
-//!   called through their `Block` methods on concrete types (static dispatch, inlinable), with
-//!   the same copies as the master but no `dyn`, no finite checks, no schedule.
-//! - [`enum_loop`]: the same block structs in a list of instances of an `enum` of the five kinds,
-//!   stepped by the generic loop of [`dyn_loop`] (same event list) with `match` dispatch: static
-//!   dispatch over the built-in kinds without unrolling the loop over instances.
+//! - [`blocks`]: the library's block structs (`Step`, `Ipd`, `Encoder`, `TwoMass`) called
+//!   through their `Block` methods on concrete types (static dispatch, inlinable), with the same
+//!   copies as the master but no `dyn`, no finite checks, no schedule.
+//! - [`enum_loop`]: the same block structs in a list of instances of an `enum` of the four
+//!   kinds, stepped by the generic loop of [`dyn_loop`] (same event list) with `match` dispatch:
+//!   static dispatch over the built-in kinds without unrolling the loop over instances.
 //! - [`arena_loop`]: [`dyn_loop`] without checks (same event list, `dyn Block` from the
 //!   registry) with the value vectors of all blocks back to back in one flat arena and every
 //!   copy a precomputed pair of absolute indices.
 //!
 //! One base step of the master (see `torsion_master`): `do_step(t_k, h)` of every block, then
 //! the communication point at `t_{k+1}`: `enc.phi ← plant.phi_m`, evaluate the encoder;
-//! `ctrl.r ← ref.y`, `ctrl.y ← enc.w`, evaluate the controller; `sat.u ← ctrl.u`, evaluate the
-//! saturation; `plant.tau_m ← sat.y`.
+//! `ctrl.r ← ref.y`, `ctrl.y ← enc.w`, evaluate the controller; `plant.tau_m ← ctrl.u`.
 
 use crate::error::Error;
-use crate::experiment::{BenchExperiment, Ctrl};
 use std::f64::consts::TAU;
-use torsion_blocks::control::{Ipd, IpdKind};
+use torsion_blocks::control::Ipd;
 use torsion_blocks::lti::Method;
 use torsion_blocks::plant::TwoMass;
-use torsion_blocks::signal::{Encoder, Saturation, Step};
+use torsion_blocks::signal::{Encoder, Step};
 use torsion_core::Block;
+use torsion_design::Controller;
+use torsion_master::bench::{Experiment, Layout};
+use torsion_master::SystemDesc;
 
 /// State after a run: `[w_m, w_l, phi_m, tau]` (rad/s, rad/s, rad, N·m) at the last point.
 pub type Final = [f64; 4];
 
-/// Plant ZOH matrices for step `h` as fixed arrays.
-fn plant_zoh(e: &BenchExperiment) -> Result<([[f64; 4]; 4], [f64; 4]), Error> {
-    let p = e.plant;
-    let d = TwoMass::state_space(p.jm, p.jl, p.ks, 0.0, 0.0, 0.0).discretize(e.h, Method::Zoh)?;
+/// Instance names of the description, in its order (the indices of [`schedule`]).
+const NAMES: [&str; 4] = ["ref", "ctrl", "enc", "plant"];
+
+/// The description of `e`, checked to be the four-instance loop the fused loops are written for.
+fn four_instances(e: &Experiment) -> Result<SystemDesc, Error> {
+    let d = e.desc()?;
+    let kinds = ["Step", e.controller.kind(), "Encoder", "TwoMass"];
+    let shape: Vec<(&str, &str)> = d.instances.iter().map(|i| (i.name.as_str(), i.kind.name())).collect();
+    let want: Vec<(&str, &str)> = NAMES.into_iter().zip(kinds).collect();
+    if e.layout != Layout::TwoMass || !e.encoder || shape != want {
+        return Err(Error::BadSweep {
+            what: format!("the fused loops are written for {want:?} with encoder feedback, got {shape:?}"),
+        });
+    }
+    Ok(d)
+}
+
+/// `block` with its start values, the parameters of instance `i` of `d` set by name, configured.
+fn configured<B: Block>(mut block: B, d: &SystemDesc, i: usize) -> Result<(B, Vec<f64>), Error> {
+    let mut v = block.spec().start_values();
+    for (n, x) in d.instances[i].params.pairs() {
+        let vr =
+            block.spec().vr(n).ok_or_else(|| Error::BadSweep { what: format!("{}: no variable '{n}'", NAMES[i]) })?;
+        v[vr as usize] = x;
+    }
+    block.configure(&v)?;
+    Ok((block, v))
+}
+
+/// Plant ZOH matrices for step `h` as fixed arrays, from the plant's configured values `vp`.
+fn plant_zoh(vp: &[f64], h: f64) -> Result<([[f64; 4]; 4], [f64; 4]), Error> {
+    let (jm, jl, ks) = (vp[TwoMass::JM], vp[TwoMass::JL], vp[TwoMass::KS]);
+    let d = TwoMass::state_space(jm, jl, ks, vp[TwoMass::B], vp[TwoMass::BM], vp[TwoMass::BL])
+        .discretize(h, Method::Zoh)?;
     let mut ad = [[0.0; 4]; 4];
     let mut bd = [0.0; 4];
     for (i, row) in ad.iter_mut().enumerate() {
@@ -49,37 +83,6 @@ fn plant_zoh(e: &BenchExperiment) -> Result<([[f64; 4]; 4], [f64; 4]), Error> {
         bd[i] = d.bd[(i, 0)];
     }
     Ok((ad, bd))
-}
-
-/// A configured controller block of the experiment (its value vector with the parameters).
-fn controller(e: &BenchExperiment) -> Result<(Ipd, Vec<f64>), Error> {
-    let kind = match e.ctrl {
-        Ctrl::Ip => IpdKind::Ip,
-        Ctrl::Mip => IpdKind::Mip,
-    };
-    let mut c = Ipd::new(kind);
-    let mut v = c.spec().start_values();
-    v[Ipd::TS] = e.ts;
-    v[Ipd::KP] = e.kp;
-    v[Ipd::KI] = e.ki;
-    v[Ipd::U_MIN] = -e.torque_limit;
-    v[Ipd::U_MAX] = e.torque_limit;
-    v[Ipd::AW] = 1.0;
-    if e.ctrl == Ctrl::Mip {
-        v[Ipd::TD] = e.td;
-    }
-    c.configure(&v)?;
-    Ok((c, v))
-}
-
-fn step_source(e: &BenchExperiment) -> Result<(Step, Vec<f64>), Error> {
-    let mut s = Step::new();
-    let mut v = s.spec().start_values();
-    v[Step::T_STEP] = 0.0;
-    v[Step::Y0] = 0.0;
-    v[Step::AMPLITUDE] = e.step;
-    s.configure(&v)?;
-    Ok((s, v))
 }
 
 /// Encoder count `floor(φ ppr/2π)` with the edge snap of `torsion_blocks::signal::encoder`.
@@ -92,18 +95,22 @@ fn count(phi: f64, ppr: f64) -> f64 {
 
 /// The IP bench experiment as one hand-written loop of its equations (module docs); `steps`
 /// base steps. IP only (one controller state).
-pub fn equations(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
-    if e.ctrl != Ctrl::Ip {
+pub fn equations(e: &Experiment, steps: u64) -> Result<Final, Error> {
+    if e.controller != Controller::Ip {
         return Err(Error::BadSweep { what: "the hand-fused equations are written for the IP controller".into() });
     }
-    let (ad, bd) = plant_zoh(e)?;
-    let (c, _) = controller(e)?;
-    let (src, _) = step_source(e)?;
+    let d = four_instances(e)?;
+    let (src, _) = configured(Step::new(), &d, 0)?;
+    let (c, vc) = configured(Ipd::new(Controller::Ip), &d, 1)?;
+    let (_, ve) = configured(Encoder::new(), &d, 2)?;
+    let (_, vp) = configured(TwoMass::new(), &d, 3)?;
+    let h = d.base_step;
+    let (ad, bd) = plant_zoh(&vp, h)?;
     let m = *c.mats();
     let (cad, cb0, cb1, cb2, cc, cd0, cd1, bi0, bi1) =
         (m.ad[0][0], m.bd[0][0], m.bd[0][1], m.bd[0][2], m.cd[0], m.dd[0], m.dd[1], m.b_int[0], m.b_int[1]);
-    let (lo, hi) = (-e.torque_limit, e.torque_limit);
-    let (ppr, h, ts) = (e.ppr, e.h, e.ts);
+    let (lo, hi) = (vc[Ipd::U_MIN], vc[Ipd::U_MAX]);
+    let (ppr, ts) = (ve[Encoder::PPR], ve[Encoder::TS]);
     let clamp = |u: f64| {
         if u > hi {
             hi
@@ -121,8 +128,7 @@ pub fn equations(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
     let mut prev = cnt;
     let mut r = src.value(0.0);
     let mut w = (cnt - prev) * TAU / (ppr * ts);
-    let mut u = clamp(cd0 * r + cd1 * w + cc * xc);
-    let mut tau = clamp(u);
+    let mut tau = clamp(cd0 * r + cd1 * w + cc * xc);
     for k in 0..steps {
         let t = (k as f64) * h;
         // controller: advance with the clamping correction decided at t_k
@@ -146,15 +152,13 @@ pub fn equations(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
         // communication point at t_{k+1}
         cnt = count(x[0], ppr);
         w = (cnt - prev) * TAU / (ppr * ts);
-        u = clamp(cd0 * r + cd1 * w + cc * xc);
-        tau = clamp(u);
+        tau = clamp(cd0 * r + cd1 * w + cc * xc);
     }
-    let _ = u;
     Ok([x[2], x[3], x[0], tau])
 }
 
-/// Value vectors of `ref`, `ctrl`, `sat`, `plant`, `enc`.
-type Values<'a> = (&'a [f64], &'a mut [f64], &'a mut [f64], &'a mut [f64], &'a mut [f64]);
+/// Value vectors of `ref`, `ctrl`, `enc`, `plant`.
+type Values<'a> = (&'a [f64], &'a mut [f64], &'a mut [f64], &'a mut [f64]);
 
 /// An evaluate event: the instance and its copies `(src instance, src vr, dst vr)`.
 type Event = (usize, Vec<(usize, usize, usize)>);
@@ -163,135 +167,77 @@ type Event = (usize, Vec<(usize, usize, usize)>);
 type Late = (usize, usize, usize, usize);
 
 /// The master's communication point of the experiment resolved to indices, for the instances
-/// `ref, ctrl, sat, plant, enc` (0..5) and `vr(instance, name)`: the evaluate events in order,
-/// then the late copy `plant.tau_m ← sat.y`.
+/// `ref, ctrl, enc, plant` (0..4, [`NAMES`]) and `vr(instance, name)`: the evaluate events in
+/// order, then the late copy `plant.tau_m ← ctrl.u`.
 fn schedule(vr: impl Fn(usize, &str) -> Result<usize, Error>) -> Result<(Vec<Event>, Late), Error> {
     let events: Vec<Event> = vec![
-        (4, vec![(3, vr(3, "phi_m")?, vr(4, "phi")?)]),
-        (1, vec![(0, vr(0, "y")?, vr(1, "r")?), (4, vr(4, "w")?, vr(1, "y")?)]),
-        (2, vec![(1, vr(1, "u")?, vr(2, "u")?)]),
+        (2, vec![(3, vr(3, "phi_m")?, vr(2, "phi")?)]),
+        (1, vec![(0, vr(0, "y")?, vr(1, "r")?), (2, vr(2, "w")?, vr(1, "y")?)]),
     ];
-    Ok((events, (2, vr(2, "y")?, 3, vr(3, "tau_m")?)))
+    Ok((events, (1, vr(1, "u")?, 3, vr(3, "tau_m")?)))
 }
 
-/// The five configured and initialized block structs of the experiment with their value vectors.
-type Library = ((Step, Vec<f64>), (Ipd, Vec<f64>), (Saturation, Vec<f64>), (TwoMass, Vec<f64>), (Encoder, Vec<f64>));
+/// The four configured and initialized block structs of the experiment with their value vectors.
+type Library = ((Step, Vec<f64>), (Ipd, Vec<f64>), (Encoder, Vec<f64>), (TwoMass, Vec<f64>));
 
-fn library_blocks(e: &BenchExperiment) -> Result<Library, Error> {
-    let (mut src, mut vr) = step_source(e)?;
-    let (mut ctrl, mut vc) = controller(e)?;
-    let mut sat = Saturation::new();
-    let mut vs = sat.spec().start_values();
-    vs[Saturation::LO] = -e.torque_limit;
-    vs[Saturation::HI] = e.torque_limit;
-    sat.configure(&vs)?;
-    let mut plant = TwoMass::new();
-    let mut vp = plant.spec().start_values();
-    vp[TwoMass::JM] = e.plant.jm;
-    vp[TwoMass::JL] = e.plant.jl;
-    vp[TwoMass::KS] = e.plant.ks;
-    plant.configure(&vp)?;
-    let mut enc = Encoder::new();
-    let mut ve = enc.spec().start_values();
-    ve[Encoder::TS] = e.ts;
-    ve[Encoder::PPR] = e.ppr;
-    enc.configure(&ve)?;
+fn library_blocks(e: &Experiment) -> Result<Library, Error> {
+    let d = four_instances(e)?;
+    let (mut src, mut vr) = configured(Step::new(), &d, 0)?;
+    let (mut ctrl, mut vc) = configured(Ipd::new(e.controller), &d, 1)?;
+    let (mut enc, mut ve) = configured(Encoder::new(), &d, 2)?;
+    let (mut plant, mut vp) = configured(TwoMass::new(), &d, 3)?;
     src.initialize(0.0, &mut vr)?;
     ctrl.initialize(0.0, &mut vc)?;
-    sat.initialize(0.0, &mut vs)?;
-    plant.initialize(0.0, &mut vp)?;
     enc.initialize(0.0, &mut ve)?;
-    Ok(((src, vr), (ctrl, vc), (sat, vs), (plant, vp), (enc, ve)))
+    plant.initialize(0.0, &mut vp)?;
+    Ok(((src, vr), (ctrl, vc), (enc, ve), (plant, vp)))
 }
 
-/// The IP (or m-IP) bench experiment through the library's block structs with static dispatch
-/// and the master's copies (module docs); `steps` base steps.
-pub fn blocks(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
-    let ((mut src, mut vr), (mut ctrl, mut vc), (mut sat, mut vs), (mut plant, mut vp), (mut enc, mut ve)) =
-        library_blocks(e)?;
-    let h = e.h;
+/// The bench experiment (any of the three controllers) through the library's block structs
+/// with static dispatch and the master's copies (module docs); `steps` base steps.
+pub fn blocks(e: &Experiment, steps: u64) -> Result<Final, Error> {
+    let ((mut src, mut vr), (mut ctrl, mut vc), (mut enc, mut ve), (mut plant, mut vp)) = library_blocks(e)?;
+    let h = e.h();
     #[inline(always)]
-    fn comm(
-        t: f64,
-        (src, ctrl, sat, enc): (&mut Step, &mut Ipd, &mut Saturation, &mut Encoder),
-        (vr, vc, vs, vp, ve): Values<'_>,
-    ) {
-        let _ = src;
+    fn comm(t: f64, (ctrl, enc): (&mut Ipd, &mut Encoder), (vr, vc, ve, vp): Values<'_>) {
         ve[Encoder::PHI] = vp[TwoMass::PHI_M];
         enc.evaluate(t, ve);
         vc[Ipd::R] = vr[Step::Y];
         vc[Ipd::Y] = ve[Encoder::W];
         ctrl.evaluate(t, vc);
-        vs[Saturation::U] = vc[Ipd::U];
-        sat.evaluate(t, vs);
-        vp[TwoMass::TAU_M] = vs[Saturation::Y];
+        vp[TwoMass::TAU_M] = vc[Ipd::U];
     }
-    comm(0.0, (&mut src, &mut ctrl, &mut sat, &mut enc), (&vr, &mut vc, &mut vs, &mut vp, &mut ve));
+    comm(0.0, (&mut ctrl, &mut enc), (&vr, &mut vc, &mut ve, &mut vp));
     for k in 0..steps {
         let t = (k as f64) * h;
         src.do_step(t, h, &mut vr)?;
         ctrl.do_step(t, h, &mut vc)?;
-        sat.do_step(t, h, &mut vs)?;
-        plant.do_step(t, h, &mut vp)?;
         enc.do_step(t, h, &mut ve)?;
+        plant.do_step(t, h, &mut vp)?;
         let t1 = ((k + 1) as f64) * h;
-        comm(t1, (&mut src, &mut ctrl, &mut sat, &mut enc), (&vr, &mut vc, &mut vs, &mut vp, &mut ve));
+        comm(t1, (&mut ctrl, &mut enc), (&vr, &mut vc, &mut ve, &mut vp));
     }
     Ok([vp[TwoMass::W_M], vp[TwoMass::W_L], vp[TwoMass::PHI_M], vp[TwoMass::TAU_M]])
 }
 
-/// The same experiment through the master (no observers); `steps` base steps.
-pub fn master(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
-    let mut sys = e.build()?;
+/// The same experiment through the master (no observers): [`Experiment::desc`] built; `steps`
+/// base steps.
+pub fn master(e: &Experiment, steps: u64) -> Result<Final, Error> {
+    let mut sys = e.desc()?.build()?;
     sys.run_steps(steps)?;
     Ok([sys.get("plant.w_m")?, sys.get("plant.w_l")?, sys.get("plant.phi_m")?, sys.get("plant.tau_m")?])
 }
 
-/// The five registry instances of the experiment as `(name, kind, parameters)`, in the order
-/// `ref, ctrl, sat, plant, enc` of [`schedule`]. [`dyn_loop`] builds its instances from its own
-/// literal copy of this list, so that the code generated for its hot loop does not depend on
-/// this function.
-type Setup = Vec<(&'static str, &'static str, Vec<(&'static str, f64)>)>;
-
-fn registry_setup(e: &BenchExperiment) -> Setup {
-    let lim = e.torque_limit;
-    let p = e.plant;
-    let mut ctrl = vec![("Ts", e.ts), ("Kp", e.kp), ("Ki", e.ki), ("u_min", -lim), ("u_max", lim), ("aw", 1.0)];
-    if e.ctrl == Ctrl::Mip {
-        ctrl.push(("Td", e.td));
-    }
-    vec![
-        ("ref", "Step", vec![("t_step", 0.0), ("y0", 0.0), ("amplitude", e.step)]),
-        ("ctrl", e.ctrl.kind(), ctrl),
-        ("sat", "Saturation", vec![("lo", -lim), ("hi", lim)]),
-        ("plant", "TwoMass", vec![("Jm", p.jm), ("Jl", p.jl), ("Ks", p.ks)]),
-        ("enc", "Encoder", vec![("Ts", e.ts), ("ppr", e.ppr)]),
-    ]
-}
-
-/// A minimal generic loop over the same five registry instances (`dyn Block` through
-/// [`torsion_core::Instance::parts`]), with the master's evaluation order and copies resolved
-/// to indices, rate 1 only, no schedule or observers; with `check`, a finite check of every
-/// output and local after each `do_step` and of every feedthrough output after each `evaluate`
-/// (where the master checks only the values that leave an instance). It splits
-/// the cost into dispatch, copies and checks (docs/performance.md); not a replacement of the master.
-pub fn dyn_loop(e: &BenchExperiment, steps: u64, check: bool) -> Result<Final, Error> {
+/// A minimal generic loop over the four registry instances of the description (`dyn Block`
+/// through [`torsion_core::Instance::parts`]), with the master's evaluation order and copies
+/// resolved to indices, rate 1 only, no schedule or observers; with `check`, a finite check of
+/// every output and local after each `do_step` and of every feedthrough output after each
+/// `evaluate` (where the master checks only the values that leave an instance). It splits the
+/// cost into dispatch, copies and checks (docs/performance.md); not a replacement of the master.
+pub fn dyn_loop(e: &Experiment, steps: u64, check: bool) -> Result<Final, Error> {
     use torsion_core::{Causality, Instance};
-    let a = torsion_blocks::Args::new();
-    use torsion_blocks::instantiate;
-    let lim = e.torque_limit;
-    let p = e.plant;
-    let mut ctrl = vec![("Ts", e.ts), ("Kp", e.kp), ("Ki", e.ki), ("u_min", -lim), ("u_max", lim), ("aw", 1.0)];
-    if e.ctrl == Ctrl::Mip {
-        ctrl.push(("Td", e.td));
-    }
-    let mut insts: Vec<Instance> = vec![
-        instantiate("ref", "Step", &a, &[("t_step", 0.0), ("y0", 0.0), ("amplitude", e.step)])?,
-        instantiate("ctrl", e.ctrl.kind(), &a, &ctrl)?,
-        instantiate("sat", "Saturation", &a, &[("lo", -lim), ("hi", lim)])?,
-        instantiate("plant", "TwoMass", &a, &[("Jm", p.jm), ("Jl", p.jl), ("Ks", p.ks)])?,
-        instantiate("enc", "Encoder", &a, &[("Ts", e.ts), ("ppr", e.ppr)])?,
-    ];
+    let d = four_instances(e)?;
+    let mut insts: Vec<Instance> = (0..NAMES.len()).map(|i| d.instantiate(i)).collect::<Result<_, _>>()?;
     for i in &mut insts {
         i.initialize(0.0)?;
     }
@@ -330,7 +276,7 @@ pub fn dyn_loop(e: &BenchExperiment, steps: u64, check: bool) -> Result<Final, E
         Ok(())
     };
     comm(&mut insts, 0.0)?;
-    let h = e.h;
+    let h = d.base_step;
     for k in 0..steps {
         let t = (k as f64) * h;
         for (i, inst) in insts.iter_mut().enumerate() {
@@ -350,9 +296,8 @@ pub fn dyn_loop(e: &BenchExperiment, steps: u64, check: bool) -> Result<Final, E
 enum Kind {
     Step(Step),
     Ctrl(Ipd),
-    Sat(Saturation),
-    Plant(TwoMass),
     Enc(Encoder),
+    Plant(TwoMass),
 }
 
 impl Kind {
@@ -360,9 +305,8 @@ impl Kind {
         match self {
             Kind::Step(b) => b,
             Kind::Ctrl(b) => b,
-            Kind::Sat(b) => b,
-            Kind::Plant(b) => b,
             Kind::Enc(b) => b,
+            Kind::Plant(b) => b,
         }
     }
 
@@ -371,9 +315,8 @@ impl Kind {
         match self {
             Kind::Step(b) => b.do_step(t, h, v),
             Kind::Ctrl(b) => b.do_step(t, h, v),
-            Kind::Sat(b) => b.do_step(t, h, v),
-            Kind::Plant(b) => b.do_step(t, h, v),
             Kind::Enc(b) => b.do_step(t, h, v),
+            Kind::Plant(b) => b.do_step(t, h, v),
         }
     }
 
@@ -382,9 +325,8 @@ impl Kind {
         match self {
             Kind::Step(b) => b.evaluate(t, v),
             Kind::Ctrl(b) => b.evaluate(t, v),
-            Kind::Sat(b) => b.evaluate(t, v),
-            Kind::Plant(b) => b.evaluate(t, v),
             Kind::Enc(b) => b.evaluate(t, v),
+            Kind::Plant(b) => b.evaluate(t, v),
         }
     }
 }
@@ -392,14 +334,13 @@ impl Kind {
 /// [`dyn_loop`] without checks, with the instances a list of `(Kind, values)` instead of
 /// `Box<dyn Block>`: the same generic loop and event list, `match` dispatch over the built-in
 /// kinds (each arm inlinable). Measures what static dispatch alone saves (docs/performance.md).
-pub fn enum_loop(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
-    let (src, ctrl, sat, plant, enc) = library_blocks(e)?;
+pub fn enum_loop(e: &Experiment, steps: u64) -> Result<Final, Error> {
+    let (src, ctrl, enc, plant) = library_blocks(e)?;
     let mut insts: Vec<(Kind, Vec<f64>)> = vec![
         (Kind::Step(src.0), src.1),
         (Kind::Ctrl(ctrl.0), ctrl.1),
-        (Kind::Sat(sat.0), sat.1),
-        (Kind::Plant(plant.0), plant.1),
         (Kind::Enc(enc.0), enc.1),
+        (Kind::Plant(plant.0), plant.1),
     ];
     let (events, late) = schedule(|i, n| {
         let b = insts[i].0.block();
@@ -418,7 +359,7 @@ pub fn enum_loop(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
         insts[late.2].1[late.3] = x;
     };
     comm(&mut insts, 0.0);
-    let h = e.h;
+    let h = e.h();
     for k in 0..steps {
         let t = (k as f64) * h;
         for (b, v) in insts.iter_mut() {
@@ -430,20 +371,21 @@ pub fn enum_loop(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
     Ok([v[TwoMass::W_M], v[TwoMass::W_L], v[TwoMass::PHI_M], v[TwoMass::TAU_M]])
 }
 
-/// The five registry blocks of the experiment (no [`torsion_core::Instance`]) with their value
+/// The four registry blocks of the description (no [`torsion_core::Instance`]) with their value
 /// vectors back to back in one arena: `(blocks, arena, ranges)`, block `i` owning
 /// `arena[ranges[i].0..ranges[i].1]`. Each block is created by `torsion_blocks::create`, its
 /// parameters set by name, then configured, initialized and evaluated at `t0 = 0` (what
 /// `Instance::initialize` does, without the phase machine and range checks).
 type Arena = (Vec<Box<dyn Block>>, Vec<f64>, Vec<(usize, usize)>);
 
-fn arena_blocks(e: &BenchExperiment) -> Result<Arena, Error> {
-    let a = torsion_blocks::Args::new();
+fn arena_blocks(e: &Experiment) -> Result<Arena, Error> {
+    let d = four_instances(e)?;
     let (mut blocks, mut arena, mut ranges) = (Vec::new(), Vec::new(), Vec::new());
-    for (name, kind, params) in registry_setup(e) {
-        let mut b = torsion_blocks::create(kind, &a)?;
+    for inst in &d.instances {
+        let name = &inst.name;
+        let mut b = torsion_blocks::create(inst.kind.name(), &inst.args)?;
         let mut v = b.spec().start_values();
-        for (n, x) in params {
+        for (n, x) in inst.params.pairs() {
             let vr = b.spec().vr(n).ok_or_else(|| Error::BadSweep { what: format!("{name}: no variable '{n}'") })?;
             v[vr as usize] = x;
         }
@@ -486,7 +428,7 @@ fn arena_final(arena: &[f64], ranges: &[(usize, usize)]) -> Final {
 /// blocks behind `dyn Block`, the same event list, but every copy `arena[dst] = arena[src]`
 /// with precomputed absolute indices and every call on `&mut arena[lo..hi]`. Measures what two
 /// levels of `Vec` (instances, then their values) cost the generic loop (docs/performance.md).
-pub fn arena_loop(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
+pub fn arena_loop(e: &Experiment, steps: u64) -> Result<Final, Error> {
     let (mut blocks, mut arena, ranges) = arena_blocks(e)?;
     let (events, late) = arena_schedule(&blocks, &ranges)?;
     let comm = |blocks: &mut [Box<dyn Block>], arena: &mut [f64], t: f64| {
@@ -499,7 +441,7 @@ pub fn arena_loop(e: &BenchExperiment, steps: u64) -> Result<Final, Error> {
         arena[late.1] = arena[late.0];
     };
     comm(&mut blocks, &mut arena, 0.0);
-    let h = e.h;
+    let h = e.h();
     for k in 0..steps {
         let t = (k as f64) * h;
         for (b, &(lo, hi)) in blocks.iter_mut().zip(&ranges) {

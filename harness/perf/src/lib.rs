@@ -1,12 +1,14 @@
-//! # torsion-perf — benchmark workloads shared by the criterion benches, `torsion sweep` and
-//! the side-by-side comparison (`cargo run -p torsion-perf --release --bin compare`)
+//! # torsion-perf — benchmark workloads shared by the criterion benches and the side-by-side
+//! comparison (`cargo run -p torsion-perf --release --bin compare`)
 //!
-//! - [`experiment`]: the IP bench experiment of 000 Sec. IV (Step, IP, Saturation ±3.84 N·m,
-//!   Encoder 8000 ppr, TwoMass of bench (0, 5)) as a master system, its q-sweep variant, the
-//!   backlash bench on a 10 µs mechanical base step, and a chain of `N` inertias;
+//! - [`experiment`]: the IP bench experiment of 000 Sec. IV as a
+//!   [`torsion_master::bench::Experiment`] (Step, IP with its ±3.84 N·m limit, Encoder 8000 ppr,
+//!   TwoMass of bench (0, 5)), its q-sweep variant, its linear loop, the backlash bench (the
+//!   same experiment in the split layout on a 10 µs mechanical base step), and a chain of `N`
+//!   inertias;
 //! - [`fused`]: the same IP experiment as hand-fused loops without the master (the floor);
-//! - [`sweep`]: the 1000-run q sweep of IP and m-IP designs in parallel (rayon), with online
-//!   step-response metrics and an indicatif progress bar;
+//! - [`sweep`]: the hard-wired 1000-run q sweep of IP and m-IP designs in parallel (rayon), with
+//!   online step-response metrics and an indicatif progress bar;
 //! - [`alloc`]: a counting global allocator for the memory measurements.
 //!
 //! Results, machine and commands: `docs/performance.md`.
@@ -21,4 +23,4 @@ pub mod fused;
 pub mod sweep;
 
 pub use error::Error;
-pub use experiment::{BenchExperiment, Ctrl, Plant};
+pub use experiment::paper_ip;

@@ -1,20 +1,23 @@
-//! The parallel q sweep: IP and m-IP bench experiments over a grid of inertia ratios.
+//! The hard-wired parallel q sweep: IP and m-IP bench experiments over a grid of inertia ratios,
+//! without the study machinery (the baseline of the criterion `study/hardwired_sweep_row`
+//! comparison; `torsion sweep` runs `torsion_script::qsweep` on `torsion_master::study`).
 //!
-//! Each run is [`BenchExperiment::for_q`] (the load side of bench (0, 5), `jm = q jl/(1 − q)`,
-//! CRA design of 000 eq. 23 or 41 denormalized by eqs. 7–10, 10 rad/s step, 4 s, 1 ms base
-//! step) with a [`StepMetrics`] observer that keeps the figures of the load-speed step response
-//! online (memory independent of the horizon). Runs are independent and go to rayon's pool;
-//! `torsion sweep` and the criterion bench call [`run`].
+//! Each run is the description of [`for_q`] (the experiment of `torsion sweep`: the load side
+//! of bench (0, 5), `jm = q jl/(1 − q)`, CRA design of 000 eq. 23 or 41 denormalized by
+//! eqs. 7–10, 10 rad/s step, 1 ms base step) replayed into a builder with a [`StepMetrics`]
+//! observer that keeps the figures of the load-speed step response online (memory independent
+//! of the horizon). Runs are independent and go to rayon's pool.
 //!
 //! Grid: run `i` uses controller `ctrls[i mod c]` and `q = q_min + j (q_max − q_min)/(n − 1)`,
 //! `j = ⌊i/c⌋`, `n = ⌈runs/c⌉` (1000 runs, IP and m-IP: 500 values of q each, both ends included).
 
 use crate::error::Error;
-use crate::experiment::{BenchExperiment, Ctrl};
+use crate::experiment::for_q;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
+use torsion_design::Controller;
 use torsion_master::{Observer, SystemView, VarId};
 
 /// Figures of the load-speed step response of one run (000 Figs. 13–14 are judged on `w_l`).
@@ -26,13 +29,15 @@ pub struct Metrics {
     pub settling_time: f64,
     /// `max |tau|` of the applied torque (N·m).
     pub peak_torque: f64,
-    /// Fraction of base steps with the saturation active.
+    /// Fraction of observed points with the controller at its limit (`ctrl.at_limit ≠ 0`).
     pub at_limit: f64,
     /// `r − w_l` at the end (rad/s).
     pub final_error: f64,
 }
 
-/// Online step-response metrics of `plant.w_l` against the step height `r`, `sat.y`, `sat.at_limit`.
+/// Online step-response metrics of `plant.w_l` against the step height `r` (overshoot, and
+/// the settling time as the last point outside the band `r ± band·|r|`), of the applied torque
+/// `ctrl.u` and of the controller's limit flag `ctrl.at_limit`.
 #[derive(Debug, Clone)]
 pub struct StepMetrics {
     r: f64,
@@ -80,7 +85,7 @@ impl StepMetrics {
 
 impl Observer for StepMetrics {
     fn attach(&mut self, sys: &SystemView<'_>) -> Result<(), torsion_master::Error> {
-        self.ids = Some([sys.resolve("plant.w_l")?, sys.resolve("sat.y")?, sys.resolve("sat.at_limit")?]);
+        self.ids = Some([sys.resolve("plant.w_l")?, sys.resolve("ctrl.u")?, sys.resolve("ctrl.at_limit")?]);
         Ok(())
     }
     fn observe(&mut self, _k: u64, t: f64, sys: &SystemView<'_>) -> Result<(), torsion_master::Error> {
@@ -107,9 +112,12 @@ impl Observer for StepMetrics {
 pub struct Config {
     /// Total number of runs (split over the controllers).
     pub runs: usize,
+    /// Smallest inertia ratio of the grid, `> 0`.
     pub q_min: f64,
+    /// Largest inertia ratio of the grid, `< 1`.
     pub q_max: f64,
-    pub ctrls: Vec<Ctrl>,
+    /// The controllers, used in turn (IP and m-IP: the designs of [`for_q`]).
+    pub ctrls: Vec<Controller>,
     /// Horizon of each run (s).
     pub t_end: f64,
     /// Worker threads (`None`: rayon's default, one per core).
@@ -119,7 +127,14 @@ pub struct Config {
 impl Default for Config {
     /// 1000 runs, q from 0.1 to 0.9, IP and m-IP, 4 s.
     fn default() -> Self {
-        Config { runs: 1000, q_min: 0.1, q_max: 0.9, ctrls: vec![Ctrl::Ip, Ctrl::Mip], t_end: 4.0, threads: None }
+        Config {
+            runs: 1000,
+            q_min: 0.1,
+            q_max: 0.9,
+            ctrls: vec![Controller::Ip, Controller::Mip],
+            t_end: 4.0,
+            threads: None,
+        }
     }
 }
 
@@ -145,7 +160,7 @@ impl Config {
     }
 
     /// `(controller, q)` of run `i` (module docs).
-    pub fn point(&self, i: usize) -> (Ctrl, f64) {
+    pub fn point(&self, i: usize) -> (Controller, f64) {
         let c = self.ctrls.len();
         let n = self.runs.div_ceil(c);
         let j = i / c;
@@ -157,7 +172,9 @@ impl Config {
 /// One run's result.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Run {
-    pub ctrl: Ctrl,
+    /// The controller of the run.
+    pub ctrl: Controller,
+    /// The inertia ratio of the run.
     pub q: f64,
     /// The figures, or the error message of the failed design or simulation.
     pub outcome: Result<Metrics, String>,
@@ -166,22 +183,26 @@ pub struct Run {
 /// All runs in grid order, with the wall time of the whole sweep.
 #[derive(Debug, Clone)]
 pub struct Sweep {
+    /// The settings it ran with.
     pub config: Config,
+    /// Every run, in grid order.
     pub runs: Vec<Run>,
+    /// Wall time of the whole sweep.
     pub wall: Duration,
+    /// Worker threads used.
     pub threads: usize,
     /// Base steps simulated in total.
     pub steps: u64,
 }
 
-/// One run: design, build, simulate, metrics.
-pub fn run_one(ctrl: Ctrl, q: f64, t_end: f64) -> Result<Metrics, Error> {
-    let mut e = BenchExperiment::for_q(ctrl, q)?;
-    e.t_end = t_end;
-    let mut b = e.builder()?;
+/// One run: design, description, build, simulate to `t_end` (s), metrics.
+pub fn run_one(ctrl: Controller, q: f64, t_end: f64) -> Result<Metrics, Error> {
+    let e = for_q(ctrl, q)?;
+    let d = e.desc()?;
+    let mut b = d.builder()?;
     let m = b.observe(StepMetrics::new(e.step, 0.02));
-    let mut sys = b.build(e.h, 0.0)?;
-    sys.run_steps(e.steps())?;
+    let mut sys = b.build(d.base_step, d.start_time)?;
+    sys.run_steps((t_end / d.base_step).round() as u64)?;
     Ok(sys.observer(m).map(StepMetrics::metrics).expect("the metrics observer is attached to this system"))
 }
 

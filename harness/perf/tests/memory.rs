@@ -1,24 +1,23 @@
 //! Memory of a run with the StreamRecorder is flat in the number of steps; the in-memory
 //! Recorder grows by its columns per step. Counted with `torsion_perf::alloc::Counting`.
 
-use torsion_perf::{alloc, experiment, BenchExperiment};
+use torsion_perf::{alloc, experiment, paper_ip};
 
 #[global_allocator]
 static A: alloc::Counting = alloc::Counting;
 
-/// Peak heap bytes above the level before building, for a run of `steps` (t_end stretched).
+/// Peak heap bytes above the level before building (description made), for a run of `steps`.
 fn peak_of(steps: u64, stream: bool) -> usize {
-    let mut e = BenchExperiment::paper_ip().unwrap();
-    e.t_end = steps as f64 * e.h;
+    let d = paper_ip().unwrap().desc().unwrap();
     let before = alloc::live();
     alloc::reset_peak();
-    let mut b = e.builder().unwrap();
+    let mut b = d.builder().unwrap();
     if stream {
-        b.observe(experiment::stream_recorder(std::io::sink()));
+        b.observe(experiment::stream_recorder(&d, std::io::sink()));
     } else {
-        b.observe(experiment::recorder(0));
+        b.observe(d.recorder(0));
     }
-    let mut sys = b.build(e.h, 0.0).unwrap();
+    let mut sys = b.build(d.base_step, d.start_time).unwrap();
     sys.run_steps(steps).unwrap();
     sys.terminate().unwrap();
     drop(sys);

@@ -1,5 +1,6 @@
-//! Side-by-side comparison of the IP bench experiment (000 Fig. 13: Step, IP, Saturation ±3.84 N·m,
-//! Encoder 8000 ppr, TwoMass bench (0, 5); 1 ms base step, 4 s = 4000 steps) across tools.
+//! Side-by-side comparison of the IP bench experiment (000 Fig. 13, `torsion_perf::paper_ip`:
+//! Step, IP with its ±3.84 N·m limit, Encoder 8000 ppr, TwoMass bench (0, 5); 1 ms base step,
+//! 4 s = 4000 steps) across tools.
 //!
 //! ```text
 //! cargo run -p torsion-perf --release --bin compare                 # wall-clock table
@@ -14,8 +15,9 @@
 //!    through an enum of the built-in kinds (`fused::enum_loop`), over one flat value arena
 //!    (`fused::arena_loop`);
 //! 2. torsion's master, without and with an in-memory recorder of 6 columns;
-//! 3. libcosim (libcosimpy) running torsion's exported FMUs (`python/libcosim_ip.py`);
-//! 4. FMPy driving the exported plant FMU with the controller in Python (`python/fmpy_ip.py`);
+//! 3. libcosim (libcosimpy) running torsion's exported FMUs of the 4 instances (`python/libcosim_ip.py`);
+//! 4. FMPy driving the exported plant FMU with the controller in Python (`python/fmpy_ip.py`), and
+//!    the 4 FMUs from a Python master loop (`python/fmpy_fmus.py`);
 //! 5. python-control and scipy on the linear closed loop (no encoder, no limit), against torsion's
 //!    master on the same linear loop (`python/linear.py`).
 //!
@@ -26,55 +28,76 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::Arc;
 use std::time::Instant;
-use torsion_perf::{experiment, fused, BenchExperiment};
+use torsion_master::bench::Experiment;
+use torsion_master::{System, SystemDesc};
+use torsion_perf::{experiment, fused};
 
-type RunFn = fn(&BenchExperiment, u64) -> Result<[f64; 4], torsion_perf::Error>;
+type RunFn = fn(&Experiment, u64) -> Result<[f64; 4], torsion_perf::Error>;
 
-fn master_recorded(e: &BenchExperiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
-    let mut b = e.builder()?;
-    let h = b.observe(experiment::recorder(steps as usize + 2));
-    let mut sys = b.build(e.h, 0.0)?;
+/// The final state `[w_m, w_l, phi_m, tau_m]` of the plant of `sys`.
+fn plant_state(sys: &System) -> Result<[f64; 4], torsion_perf::Error> {
+    Ok([sys.get("plant.w_m")?, sys.get("plant.w_l")?, sys.get("plant.phi_m")?, sys.get("plant.tau_m")?])
+}
+
+fn master_recorded(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
+    let d = e.desc()?;
+    let mut b = d.builder()?;
+    let h = b.observe(d.recorder(steps as usize + 2));
+    let mut sys = b.build(d.base_step, d.start_time)?;
     sys.run_steps(steps)?;
     let n = sys.observer(h).map_or(0, |r| r.len());
     std::hint::black_box(n);
-    Ok([sys.get("plant.w_m")?, sys.get("plant.w_l")?, sys.get("plant.phi_m")?, sys.get("plant.tau_m")?])
+    plant_state(&sys)
 }
 
-fn master_jacobi(e: &BenchExperiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
-    let mut b = e.builder()?;
-    b.coupling(torsion_master::Coupling::Jacobi);
-    let mut sys = b.build(e.h, 0.0)?;
+fn master_jacobi(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
+    let mut d = e.desc()?;
+    d.coupling = torsion_master::Coupling::Jacobi;
+    let mut sys = d.build()?;
     sys.run_steps(steps)?;
-    Ok([sys.get("plant.w_m")?, sys.get("plant.w_l")?, sys.get("plant.phi_m")?, sys.get("plant.tau_m")?])
+    plant_state(&sys)
 }
 
-fn master_linear(e: &BenchExperiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
-    let mut sys = e.linear_builder()?.build(e.h, 0.0)?;
+fn master_linear(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
+    let mut sys = experiment::linear_desc(e)?.build()?;
     sys.run_steps(steps)?;
-    Ok([sys.get("plant.w_m")?, sys.get("plant.w_l")?, sys.get("plant.phi_m")?, sys.get("plant.tau_m")?])
+    plant_state(&sys)
 }
 
-/// The five FMUs of [`export_fmus`], opened once per process (unpacked, loaded) and dropped
+fn other(what: impl ToString) -> torsion_perf::Error {
+    torsion_perf::Error::Block(torsion_core::BlockError::Other(what.to_string()))
+}
+
+/// Folder of the exported FMUs: `$CARGO_TARGET_DIR/bench-fmus` when that variable is set,
+/// else `target/bench-fmus` of the workspace.
+fn fmu_dir(root: &Path) -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from).join("bench-fmus")
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The FMUs of [`export_fmus`] by kind, opened once per process (unpacked, loaded) and dropped
 /// by [`close_bench_fmus`] at the end of `main` (which removes their unpacked folders).
-static BENCH_FMUS: std::sync::Mutex<Option<Vec<std::sync::Arc<torsion_fmu::Fmu>>>> = std::sync::Mutex::new(None);
+type Fmus = Vec<(String, Arc<torsion_fmu::Fmu>)>;
+static BENCH_FMUS: std::sync::Mutex<Option<Fmus>> = std::sync::Mutex::new(None);
 
-fn bench_fmus(e: &BenchExperiment) -> Result<Vec<std::sync::Arc<torsion_fmu::Fmu>>, torsion_perf::Error> {
+fn bench_fmus(d: &SystemDesc) -> Result<Fmus, torsion_perf::Error> {
     let mut g = BENCH_FMUS.lock().unwrap_or_else(|p| p.into_inner());
     if let Some(f) = g.as_ref() {
         return Ok(f.clone());
     }
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/bench-fmus");
-    let kinds = ["Step", "IP", "Saturation", "TwoMass", "Encoder"];
-    if !kinds.iter().all(|k| dir.join(format!("{k}.fmu")).is_file()) {
-        export_fmus(e, &dir).map_err(|s| torsion_perf::Error::Block(torsion_core::BlockError::Other(s)))?;
+    let dir = fmu_dir(&root());
+    if !d.instances.iter().all(|i| dir.join(format!("{}.fmu", i.kind.name())).is_file()) {
+        export_fmus(d, &dir).map_err(other)?;
     }
     let mut v = Vec::new();
-    for k in kinds {
-        v.push(
-            torsion_fmu::Fmu::open(dir.join(format!("{k}.fmu")))
-                .map_err(|e| torsion_perf::Error::Block(torsion_core::BlockError::Other(e.to_string())))?,
-        );
+    for i in &d.instances {
+        let k = i.kind.name();
+        v.push((k.to_string(), torsion_fmu::Fmu::open(dir.join(format!("{k}.fmu"))).map_err(other)?));
     }
     *g = Some(v.clone());
     Ok(v)
@@ -84,33 +107,29 @@ fn close_bench_fmus() {
     BENCH_FMUS.lock().unwrap_or_else(|p| p.into_inner()).take();
 }
 
-/// (2d): the master over the five exported FMI 2.0 FMUs, imported with torsion-fmu.
-fn master_fmu(e: &BenchExperiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
-    let f = bench_fmus(e)?;
-    let fe = |e: torsion_fmu::FmuError| torsion_perf::Error::Block(torsion_core::BlockError::Other(e.to_string()));
+/// (2d): the master over the exported FMI 2.0 FMUs of the description's instances (parameters
+/// baked at export), imported with torsion-fmu, connected as the description.
+fn master_fmu(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
+    let d = e.desc()?;
+    let f = bench_fmus(&d)?;
     let mut b = torsion_master::SystemBuilder::new();
-    for (fmu, name) in f.iter().zip(["ref", "ctrl", "sat", "plant", "enc"]) {
-        b.add(fmu.instantiate(name).map_err(fe)?)?;
+    for i in &d.instances {
+        let fmu = f.iter().find(|(k, _)| k == i.kind.name()).map(|(_, f)| f).ok_or_else(|| other("FMU missing"))?;
+        b.add(fmu.instantiate(&i.name).map_err(other)?)?;
     }
-    for (s, d) in [
-        ("ref.y", "ctrl.r"),
-        ("enc.w", "ctrl.y"),
-        ("ctrl.u", "sat.u"),
-        ("sat.y", "plant.tau_m"),
-        ("plant.phi_m", "enc.phi"),
-    ] {
-        b.connect(s, d)?;
+    for c in &d.connections {
+        b.connect(&c.from, &c.to)?;
     }
-    let mut sys = b.build(e.h, 0.0)?;
+    let mut sys = b.build(d.base_step, d.start_time)?;
     sys.run_steps(steps)?;
-    Ok([sys.get("plant.w_m")?, sys.get("plant.w_l")?, sys.get("plant.phi_m")?, sys.get("plant.tau_m")?])
+    plant_state(&sys)
 }
 
-fn dyn_nocheck(e: &BenchExperiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
+fn dyn_nocheck(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
     fused::dyn_loop(e, steps, false)
 }
 
-fn dyn_check(e: &BenchExperiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
+fn dyn_check(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
     fused::dyn_loop(e, steps, true)
 }
 
@@ -124,7 +143,7 @@ const RUST_ROWS: [(&str, &str, RunFn); 11] = [
     ("master", "(2) torsion master, recording off", fused::master),
     ("master-rec", "(2b) torsion master, Recorder of 6 columns", master_recorded),
     ("master-jacobi", "(2c) torsion master, Jacobi coupling (libcosim's algorithm)", master_jacobi),
-    ("master-fmu", "(2d) torsion master over the 5 exported FMI 2.0 FMUs (torsion-fmu import)", master_fmu),
+    ("master-fmu", "(2d) torsion master over the 4 exported FMI 2.0 FMUs (torsion-fmu import)", master_fmu),
     ("master-linear", "(5r) torsion master, linear loop (no encoder/limit)", master_linear),
 ];
 
@@ -202,12 +221,12 @@ fn thread_cpu() -> f64 {
 
 /// `(wall, cpu, cpu ns per step of a long run, final state)`, medians.
 fn time_rust(
-    e: &BenchExperiment,
+    e: &Experiment,
     f: RunFn,
     reps: usize,
     long: u64,
 ) -> Result<(f64, f64, f64, [f64; 4]), torsion_perf::Error> {
-    let n = e.steps();
+    let n = experiment::steps(e);
     let mut out = f(e, n)?;
     for _ in 0..3 {
         out = f(e, n)?;
@@ -255,50 +274,72 @@ fn python_path(opt: &Option<PathBuf>, root: &Path) -> Result<PathBuf, String> {
     Ok(PathBuf::from(String::from_utf8_lossy(&out.stdout).trim()))
 }
 
-/// Experiment parameters for the Python scripts, as JSON (the scripts use them as given).
-fn params_json(e: &BenchExperiment, reps: usize, fmu_dir: &Path) -> String {
-    format!(
+/// Experiment parameters for the Python scripts, as JSON (the scripts use them as given):
+/// the physical values of `e` for the scripts that write the loop out, and for those that run
+/// the exported FMUs the description's `instances` (`[name, kind]`, the FMU `fmu_dir/KIND.fmu`)
+/// and `connections` (`[from instance, variable, to instance, variable]`) in the master's
+/// Gauss–Seidel order (see [`gs_connections`]).
+fn params_json(e: &Experiment, reps: usize, fmu_dir: &Path) -> Result<String, torsion_perf::Error> {
+    let d = e.desc()?;
+    let p = &e.params;
+    let q = |s: &str| format!("\"{s}\"");
+    let instances: Vec<String> =
+        d.instances.iter().map(|i| format!("[{}, {}]", q(&i.name), q(i.kind.name()))).collect();
+    let mut conns = Vec::new();
+    for (from, to) in gs_connections(&d)? {
+        let (a, x) = torsion_master::split_path(&from)?;
+        let (b, y) = torsion_master::split_path(&to)?;
+        conns.push(format!("[{}, {}, {}, {}]", q(a), q(x), q(b), q(y)));
+    }
+    Ok(format!(
         "{{\"jm\": {:e}, \"jl\": {:e}, \"ks\": {:e}, \"kp\": {:e}, \"ki\": {:e}, \"step\": {:e}, \"t_end\": {:e}, \
-         \"h\": {:e}, \"ts\": {:e}, \"limit\": {:e}, \"ppr\": {:e}, \"reps\": {reps}, \"fmu_dir\": \"{}\"}}",
-        e.plant.jm,
-        e.plant.jl,
-        e.plant.ks,
+         \"h\": {:e}, \"ts\": {:e}, \"limit\": {:e}, \"ppr\": {:e}, \"reps\": {reps}, \"fmu_dir\": {}, \
+         \"instances\": [{}], \"connections\": [{}]}}",
+        p.jm,
+        p.jl,
+        p.ks,
         e.kp,
         e.ki,
         e.step,
-        e.t_end,
-        e.h,
-        e.ts,
-        e.torque_limit,
-        e.ppr,
-        fmu_dir.display()
-    )
+        experiment::T_END,
+        e.h(),
+        p.ts,
+        e.limit,
+        p.ppr as f64,
+        q(&fmu_dir.display().to_string()),
+        instances.join(", "),
+        conns.join(", ")
+    ))
 }
 
-/// Export the five blocks of the experiment as FMUs into `dir` (parameters baked), and the
-/// torque trajectory of torsion's master as `dir/tau.csv` (for FMPy's input-table row).
-fn export_fmus(e: &BenchExperiment, dir: &Path) -> Result<(), String> {
+/// The connections of `d` as `(from, to)` paths in the master's Gauss–Seidel order: those
+/// into an instance the communication point evaluates, in its evaluation order
+/// ([`System::evaluation_order`]), then the rest. A Python master that copies them in this
+/// order (each FMU evaluating on `getReal` after its inputs are set) makes the same transfers.
+fn gs_connections(d: &SystemDesc) -> Result<Vec<(String, String)>, torsion_perf::Error> {
+    let sys = d.build()?;
+    let order = sys.evaluation_order();
+    let rank = |to: &str| {
+        let inst = to.split_once('.').map_or(to, |(i, _)| i);
+        order.iter().position(|n| *n == inst).unwrap_or(order.len())
+    };
+    let mut c: Vec<(String, String)> = d.connections.iter().map(|c| (c.from.clone(), c.to.clone())).collect();
+    c.sort_by_key(|(_, to)| rank(to));
+    Ok(c)
+}
+
+/// Export the blocks of the description's instances as FMUs `dir/KIND.fmu` (parameters baked),
+/// and the torque trajectory of torsion's master as `dir/tau.csv` (for FMPy's input-table row).
+fn export_fmus(d: &SystemDesc, dir: &Path) -> Result<(), String> {
     use torsion_fmi::{export, Settings};
     std::fs::create_dir_all(dir).map_err(|err| format!("{}: {err}", dir.display()))?;
-    let lim = e.torque_limit;
-    let p = e.plant;
-    let fmus: [(&str, Vec<(&str, f64)>); 5] = [
-        ("Step", vec![("t_step", 0.0), ("y0", 0.0), ("amplitude", e.step)]),
-        ("IP", vec![("Ts", e.ts), ("Kp", e.kp), ("Ki", e.ki), ("u_min", -lim), ("u_max", lim), ("aw", 1.0)]),
-        ("Saturation", vec![("lo", -lim), ("hi", lim)]),
-        ("TwoMass", vec![("Jm", p.jm), ("Jl", p.jl), ("Ks", p.ks)]),
-        ("Encoder", vec![("Ts", e.ts), ("ppr", e.ppr)]),
-    ];
-    for (kind, values) in fmus {
-        let settings = values.into_iter().fold(Settings::new(), |s, (n, v)| s.set(n, v));
+    for i in &d.instances {
+        let settings = i.params.pairs().into_iter().fold(Settings::new(), |s, (n, v)| s.set(n, v));
+        let kind = i.kind.name();
         export(kind, &settings, &dir.join(format!("{kind}.fmu"))).map_err(|err| err.to_string())?;
     }
-    let mut b = e.builder().map_err(|err| err.to_string())?;
-    let h = b.observe(experiment::recorder(e.steps() as usize + 2));
-    let mut sys = b.build(e.h, 0.0).map_err(|err| err.to_string())?;
-    sys.run_steps(e.steps()).map_err(|err| err.to_string())?;
-    let rec = sys.observer(h).ok_or("recorder missing")?;
-    rec.write_csv(dir.join("tau.csv")).map_err(|err| err.to_string())
+    let sim = d.simulate(experiment::T_END, |_| {}).map_err(|err| err.to_string())?;
+    sim.recorder.write_csv(dir.join("tau.csv")).map_err(|err| err.to_string())
 }
 
 /// Run one Python script; each output line `ROW name|what|wall_s|cpu_s|phi_m|note` is a row.
@@ -363,7 +404,7 @@ fn run(opts: Opts) -> Result<(), String> {
         print!("{}", s.summary());
         return Ok(());
     }
-    let e = BenchExperiment::paper_ip().map_err(|e| e.to_string())?;
+    let e = torsion_perf::paper_ip().map_err(|e| e.to_string())?;
     if let Some((name, steps)) = &opts.only {
         if name == "none" {
             return Ok(());
@@ -378,17 +419,17 @@ fn run(opts: Opts) -> Result<(), String> {
         std::hint::black_box(f(&e, *steps).map_err(|e| e.to_string())?);
         return Ok(());
     }
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = root();
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     println!(
         "IP bench experiment: q = {:.4}, Kp = {:.5} N.m.s/rad, Ki = {:.5} N.m/rad, step {} rad/s, {} s at h = {} s ({} steps)",
-        e.plant.q(),
+        e.params.q,
         e.kp,
         e.ki,
         e.step,
-        e.t_end,
-        e.h,
-        e.steps()
+        experiment::T_END,
+        e.h(),
+        experiment::steps(&e)
     );
     let mut rows = Vec::new();
     for (name, what, f) in RUST_ROWS {
@@ -413,7 +454,7 @@ fn run(opts: Opts) -> Result<(), String> {
             note: String::new(),
         });
     }
-    let floor = fused::equations(&e, e.steps()).map_err(|e| e.to_string())?;
+    let floor = fused::equations(&e, experiment::steps(&e)).map_err(|e| e.to_string())?;
     for r in rows.iter_mut().filter(|r| !matches!(r.name.as_str(), "fused" | "master-linear" | "master-jacobi")) {
         r.note = if r.check == Some(floor[2]) { "bit-identical to (1)".into() } else { "DIFFERS from (1)".into() };
     }
@@ -422,11 +463,12 @@ fn run(opts: Opts) -> Result<(), String> {
         match python_path(py, &root) {
             Err(why) => missing.push(format!("Python rows: {why}")),
             Ok(py) => {
-                let fmu_dir = root.join("target/bench-fmus");
-                if let Err(why) = export_fmus(&e, &fmu_dir) {
+                let fmu_dir = fmu_dir(&root);
+                let desc = e.desc().map_err(|e| e.to_string())?;
+                if let Err(why) = export_fmus(&desc, &fmu_dir) {
                     missing.push(format!("FMU export for the FMPy and libcosim rows: {why}"));
                 }
-                let params = params_json(&e, 20, &fmu_dir);
+                let params = params_json(&e, 20, &fmu_dir).map_err(|e| e.to_string())?;
                 for script in ["linear.py", "python_loop.py", "fmpy_ip.py", "fmpy_fmus.py", "libcosim_ip.py"] {
                     match python_rows(&py, &root.join("harness/perf/python").join(script), &params) {
                         Ok(r) => rows.extend(r),
