@@ -17,7 +17,7 @@
 mod controller_support;
 
 use controller_support::*;
-use torsion_blocks::control::{Ipd, IpdKind, Mats};
+use torsion_blocks::control::{Ipd, Mats};
 use torsion_blocks::lti::Method;
 use torsion_blocks::{create, Args};
 use torsion_core::{Block, Instance};
@@ -31,7 +31,7 @@ fn mipd_physical(jm: f64, wa: f64, q: f64) -> [f64; 4] {
 }
 
 fn mipd_block_try(g: [f64; 4], ts: f64, method: Method) -> Result<Ipd, torsion_core::BlockError> {
-    let mut b = Ipd::new(IpdKind::Mipd);
+    let mut b = Ipd::new(torsion_design::Controller::Mipd);
     let mut v = b.spec().start_values();
     v[Ipd::TS] = ts;
     v[Ipd::METHOD] = method.code() as f64;

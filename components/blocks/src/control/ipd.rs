@@ -64,11 +64,6 @@ use std::sync::LazyLock;
 use torsion_core::{BlockError, BlockSpec, VarSpec};
 use torsion_design::Controller as Kind;
 
-/// The kind of this block, one of the three controllers of 000 Fig. 2: [`torsion_design::Controller`]
-/// (`Ip`: Fig. 2(a), no filter, no D term; `Mip`: Fig. 2(b), output filter `1/(Td s + 1)`; `Mipd`: Fig. 2(c),
-/// output filter and D term on `y`).
-pub use torsion_design::Controller as IpdKind;
-
 /// Physical gains; `td = 0` (then `kd = 0`) is the IP controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IpdGains {

@@ -21,7 +21,7 @@ pub mod ipd;
 pub mod pid2dof;
 
 pub use engine::{AntiWindup, Controller, Law, Limits, Mats};
-pub use ipd::{Ipd, IpdGains, IpdKind};
+pub use ipd::{Ipd, IpdGains};
 pub use pid2dof::{Pid2Dof, Pid2DofGains, Pid2DofKind};
 
 #[cfg(test)]
