@@ -6,27 +6,48 @@ use thiserror::Error;
 /// An error while building or running a benchmark workload.
 #[derive(Debug, Error)]
 pub enum Error {
+    /// The master refused or failed the system (description, build, run).
     #[error(transparent)]
     Harness(Box<torsion_master::Error>),
+    /// A block could not be made from its kind, arguments and parameters.
     #[error(transparent)]
     Build(Box<torsion_blocks::BuildError>),
+    /// A bench configuration outside the paper's (flywheels, shaft).
     #[error(transparent)]
     Bench(#[from] torsion_blocks::plant::BenchError),
+    /// The controller design failed.
     #[error("design: {0}")]
     Design(Box<torsion_design::DesignError>),
+    /// A block call of a hand-fused loop failed, or an FMU of the comparison could not be used.
     #[error(transparent)]
     Block(#[from] torsion_core::BlockError),
+    /// An instance call of a hand-fused loop failed.
     #[error(transparent)]
     Instance(Box<torsion_core::Error>),
     /// The inertia ratio of a sweep point is outside (0, 1).
     #[error("inertia ratio q = {q} is outside the open interval (0, 1) (000 eq. 5)")]
-    BadQ { q: f64 },
+    BadQ {
+        /// The ratio asked for.
+        q: f64,
+    },
     /// An inertia chain needs at least one body.
     #[error("an inertia chain needs n >= 1 bodies, got n = {n}")]
-    BadChain { n: usize },
+    BadChain {
+        /// The number of bodies asked for.
+        n: usize,
+    },
+    /// A hand-fused loop was given an experiment it is not written for, or failed inside.
+    #[error("fused loop: {what}")]
+    Fused {
+        /// What is wrong.
+        what: String,
+    },
     /// A sweep was asked with bad settings.
     #[error("sweep: {what}")]
-    BadSweep { what: String },
+    BadSweep {
+        /// What is wrong.
+        what: String,
+    },
 }
 
 macro_rules! boxed_from {

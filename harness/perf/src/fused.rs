@@ -50,7 +50,7 @@ fn four_instances(e: &Experiment) -> Result<SystemDesc, Error> {
     let shape: Vec<(&str, &str)> = d.instances.iter().map(|i| (i.name.as_str(), i.kind.name())).collect();
     let want: Vec<(&str, &str)> = NAMES.into_iter().zip(kinds).collect();
     if e.layout != Layout::TwoMass || !e.encoder || shape != want {
-        return Err(Error::BadSweep {
+        return Err(Error::Fused {
             what: format!("the fused loops are written for {want:?} with encoder feedback, got {shape:?}"),
         });
     }
@@ -61,8 +61,7 @@ fn four_instances(e: &Experiment) -> Result<SystemDesc, Error> {
 fn configured<B: Block>(mut block: B, d: &SystemDesc, i: usize) -> Result<(B, Vec<f64>), Error> {
     let mut v = block.spec().start_values();
     for (n, x) in d.instances[i].params.pairs() {
-        let vr =
-            block.spec().vr(n).ok_or_else(|| Error::BadSweep { what: format!("{}: no variable '{n}'", NAMES[i]) })?;
+        let vr = block.spec().vr(n).ok_or_else(|| Error::Fused { what: format!("{}: no variable '{n}'", NAMES[i]) })?;
         v[vr as usize] = x;
     }
     block.configure(&v)?;
@@ -97,7 +96,7 @@ fn count(phi: f64, ppr: f64) -> f64 {
 /// base steps. IP only (one controller state).
 pub fn equations(e: &Experiment, steps: u64) -> Result<Final, Error> {
     if e.controller != Controller::Ip {
-        return Err(Error::BadSweep { what: "the hand-fused equations are written for the IP controller".into() });
+        return Err(Error::Fused { what: "the hand-fused equations are written for the IP controller".into() });
     }
     let d = four_instances(e)?;
     let (src, _) = configured(Step::new(), &d, 0)?;
@@ -258,7 +257,7 @@ pub fn dyn_loop(e: &Experiment, steps: u64, check: bool) -> Result<Final, Error>
     let chk_step: Vec<Vec<usize>> = insts.iter().map(|i| checked(i, false)).collect();
     let chk_ev: Vec<Vec<usize>> = insts.iter().map(|i| checked(i, true)).collect();
     let finite = |v: &[f64], idx: &[usize]| idx.iter().all(|&j| v[j].is_finite());
-    let nonfinite = || Error::BadSweep { what: "non-finite value in dyn_loop".into() };
+    let nonfinite = || Error::Fused { what: "non-finite value in dyn_loop".into() };
     let comm = |insts: &mut Vec<Instance>, t: f64| -> Result<(), Error> {
         for (i, copies) in &events {
             for &(s, sv, dv) in copies {
@@ -344,7 +343,7 @@ pub fn enum_loop(e: &Experiment, steps: u64) -> Result<Final, Error> {
     ];
     let (events, late) = schedule(|i, n| {
         let b = insts[i].0.block();
-        b.spec().vr(n).map(|v| v as usize).ok_or_else(|| Error::BadSweep { what: format!("no variable '{n}'") })
+        b.spec().vr(n).map(|v| v as usize).ok_or_else(|| Error::Fused { what: format!("no variable '{n}'") })
     })?;
     let comm = |insts: &mut Vec<(Kind, Vec<f64>)>, t: f64| {
         for (i, copies) in &events {
@@ -386,7 +385,7 @@ fn arena_blocks(e: &Experiment) -> Result<Arena, Error> {
         let mut b = torsion_blocks::create(inst.kind.name(), &inst.args)?;
         let mut v = b.spec().start_values();
         for (n, x) in inst.params.pairs() {
-            let vr = b.spec().vr(n).ok_or_else(|| Error::BadSweep { what: format!("{name}: no variable '{n}'") })?;
+            let vr = b.spec().vr(n).ok_or_else(|| Error::Fused { what: format!("{name}: no variable '{n}'") })?;
             v[vr as usize] = x;
         }
         b.configure(&v)?;
@@ -408,7 +407,7 @@ fn arena_schedule(
     ranges: &[(usize, usize)],
 ) -> Result<(Vec<ArenaEvent>, (usize, usize)), Error> {
     let (events, late) = schedule(|i, n| {
-        blocks[i].spec().vr(n).map(|v| v as usize).ok_or_else(|| Error::BadSweep { what: format!("no variable '{n}'") })
+        blocks[i].spec().vr(n).map(|v| v as usize).ok_or_else(|| Error::Fused { what: format!("no variable '{n}'") })
     })?;
     let abs = |i: usize, vr: usize| ranges[i].0 + vr;
     let events = events

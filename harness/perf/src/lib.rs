@@ -12,9 +12,6 @@
 //! - [`alloc`]: a counting global allocator for the memory measurements.
 //!
 //! Results, machine and commands: `docs/performance.md`.
-// The workspace lint `missing_docs = "warn"` flags 25 public items here (mostly struct fields,
-// variants and associated constants) not yet documented: allowed until they are (docs/reliability.md).
-#![allow(missing_docs)]
 
 pub mod alloc;
 pub mod error;
