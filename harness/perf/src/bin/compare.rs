@@ -431,6 +431,11 @@ fn run(opts: Opts) -> Result<(), String> {
         e.h(),
         experiment::steps(&e)
     );
+    // the FMUs of this experiment, for row (2d) and the FMPy and libcosim rows (an `--only` run
+    // uses the FMUs already on disk, exporting them only when missing)
+    let fmu_dir = fmu_dir(&root);
+    let desc = e.desc().map_err(|e| e.to_string())?;
+    export_fmus(&desc, &fmu_dir).map_err(|why| format!("FMU export to {}: {why}", fmu_dir.display()))?;
     let mut rows = Vec::new();
     for (name, what, f) in RUST_ROWS {
         let (wall_s, cpu_s, step_ns, out) =
@@ -463,11 +468,6 @@ fn run(opts: Opts) -> Result<(), String> {
         match python_path(py, &root) {
             Err(why) => missing.push(format!("Python rows: {why}")),
             Ok(py) => {
-                let fmu_dir = fmu_dir(&root);
-                let desc = e.desc().map_err(|e| e.to_string())?;
-                if let Err(why) = export_fmus(&desc, &fmu_dir) {
-                    missing.push(format!("FMU export for the FMPy and libcosim rows: {why}"));
-                }
                 let params = params_json(&e, 20, &fmu_dir).map_err(|e| e.to_string())?;
                 for script in ["linear.py", "python_loop.py", "fmpy_ip.py", "fmpy_fmus.py", "libcosim_ip.py"] {
                     match python_rows(&py, &root.join("harness/perf/python").join(script), &params) {
