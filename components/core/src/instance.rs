@@ -322,9 +322,20 @@ impl Instance {
         self.get_values(vrs, out, VarType::Real)
     }
     /// Get integer variables by value reference (evaluates feedthrough outputs if inputs changed).
+    /// A value outside the `i32` range is an error naming the variable, never a saturated value.
     pub fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i32]) -> Result<(), Error> {
         let mut v = vec![0.0; vrs.len()];
         self.get_values(vrs, &mut v, VarType::Integer)?;
+        if let Some((&vr, &x)) = vrs.iter().zip(&v).find(|(_, &x)| !(x >= i32::MIN as f64 && x <= i32::MAX as f64)) {
+            return Err(Error::Forbidden {
+                instance: self.name.clone(),
+                kind: self.kind().to_string(),
+                action: "get",
+                var: self.spec().vars[vr as usize].name.to_string(),
+                phase: self.phase,
+                why: format!("its value {} does not fit a 32-bit integer", crate::Num(x)),
+            });
+        }
         for (o, x) in out.iter_mut().zip(v) {
             *o = x as i32;
         }

@@ -5,7 +5,7 @@
 //! | construction          | instantiate (Co-Simulation; FMI 3: no event mode, no early return) |
 //! | `configure` (stepping)| set the tunable parameters that changed |
 //! | `initialize(t0)`      | (reset, if initialized before) · FMI 2 `SetupExperiment(t0)` · set parameters and inputs · enter / exit initialization (FMI 3: with `t0`) · get outputs and locals |
-//! | `evaluate(t)`         | set the inputs if any changed · get the feedthrough outputs |
+//! | `evaluate(t)`         | set the inputs if any changed · get the feedthrough outputs and the locals |
 //! | `do_step(t, h)`       | set the inputs if any changed · `DoStep(t, h)` · get the state-only outputs and the locals |
 //! | `state` / `set_state` | get / set (serialized when possible) FMU state |
 //! | drop                  | terminate (if initialized) · free instance |
@@ -69,6 +69,8 @@ pub struct FmuBlock {
     tunables: Vec<usize>,
     settable: Vec<usize>,
     ft_out: Vec<Group>,
+    /// Read by `evaluate`: the feedthrough outputs and the locals that are not fixed.
+    eval_out: Vec<Group>,
     step_out: Vec<Group>,
     all_out: Vec<Group>,
     scratch: Vec<f64>,
@@ -103,7 +105,10 @@ impl FmuBlock {
         let ft: Vec<usize> = rows(Causality::Output).filter(|&i| !spec.vars[i].depends_on.is_empty()).collect();
         let state_only = rows(Causality::Output).filter(|&i| spec.vars[i].depends_on.is_empty());
         let locals = rows(Causality::Local).filter(|&i| spec.vars[i].variability != Variability::Fixed);
-        let step_rows: Vec<usize> = state_only.chain(locals).collect();
+        let locals: Vec<usize> = locals.collect();
+        let step_rows: Vec<usize> = state_only.chain(locals.iter().copied()).collect();
+        // A model description gives no dependencies for locals: they may depend on the inputs.
+        let eval_rows: Vec<usize> = ft.iter().copied().chain(locals).collect();
         let all_rows = rows(Causality::Output).chain(rows(Causality::Local));
         let tunables =
             rows(Causality::Parameter).filter(|&i| spec.vars[i].variability == Variability::Tunable).collect();
@@ -113,6 +118,7 @@ impl FmuBlock {
         FmuBlock {
             inputs: groups(&fmu, input_rows.iter().copied()),
             ft_out: groups(&fmu, ft.into_iter()),
+            eval_out: groups(&fmu, eval_rows.into_iter()),
             step_out: groups(&fmu, step_rows.into_iter()),
             all_out: groups(&fmu, all_rows),
             sent: vec![NEVER; spec.vars.len()],
@@ -215,7 +221,11 @@ impl Block for FmuBlock {
         let g = guard(&self.fmu.call_lock);
         let r = Self::send(self.raw.get_mut(), &gs, v, &mut self.scratch);
         drop(g);
-        r.map_err(|f| self.fail(f, f64::NAN))?;
+        if let Err(f) = r {
+            // An Error status leaves the FMU able to do only reset, restore a state, or free.
+            self.phase = Phase::Failed;
+            return Err(self.fail(f, f64::NAN));
+        }
         for i in changed {
             self.sent[i] = v[i].to_bits();
         }
@@ -254,14 +264,14 @@ impl Block for FmuBlock {
     }
 
     fn evaluate(&mut self, t: f64, v: &mut [f64]) {
-        if self.phase != Phase::Stepping || self.ft_out.is_empty() {
+        if self.phase != Phase::Stepping || self.eval_out.is_empty() {
             return;
         }
         let g = guard(&self.fmu.call_lock);
         let raw = self.raw.get_mut();
         let io =
             Io { raw, inputs: &self.inputs, rows: &self.input_rows, sent: &mut self.sent, scratch: &mut self.scratch };
-        let r = Self::push_inputs(io, v).and_then(|()| Self::fetch(raw, &self.ft_out, v, &mut self.scratch));
+        let r = Self::push_inputs(io, v).and_then(|()| Self::fetch(raw, &self.eval_out, v, &mut self.scratch));
         drop(g);
         if let Err(f) = r {
             let e = self.fail(f, t);
@@ -417,7 +427,10 @@ impl Block for FmuBlock {
             _ => return Err(bad()),
         };
         drop(_g);
-        r.map_err(|f| self.fail(f, f64::NAN))?;
+        if let Err(f) = r {
+            self.phase = Phase::Failed;
+            return Err(self.fail(f, f64::NAN));
+        }
         self.phase = phase;
         self.pending = None;
         self.first_h = None;
