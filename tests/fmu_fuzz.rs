@@ -16,11 +16,11 @@
 //! - time agrees, and after a call both accept, the phase agrees and every value (and the
 //!   value a `get` returned) is bit-identical (integers: equal, see [`same_value`]).
 //!
-//! `cargo test --test fmu_fuzz` runs 24 sequences per FMI version (seconds); more with
-//! `TORSION_FUZZ_CASES=N cargo test --test fmu_fuzz`.
+//! `cargo test --test fmu_fuzz` runs a fixed set of 24 sequences per FMI version (seconds,
+//! deterministic seed); `TORSION_FUZZ_CASES=N cargo test --test fmu_fuzz` runs N new ones.
 
 use proptest::prelude::*;
-use proptest::test_runner::TestRunner;
+use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
 use std::sync::{Arc, OnceLock};
 use torsion_blocks::plant::BenchParams;
 use torsion_core::{Error, Instance, Snapshot, VarSpec, VarType};
@@ -382,6 +382,16 @@ impl Pair<'_> {
             return Ok(false);
         }
         prop_assert_eq!(a.is_ok(), b.is_ok(), "{}: native {}, FMU {}", what, msg(&a), msg(&b));
+        if a.is_ok() && self.integer_overflow() {
+            // Narrowed, as above, when both accepted the call (a step or a set that only the
+            // next read exposes): the FMU's reading of the out-of-range integer is NaN.
+            let nat = self.nat.values();
+            let bad = self.nat.spec().vars.iter().zip(self.fmu.values()).zip(nat).any(|((v, y), x)| {
+                v.ty == VarType::Integer && !(i32::MIN as f64..=i32::MAX as f64).contains(x) && !y.is_nan()
+            });
+            prop_assert!(!bad, "{}: an out-of-range integer read through the FMU is not NaN", what);
+            return Ok(false);
+        }
         if let Err(e) = &b {
             prop_assert!(!e.to_string().trim().is_empty(), "{}: an empty message", what);
             if fmi_error(e) {
@@ -479,7 +489,13 @@ fn run(v: FmiVersion) {
         max_shrink_iters: 4096,
         ..ProptestConfig::default()
     };
-    let mut runner = TestRunner::new(cfg);
+    // The default run (no TORSION_FUZZ_CASES) is a fixed set of sequences (deterministic seed),
+    // so `cargo test` does not depend on luck; a longer run explores new ones.
+    let mut runner = if std::env::var_os("TORSION_FUZZ_CASES").is_some() {
+        TestRunner::new(cfg)
+    } else {
+        TestRunner::new_with_rng(cfg, TestRng::deterministic_rng(RngAlgorithm::ChaCha))
+    };
     let strategy = (any::<u64>().prop_map(Ix), proptest::collection::vec(op(), 1..60));
     let r = runner.run(&strategy, |(ki, ops)| sequence(&kinds[ki.index(kinds.len())], &ops));
     if let Err(e) = r {

@@ -219,7 +219,12 @@ impl Block for FmuBlock {
         }
         let gs = groups(&self.fmu, changed.iter().copied());
         let g = guard(&self.fmu.call_lock);
-        let r = Self::send(self.raw.get_mut(), &gs, v, &mut self.scratch);
+        let raw = self.raw.get_mut();
+        // Inputs set before the parameter change reach the FMU first, in the order the
+        // native instance sees them (a block may use its inputs when a gain changes).
+        let io =
+            Io { raw, inputs: &self.inputs, rows: &self.input_rows, sent: &mut self.sent, scratch: &mut self.scratch };
+        let r = Self::push_inputs(io, v).and_then(|()| Self::send(raw, &gs, v, &mut self.scratch));
         drop(g);
         if let Err(f) = r {
             // An Error status leaves the FMU able to do only reset, restore a state, or free.
