@@ -564,3 +564,23 @@ fn a_good_snapshot_restores_after_a_refused_one() {
         f.step(1e-3).unwrap_or_else(|e| panic!("{v:?}: {e}"));
     }
 }
+
+/// Found by this target: an input set before a tunable gain reached the FMU after the gain
+/// (inputs go lazily, at the next evaluation), so the IP's output reflected the gain change
+/// at the old error: `u` 0.0005 through the FMU against 0.001 natively.
+#[test]
+fn an_input_set_before_a_gain_change_reaches_the_fmu_first() {
+    for v in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
+        let k = kind(v, "IP");
+        let (mut n, mut f) = (native(k), k.fmu.instantiate("pinned").unwrap());
+        for i in [&mut n, &mut f] {
+            i.initialize(0.0).unwrap();
+            i.set("r", 1.0).unwrap();
+            i.set("Ki", 1.0).unwrap();
+        }
+        for name in ["u", "u_unsat", "i_term"] {
+            let (a, b) = (n.get(name).unwrap(), f.get(name).unwrap());
+            assert!(a.to_bits() == b.to_bits(), "{v:?}: {name} native {a}, FMU {b}");
+        }
+    }
+}
