@@ -25,7 +25,7 @@ use std::sync::{Arc, OnceLock};
 use torsion_blocks::plant::BenchParams;
 use torsion_core::{Error, Instance, Snapshot, VarSpec, VarType};
 use torsion_fmi::{FmiVersion, Settings};
-use torsion_fmu::Fmu;
+use torsion_fmu::{Fmu, OpenOptions};
 
 #[path = "fmi_support/mod.rs"]
 mod fmi_support;
@@ -59,13 +59,19 @@ fn exported(v: FmiVersion) -> &'static [Kind] {
     static K3: OnceLock<Vec<Kind>> = OnceLock::new();
     let cell = if v == FmiVersion::Fmi2 { &K2 } else { &K3 };
     cell.get_or_init(|| {
+        // The FMUs live in statics, which are never dropped, so their unpacked folders would
+        // outlive the process: unpack them under the test's work folder, emptied per run.
+        let unpacked = work().join(format!("fmu_fuzz_unpacked_{v:?}"));
+        let _ = std::fs::remove_dir_all(&unpacked);
+        std::fs::create_dir_all(&unpacked).unwrap();
+        let opts = OpenOptions { temp_root: Some(unpacked) };
         kinds()
             .into_iter()
             .map(|(kind, s)| {
                 let s = s.fmi(v);
                 let p = work().join(format!("{kind}_{v:?}.fmu"));
                 fmi_support::export(kind, &s, &p);
-                let fmu = Fmu::open(&p).unwrap_or_else(|e| panic!("{e}"));
+                let fmu = Fmu::open_with(&p, &opts).unwrap_or_else(|e| panic!("{e}"));
                 Kind { kind, settings: s, fmu }
             })
             .collect()
