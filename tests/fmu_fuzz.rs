@@ -404,7 +404,8 @@ impl Pair<'_> {
                 return Ok(false);
             }
         }
-        if let (Op::Get(i), Ok(Some(x)), Ok(Some(y))) = (op, &a, &b) {
+        let failed = self.nat.phase() == torsion_core::Phase::Failed;
+        if let (Op::Get(i), Ok(Some(x)), Ok(Some(y)), false) = (op, &a, &b, failed) {
             let ty = self.nat.spec().vars[i.index(self.nat.spec().vars.len() + 2)].ty;
             prop_assert!(same_value(ty, *x, *y), "{}: got native {}, FMU {}", what, x, y);
         }
@@ -444,6 +445,12 @@ impl Pair<'_> {
         prop_assert_eq!(self.nat.time().to_bits(), self.fmu.time().to_bits(), "{}: time", what);
         if accepted {
             prop_assert_eq!(self.nat.phase(), self.fmu.phase(), "{}: phase", what);
+            if self.nat.phase() == torsion_core::Phase::Failed {
+                // Narrowed: the values of a failed instance are not defined by FMI (after
+                // Error "the simulation cannot be continued with this FMU instance"); the
+                // importer shows NaN where the native block kept, e.g., ±inf.
+                return Ok(());
+            }
             let (a, b) = (self.nat.values(), self.fmu.values());
             prop_assert_eq!(a.len(), b.len(), "{}: number of values", what);
             for (i, (x, y)) in a.iter().zip(b).enumerate() {

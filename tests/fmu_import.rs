@@ -498,10 +498,14 @@ fn an_fmu_is_stepped_only_with_a_step_it_can_take() {
     sb.add(fmu.instantiate("plant").unwrap()).unwrap();
     let e = sb.build(3e-4, 0.0).err().expect("a 0.3 ms base step is refused").to_string();
     assert!(e.contains("plant"), "{e}");
+    // Stepped directly: any constant step (the DefaultExperiment step is only the preferred
+    // one), and no other step after the first.
     let mut i = fmu.instantiate("direct").unwrap();
     i.initialize(0.0).unwrap();
-    let e = i.step(1e-3).unwrap_err().to_string();
-    assert!(e.contains("canHandleVariableCommunicationStepSize") && e.contains("0.001"), "{e}");
+    i.step(1e-3).unwrap();
+    i.step(1e-3).unwrap();
+    let e = i.step(2e-3).unwrap_err().to_string();
+    assert!(e.contains("cannot handle a variable communication step") && e.contains("0.001"), "{e}");
 }
 
 fn read_entry(fmu: &Path, name: &str) -> Vec<u8> {

@@ -303,15 +303,10 @@ impl Block for FmuBlock {
         }
         let cs = &self.fmu.description().cs;
         if !cs.can_handle_variable_step {
-            if let Some(ts) = self.fmu.sample_time() {
-                check_sample_step(h, ts).map_err(|_| {
-                    BlockError::Other(format!(
-                        "FMU {}: step size h = {h} s refused: the FMU cannot handle a variable communication step \
-                         size (canHandleVariableCommunicationStepSize is false) and its step size is {ts} s",
-                        self.fmu.model_name()
-                    ))
-                })?;
-            }
+            // Only a constant communication step is required (`canHandleVariableCommunication-
+            // StepSize`, FMI 2.0.4 and 3.0.2 CoSimulation attributes); `DefaultExperiment
+            // stepSize` is the *preferred* step (FMI 3.0.2 `stepSize`). It is the instance's
+            // `sample_time`, from which the master derives the rate.
             match self.first_h {
                 None => self.first_h = Some(h),
                 Some(h0) if check_sample_step(h, h0).is_ok() => {}
