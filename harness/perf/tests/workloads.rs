@@ -141,16 +141,16 @@ fn step_metrics_agree_with_the_recorded_series() {
 #[test]
 fn sweep_grid_covers_both_ends_and_runs_every_point() {
     let cfg = Config { runs: 10, t_end: 1.0, threads: Some(2), ..Config::default() };
-    assert_eq!(cfg.point(0), (Controller::Ip, 0.1));
-    assert_eq!(cfg.point(1), (Controller::Mip, 0.1));
-    assert_eq!(cfg.point(9).0, Controller::Mip);
+    assert_eq!(cfg.point(0), (Controller::Ip.kind(), 0.1));
+    assert_eq!(cfg.point(1), (Controller::Mip.kind(), 0.1));
+    assert_eq!(cfg.point(9).0, Controller::Mip.kind());
     assert!((cfg.point(9).1 - 0.9).abs() < 1e-15);
     let s = sweep::run(&cfg, None).unwrap();
     assert_eq!(s.runs.len(), 10);
     for r in &s.runs {
         let m = r.outcome.as_ref().unwrap_or_else(|e| panic!("{:?} at q = {}: {e}", r.ctrl, r.q));
         // the parallel run of each point is the run of that point alone (no state shared between runs)
-        assert_eq!(m, &sweep::run_one(r.ctrl, r.q, cfg.t_end).unwrap(), "{r:?}");
+        assert_eq!(m, &sweep::run_one(r.ctrl.parse().unwrap(), r.q, cfg.t_end).unwrap(), "{r:?}");
         assert!(m.peak_torque > 0.0, "{r:?}");
     }
     assert_eq!(s.steps, 10 * 1000);

@@ -61,7 +61,8 @@ impl Default for Config {
 }
 
 impl Config {
-    fn check(&self) -> Result<(), String> {
+    /// Check the settings (the error names the setting, its value and the allowed range).
+    pub fn check(&self) -> Result<(), String> {
         if self.ctrls.is_empty() {
             return Err("no controller given".into());
         }
