@@ -44,16 +44,7 @@ fn variables(desc: &SystemDesc, i: usize, file: &str) -> Result<Vec<FmuVar>, Err
         Kind::Block(kind) => {
             let b = torsion_blocks::create(kind, &d.args)
                 .map_err(|e| Error::at(file, format!("instances[{i}] ('{}')", d.name), e.to_string()))?;
-            Ok(b.spec()
-                .vars
-                .iter()
-                .map(|v| FmuVar {
-                    name: v.name.to_string(),
-                    causality: v.causality,
-                    ty: v.ty,
-                    unit: (!v.unit.is_empty()).then(|| v.unit.to_string()),
-                })
-                .collect())
+            Ok(FmuVar::of_block(b.spec()))
         }
         Kind::Fmu(path) => {
             let full = desc.base_dir.as_deref().unwrap_or(Path::new("")).join(path);

@@ -19,6 +19,21 @@ pub struct FmuVar {
     pub unit: Option<String>,
 }
 
+impl FmuVar {
+    /// The variables a torsion block's FMU has: its variable table, in order.
+    pub fn of_block(spec: &torsion_core::BlockSpec) -> Vec<FmuVar> {
+        spec.vars
+            .iter()
+            .map(|v| FmuVar {
+                name: v.name.to_string(),
+                causality: v.causality,
+                ty: v.ty,
+                unit: (!v.unit.is_empty()).then(|| v.unit.to_string()),
+            })
+            .collect()
+    }
+}
+
 /// The bytes of entry `name` of the zip `bytes`, `None` if it has no such entry.
 pub fn entry(bytes: &[u8], file: &str, name: &str) -> Result<Option<Vec<u8>>, Error> {
     let mut z = zip::ZipArchive::new(Cursor::new(bytes))

@@ -643,17 +643,7 @@ pub fn import(path: &Path) -> R<SystemDesc> {
                     cfg.block_args(res.as_deref()).map_err(|e| Error::at(&fmu_file, "resources/torsion.json", e))?;
                 let block = torsion_blocks::create(&cfg.kind, &args)
                     .map_err(|e| Error::at(&fmu_file, "resources/torsion.json", e.to_string()))?;
-                let vars = block
-                    .spec()
-                    .vars
-                    .iter()
-                    .map(|v| FmuVar {
-                        name: v.name.to_string(),
-                        causality: v.causality,
-                        ty: v.ty,
-                        unit: (!v.unit.is_empty()).then(|| v.unit.to_string()),
-                    })
-                    .collect::<Vec<_>>();
+                let vars = FmuVar::of_block(block.spec());
                 let mut params = torsion_master::desc::Params::default();
                 for (n, x) in &cfg.values {
                     params.set(n, *x);
