@@ -10,7 +10,8 @@
 //! with the methods (step `h`):
 //! - [`Method::Zoh`] — exact for inputs held constant over the step:
 //!   `[[Ad, Bd], [0, I]] = exp([[A, B], [0, 0]] h)` (augmented matrix exponential,
-//!   Padé approximation with scaling and squaring in nalgebra), `Cd = C`, `Dd = D`.
+//!   Padé approximation with scaling and squaring in nalgebra, bounded for every argument by
+//!   [`torsion_design::expm`]), `Cd = C`, `Dd = D`.
 //! - [`Method::Tustin`] — bilinear `s = (2/h)(z − 1)/(z + 1)`: with `M = (I − A h/2)⁻¹`,
 //!   `Ad = M (I + A h/2)`, `Bd = M B h`, `Cd = C M`, `Dd = D + C M B h/2`.
 //! - [`Method::BackwardEuler`] — `s = (z − 1)/(z h)`: with `M = (I − A h)⁻¹`,
@@ -137,7 +138,8 @@ impl StateSpace {
                 let mut aug = DMatrix::<f64>::zeros(n + m, n + m);
                 aug.view_mut((0, 0), (n, n)).copy_from(&(&self.a * h));
                 aug.view_mut((0, n), (n, m)).copy_from(&(&self.b * h));
-                let e = aug.exp();
+                let e = torsion_design::expm::expm(&aug)
+                    .map_err(|e| BlockError::Other(format!("ZOH discretization at h = {h}: {e}")))?;
                 (
                     e.view((0, 0), (n, n)).into_owned(),
                     e.view((0, n), (n, m)).into_owned(),

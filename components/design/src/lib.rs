@@ -11,6 +11,7 @@
 //!   Routh violations); [`error`]: [`DesignError`], which uses nothing else of the crate.
 //! - [`poly`]: real polynomials, Routh–Hurwitz (first violated condition); [`roots`]: bounded complex roots;
 //!   [`sturm`]: Sturm chains, real-root isolation.
+//! - [`expm`]: the matrix exponential, bounded for every input (ZOH of the blocks and of [`tf`]).
 //! - [`tf`]: rational transfer functions, exact step/impulse responses; [`freq`]: frequency response,
 //!   exact H∞ norm and −3 dB bandwidth, grid + local refinement cross-checks.
 //! - 000: [`normalize`] (eqs. 1–10), [`loops`] (eqs. 11, 13, 14, closed-loop TFs), [`ratios`] (eq. 16),
@@ -52,6 +53,7 @@
 // `!(x > 0.0)` is used on purpose throughout: it rejects NaN, which `x <= 0.0` would let through.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod expm;
 pub mod poly;
 pub mod roots;
 pub mod tf;

@@ -207,7 +207,7 @@ impl Tf {
         let mut m = DMatrix::zeros(n + 1, n + 1);
         m.view_mut((0, 0), (n, n)).copy_from(&(&ss.a * dt));
         m.view_mut((0, n), (n, 1)).copy_from(&(&ss.b * dt));
-        let e = m.exp();
+        let e = crate::expm::expm(&m)?;
         let phi = e.view((0, 0), (n, n)).into_owned();
         let gam = DVector::from_iterator(n, (0..n).map(|i| e[(i, n)]));
         Ok((n_steps as usize, ss, phi, gam))
