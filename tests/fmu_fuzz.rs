@@ -344,11 +344,12 @@ impl Pair<'_> {
                 let (now, h) = (self.fmu.time(), resolve_step(*s, self.h0));
                 let t = now + dt;
                 let (a, b) = (self.nat.do_step(t, h), self.fmu.do_step(t, h));
-                if a.is_ok() && t.to_bits() != now.to_bits() {
+                if a.is_ok() && t.to_bits() != now.to_bits() && !self.integer_overflow() {
                     // Narrowed: `Instance::do_step` takes any finite `t` (a master keeps its own
                     // time grid), while an FMU refuses a communication point other than its
                     // current time (FMI 2.0.4 §4.2.2, FMI 3.0.2 §4.2.1; torsion's binary answers
                     // Error and names the point). The two instances part here: the sequence ends.
+                    // (An integer beyond Int32 fails the FMU's evaluation first: narrowed below.)
                     let e = msg(&b);
                     prop_assert!(e.contains("currentCommunicationPoint"), "{}: the FMU answered {}", what, e);
                     return Ok(false);
@@ -595,5 +596,49 @@ fn an_input_set_before_a_gain_change_reaches_the_fmu_first() {
             let (a, b) = (n.get(name).unwrap(), f.get(name).unwrap());
             assert!(a.to_bits() == b.to_bits(), "{v:?}: {name} native {a}, FMU {b}");
         }
+    }
+}
+
+/// Found by this target: an instance read during initialization (which initializes it
+/// lazily) and then given new inputs or gains kept the state of the first read natively,
+/// while the FMU-backed one initialized again (an Encoder's `w` read 999.8 rad/s natively and
+/// 0 through the FMU; IP's `u`, `i_term` differed). Both now end initialization as an
+/// instance given the final values before its first read: `initialize` runs again after
+/// any change during initialization (`Block` lifecycle, step 4).
+#[test]
+fn a_change_after_a_read_during_initialization_initializes_again() {
+    let cases: [(&str, &[(&str, f64)], &[&str]); 2] = [
+        ("Encoder", &[("phi", 1.0)], &["counts", "w", "phi_meas"]),
+        ("IP", &[("y", 0.5), ("r", 1.0), ("Ki", 1.0)], &["u", "u_unsat", "i_term"]),
+    ];
+    for v in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
+        for (name, changes, outs) in cases {
+            let k = kind(v, name);
+            let (mut n, mut f, mut fresh) = (native(k), k.fmu.instantiate("pinned").unwrap(), native(k));
+            for i in [&mut n, &mut f] {
+                i.enter_initialization(0.0).unwrap();
+                i.get(outs[0]).unwrap();
+                for (var, x) in changes {
+                    i.set(var, *x).unwrap();
+                }
+                i.exit_initialization().unwrap();
+            }
+            for (var, x) in changes {
+                fresh.set(var, *x).unwrap();
+            }
+            fresh.initialize(0.0).unwrap();
+            for out in outs {
+                let (a, b, c) = (n.get(out).unwrap(), f.get(out).unwrap(), fresh.get(out).unwrap());
+                assert!(
+                    a.to_bits() == c.to_bits() && b.to_bits() == c.to_bits(),
+                    "{v:?} {name}.{out}: {a}, FMU {b}, fresh {c}"
+                );
+            }
+        }
+        let mut e = native(kind(v, "Encoder"));
+        e.enter_initialization(0.0).unwrap();
+        e.get("w").unwrap();
+        e.set("phi", 1.0).unwrap();
+        assert_eq!(e.get("w").unwrap(), 0.0, "{v:?}: the first speed reading is 0 (Encoder module doc)");
     }
 }

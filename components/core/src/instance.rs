@@ -32,7 +32,8 @@ pub struct Instance {
     phase: Phase,
     t0: f64,
     time: f64,
-    /// `configure` + `initialize` reflect the current parameters.
+    /// `configure` + `initialize` reflect the current parameters (and, during
+    /// initialization, the current inputs).
     configured: bool,
     /// Inputs changed since the last `evaluate`.
     stale: bool,
@@ -224,7 +225,9 @@ impl Instance {
             params |= self.spec().vars[vr as usize].causality == Causality::Parameter;
         }
         self.stale = true;
-        if params && !retune {
+        // During initialization `initialize` may read inputs too (an initial unknown may depend
+        // on them): any change there makes the next read or exit initialize again.
+        if (params && !retune) || self.phase == Phase::Initialization {
             self.configured = false;
         }
         if retune {
