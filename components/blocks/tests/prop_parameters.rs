@@ -1,7 +1,8 @@
 //! Property test of every block kind (issue 14; docs/reliability.md, "Blocks"): random parameters
 //! inside the declared ranges either configure (and then a run of random bounded inputs gives
 //! finite outputs) or are refused with a message naming the variable; values outside the ranges
-//! (and NaN, ±inf) are refused at `set`.
+//! (and NaN, ±inf) are refused at `set`; parameters and inputs at extremes of magnitude inside
+//! the ranges (1e-300 … 1e300) run, or stop with an error naming the instance.
 //!
 //! `cargo test` runs 24 cases per kind set; `TORSION_FUZZ_CASES=2000 cargo test -p torsion-blocks
 //! --test prop_parameters` runs longer.
@@ -67,6 +68,80 @@ fn inside(v: &VarSpec, r: &mut Rng) -> f64 {
     } else {
         v.start
     }
+}
+
+/// A value inside `v`'s declared range at an extreme of magnitude: log-uniform in
+/// [1e-300, 1e300] (times the bound's scale) on a half-infinite range, the bounds themselves
+/// or next to them on a finite one.
+fn extreme(v: &VarSpec, r: &mut Rng) -> f64 {
+    let m = 10f64.powf(r.uniform(-300.0, 300.0));
+    let x = match (v.min.is_finite(), v.max.is_finite()) {
+        (true, true) => match r.next() % 3 {
+            0 => v.min,
+            1 => v.max,
+            _ => r.uniform(v.min, v.max),
+        },
+        (true, false) => v.min + m * v.min.abs().max(1.0),
+        (false, true) => v.max - m * v.max.abs().max(1.0),
+        (false, false) => {
+            if r.unit() < 0.5 {
+                -m
+            } else {
+                m
+            }
+        }
+    };
+    let x = match v.ty {
+        VarType::Real => x,
+        _ => x.round().clamp(v.min.ceil().max(-1e9), v.max.floor().min(1e9)),
+    };
+    if v.admits(x) {
+        x
+    } else {
+        v.start
+    }
+}
+
+/// Extreme in-range parameters (see [`extreme`]): set, initialize and 20 steps either succeed
+/// with finite values or stop with an error naming the instance, never a panic or a hang
+/// (found this way: a ZOH matrix exponential that never returned, `b/Jm` ≈ 1e310).
+fn check_kind_extreme(kind: &str, structural: &[(&str, &str)], r: &mut Rng) -> Result<(), TestCaseError> {
+    let mut inst = Instance::new("b", torsion_blocks::create(kind, &args_for(kind, structural)).unwrap());
+    let vars: Vec<VarSpec> = inst.spec().vars.to_vec();
+    let named = |e: torsion_core::Error| {
+        let m = e.to_string();
+        if m.contains("'b'") {
+            Ok(())
+        } else {
+            Err(TestCaseError::fail(format!("{kind}: {m}")))
+        }
+    };
+    for v in vars.iter().filter(|v| v.causality == Causality::Parameter) {
+        if r.unit() < 0.5 {
+            let x = extreme(v, r);
+            if let Err(e) = inst.set(&v.name, x) {
+                return named(e);
+            }
+        }
+    }
+    if let Err(e) = inst.initialize(0.0) {
+        return named(e);
+    }
+    let h = inst.sample_time().unwrap_or(1e-3);
+    for _ in 0..20 {
+        for v in vars.iter().filter(|v| v.causality == Causality::Input) {
+            let x = if r.unit() < 0.5 { extreme(v, r) } else { inside(v, r) };
+            if let Err(e) = inst.set(&v.name, x) {
+                return named(e);
+            }
+        }
+        if let Err(e) = inst.step(h) {
+            return named(e);
+        }
+        let bad = inst.values().iter().position(|x| !x.is_finite());
+        prop_assert!(bad.is_none(), "{kind}: {} non-finite after an accepted step", vars[bad.unwrap_or(0)].name);
+    }
+    Ok(())
 }
 
 fn check_kind(kind: &str, structural: &[(&str, &str)], r: &mut Rng) -> Result<(), TestCaseError> {
@@ -135,6 +210,14 @@ proptest! {
         let mut r = Rng(seed | 1);
         for k in kinds() {
             check_kind(k.kind, k.structural, &mut r)?;
+        }
+    }
+
+    #[test]
+    fn every_kind_takes_extreme_in_range_parameters_or_refuses_them_by_name(seed in any::<u64>()) {
+        let mut r = Rng(seed | 1);
+        for k in kinds() {
+            check_kind_extreme(k.kind, k.structural, &mut r)?;
         }
     }
 }

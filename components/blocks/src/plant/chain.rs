@@ -204,9 +204,11 @@ fn spec_for(n: usize) -> BlockSpec {
 /// Each eigenvalue is found by bisection on the Sturm count: the number of eigenvalues
 /// of `S` below `x` is the number of negative pivots `d_1 = S_11 − x`,
 /// `d_i = (S_ii − x) − S_i−1,i² / d_i−1` (LDLᵀ of `S − xI`), inside the Gershgorin
-/// interval, halved until the midpoint is one of its ends (the last bit). No iterative
+/// interval, halved until the midpoint is one of its ends (the last bit; at most 4096
+/// halvings; a non-finite interval gives NaN, which the instance refuses). No iterative
 /// eigen decomposition is used (see the design crate's `roots` module for why).
 fn modal_frequencies(k: DMatrix<f64>, j: &[f64]) -> Vec<f64> {
+    const BISECTION_MAX_HALVINGS: usize = 4096;
     let n = j.len();
     let diag: Vec<f64> = (0..n).map(|i| k[(i, i)] / j[i]).collect();
     let off2: Vec<f64> = (1..n).map(|i| k[(i - 1, i)] * k[(i - 1, i)] / (j[i - 1] * j[i])).collect();
@@ -227,11 +229,16 @@ fn modal_frequencies(k: DMatrix<f64>, j: &[f64]) -> Vec<f64> {
     let r = |i: usize| off(i) + if i > 0 { off(i - 1) } else { 0.0 };
     let lo0 = (0..n).map(|i| diag[i] - r(i)).fold(f64::INFINITY, f64::min);
     let hi0 = (0..n).map(|i| diag[i] + r(i)).fold(f64::NEG_INFINITY, f64::max);
+    if !(lo0.is_finite() && hi0.is_finite() && diag.iter().chain(&off2).all(|x| x.is_finite())) {
+        // Parameters whose K/J overflows: NaN frequencies, refused by the instance by name.
+        return vec![f64::NAN; n];
+    }
     (0..n)
         .map(|m| {
             // the (m+1)-th smallest eigenvalue: count(lo) <= m < count(hi)
             let (mut lo, mut hi) = (lo0 - 1e-300, hi0 + hi0.abs() * f64::EPSILON + 1e-300);
-            loop {
+            // A finite interval of f64 shrinks to two neighbours in at most ~2100 halvings.
+            for _ in 0..BISECTION_MAX_HALVINGS {
                 let mid = 0.5 * (lo + hi);
                 if mid <= lo || mid >= hi {
                     break;
@@ -614,5 +621,15 @@ mod tests {
         }
         let snap = c.snapshot();
         assert_eq!(snap.internal.len(), 2 * n);
+    }
+
+    /// Found by the extreme-parameter property (components/blocks/tests/prop_parameters.rs):
+    /// `K/J` overflowing to inf made the Sturm bisection's midpoint NaN, and it never ended.
+    /// The frequencies are now NaN and the instance refuses them by name, at once.
+    #[test]
+    fn overflowing_stiffness_over_inertia_is_refused_by_name_not_a_hang() {
+        let mut c = chain(3, &[("J1", 1e-300), ("K1", 1e300), ("K2", 1e300)]);
+        let e = c.initialize(0.0).unwrap_err().to_string();
+        assert!(e.contains("'chain'") && e.contains("w_r1") && e.contains("NaN"), "{e}");
     }
 }
