@@ -2,20 +2,22 @@
 
 //!
 //! A leaf of the crate's module graph: the only types it uses are the plain data of [`crate::types`].
+//! Numbers in the messages go through [`torsion_core::Num`] (about 6 significant digits, `1e300`).
 
 use crate::types::{Candidate, Controller, Gain};
+use torsion_core::Num;
 
 /// An error of the design math (normalization, closed loops, ratio assignment).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DesignError {
     /// The inertia ratio `q = Jm/(Jm+Jl)` (000 eq. 5) must lie in the open interval (0, 1) (000 eq. 12).
-    #[error("inertia ratio q = {q} is outside the open interval (0, 1) (000 eqs. 5, 12)")]
+    #[error("inertia ratio q = {} is outside the open interval (0, 1) (000 eqs. 5, 12)", Num(*q))]
     QOutOfRange {
         /// The inertia ratio given.
         q: f64,
     },
     /// A quantity is NaN or infinite.
-    #[error("{name} = {value} is not finite")]
+    #[error("{name} = {} is not finite", Num(*value))]
     NonFinite {
         /// Name of the quantity, e.g. `K_p*`.
         name: &'static str,
@@ -23,7 +25,7 @@ pub enum DesignError {
         value: f64,
     },
     /// A quantity that must be strictly positive is not.
-    #[error("{name} = {value} is not allowed: must be > 0")]
+    #[error("{name} = {} is not allowed: must be > 0", Num(*value))]
     NonPositive {
         /// Name of the quantity, e.g. `T_d*`.
         name: &'static str,
@@ -31,7 +33,7 @@ pub enum DesignError {
         value: f64,
     },
     /// A gain was given (non-zero) or fixed that the controller type does not have.
-    #[error("the {controller} controller has no gain {gain} (given {gain} = {value}); its gains are {}", controller.gain_names())]
+    #[error("the {controller} controller has no gain {gain} (given {gain} = {}); its gains are {}", Num(*value), controller.gain_names())]
     GainNotInController {
         /// The controller kind.
         controller: Controller,
@@ -73,7 +75,7 @@ pub enum DesignError {
         reason: String,
     },
     /// Ratio assignment found no admissible real solution (listing every real candidate and why it failed).
-    #[error("no admissible {controller} design at q = {q}: {} real candidate(s){}", candidates.len(), list(candidates))]
+    #[error("no admissible {controller} design at q = {}: {} real candidate(s){}", Num(*q), candidates.len(), list(candidates))]
     NoAdmissibleSolution {
         /// The controller kind.
         controller: Controller,
@@ -84,7 +86,7 @@ pub enum DesignError {
     },
     // ---- paper 001 and the transfer-function tools ----
     /// A scalar outside its allowed range (or not finite), with the range in words.
-    #[error("{name} = {value} is out of range: allowed {allowed}")]
+    #[error("{name} = {} is out of range: allowed {allowed}", Num(*value))]
     OutOfRange {
         /// Name of the scalar, e.g. `omega_star`.
         name: &'static str,
@@ -102,7 +104,7 @@ pub enum DesignError {
         den: usize,
     },
     /// A pole on or right of the imaginary axis where a stable transfer function is required.
-    #[error("transfer function is not stable: pole {re} {im:+}i has Re ≥ 0 (allowed: all poles with Re < 0)")]
+    #[error("transfer function is not stable: pole {} {}i has Re ≥ 0 (allowed: all poles with Re < 0)", Num(*re), signed(*im))]
     Unstable {
         /// Real part of the offending pole (`≥ 0`).
         re: f64,
@@ -136,6 +138,16 @@ impl DesignError {
     /// [`DesignError::OutOfRange`] for `name = value`, with the allowed range in words.
     pub fn out_of_range(name: &'static str, value: f64, allowed: &'static str) -> Self {
         DesignError::OutOfRange { name, value, allowed }
+    }
+}
+
+/// `x` through [`Num`] with its sign always written (`+1.5`, `-2e-9`, `+0`), for `a ± bi`.
+fn signed(x: f64) -> String {
+    let s = Num(x).to_string();
+    if s.starts_with('-') {
+        s
+    } else {
+        format!("+{s}")
     }
 }
 

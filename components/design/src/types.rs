@@ -6,6 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
+use torsion_core::Num;
 
 /// The three controller kinds of 000 Fig. 2: the one name of a kind in the design math, the blocks
 /// (`torsion-blocks` implements its control law for this type) and the scripts. [`Controller::kind`] is the
@@ -161,7 +162,7 @@ impl Gains {
 
 impl fmt::Display for Gains {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "K_p = {:.6}, K_i = {:.6}, K_d = {:.6}, T_d = {:.6}", self.kp, self.ki, self.kd, self.td)
+        write!(f, "K_p = {}, K_i = {}, K_d = {}, T_d = {}", Num(self.kp), Num(self.ki), Num(self.kd), Num(self.td))
     }
 }
 
@@ -169,7 +170,7 @@ impl fmt::Display for Gains {
 #[derive(Debug, Clone, PartialEq, thiserror::Error, Serialize, Deserialize)]
 pub enum RouthViolation {
     /// A coefficient is not positive (necessary condition).
-    #[error("coefficient a_{index} = {value} is not positive (necessary condition)")]
+    #[error("coefficient a_{index} = {} is not positive (necessary condition)", Num(*value))]
     Coefficient {
         /// Power `i` of the coefficient `a_i` of `sⁱ`.
         index: usize,
@@ -177,7 +178,7 @@ pub enum RouthViolation {
         value: f64,
     },
     /// A first-column entry of the Routh table is not positive.
-    #[error("Routh table row s^{power}: first-column entry {value} is not positive ({sign_changes} sign changes: that many roots in the right half-plane, when no entry is zero)")]
+    #[error("Routh table row s^{power}: first-column entry {} is not positive ({sign_changes} sign changes: that many roots in the right half-plane, when no entry is zero)", Num(*value))]
     FirstColumn {
         /// The row `s^power` of the entry.
         power: usize,
@@ -205,7 +206,7 @@ pub enum Rejection {
 impl fmt::Display for Rejection {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Rejection::NonPositive { name, value } => write!(f, "{name} = {value:.6} is not > 0"),
+            Rejection::NonPositive { name, value } => write!(f, "{name} = {} is not > 0", Num(*value)),
             Rejection::Unstable(v) => write!(f, "unstable: {v}"),
         }
     }
@@ -226,7 +227,7 @@ pub struct Candidate {
 
 impl fmt::Display for Candidate {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "[{}, τ = {:.6}: ", self.gains, self.tau)?;
+        write!(f, "[{}, τ = {}: ", self.gains, Num(self.tau))?;
         match &self.rejection {
             None => write!(f, "admissible]"),
             Some(r) => write!(f, "{r}]"),
