@@ -55,6 +55,7 @@ use crate::sturm::{real_roots_in, root_bound};
 pub use crate::types::{Candidate, Rejection};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
+use torsion_core::Num;
 
 /// Iteration cap of the SVD used in [`assign_ratios`].
 const SVD_MAX_ITER: usize = 1000;
@@ -193,14 +194,15 @@ pub fn assign_ratios(
         let svd = m.clone().try_svd(true, true, f64::EPSILON, SVD_MAX_ITER).ok_or(DesignError::NotConverged {
             method: "SVD of the ratio-assignment system",
             iterations: SVD_MAX_ITER,
-            detail: format!("{controller} at q = {q}, τ = {tau}"),
+            detail: format!("{controller} at q = {}, τ = {}", Num(q), Num(tau)),
         })?;
         let (smax, smin) = (svd.singular_values.max(), svd.singular_values.min());
         if !(smin > 1e-11 * smax) {
             return Err(DesignError::Degenerate {
                 reason: format!(
-                    "at τ = {tau} the ratio equations have a continuum of solutions (σ_min/σ_max = {})",
-                    smin / smax
+                    "at τ = {} the ratio equations have a continuum of solutions (σ_min/σ_max = {})",
+                    Num(tau),
+                    Num(smin / smax)
                 ),
             });
         }
@@ -221,6 +223,11 @@ pub fn assign_ratios(
         out.push(Candidate { gains, tau, ratios, rejection });
     }
     Ok(out)
+}
+
+/// `[a, b, …]` with each number through [`Num`] (for messages).
+fn nums(x: &[f64]) -> String {
+    format!("[{}]", x.iter().map(|&v| Num(v).to_string()).collect::<Vec<_>>().join(", "))
 }
 
 /// The admissibility conditions of the module docs, first violated one.
@@ -251,7 +258,9 @@ fn tau_roots(a: &DMatrix<f64>, b: &DVector<f64>, shape: &[f64]) -> Result<Vec<f6
     }
     let scale = pc.iter().fold(0.0f64, |s, x| s.max(x.abs()));
     if !(scale > 0.0) || !scale.is_finite() {
-        return Err(DesignError::Degenerate { reason: format!("the τ polynomial is identically zero: {pc:?}") });
+        return Err(DesignError::Degenerate {
+            reason: format!("the τ polynomial is identically zero: {}", nums(&pc))
+        });
     }
     for x in pc.iter_mut() {
         if x.abs() <= 1e-12 * scale {

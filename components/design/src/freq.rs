@@ -25,6 +25,7 @@ use crate::sturm::{positive_roots, root_bound};
 use crate::tf::Tf;
 use nalgebra::Complex;
 use serde::{Deserialize, Serialize};
+use torsion_core::Num;
 
 /// A peak of `|G(iω)|`: its value and where (`omega = ∞` for the high-frequency limit).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -171,7 +172,7 @@ impl Tf {
         if !(g0.is_finite() && g0 > 0.0) {
             return Err(DesignError::Invalid {
                 what: "transfer function for a bandwidth",
-                why: format!("|G(0)| = {g0} (allowed: finite and > 0)"),
+                why: format!("|G(0)| = {} (allowed: finite and > 0)", Num(g0)),
             });
         }
         Ok(g0)

@@ -25,6 +25,7 @@ use crate::poly::Poly;
 use crate::tf::Tf;
 use crate::twomass::NormalizedPlant;
 use serde::{Deserialize, Serialize};
+use torsion_core::Num;
 
 /// Suggested `M_T^max` of eq. 21: √2 (+3 dB). Not printed in 001 (module doc).
 pub const DEFAULT_M_T: f64 = std::f64::consts::SQRT_2;
@@ -95,8 +96,11 @@ pub fn j1_argmax(plant: &NormalizedPlant, xi_s: f64, wp: f64, m_t: f64, n: usize
         .ok_or_else(|| DesignError::NoSolution("empty ω* grid".into()))?;
     if best.eval.j1.is_none() {
         return Err(DesignError::NoSolution(format!(
-            "no admissible PI for J1 at r = {}, ξ* = {xi_s}, w_p = {wp}: ‖P_l^cl‖∞ ≥ M_T = {m_t} on the whole grid",
-            plant.r
+            "no admissible PI for J1 at r = {}, ξ* = {}, w_p = {}: ‖P_l^cl‖∞ ≥ M_T = {} on the whole grid",
+            Num(plant.r),
+            Num(xi_s),
+            Num(wp),
+            Num(m_t)
         )));
     }
     let lo = if i == 0 { 0.5 * curve[0].w_s } else { curve[i - 1].w_s };

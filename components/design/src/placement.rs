@@ -48,6 +48,7 @@ use crate::sturm::{deflate_origin, first_root_in};
 use crate::twomass::NormalizedPlant;
 use nalgebra::{Complex, DMatrix};
 use serde::{Deserialize, Serialize};
+use torsion_core::Num;
 
 /// A PI placement: gains and the unassigned factor `s² + c₁ s + c₀` of `a_cl`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -121,7 +122,10 @@ pub fn place_pair(base: &Poly, bp: &Poly, bi: &Poly, xi_s: f64, w_s: f64) -> Res
     let scale = (rp.coeff(1).abs() + rp.coeff(0).abs()) * (ri.coeff(1).abs() + ri.coeff(0).abs());
     if !(det.abs() > 1e-14 * scale) {
         return Err(DesignError::NoSolution(format!(
-            "pole-placement equations are singular at ξ* = {xi_s}, ω* = {w_s} (det = {det})"
+            "pole-placement equations are singular at ξ* = {}, ω* = {} (det = {})",
+            Num(xi_s),
+            Num(w_s),
+            Num(det)
         )));
     }
     let kp = (-r0.coeff(1) * ri.coeff(0) + ri.coeff(1) * r0.coeff(0)) / det;
@@ -169,7 +173,7 @@ pub fn place_pi_printed(plant: &NormalizedPlant, xi_s: f64, w_s: f64) -> Result<
     let (np, ni, d) = printed_polys(plant, xi_s);
     let dv = d.eval(w_s);
     if dv.abs() <= 1e-12 * d.coeffs().iter().map(|c| c.abs()).sum::<f64>() {
-        return Err(DesignError::NoSolution(format!("den_p,i(ω* = {w_s}) = 0 (ξ* = ξ_z = {xi_s})")));
+        return Err(DesignError::NoSolution(format!("den_p,i(ω* = {}) = 0 (ξ* = ξ_z = {})", Num(w_s), Num(xi_s))));
     }
     Ok((np.eval(w_s) / dv, ni.eval(w_s) / dv))
 }

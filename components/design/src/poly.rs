@@ -8,6 +8,7 @@ pub use crate::types::RouthViolation;
 use nalgebra::Complex;
 use serde::{Deserialize, Serialize};
 use std::fmt;
+use torsion_core::Num;
 
 /// A real polynomial `Σ c[i] sⁱ` with trailing (highest-power) zeros trimmed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -130,7 +131,8 @@ impl Poly {
 }
 
 impl fmt::Display for Poly {
-    /// Descending form, e.g. `0.5 s^4 + 1.2 s^3 + 1`.
+    /// Descending form, e.g. `0.5 s^4 + 1.2 s^3 + 1`, coefficients through [`Num`] (about 6 significant
+    /// digits: for messages, not for data).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let mut first = true;
         for (i, &a) in self.c.iter().enumerate().rev() {
@@ -144,9 +146,9 @@ impl fmt::Display for Poly {
             }
             let m = a.abs();
             match i {
-                0 => write!(f, "{m}")?,
-                1 => write!(f, "{m} s")?,
-                _ => write!(f, "{m} s^{i}")?,
+                0 => write!(f, "{}", Num(m))?,
+                1 => write!(f, "{} s", Num(m))?,
+                _ => write!(f, "{} s^{i}", Num(m))?,
             }
             first = false;
         }

@@ -22,6 +22,7 @@ use crate::error::DesignError;
 use crate::poly::Poly;
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::{Deserialize, Serialize};
+use torsion_core::Num;
 
 /// Largest number of samples a time response may produce.
 pub const MAX_SAMPLES: usize = 10_000_000;
@@ -177,7 +178,7 @@ impl Tf {
         if ss.d != 0.0 {
             return Err(DesignError::Invalid {
                 what: "transfer function for an impulse response",
-                why: format!("direct feedthrough D = {} (allowed: strictly proper, D = 0)", ss.d),
+                why: format!("direct feedthrough D = {} (allowed: strictly proper, D = 0)", Num(ss.d)),
             });
         }
         let mut x = ss.b.clone();
