@@ -31,6 +31,15 @@ fn huge_numbers_in_messages_are_short() {
 }
 
 #[test]
+fn design_errors_print_huge_numbers_short() {
+    let (line, m) = error_of("let x = 1;\nlet d = design_ip(1e300);");
+    assert_eq!(line, 2);
+    assert!(m.contains("design_ip: inertia ratio q = 1e300 is outside the open interval (0, 1)"), "{m}");
+    let longest = m.split(|c: char| !c.is_ascii_digit()).map(str::len).max().unwrap_or(0);
+    assert!(longest <= 20, "a run of {longest} digits in {m}");
+}
+
+#[test]
 fn a_non_finite_value_at_build_is_reported_as_initialization() {
     let (line, m) = error_of(
         "let sys = system(1e-3);\nsys.add(\"c\", \"Constant\", #{ value: 1e308 });\n\
