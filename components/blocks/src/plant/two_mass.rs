@@ -555,4 +555,25 @@ pub(crate) mod tests {
         assert!(p.set("Ks", f64::NAN).is_err());
         assert!(p.set("tau_m", f64::INFINITY).is_err());
     }
+
+    /// Found by the FMU fuzz target: `b/Jm` ≈ 1e310 made the ZOH's matrix exponential loop
+    /// forever. A non-finite model is now an error of the step, and so is one stiffer than the
+    /// exponential computes faithfully (`b = 1e20` moved the masses 500× too slowly);
+    /// `b = 1e6` is stiff and still exact in the momentum `Jm ωm + Jl ωl = τm t`.
+    #[test]
+    fn a_plant_too_stiff_for_its_discretization_is_an_error_of_the_step_not_a_hang() {
+        let cases = [(1e-10, 1e300, "argument = -inf is not finite"), (1.0, 1e20, "(balanced) = 1.89572e19")];
+        for (jm, b, msg) in cases {
+            let mut p = plant(&[("Jm", jm), ("b", b), ("tau_m", 1.0)]);
+            p.initialize(0.0).unwrap();
+            let e = p.step(1e-3).unwrap_err().to_string();
+            assert!(e.contains("ZOH discretization at h = 0.001") && e.contains(msg), "b = {b}: {e}");
+        }
+        let mut p = plant(&[("Jm", 1.0), ("b", 1e6), ("tau_m", 1.0)]);
+        p.initialize(0.0).unwrap();
+        p.step(1e-3).unwrap();
+        let jl = p.get("Jl").unwrap();
+        let momentum = p.get("w_m").unwrap() + jl * p.get("w_l").unwrap();
+        assert!((momentum - 1e-3).abs() < 1e-12, "{momentum}");
+    }
 }
