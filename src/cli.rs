@@ -104,7 +104,7 @@ pub fn print(text: &str) -> anyhow::Result<()> {
 
 /// The text of an error and its causes, each cause once: a cause whose text the message so far
 /// already contains (an error that formats its source into its own message, or a transparent
-/// wrapper) is skipped.
+/// wrapper) is skipped. A raw float expansion in it is shortened (`torsion_core::shorten_long_numbers`).
 pub fn error_text(e: &anyhow::Error) -> String {
     let mut text = String::new();
     for cause in e.chain() {
@@ -117,7 +117,7 @@ pub fn error_text(e: &anyhow::Error) -> String {
         }
         text.push_str(&c);
     }
-    text
+    torsion_core::shorten_long_numbers(&text)
 }
 
 /// Make writing to a closed or full stdout/stderr from anywhere (e.g. `print!` in a subcommand)

@@ -607,7 +607,8 @@ fn an_input_set_before_a_gain_change_reaches_the_fmu_first() {
 /// any change during initialization (`Block` lifecycle, step 4).
 #[test]
 fn a_change_after_a_read_during_initialization_initializes_again() {
-    let cases: [(&str, &[(&str, f64)], &[&str]); 2] = [
+    type Case = (&'static str, &'static [(&'static str, f64)], &'static [&'static str]);
+    let cases: [Case; 2] = [
         ("Encoder", &[("phi", 1.0)], &["counts", "w", "phi_meas"]),
         ("IP", &[("y", 0.5), ("r", 1.0), ("Ki", 1.0)], &["u", "u_unsat", "i_term"]),
     ];

@@ -35,9 +35,75 @@ impl std::fmt::Display for Num {
     }
 }
 
+/// Digits (and a decimal point) beyond which a number in a message is a raw float expansion.
+pub const LONG_NUMBER_CHARS: usize = 20;
+
+/// `msg` with every number written with more than [`LONG_NUMBER_CHARS`] digits (Rust's plain
+/// `{}` of 1e300 or 1e-300: 301 digits) rewritten by [`fmt_num`]; everything else as it is. The
+/// net under the messages a user reads (a script's error, the CLI's error): the sources format
+/// their numbers with [`Num`], this catches one that does not. A number is a maximal run of
+/// digits with at most one `.` and an optional exponent, not preceded by a letter, digit or `_`
+/// (so names like `x1234…` stay).
+pub fn shorten_long_numbers(msg: &str) -> String {
+    let b = msg.as_bytes();
+    let mut out = String::with_capacity(msg.len());
+    let (mut i, mut copied) = (0, 0);
+    while i < b.len() {
+        let starts = b[i].is_ascii_digit() && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_'));
+        if !starts {
+            i += 1;
+            continue;
+        }
+        let mut j = i;
+        let mut dot = false;
+        while j < b.len()
+            && (b[j].is_ascii_digit() || (b[j] == b'.' && !dot && j + 1 < b.len() && b[j + 1].is_ascii_digit()))
+        {
+            dot |= b[j] == b'.';
+            j += 1;
+        }
+        let mantissa_end = j;
+        if j + 1 < b.len() && b[j] == b'e' {
+            let k = j + 1 + usize::from(b[j + 1] == b'-');
+            if k < b.len() && b[k].is_ascii_digit() {
+                j = k;
+                while j < b.len() && b[j].is_ascii_digit() {
+                    j += 1;
+                }
+            }
+        }
+        let long = mantissa_end - i > LONG_NUMBER_CHARS;
+        match msg[i..j].parse::<f64>() {
+            Ok(x) if long => {
+                out.push_str(&msg[copied..i]);
+                out.push_str(&fmt_num(x));
+                copied = j;
+            }
+            _ => {}
+        }
+        i = j.max(i + 1);
+    }
+    out.push_str(&msg[copied..]);
+    out
+}
+
 #[cfg(test)]
 mod tests {
-    use super::fmt_num;
+    use super::{fmt_num, shorten_long_numbers};
+
+    #[test]
+    fn long_float_expansions_in_a_message_are_shortened_and_nothing_else_changes() {
+        let big = format!("q = {} is out", 1e300);
+        assert_eq!(shorten_long_numbers(&big), "q = 1e300 is out");
+        let tiny = format!("t = -{} s; h = {}", 1e-300, 2.5e-25);
+        assert_eq!(shorten_long_numbers(&tiny), "t = -1e-300 s; h = 2.5e-25");
+        let kept =
+            "a.rhai:12:7: x123456789012345678901234 = 0.30000000000000004 at run_000000000000000000000001.csv, 1e300";
+        assert_eq!(shorten_long_numbers(kept), kept);
+        assert_eq!(shorten_long_numbers("1.5. 2"), "1.5. 2");
+        assert_eq!(shorten_long_numbers(""), "");
+        assert_eq!(shorten_long_numbers("ünï 100000000000000000000000 €"), "ünï 1e23 €");
+    }
 
     #[test]
     fn numbers_in_messages_have_about_six_significant_digits() {

@@ -27,7 +27,7 @@ pub mod var;
 
 pub use block::{check_sample_step, restore_into, Block};
 pub use error::{BlockError, Error, Phase};
-pub use fmt::{fmt_num, Num};
+pub use fmt::{fmt_num, shorten_long_numbers, Num};
 pub use instance::{first_non_finite, Instance, Snapshot};
 pub use spec::BlockSpec;
 pub use var::{Causality, ValueRef, VarSpec, VarType, Variability};

@@ -305,6 +305,7 @@ fn runtime_error(e: &rhai::EvalAltResult, limits: &Limits) -> ScriptError {
     for c in calls.iter().rev() {
         message.push_str(&format!(" ({c})"));
     }
+    let message = torsion_core::shorten_long_numbers(&message);
     ScriptError { line: pos.line().unwrap_or(0), column: pos.position().unwrap_or(0), message }
 }
 

@@ -39,6 +39,15 @@ fn design_errors_print_huge_numbers_short() {
     assert!(longest <= 20, "a run of {longest} digits in {m}");
 }
 
+/// The closed-loop prefix named `q` as the design error does: printed once, short.
+#[test]
+fn a_closed_loop_at_a_huge_q_names_it_once_and_short() {
+    let (line, m) = error_of("let g = design_ip(0.2);\nlet s = is_stable(\"IP\", 1e300, g);");
+    assert_eq!(line, 2);
+    assert!(m.contains("IP closed loop: inertia ratio q = 1e300 is outside"), "{m}");
+    assert_eq!(m.matches("1e300").count(), 1, "{m}");
+}
+
 #[test]
 fn a_non_finite_value_at_build_is_reported_as_initialization() {
     let (line, m) = error_of(

@@ -11,6 +11,7 @@ use super::system::Series;
 use super::{err, finite, fmap, Res};
 use rhai::plugin::*;
 use rhai::{CustomType, Engine, Map, TypeBuilder};
+use torsion_core::Num;
 use torsion_design::{ClosedLoop, Controller};
 
 /// Controller gains (normalized or physical), with the design they come from.
@@ -92,12 +93,16 @@ fn closed_loop(c: &str, q: &Dynamic, g: &Gains) -> Res<ClosedLoop> {
         return err("the gains are physical; the closed-loop functions of 000 take normalized (starred) gains");
     }
     let q = finite(q, "q")?;
-    ClosedLoop::new(controller(c)?, q, g.core()).or_else(|e| err(format!("{c} closed loop at q = {q}: {e}")))
+    ClosedLoop::new(controller(c)?, q, g.core()).or_else(|e| match e {
+        torsion_design::DesignError::QOutOfRange { .. } => err(format!("{c} closed loop: {e}")),
+        e => err(format!("{c} closed loop at q = {}: {e}", Num(q))),
+    })
 }
 
 fn plant(r: &Dynamic, xi_z: &Dynamic) -> Res<torsion_design::NormalizedPlant> {
     let (r, z) = (finite(r, "r")?, finite(xi_z, "xi_z")?);
-    torsion_design::NormalizedPlant::new(r, z).or_else(|e| err(format!("plant (r = {r}, xi_z = {z}): {e}")))
+    torsion_design::NormalizedPlant::new(r, z)
+        .or_else(|e| err(format!("plant (r = {}, xi_z = {}): {e}", Num(r), Num(z))))
 }
 
 fn de<T>(r: Result<T, torsion_design::DesignError>, what: &str) -> Res<T> {
@@ -108,7 +113,9 @@ fn tf_step(t: &torsion_design::Tf, t_end: &Dynamic, dt: &Dynamic, name: &str) ->
     let (t_end, dt) = (finite(t_end, "t_end")?, finite(dt, "dt")?);
     if !(t_end > 0.0 && dt > 0.0 && t_end / dt <= 2e6) {
         return err(format!(
-            "step response: need t_end > 0, dt > 0 and at most 2e6 points (t_end = {t_end}, dt = {dt})"
+            "step response: need t_end > 0, dt > 0 and at most 2e6 points (t_end = {}, dt = {})",
+            Num(t_end),
+            Num(dt)
         ));
     }
     let (ts, ys) = de(t.step(t_end, dt), "step response")?;
