@@ -8,7 +8,8 @@
 //! `ω_δ^max` (Sec. 3, "robust performance"): the PI family `ω* ↦ (K_p, K_i)` of eq. 16 starts at
 //! `T = 0` (`ω* → 0`); [`omega_delta_max`] returns the end of the first interval `(0, ω_δ^max)` on
 //! which eq. 24 holds: an `n`-point scan of `(0, ω*_max]` for the first violation, then bisection
-//! to `1e-12` between the last good and the first bad point (`ω*_max` when no point violates).
+//! to `1e-12` (or to neighbouring doubles) between the last good and the first bad point
+//! (`ω*_max` when no point violates).
 
 use crate::closed_loop::{normalized_loops, Pid2Dof};
 use crate::error::DesignError;
@@ -42,18 +43,26 @@ pub fn omega_delta_max(plant: &NormalizedPlant, xi_s: f64, delta: &Tf, n: usize)
             good = w;
             continue;
         }
-        let mut bad = w;
-        while bad - good > 1e-12 {
-            let m = 0.5 * (good + bad);
-            if ok(m)? {
-                good = m;
-            } else {
-                bad = m;
-            }
-        }
-        return Ok(good);
+        return last_good(good, w, ok);
     }
     Ok(w_max)
+}
+
+/// Bisection of `(good, bad)` for the last point where `ok` holds, to `1e-12` or to
+/// neighbouring doubles (past ω ≈ 4e3 they are more than 1e-12 apart), so it always ends.
+fn last_good(mut good: f64, mut bad: f64, ok: impl Fn(f64) -> Result<bool, DesignError>) -> Result<f64, DesignError> {
+    while bad - good > 1e-12 {
+        let m = 0.5 * (good + bad);
+        if m <= good || m >= bad {
+            break;
+        }
+        if ok(m)? {
+            good = m;
+        } else {
+            bad = m;
+        }
+    }
+    Ok(good)
 }
 
 #[cfg(test)]
@@ -98,5 +107,16 @@ mod tests {
         }
         // A smaller lag allows a larger ω*.
         assert!(omega_delta_max(&p, 1.0, &lag(2.0), 50).unwrap() > wd);
+    }
+
+    /// The bisection ends at the last bit also where doubles are farther apart than its
+    /// tolerance (it looped forever for an interval past ω ≈ 4e3).
+    #[test]
+    fn the_bisection_ends_at_neighbouring_doubles_far_from_zero() {
+        let edge = 1234567.891;
+        let w = last_good(1e6, 2e6, |w| Ok(w < edge)).unwrap();
+        assert!(w < edge && w.next_up() >= edge, "{w}");
+        let w = last_good(0.0, 1.0, |w| Ok(w < 0.25)).unwrap();
+        assert!((0.25 - w) <= 1e-12 && w < 0.25, "{w}");
     }
 }
