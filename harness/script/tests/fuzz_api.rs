@@ -36,6 +36,48 @@ fn number() -> impl Strategy<Value = String> {
     ]
 }
 
+/// A number for the design functions: mostly inside their useful ranges, sometimes extreme.
+fn dnum() -> impl Strategy<Value = String> {
+    prop_oneof![
+        6 => (0.01..5.0f64).prop_map(|x| format!("{x:e}")),
+        1 => (-5.0..5.0f64).prop_map(|x| format!("{x:e}")),
+        2 => number(),
+    ]
+}
+
+fn ctrl() -> impl Strategy<Value = String> {
+    prop_oneof![Just("\"IP\""), Just("\"MIP\""), Just("\"MIPD\""), Just("\"PI\"")].prop_map(str::to_string)
+}
+
+/// A call of the design API (papers 000 and 001) with `dnum` arguments.
+fn design_call() -> impl Strategy<Value = String> {
+    let n = || dnum();
+    prop_oneof![
+        (n()).prop_map(|q| format!("g = design_mip({q});")),
+        (n()).prop_map(|q| format!("g = design_mipd({q});")),
+        (n(), n(), n(), n()).prop_map(|(a, b, c, d)| format!("g = gains({a}, {b}, {c}, {d});")),
+        (n(), n(), n()).prop_map(|(j, w, q)| format!("let pg = g.physical({j}, {w}, {q});")),
+        (ctrl(), n()).prop_map(|(c, q)| format!("let cr = char_ratios({c}, {q}, g);")),
+        (ctrl(), n()).prop_map(|(c, q)| format!("let cp = char_poly({c}, {q}, g);")),
+        (ctrl(), n()).prop_map(|(c, q)| format!("let st = is_stable({c}, {q}, g); let sd = stability({c}, {q}, g);")),
+        (ctrl(), n(), text(), n(), n()).prop_map(|(c, q, o, t, d)| format!("s = cl_step({c}, {q}, g, {o}, {t}, {d});")),
+        (ctrl(), n(), n()).prop_map(|(c, q, t)| format!("s = cl_step({c}, {q}, g, \"load\", {t}, 0.01);")),
+        (n(), n(), n(), n()).prop_map(|(r, z, x, w)| format!("let pp = pi_place({r}, {z}, {x}, {w});")),
+        (n(), n(), n()).prop_map(|(r, z, x)| format!("let om = omega_max({r}, {z}, {x});")),
+        (n(), n(), n(), n(), n(), n())
+            .prop_map(|(r, z, x, w, k, t)| format!("let pd = pid_place({r}, {z}, {x}, {w}, {k}, {t});")),
+        (n(), n(), n(), n(), n(), n())
+            .prop_map(|(r, z, kp, ki, kd, t)| format!("let a1 = j1({r}, {z}, {kp}, {ki}, {kd}, {t}, 1.0, 0.0, 1.3);")),
+        (n(), n(), n(), n(), n()).prop_map(|(r, z, x, wp, m)| format!("let am = j1_argmax({r}, {z}, {x}, {wp}, {m});")),
+        (n(), n(), n(), n(), n(), n())
+            .prop_map(|(r, z, kp, ki, kd, t)| format!("let a2 = j2({r}, {z}, {kp}, {ki}, {kd}, {t});")),
+        (n(), n(), n()).prop_map(|(r, z, x)| format!("let a3 = j2_argmin({r}, {z}, {x});")),
+        (n(), n(), n(), n(), n(), n(), text(), n()).prop_map(|(r, z, kp, ki, kd, t, o, te)| format!(
+            "s = loop_step({r}, {z}, {kp}, {ki}, {kd}, {t}, 1.0, 0.0, {o}, {te}, 0.01);"
+        )),
+    ]
+}
+
 fn text() -> impl Strategy<Value = String> {
     prop_oneof![
         Just("\"\"".to_string()),
@@ -119,6 +161,9 @@ fn statement() -> impl Strategy<Value = String> {
         (text(), text()).prop_map(|(n, t)| format!("let f = figure({n}, {t}); f.series(s, \"s\"); f.save();")),
         (text(), text()).prop_map(|(n, t)| format!("plot_speeds(r, {n}, {t});")),
         (value()).prop_map(|q| format!("let g = design_ip({q});")),
+        design_call(),
+        design_call(),
+        design_call(),
         (value(), value()).prop_map(|(m, n)| format!("let b = bench({m}, {n});")),
         (value()).prop_map(|x| format!("print({x});")),
         (value()).prop_map(|x| format!("let z = {x} + {x};")),
@@ -129,7 +174,7 @@ fn statement() -> impl Strategy<Value = String> {
     ]
 }
 
-const PRELUDE: &str = "let sys = system(1e-3);\nsys.add(\"src\", \"Constant\", #{ value: 0.5 });\nsys.record(\"src.y\", \"y\");\nlet r = sys.run(0.01, \"r0\");\nlet s = r[\"y\"];\n";
+const PRELUDE: &str = "let g = design_ip(0.2);\nlet sys = system(1e-3);\nsys.add(\"src\", \"Constant\", #{ value: 0.5 });\nsys.record(\"src.y\", \"y\");\nlet r = sys.run(0.01, \"r0\");\nlet s = r[\"y\"];\n";
 
 fn files_below(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
     if let Ok(rd) = std::fs::read_dir(dir) {
