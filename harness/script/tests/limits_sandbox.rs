@@ -277,3 +277,25 @@ fn table_files_are_read_relative_to_the_script_and_only_inside_its_folder() {
     let r = run("let t = read_csv(\"../data/p.csv\");\nassert_true(\"read\", t.y[1] == 2.0);", &[outside]);
     assert_eq!(r.status, Status::Pass, "{r:?}");
 }
+
+/// A file past the read limit is refused before it is read, by `read_csv` and by a `Table`'s
+/// `file` (the file is sparse: it costs no disk and would take seconds to parse).
+#[test]
+fn a_file_past_the_read_limit_is_refused_before_reading() {
+    let dir = tempfile::tempdir().unwrap();
+    let big = std::fs::File::create(dir.path().join("big.csv")).unwrap();
+    big.set_len(torsion_script::MAX_READ_BYTES + 1).unwrap();
+    drop(big);
+    for (line, src) in [
+        (1, "let t = read_csv(\"big.csv\");"),
+        (2, "let sys = system(1e-3);\nsys.add(\"tab\", \"Table\", #{ file: \"big.csv\" });"),
+    ] {
+        let p = script(dir.path(), "s.rhai", src);
+        let t = Instant::now();
+        let r = run_script(&p, &dir.path().join("out"), &Limits::default(), false);
+        let (l, m) = error_of(&r);
+        assert_eq!(l, line, "{m}");
+        assert!(m.contains("'big.csv' has 268435457 bytes, more than the read limit of 268435456 bytes"), "{m}");
+        assert!(t.elapsed() < Duration::from_secs(5), "{:?}", t.elapsed());
+    }
+}
