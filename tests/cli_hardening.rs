@@ -164,3 +164,40 @@ fn scripts_are_bounded_by_heap_bytes_at_a_linear_cost() {
     let added: u64 = m.split(" bytes of heap").next().unwrap().rsplit('(').next().unwrap().parse().unwrap();
     assert!((100_000_000..150_000_000).contains(&added), "stopped within one operation of the limit: {m}");
 }
+
+/// `--allow-read` of a folder that does not exist, or the same folder twice: one error each,
+/// before any script runs (exit 1, no output folder).
+#[test]
+fn allow_read_needs_an_existing_folder_once() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("s.rhai"), "let x = 1;\n").unwrap();
+    std::fs::create_dir(dir.path().join("data")).unwrap();
+    for (args, want) in [
+        (vec!["run", "s.rhai", "--out", "o", "--allow-read", "nope"], "--allow-read nope: not an existing folder"),
+        (
+            vec!["run", "s.rhai", "--out", "o", "--allow-read", "data", "--allow-read", "data"],
+            "--allow-read: 'data' is given more than once",
+        ),
+    ] {
+        let o = torsion(&args, dir.path());
+        let e = stderr(&o);
+        assert!(!o.status.success() && e.matches(want).count() == 1, "{args:?}: {e}");
+        assert!(!dir.path().join("o").exists(), "{args:?}: an output folder was made");
+    }
+}
+
+/// Two scripts with the same file stem (in different folders) write to `out/<stem>/` and
+/// `out/<stem>_2/` (the documented suffix), neither overwriting the other.
+#[test]
+fn scripts_with_the_same_stem_get_numbered_output_folders() {
+    let dir = tempfile::tempdir().unwrap();
+    for (sub, v) in [("a", 1.0), ("b", 2.0)] {
+        std::fs::create_dir(dir.path().join(sub)).unwrap();
+        let src = format!("write_csv(\"t\", [\"x\"], [[{v:?}]]);\nassert_true(\"ok\", true);\n");
+        std::fs::write(dir.path().join(sub).join("same.rhai"), src).unwrap();
+    }
+    let o = torsion(&["run", "a/same.rhai", "b/same.rhai", "--out", "o"], dir.path());
+    assert!(o.status.success(), "{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
+    let read = |p: &str| std::fs::read_to_string(dir.path().join(p)).unwrap();
+    assert!(read("o/same/t.csv").contains('1') && read("o/same_2/t.csv").contains('2'));
+}
