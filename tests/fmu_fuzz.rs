@@ -44,6 +44,14 @@ fn kinds() -> Vec<(&'static str, Settings)> {
         ("IP", Settings::new().set("Ts", b.ts).set("Kp", 0.05).set("Ki", 2.0).set("u_min", -3.84).set("u_max", 3.84)),
         ("Encoder", Settings::new().set("Ts", b.ts).set("ppr", b.ppr as f64)),
         ("Backlash", Settings::new().set("alpha", 0.05).set("Km", 50.0).set("cm", 0.01)),
+        ("Inertia", Settings::new().set("J", 2e-3).set("b", 1e-3)),
+        ("Friction", Settings::new()),
+        ("MIPD", Settings::new().set("Ts", b.ts)),
+        ("PID2DoF", Settings::new().set("Ts", b.ts)),
+        ("Saturation", Settings::new()),
+        ("Quantizer", Settings::new()),
+        ("Sine", Settings::new()),
+        ("NMassChain", Settings::new().arg("n", torsion_blocks::Arg::Num(3.0))),
     ]
 }
 
@@ -67,6 +75,9 @@ fn exported(v: FmiVersion) -> &'static [Kind] {
         let opts = OpenOptions { temp_root: Some(unpacked) };
         kinds()
             .into_iter()
+            // FMI 3 exports NMassChain's indexed rows as arrays, which the importer does not
+            // read (docs/fmi.md, "Import": not in the table).
+            .filter(|(kind, _)| !(v == FmiVersion::Fmi3 && *kind == "NMassChain"))
             .map(|(kind, s)| {
                 let s = s.fmi(v);
                 let p = work().join(format!("{kind}_{v:?}.fmu"));
@@ -641,5 +652,41 @@ fn a_change_after_a_read_during_initialization_initializes_again() {
         e.get("w").unwrap();
         e.set("phi", 1.0).unwrap();
         assert_eq!(e.get("w").unwrap(), 0.0, "{v:?}: the first speed reading is 0 (Encoder module doc)");
+    }
+}
+
+/// Found by this target (with the kinds beyond the first four): after a tunable parameter
+/// changed, the importer read only the feedthrough outputs, so a source's `y` kept its old
+/// value (Sine, amplitude 1 → 2: 0 through the FMU, 0.84 natively); it now reads every output
+/// at the next evaluation. A retune to the same value re-derives a controller's state natively
+/// (bumpless retuning at the current inputs), so every tunable goes to the FMU at each set;
+/// and an evaluation that fails there is an error of the instance, not a stale value.
+#[test]
+fn after_a_retune_every_output_follows_and_a_failure_is_an_error() {
+    for v in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
+        let sets: [(&str, &[(&str, f64)], &str); 2] =
+            [("Sine", &[("amplitude", 2.0)], "y"), ("PID2DoF", &[("r", 1e300), ("Kaw", 0.0)], "i_term")];
+        for (name, set, out) in sets {
+            let k = kind(v, name);
+            let (mut n, mut f) = (native(k), k.fmu.instantiate("pinned").unwrap());
+            for i in [&mut n, &mut f] {
+                i.initialize(0.0).unwrap();
+                i.step(1e-3).unwrap();
+                for (var, x) in set {
+                    i.set(var, *x).unwrap();
+                }
+            }
+            let (a, b) = (n.get(out).unwrap(), f.get(out).unwrap());
+            assert!(a.to_bits() == b.to_bits(), "{v:?} {name}.{out}: native {a}, FMU {b}");
+        }
+        let k = kind(v, "Sine");
+        let (mut n, mut f) = (native(k), k.fmu.instantiate("pinned").unwrap());
+        for i in [&mut n, &mut f] {
+            i.initialize(0.0).unwrap();
+            i.step(1e300).unwrap();
+            i.set("freq", 1e300).unwrap();
+            let e = i.get("y").unwrap_err().to_string();
+            assert!(e.contains("non-finite") || e.contains("returned Error"), "{v:?}: {e}");
+        }
     }
 }

@@ -3,15 +3,15 @@
 //! | `Block` call          | FMU calls |
 //! |-----------------------|-----------|
 //! | construction          | instantiate (Co-Simulation; FMI 3: no event mode, no early return) |
-//! | `configure` (stepping)| set the tunable parameters that changed |
+//! | `configure` (stepping)| set the inputs if any changed, then every tunable parameter (the next `evaluate` then gets every output and local) |
 //! | `initialize(t0)`      | (reset, if initialized before) · FMI 2 `SetupExperiment(t0)` · set parameters and inputs · enter / exit initialization (FMI 3: with `t0`) · get outputs and locals |
-//! | `evaluate(t)`         | set the inputs if any changed · get the feedthrough outputs and the locals |
+//! | `evaluate(t)`         | set the inputs if any changed · get the feedthrough outputs and the locals (after a retune: all outputs) |
 //! | `do_step(t, h)`       | set the inputs if any changed · `DoStep(t, h)` · get the state-only outputs and the locals |
 //! | `state` / `set_state` | get / set (serialized when possible) FMU state |
 //! | drop                  | terminate (if initialized) · free instance |
 //!
 //! `evaluate` cannot return an error (the trait makes it infallible): a failed
-//! call there writes NaN into the feedthrough outputs (so the master stops at
+//! call there writes NaN into the outputs it was reading (so the master stops at
 //! once, naming the output), logs the full error at level Error, and the next
 //! `do_step` returns it.
 #![forbid(unsafe_code)]
@@ -68,7 +68,6 @@ pub struct FmuBlock {
     input_rows: Vec<usize>,
     tunables: Vec<usize>,
     settable: Vec<usize>,
-    ft_out: Vec<Group>,
     /// Read by `evaluate`: the feedthrough outputs and the locals that are not fixed.
     eval_out: Vec<Group>,
     step_out: Vec<Group>,
@@ -78,6 +77,9 @@ pub struct FmuBlock {
     first_h: Option<f64>,
     /// An error of `evaluate`, returned by the next `do_step`.
     pending: Option<BlockError>,
+    /// Tunable parameters were sent since the last read: the next `evaluate` reads every
+    /// output and local (any of them may depend on a parameter, e.g. a source's `y`).
+    retuned: bool,
     /// Messages of failed `state` calls (a snapshot refers to one by index).
     snap_errors: RefCell<Vec<String>>,
 }
@@ -108,7 +110,7 @@ impl FmuBlock {
         let locals: Vec<usize> = locals.collect();
         let step_rows: Vec<usize> = state_only.chain(locals.iter().copied()).collect();
         // A model description gives no dependencies for locals: they may depend on the inputs.
-        let eval_rows: Vec<usize> = ft.iter().copied().chain(locals).collect();
+        let eval_rows: Vec<usize> = ft.into_iter().chain(locals).collect();
         let all_rows = rows(Causality::Output).chain(rows(Causality::Local));
         let tunables =
             rows(Causality::Parameter).filter(|&i| spec.vars[i].variability == Variability::Tunable).collect();
@@ -117,7 +119,6 @@ impl FmuBlock {
             .collect();
         FmuBlock {
             inputs: groups(&fmu, input_rows.iter().copied()),
-            ft_out: groups(&fmu, ft.into_iter()),
             eval_out: groups(&fmu, eval_rows.into_iter()),
             step_out: groups(&fmu, step_rows.into_iter()),
             all_out: groups(&fmu, all_rows),
@@ -131,6 +132,7 @@ impl FmuBlock {
             phase: Phase::Instantiated,
             first_h: None,
             pending: None,
+            retuned: false,
             snap_errors: RefCell::new(Vec::new()),
             fmu,
         }
@@ -213,7 +215,9 @@ impl Block for FmuBlock {
             // Before initialization the values are sent by `initialize`.
             return Ok(());
         }
-        let changed: Vec<usize> = self.tunables.iter().copied().filter(|&i| self.sent[i] != v[i].to_bits()).collect();
+        // Every tunable, changed or not: the native instance calls `configure` on any set of
+        // one (a controller's bumpless retune then re-derives its state), so the FMU gets a set.
+        let changed: Vec<usize> = self.tunables.clone();
         if changed.is_empty() {
             return Ok(());
         }
@@ -234,6 +238,7 @@ impl Block for FmuBlock {
         for i in changed {
             self.sent[i] = v[i].to_bits();
         }
+        self.retuned = true;
         Ok(())
     }
 
@@ -262,6 +267,7 @@ impl Block for FmuBlock {
         self.phase = Phase::Stepping;
         self.first_h = None;
         self.pending = None;
+        self.retuned = false;
         for &i in &self.settable {
             self.sent[i] = v[i].to_bits();
         }
@@ -269,19 +275,21 @@ impl Block for FmuBlock {
     }
 
     fn evaluate(&mut self, t: f64, v: &mut [f64]) {
-        if self.phase != Phase::Stepping || self.eval_out.is_empty() {
+        let outs = if self.retuned { &self.all_out } else { &self.eval_out };
+        if self.phase != Phase::Stepping || outs.is_empty() {
             return;
         }
         let g = guard(&self.fmu.call_lock);
         let raw = self.raw.get_mut();
         let io =
             Io { raw, inputs: &self.inputs, rows: &self.input_rows, sent: &mut self.sent, scratch: &mut self.scratch };
-        let r = Self::push_inputs(io, v).and_then(|()| Self::fetch(raw, &self.eval_out, v, &mut self.scratch));
+        let r = Self::push_inputs(io, v).and_then(|()| Self::fetch(raw, outs, v, &mut self.scratch));
         drop(g);
         if let Err(f) = r {
             let e = self.fail(f, t);
             self.log_error(e.to_string());
-            for g in &self.ft_out {
+            let outs = if self.retuned { &self.all_out } else { &self.eval_out };
+            for g in outs {
                 for &i in &g.idx {
                     v[i] = f64::NAN;
                 }
@@ -289,6 +297,7 @@ impl Block for FmuBlock {
             self.phase = Phase::Failed;
             self.pending.get_or_insert(e);
         }
+        self.retuned = false;
     }
 
     fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
@@ -434,8 +443,10 @@ impl Block for FmuBlock {
         self.phase = phase;
         self.pending = None;
         self.first_h = None;
-        // The FMU state carries its own inputs and parameters: send everything again.
+        // The FMU state carries its own inputs and parameters: send everything again, and
+        // read every output at the next evaluation.
         self.sent.fill(NEVER);
+        self.retuned = true;
         Ok(())
     }
 }
