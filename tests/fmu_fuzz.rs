@@ -664,7 +664,8 @@ fn a_change_after_a_read_during_initialization_initializes_again() {
 #[test]
 fn after_a_retune_every_output_follows_and_a_failure_is_an_error() {
     for v in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
-        let sets: [(&str, &[(&str, f64)], &str); 2] =
+        type Set = (&'static str, &'static [(&'static str, f64)], &'static str);
+        let sets: [Set; 2] =
             [("Sine", &[("amplitude", 2.0)], "y"), ("PID2DoF", &[("r", 1e300), ("Kaw", 0.0)], "i_term")];
         for (name, set, out) in sets {
             let k = kind(v, name);
