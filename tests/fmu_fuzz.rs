@@ -442,6 +442,9 @@ impl Pair<'_> {
         prop_assert!(r.is_err(), "{}: the FMU accepted {} = {} and initialized", what, name, x);
         let back = self.nat.values()[self.nat.vr(name).unwrap() as usize];
         self.fmu.set(name, back).map_err(|e| TestCaseError::fail(format!("{what}: setting {name} back: {e}")))?;
+        // The FMU instance had a parameter set (twice); set it on the native one too, so both
+        // initialize again where a set parameter makes them (`Block` lifecycle, step 4).
+        self.nat.set(name, back).map_err(|e| TestCaseError::fail(format!("{what}: native {name} = {back}: {e}")))?;
         self.same(what, true)?;
         Ok(true)
     }
@@ -610,48 +613,34 @@ fn an_input_set_before_a_gain_change_reaches_the_fmu_first() {
     }
 }
 
-/// Found by this target: an instance read during initialization (which initializes it
-/// lazily) and then given new inputs or gains kept the state of the first read natively,
-/// while the FMU-backed one initialized again (an Encoder's `w` read 999.8 rad/s natively and
-/// 0 through the FMU; IP's `u`, `i_term` differed). Both now end initialization as an
-/// instance given the final values before its first read: `initialize` runs again after
-/// any change during initialization (`Block` lifecycle, step 4).
+/// Found by this target: an open bound refused natively but admitted by the FMU's inclusive
+/// `min` (see [`open_bound`]) and then set back left the FMU instance to be initialized again
+/// (a parameter was set) and the native one not; an input changed after a read during
+/// initialization then reached the two differently (an Encoder's `w` 999.8 rad/s natively, 0
+/// through the FMU). The value is now set back on both. Both follow the `Block` lifecycle
+/// (step 4): initialized at the first read, an input changed later only re-evaluates, a
+/// parameter set later initializes again.
 #[test]
-fn a_change_after_a_read_during_initialization_initializes_again() {
-    type Case = (&'static str, &'static [(&'static str, f64)], &'static [&'static str]);
-    let cases: [Case; 2] = [
-        ("Encoder", &[("phi", 1.0)], &["counts", "w", "phi_meas"]),
-        ("IP", &[("y", 0.5), ("r", 1.0), ("Ki", 1.0)], &["u", "u_unsat", "i_term"]),
-    ];
+fn after_a_read_during_initialization_inputs_re_evaluate_and_parameters_re_initialize() {
     for v in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
-        for (name, changes, outs) in cases {
-            let k = kind(v, name);
-            let (mut n, mut f, mut fresh) = (native(k), k.fmu.instantiate("pinned").unwrap(), native(k));
-            for i in [&mut n, &mut f] {
-                i.enter_initialization(0.0).unwrap();
-                i.get(outs[0]).unwrap();
-                for (var, x) in changes {
-                    i.set(var, *x).unwrap();
-                }
-                i.exit_initialization().unwrap();
-            }
-            for (var, x) in changes {
-                fresh.set(var, *x).unwrap();
-            }
-            fresh.initialize(0.0).unwrap();
-            for out in outs {
-                let (a, b, c) = (n.get(out).unwrap(), f.get(out).unwrap(), fresh.get(out).unwrap());
-                assert!(
-                    a.to_bits() == c.to_bits() && b.to_bits() == c.to_bits(),
-                    "{v:?} {name}.{out}: {a}, FMU {b}, fresh {c}"
-                );
-            }
+        let k = kind(v, "Encoder");
+        let (mut n, mut f) = (native(k), k.fmu.instantiate("pinned").unwrap());
+        let ts = n.get("Ts").unwrap();
+        for i in [&mut n, &mut f] {
+            i.enter_initialization(0.0).unwrap();
+            i.get("w").unwrap();
+            i.set("phi", 1.0).unwrap();
         }
-        let mut e = native(kind(v, "Encoder"));
-        e.enter_initialization(0.0).unwrap();
-        e.get("w").unwrap();
-        e.set("phi", 1.0).unwrap();
-        assert_eq!(e.get("w").unwrap(), 0.0, "{v:?}: the first speed reading is 0 (Encoder module doc)");
+        let (a, b) = (n.get("w").unwrap(), f.get("w").unwrap());
+        let ppr = n.get("ppr").unwrap();
+        let one_count = torsion_blocks::signal::Encoder::count(1.0, ppr) * std::f64::consts::TAU / ppr / ts;
+        assert!(a == one_count && b == a, "{v:?}: w native {a}, FMU {b}, one sample of {one_count}");
+        for i in [&mut n, &mut f] {
+            i.set("Ts", ts).unwrap();
+            i.exit_initialization().unwrap();
+        }
+        let (a, b) = (n.get("w").unwrap(), f.get("w").unwrap());
+        assert!(a == 0.0 && b == 0.0, "{v:?}: after a parameter set w native {a}, FMU {b}");
     }
 }
 

@@ -20,10 +20,12 @@ use crate::spec::BlockSpec;
 ///    quantities (discretized matrices, gains). Called again whenever a tunable
 ///    parameter changes between steps.
 /// 4. [`Block::initialize`] sets the internal state at `t0` and writes the
-///    initial outputs. It may read the inputs (an initial unknown may depend on
-///    them); the instance calls it again, before the next read or the end of
-///    initialization, whenever a parameter or an input changed during
-///    initialization, so the state at the end is the one of the final values.
+///    initial outputs. The instance calls it once per initialization, at the
+///    first read or at the end of initialization, with the values then; a
+///    parameter changed later in initialization calls it again, an input changed
+///    later only re-evaluates the outputs (step 5), as the master's first
+///    connection transfer at `t0` does (with this rule the exported bench runs
+///    in libcosim as in torsion's master: harness/ssp/tests/ssp_interop.rs).
 /// 5. per communication point `t`: inputs are written into `v`, then
 ///    [`Block::evaluate`] computes the outputs that depend directly on inputs
 ///    (direct feedthrough). It must be *idempotent* (no state change): it may
@@ -44,9 +46,8 @@ pub trait Block: Send {
     /// which the instance has already checked) and precompute derived data.
     fn configure(&mut self, v: &[f64]) -> Result<(), BlockError>;
 
-    /// Set the internal state at `t0` from the parameters and inputs in `v` and
-    /// write all outputs at `t0`. Called again after a change during
-    /// initialization: the result must depend on `v` and `t0` only.
+    /// Set the internal state at `t0` from parameters/start values and write
+    /// all outputs at `t0`.
     fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError>;
 
     /// Write the direct-feedthrough outputs at the current time from the state

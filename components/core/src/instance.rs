@@ -32,8 +32,7 @@ pub struct Instance {
     phase: Phase,
     t0: f64,
     time: f64,
-    /// `configure` + `initialize` reflect the current parameters (and, during
-    /// initialization, the current inputs).
+    /// `configure` + `initialize` reflect the current parameters.
     configured: bool,
     /// Inputs changed since the last `evaluate`.
     stale: bool,
@@ -225,9 +224,7 @@ impl Instance {
             params |= self.spec().vars[vr as usize].causality == Causality::Parameter;
         }
         self.stale = true;
-        // During initialization `initialize` may read inputs too (an initial unknown may depend
-        // on them): any change there makes the next read or exit initialize again.
-        if (params && !retune) || self.phase == Phase::Initialization {
+        if params && !retune {
             self.configured = false;
         }
         if retune {
