@@ -500,6 +500,20 @@ fn kind(v: FmiVersion, name: &str) -> &'static Kind {
     exported(v).iter().find(|k| k.kind == name).unwrap()
 }
 
+/// A pinned case: the native and the FMU-backed instance of kind `name`.
+fn pair(v: FmiVersion, name: &str) -> (Instance, Instance) {
+    let k = kind(v, name);
+    (native(k), k.fmu.instantiate("pinned").unwrap())
+}
+
+/// `outs` of the native instance `n` and the FMU-backed `f`, bit for bit.
+fn assert_same_bits(what: &str, n: &mut Instance, f: &mut Instance, outs: &[&str]) {
+    for out in outs {
+        let (a, b) = (n.get(out).unwrap(), f.get(out).unwrap());
+        assert!(a.to_bits() == b.to_bits(), "{what}: {out} native {a}, FMU {b}");
+    }
+}
+
 fn run(v: FmiVersion) {
     let kinds = exported(v);
     for k in kinds {
@@ -566,14 +580,13 @@ fn an_integer_output_beyond_int32_is_an_error_of_the_fmu_not_a_saturated_value()
 #[test]
 fn a_local_that_depends_on_the_inputs_follows_them_between_steps() {
     for v in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
-        let k = kind(v, "IP");
-        let (mut n, mut f) = (native(k), k.fmu.instantiate("pinned").unwrap());
+        let (mut n, mut f) = pair(v, "IP");
         for i in [&mut n, &mut f] {
             i.initialize(0.0).unwrap();
             i.set("r", 1.0).unwrap();
         }
-        let (a, b) = (n.get("i_term").unwrap(), f.get("i_term").unwrap());
-        assert!(a != 0.0 && a.to_bits() == b.to_bits(), "{v:?}: i_term native {a}, FMU {b}");
+        assert_same_bits(&format!("{v:?}"), &mut n, &mut f, &["i_term"]);
+        assert!(n.get("i_term").unwrap() != 0.0, "{v:?}: i_term follows r");
     }
 }
 
@@ -599,17 +612,13 @@ fn a_good_snapshot_restores_after_a_refused_one() {
 #[test]
 fn an_input_set_before_a_gain_change_reaches_the_fmu_first() {
     for v in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
-        let k = kind(v, "IP");
-        let (mut n, mut f) = (native(k), k.fmu.instantiate("pinned").unwrap());
+        let (mut n, mut f) = pair(v, "IP");
         for i in [&mut n, &mut f] {
             i.initialize(0.0).unwrap();
             i.set("r", 1.0).unwrap();
             i.set("Ki", 1.0).unwrap();
         }
-        for name in ["u", "u_unsat", "i_term"] {
-            let (a, b) = (n.get(name).unwrap(), f.get(name).unwrap());
-            assert!(a.to_bits() == b.to_bits(), "{v:?}: {name} native {a}, FMU {b}");
-        }
+        assert_same_bits(&format!("{v:?}"), &mut n, &mut f, &["u", "u_unsat", "i_term"]);
     }
 }
 
@@ -623,8 +632,7 @@ fn an_input_set_before_a_gain_change_reaches_the_fmu_first() {
 #[test]
 fn after_a_read_during_initialization_inputs_re_evaluate_and_parameters_re_initialize() {
     for v in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
-        let k = kind(v, "Encoder");
-        let (mut n, mut f) = (native(k), k.fmu.instantiate("pinned").unwrap());
+        let (mut n, mut f) = pair(v, "Encoder");
         let ts = n.get("Ts").unwrap();
         for i in [&mut n, &mut f] {
             i.enter_initialization(0.0).unwrap();
@@ -657,8 +665,7 @@ fn after_a_retune_every_output_follows_and_a_failure_is_an_error() {
         let sets: [Set; 2] =
             [("Sine", &[("amplitude", 2.0)], "y"), ("PID2DoF", &[("r", 1e300), ("Kaw", 0.0)], "i_term")];
         for (name, set, out) in sets {
-            let k = kind(v, name);
-            let (mut n, mut f) = (native(k), k.fmu.instantiate("pinned").unwrap());
+            let (mut n, mut f) = pair(v, name);
             for i in [&mut n, &mut f] {
                 i.initialize(0.0).unwrap();
                 i.step(1e-3).unwrap();
@@ -666,11 +673,9 @@ fn after_a_retune_every_output_follows_and_a_failure_is_an_error() {
                     i.set(var, *x).unwrap();
                 }
             }
-            let (a, b) = (n.get(out).unwrap(), f.get(out).unwrap());
-            assert!(a.to_bits() == b.to_bits(), "{v:?} {name}.{out}: native {a}, FMU {b}");
+            assert_same_bits(&format!("{v:?} {name}"), &mut n, &mut f, &[out]);
         }
-        let k = kind(v, "Sine");
-        let (mut n, mut f) = (native(k), k.fmu.instantiate("pinned").unwrap());
+        let (mut n, mut f) = pair(v, "Sine");
         for i in [&mut n, &mut f] {
             i.initialize(0.0).unwrap();
             i.step(1e300).unwrap();

@@ -66,7 +66,8 @@ pub struct FmuBlock {
     /// Inputs as last sent, bit patterns, per row (NaN bits = never sent).
     sent: Vec<u64>,
     input_rows: Vec<usize>,
-    tunables: Vec<usize>,
+    /// The tunable parameters, all sent by `configure`.
+    tunables: Vec<Group>,
     settable: Vec<usize>,
     /// Read by `evaluate`: the feedthrough outputs and the locals that are not fixed.
     eval_out: Vec<Group>,
@@ -77,9 +78,9 @@ pub struct FmuBlock {
     first_h: Option<f64>,
     /// An error of `evaluate`, returned by the next `do_step`.
     pending: Option<BlockError>,
-    /// Tunable parameters were sent since the last read: the next `evaluate` reads every
-    /// output and local (any of them may depend on a parameter, e.g. a source's `y`).
-    retuned: bool,
+    /// Tunable parameters were sent or a state restored since the last read: the next
+    /// `evaluate` reads every output and local (any may depend on a parameter, e.g. a source's `y`).
+    read_all: bool,
     /// Messages of failed `state` calls (a snapshot refers to one by index).
     snap_errors: RefCell<Vec<String>>,
 }
@@ -112,7 +113,7 @@ impl FmuBlock {
         // A model description gives no dependencies for locals: they may depend on the inputs.
         let eval_rows: Vec<usize> = ft.into_iter().chain(locals).collect();
         let all_rows = rows(Causality::Output).chain(rows(Causality::Local));
-        let tunables =
+        let tunables: Vec<usize> =
             rows(Causality::Parameter).filter(|&i| spec.vars[i].variability == Variability::Tunable).collect();
         let settable = (0..spec.vars.len())
             .filter(|&i| matches!(spec.vars[i].causality, Causality::Parameter | Causality::Input))
@@ -125,14 +126,14 @@ impl FmuBlock {
             sent: vec![NEVER; spec.vars.len()],
             scratch: vec![0.0; spec.vars.len()],
             input_rows,
-            tunables,
+            tunables: groups(&fmu, tunables.into_iter()),
             settable,
             name,
             raw: RefCell::new(raw),
             phase: Phase::Instantiated,
             first_h: None,
             pending: None,
-            retuned: false,
+            read_all: false,
             snap_errors: RefCell::new(Vec::new()),
             fmu,
         }
@@ -217,28 +218,23 @@ impl Block for FmuBlock {
         }
         // Every tunable, changed or not: the native instance calls `configure` on any set of
         // one (a controller's bumpless retune then re-derives its state), so the FMU gets a set.
-        let changed: Vec<usize> = self.tunables.clone();
-        if changed.is_empty() {
+        if self.tunables.is_empty() {
             return Ok(());
         }
-        let gs = groups(&self.fmu, changed.iter().copied());
         let g = guard(&self.fmu.call_lock);
         let raw = self.raw.get_mut();
         // Inputs set before the parameter change reach the FMU first, in the order the
         // native instance sees them (a block may use its inputs when a gain changes).
         let io =
             Io { raw, inputs: &self.inputs, rows: &self.input_rows, sent: &mut self.sent, scratch: &mut self.scratch };
-        let r = Self::push_inputs(io, v).and_then(|()| Self::send(raw, &gs, v, &mut self.scratch));
+        let r = Self::push_inputs(io, v).and_then(|()| Self::send(raw, &self.tunables, v, &mut self.scratch));
         drop(g);
         if let Err(f) = r {
             // An Error status leaves the FMU able to do only reset, restore a state, or free.
             self.phase = Phase::Failed;
             return Err(self.fail(f, f64::NAN));
         }
-        for i in changed {
-            self.sent[i] = v[i].to_bits();
-        }
-        self.retuned = true;
+        self.read_all = true;
         Ok(())
     }
 
@@ -267,7 +263,7 @@ impl Block for FmuBlock {
         self.phase = Phase::Stepping;
         self.first_h = None;
         self.pending = None;
-        self.retuned = false;
+        self.read_all = false;
         for &i in &self.settable {
             self.sent[i] = v[i].to_bits();
         }
@@ -275,7 +271,7 @@ impl Block for FmuBlock {
     }
 
     fn evaluate(&mut self, t: f64, v: &mut [f64]) {
-        let outs = if self.retuned { &self.all_out } else { &self.eval_out };
+        let outs = if self.read_all { &self.all_out } else { &self.eval_out };
         if self.phase != Phase::Stepping || outs.is_empty() {
             return;
         }
@@ -288,7 +284,6 @@ impl Block for FmuBlock {
         if let Err(f) = r {
             let e = self.fail(f, t);
             self.log_error(e.to_string());
-            let outs = if self.retuned { &self.all_out } else { &self.eval_out };
             for g in outs {
                 for &i in &g.idx {
                     v[i] = f64::NAN;
@@ -297,7 +292,7 @@ impl Block for FmuBlock {
             self.phase = Phase::Failed;
             self.pending.get_or_insert(e);
         }
-        self.retuned = false;
+        self.read_all = false;
     }
 
     fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
@@ -446,7 +441,7 @@ impl Block for FmuBlock {
         // The FMU state carries its own inputs and parameters: send everything again, and
         // read every output at the next evaluation.
         self.sent.fill(NEVER);
-        self.retuned = true;
+        self.read_all = true;
         Ok(())
     }
 }
