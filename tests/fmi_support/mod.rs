@@ -118,6 +118,8 @@ pub fn cases() -> Vec<Case> {
             "Encoder" => Settings::new().set("ppr", b.ppr as f64),
             "Friction" => Settings::new().set("bv", 0.01).set("Fc", 0.2).set("Fs", 0.3),
             "Backlash" => Settings::new().set("alpha", 0.05).set("Km", 50.0).set("cm", 0.01),
+            // period 31 bits of 3 samples: 93 samples, two periods and more in the 200 steps
+            "Prbs" => Settings::new().set("n", 5.0).set("bit_samples", 3.0).set("seed", 19.0).set("amplitude", 0.2),
             _ => Settings::new(),
         };
         v.push(Case { name: info.kind.to_string(), kind: info.kind, settings: s });

@@ -147,7 +147,7 @@ mod value_ref_tests {
     use crate::control::engine::slot;
     use crate::control::{Ipd, Pid2Dof};
     use crate::plant::TwoMass;
-    use crate::signal::{Constant, Encoder, Quantizer, Ramp, Saturation, Sine, Step, Table};
+    use crate::signal::{Constant, Encoder, Prbs, Quantizer, Ramp, Saturation, Sine, Step, Table};
 
     fn args(kind: &str) -> Args {
         let mut a = Args::new();
@@ -159,7 +159,7 @@ mod value_ref_tests {
 
     #[test]
     fn value_ref_constants_index_the_variables_they_are_named_for_in_every_kind() {
-        let kinds: [(&str, &[(usize, &str)]); 14] = [
+        let kinds: [(&str, &[(usize, &str)]); 15] = [
             ("TwoMass", TwoMass::VALUE_REFS),
             ("IP", Ipd::VALUE_REFS),
             ("MIP", Ipd::VALUE_REFS),
@@ -174,6 +174,7 @@ mod value_ref_tests {
             ("Encoder", Encoder::VALUE_REFS),
             ("Quantizer", Quantizer::VALUE_REFS),
             ("Table", Table::VALUE_REFS),
+            ("Prbs", Prbs::VALUE_REFS),
         ];
         for (kind, refs) in kinds {
             let block = create(kind, &args(kind)).unwrap_or_else(|e| panic!("{kind}: {e}"));

@@ -29,6 +29,7 @@ fn source_of(kind: &str) -> Option<(&'static str, &'static str)> {
         "Saturation" => ("signal/saturation.rs", src!("signal/saturation.rs")),
         "Constant" | "Step" | "Ramp" | "Sine" => ("signal/sources.rs", src!("signal/sources.rs")),
         "Table" => ("signal/table.rs", src!("signal/table.rs")),
+        "Prbs" => ("signal/prbs.rs", src!("signal/prbs.rs")),
         "IP" | "MIP" | "MIPD" => ("control/ipd.rs", src!("control/ipd.rs")),
         "PI2DoF" | "PID2DoF" => ("control/pid2dof.rs", src!("control/pid2dof.rs")),
         _ => return None,

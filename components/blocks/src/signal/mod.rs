@@ -2,6 +2,7 @@
 //!
 //! - [`encoder`]: incremental encoder (`Encoder`, sampled): counts, measured angle and
 //!   the difference-quotient speed with the 000 bench's coarse resolution;
+//! - [`prbs`]: maximum-length pseudo-random binary sequence (`Prbs`, sampled), LFSR of 2..=32 bits;
 //! - [`quantizer`]: uniform quantizer (`Quantizer`) with four rounding modes;
 //! - [`saturation`]: limiter (`Saturation`) with a limit flag, default ±3.84 N·m;
 //! - [`sources`]: `Constant`, `Step`, `Ramp`, `Sine` (outputs are functions of time);
@@ -12,12 +13,14 @@
 use crate::registry::{KindInfo, Registry};
 
 pub mod encoder;
+pub mod prbs;
 pub mod quantizer;
 pub mod saturation;
 pub mod sources;
 pub mod table;
 
 pub use encoder::Encoder;
+pub use prbs::Prbs;
 pub use quantizer::{Quantizer, Rounding};
 pub use saturation::Saturation;
 pub use sources::{Constant, Ramp, Sine, Step};
@@ -95,6 +98,13 @@ pub fn register(r: &mut Registry) {
         ],
         make: Table::from_args,
     });
+    r.add(KindInfo {
+        kind: "Prbs",
+        summary: "maximum-length PRBS sampled at Ts: LFSR of n bits (2..=32), bit held bit_samples samples, \
+                  y = offset +- amplitude, period (2^n - 1) bit_samples samples",
+        structural: &[],
+        make: |_| Ok(Box::new(Prbs::new())),
+    });
 }
 
 #[cfg(test)]
@@ -106,7 +116,13 @@ mod tests {
     fn all_signal_kinds_are_registered_with_valid_specs() {
         // exactly these kinds come from this module, so each one is checked below
         let plain = ["Encoder", "Quantizer", "Saturation", "Constant", "Step", "Ramp", "Sine"];
-        assert_eq!(kinds_of(super::register), [&plain[..], &["Table"]].concat());
+        let signals = ["Prbs"];
+        assert_eq!(kinds_of(super::register), [&plain[..], &["Table"], &signals[..]].concat());
+        for k in signals {
+            let b = create(k, &Args::new()).unwrap_or_else(|e| panic!("{k}: {e}"));
+            assert_eq!(b.spec().kind, k);
+            assert_eq!(b.spec().validate(), Ok(()));
+        }
         for k in plain {
             let b = create(k, &Args::new()).unwrap_or_else(|e| panic!("{k}: {e}"));
             assert_eq!(b.spec().kind, k);
