@@ -120,6 +120,16 @@ pub fn cases() -> Vec<Case> {
             "Backlash" => Settings::new().set("alpha", 0.05).set("Km", 50.0).set("cm", 0.01),
             // period 31 bits of 3 samples: 93 samples, two periods and more in the 200 steps
             "Prbs" => Settings::new().set("n", 5.0).set("bit_samples", 3.0).set("seed", 19.0).set("amplitude", 0.2),
+            // a linear sweep that ends within the 0.2 s and holds f1 after it
+            "Chirp" => Settings::new()
+                .set("f0", 2.0)
+                .set("f1", 30.0)
+                .set("duration", 0.12)
+                .set("t_start", 0.01)
+                .set("after", 1.0),
+            "Noise" => Settings::new().set("mean", 0.5).set("sd", 2.0).set("seed", 2026.0),
+            "Sum" => Settings::new().arg("signs", Arg::Text("+-+".into())),
+            "Gain" => Settings::new().set("k", -2.5),
             _ => Settings::new(),
         };
         v.push(Case { name: info.kind.to_string(), kind: info.kind, settings: s });
@@ -130,6 +140,21 @@ pub fn cases() -> Vec<Case> {
         name: "Table_file".into(),
         kind: "Table",
         settings: Settings::new().arg("file", Arg::Text(csv.to_string_lossy().into_owned())),
+    });
+    v.push(Case {
+        name: "Chirp_log_repeat".into(),
+        kind: "Chirp",
+        settings: Settings::new()
+            .set("f0", 5.0)
+            .set("f1", 80.0)
+            .set("duration", 0.07)
+            .set("sweep", 1.0)
+            .set("after", 2.0),
+    });
+    v.push(Case {
+        name: "Noise_slow".into(),
+        kind: "Noise",
+        settings: Settings::new().set("Ts", 0.01).set("seed", 0.0),
     });
     v.push(Case { name: "NMassChain_4".into(), kind: "NMassChain", settings: Settings::new().arg("n", Arg::Num(4.0)) });
     v.push(Case {

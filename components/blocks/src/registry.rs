@@ -147,7 +147,7 @@ mod value_ref_tests {
     use crate::control::engine::slot;
     use crate::control::{Ipd, Pid2Dof};
     use crate::plant::TwoMass;
-    use crate::signal::{Constant, Encoder, Prbs, Quantizer, Ramp, Saturation, Sine, Step, Table};
+    use crate::signal::{Chirp, Constant, Encoder, Gain, Noise, Prbs, Quantizer, Ramp, Saturation, Sine, Step, Table};
 
     fn args(kind: &str) -> Args {
         let mut a = Args::new();
@@ -159,7 +159,7 @@ mod value_ref_tests {
 
     #[test]
     fn value_ref_constants_index_the_variables_they_are_named_for_in_every_kind() {
-        let kinds: [(&str, &[(usize, &str)]); 15] = [
+        let kinds: [(&str, &[(usize, &str)]); 18] = [
             ("TwoMass", TwoMass::VALUE_REFS),
             ("IP", Ipd::VALUE_REFS),
             ("MIP", Ipd::VALUE_REFS),
@@ -175,6 +175,9 @@ mod value_ref_tests {
             ("Quantizer", Quantizer::VALUE_REFS),
             ("Table", Table::VALUE_REFS),
             ("Prbs", Prbs::VALUE_REFS),
+            ("Chirp", Chirp::VALUE_REFS),
+            ("Noise", Noise::VALUE_REFS),
+            ("Gain", Gain::VALUE_REFS),
         ];
         for (kind, refs) in kinds {
             let block = create(kind, &args(kind)).unwrap_or_else(|e| panic!("{kind}: {e}"));

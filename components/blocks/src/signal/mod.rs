@@ -2,28 +2,40 @@
 //!
 //! - [`encoder`]: incremental encoder (`Encoder`, sampled): counts, measured angle and
 //!   the difference-quotient speed with the 000 bench's coarse resolution;
+//! - [`chirp`]: linear or logarithmic swept sine (`Chirp`, a function of time);
+//! - [`gain`]: static gain (`Gain`), `y = k u`;
+//! - [`noise`]: seeded Gaussian white noise (`Noise`, sampled), counter-based SplitMix64 + Box–Muller;
 //! - [`prbs`]: maximum-length pseudo-random binary sequence (`Prbs`, sampled), LFSR of 2..=32 bits;
 //! - [`quantizer`]: uniform quantizer (`Quantizer`) with four rounding modes;
 //! - [`saturation`]: limiter (`Saturation`) with a limit flag, default ±3.84 N·m;
 //! - [`sources`]: `Constant`, `Step`, `Ramp`, `Sine` (outputs are functions of time);
+//! - [`sum`]: sum of signed inputs (`Sum`), the signs a structural argument;
 //! - [`table`]: piecewise-linear time table (`Table`) from points or a CSV file.
 //!
 //! Documentation with equations, ports and test names: `docs/blocks/signal.md`.
 
 use crate::registry::{KindInfo, Registry};
 
+pub mod chirp;
 pub mod encoder;
+pub mod gain;
+pub mod noise;
 pub mod prbs;
 pub mod quantizer;
 pub mod saturation;
 pub mod sources;
+pub mod sum;
 pub mod table;
 
+pub use chirp::Chirp;
 pub use encoder::Encoder;
+pub use gain::Gain;
+pub use noise::Noise;
 pub use prbs::Prbs;
 pub use quantizer::{Quantizer, Rounding};
 pub use saturation::Saturation;
 pub use sources::{Constant, Ramp, Sine, Step};
+pub use sum::Sum;
 pub use table::{Table, TableError};
 
 /// Snap `x` to the nearest multiple of `grid` when it lies within
@@ -105,6 +117,33 @@ pub fn register(r: &mut Registry) {
         structural: &[],
         make: |_| Ok(Box::new(Prbs::new())),
     });
+    r.add(KindInfo {
+        kind: "Chirp",
+        summary:
+            "swept sine y = offset + amplitude sin(phi), f0 -> f1 linear or logarithmic over duration from t_start, \
+                  then stop, hold f1 or repeat",
+        structural: &[],
+        make: |_| Ok(Box::new(Chirp::new())),
+    });
+    r.add(KindInfo {
+        kind: "Noise",
+        summary: "Gaussian white noise y = mean + sd z_k sampled at Ts, z_k by Box-Muller from a counter-based \
+                  SplitMix64 stream of seed",
+        structural: &[],
+        make: |_| Ok(Box::new(Noise::new())),
+    });
+    r.add(KindInfo {
+        kind: "Sum",
+        summary: "sum of signed inputs y = s1 u1 + ... + sn un, direct feedthrough",
+        structural: &[("signs", "one '+' or '-' per input, 1 to 64 inputs (Arg::Text, e.g. \"+-\"; default \"++\")")],
+        make: Sum::from_args,
+    });
+    r.add(KindInfo {
+        kind: "Gain",
+        summary: "gain y = k u, direct feedthrough",
+        structural: &[],
+        make: |_| Ok(Box::new(Gain::new())),
+    });
 }
 
 #[cfg(test)]
@@ -116,7 +155,7 @@ mod tests {
     fn all_signal_kinds_are_registered_with_valid_specs() {
         // exactly these kinds come from this module, so each one is checked below
         let plain = ["Encoder", "Quantizer", "Saturation", "Constant", "Step", "Ramp", "Sine"];
-        let signals = ["Prbs"];
+        let signals = ["Prbs", "Chirp", "Noise", "Sum", "Gain"];
         assert_eq!(kinds_of(super::register), [&plain[..], &["Table"], &signals[..]].concat());
         for k in signals {
             let b = create(k, &Args::new()).unwrap_or_else(|e| panic!("{k}: {e}"));
