@@ -36,7 +36,8 @@ fn cases() -> u32 {
 }
 
 /// The kinds fuzzed, with the settings they are exported with: a continuous plant, a sampled
-/// controller with tunable gains, a sampled sensor with an integer parameter, a nonlinear element.
+/// controller with tunable gains, a sampled sensor with an integer parameter, a nonlinear element,
+/// sampled sources with integer parameters and a state (`Prbs`, `Noise`), a block with a text argument (`Sum`).
 fn kinds() -> Vec<(&'static str, Settings)> {
     let b = BenchParams::new(0, 5, 4).unwrap();
     vec![
@@ -52,6 +53,9 @@ fn kinds() -> Vec<(&'static str, Settings)> {
         ("Quantizer", Settings::new()),
         ("Sine", Settings::new()),
         ("NMassChain", Settings::new().arg("n", torsion_blocks::Arg::Num(3.0))),
+        ("Prbs", Settings::new().set("n", 7.0).set("bit_samples", 2.0).set("seed", 9.0)),
+        ("Noise", Settings::new().set("sd", 0.5)),
+        ("Sum", Settings::new().arg("signs", torsion_blocks::Arg::Text("+-+".into()))),
     ]
 }
 

@@ -126,23 +126,21 @@ impl ChirpParams {
     pub fn output(&self, t: f64) -> (f64, f64) {
         let tau = t - self.t_start;
         let big_t = self.duration;
-        let (phase, f) = if tau < 0.0 {
+        if tau < 0.0 || (tau > big_t && self.after == After::Stop) {
             return (self.offset, 0.0);
-        } else if tau <= big_t && self.after != After::Repeat {
-            (self.phase(tau), self.freq(tau))
-        } else {
-            match self.after {
-                After::Stop => return (self.offset, 0.0),
-                After::Hold => (self.phase_end + TAU * self.f1 * (tau - big_t), self.f1),
-                After::Repeat => {
-                    let c = tau / big_t;
-                    let mut j = libm::floor(c);
-                    if c - j > 1.0 - RESTART_TOL * big_t.max(1.0) / big_t {
-                        j += 1.0;
-                    }
-                    let r = (tau - j * big_t).max(0.0);
-                    (self.phase(r), self.freq(r))
+        }
+        let (phase, f) = match self.after {
+            After::Stop => (self.phase(tau), self.freq(tau)),
+            After::Hold if tau <= big_t => (self.phase(tau), self.freq(tau)),
+            After::Hold => (self.phase_end + TAU * self.f1 * (tau - big_t), self.f1),
+            After::Repeat => {
+                let c = tau / big_t;
+                let mut j = libm::floor(c);
+                if c - j > 1.0 - RESTART_TOL * big_t.max(1.0) / big_t {
+                    j += 1.0;
                 }
+                let r = (tau - j * big_t).max(0.0);
+                (self.phase(r), self.freq(r))
             }
         };
         (self.offset + self.amplitude * libm::sin(phase), f)

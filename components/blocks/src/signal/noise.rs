@@ -11,9 +11,9 @@
 //!
 //! (all integer arithmetic mod 2^64). `x_i` is the `i`-th output of the SplitMix64 generator
 //! (G. Steele, D. Lea, C. Flood, "Fast splittable pseudorandom number generators", OOPSLA 2014;
-//! the generator `rand_xoshiro::SplitMix64` implements and rand seeds its xoshiro generators
-//! with) started from `start`, itself the first output of SplitMix64 from `seed`, so that
-//! neighbouring seeds start at unrelated points of the 2^64 cycle.
+//! also `rand_xoshiro::SplitMix64`, with which rand seeds its xoshiro generators) started from
+//! `start`, itself the first output of SplitMix64 from `seed`, so that neighbouring seeds start
+//! at unrelated points of the 2^64 cycle.
 //!
 //! Why this small generator rather than a stateful one from a crate (e.g. xoshiro256++ with
 //! `rand_distr`'s ziggurat): sample `k` is a pure function of `(seed, k)` — **counter-based** —
@@ -187,7 +187,7 @@ impl Block for Noise {
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         let mut x = [0.0];
         restore_into(&mut x, s)?;
-        if !(x[0] >= 0.0 && x[0] < K_MAX as f64 && x[0].fract() == 0.0) {
+        if !((0.0..K_MAX as f64).contains(&x[0]) && x[0].fract() == 0.0) {
             return Err(BlockError::out_of_range("state: sample index k", x[0], "integer in [0, 2^53)"));
         }
         self.k = x[0] as u64;

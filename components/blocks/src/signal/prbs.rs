@@ -250,7 +250,7 @@ impl Block for Prbs {
         };
         let seed = v[Self::SEED];
         let max = p.period_bits().min(SEED_MAX);
-        if seed < 1.0 || seed > max as f64 {
+        if !(1.0..=max as f64).contains(&seed) {
             return Err(BlockError::out_of_range(
                 "seed",
                 seed,
@@ -288,10 +288,10 @@ impl Block for Prbs {
         restore_into(&mut x, s)?;
         let (reg, held) = (x[0], x[1]);
         let max = self.p.period_bits() as f64;
-        if !(reg >= 1.0 && reg <= max && reg.fract() == 0.0) {
+        if !((1.0..=max).contains(&reg) && reg.fract() == 0.0) {
             return Err(BlockError::out_of_range("state: register", reg, format!("integer in [1, {max}]")));
         }
-        if !(held >= 0.0 && held < self.p.bit_samples as f64 && held.fract() == 0.0) {
+        if !((0.0..self.p.bit_samples as f64).contains(&held) && held.fract() == 0.0) {
             let allowed = format!("integer in [0, {}]", self.p.bit_samples - 1);
             return Err(BlockError::out_of_range("state: samples held", held, allowed));
         }
@@ -314,7 +314,7 @@ mod tests {
             }
             b >>= 1;
             a <<= 1;
-            if a >> n & 1 == 1 {
+            if (a >> n) & 1 == 1 {
                 a ^= p;
             }
         }
@@ -437,7 +437,7 @@ mod tests {
                 if o == 0 {
                     bits[i]
                 } else {
-                    bits[i] >> o | bits[i + 1] << (64 - o)
+                    (bits[i] >> o) | (bits[i + 1] << (64 - o))
                 }
             };
             for lag in 0..len {

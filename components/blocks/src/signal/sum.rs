@@ -66,10 +66,12 @@ impl Sum {
             match c {
                 '+' => negative.push(false),
                 '-' => negative.push(true),
-                _ => return Err(BlockError::Other(format!(
+                _ => {
+                    return Err(BlockError::Other(format!(
                     "structural argument signs = \"{signs}\": character {} is '{c}'; allowed '+' or '-', one per input",
                     i + 1
-                ))),
+                )))
+                }
             }
         }
         let mut vars: Vec<VarSpec> = (1..=n)
