@@ -335,6 +335,7 @@ mod tests {
     }
 
     /// The distinct prime factors of `m` by trial division.
+    #[allow(clippy::manual_is_multiple_of)] // u64::is_multiple_of needs Rust 1.87 (workspace: 1.85)
     fn prime_factors(mut m: u64) -> Vec<u64> {
         let mut f = Vec::new();
         let mut d = 2;
