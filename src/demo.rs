@@ -3,7 +3,7 @@
 //! The paper-000 test bench at `q = 0.2751` (`m, n = 0, 5`, 4 mm shaft, 000
 //! Sec. IV, Fig. 13) under IP control:
 //!
-//! [`torsion_master::bench::Experiment`] — the one closed-loop bench experiment that scripts'
+//! [`torsion_experiments::Experiment`] — the one closed-loop bench experiment that scripts'
 //! `bench_system` and the sweeps build too:
 //!
 //! ```text
@@ -14,8 +14,8 @@
 //!
 //! - plant: [`Layout::TwoMass`] (exact ZOH), all quantities referred to the motor side (`w_l` is
 //!   the referred load speed, physical `w_l/Ng`);
-//! - gains: [`torsion_design::design_ip`]`(q)` (000 eq. 23, normalized), then
-//!   `Gains::denormalize(jm, ω_a, q)` (000 eqs. 7–8); the controller's own limit is the
+//! - gains: [`torsion_experiments::design::cra`], i.e. `design_ip(q)` (000 eq. 23, normalized),
+//!   then `Gains::denormalize(jm, ω_a, q)` (000 eqs. 7–8); the controller's own limit is the
 //!   actuator's ±3.84 N.m, with its anti-windup (conditional integration);
 //! - the motor encoder quantizes the speed to `2π/(8000·1 ms) = 0.7854 rad/s`;
 //! - base step 0.1 ms for the plant, the encoder and the controller every 10 base
@@ -31,7 +31,9 @@ use anyhow::Context;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use torsion_blocks::plant::BenchParams;
-use torsion_master::bench::{Controller, Experiment, Layout};
+use torsion_design::{Controller, Gains};
+use torsion_experiments::bench::Layout;
+use torsion_experiments::{design, Experiment};
 use torsion_master::metrics::{step_info, StepOptions};
 
 /// Height of the speed reference step (rad/s, motor side).
@@ -55,10 +57,10 @@ pub const COLUMNS: [&str; 7] = ["time", "w_ref", "w_m", "w_l", "w_meas", "tau_cm
 pub struct DemoOutcome {
     /// The bench case that ran (`m, n = 0, 5`, q = 0.2751).
     pub bench: BenchParams,
-    /// Normalized IP gains `(Kp*, Ki*)` (000 eq. 23).
-    pub normalized: (f64, f64),
-    /// Physical gains `(Kp [N.m.s/rad], Ki [N.m/rad])` (000 eqs. 7–8).
-    pub gains: (f64, f64),
+    /// Normalized IP gains `Kp*, Ki*` (000 eq. 23; `Kd* = Td* = 0`).
+    pub normalized: Gains,
+    /// Physical IP gains `Kp` (N.m.s/rad), `Ki` (N.m/rad) (000 eqs. 7–8; `Kd = Td = 0`).
+    pub gains: Gains,
     /// Load-speed overshoot over the final value (%, python-control's `step_info`).
     pub overshoot_pct: f64,
     /// Time after the step from which `|w_l − w_f| ≤ 2 % |w_f − w_l(t_step)|` for good, `w_f`
@@ -93,7 +95,7 @@ pub fn run(out: &Path) -> anyhow::Result<String> {
     writeln!(
         r,
         "  IP gains (eq. 23): Kp* = {:.4}, Ki* = {:.4} -> Kp = {:.5} N.m.s/rad, Ki = {:.5} N.m/rad (eqs. 7-8)",
-        o.normalized.0, o.normalized.1, o.gains.0, o.gains.1
+        o.normalized.kp, o.normalized.ki, o.gains.kp, o.gains.ki
     )?;
     writeln!(
         r,
@@ -127,9 +129,8 @@ pub fn run(out: &Path) -> anyhow::Result<String> {
 /// Build and run the demo system, write the CSV, compute the step metrics.
 pub fn simulate(out: &Path) -> anyhow::Result<DemoOutcome> {
     let bench = BenchParams::paper(0, 5)?;
-    let design = torsion_design::design_ip(bench.q).context("IP design of 000 eq. 23")?;
-    let gains = design.gains.denormalize(bench.jm, bench.wa, bench.q).context("denormalizing the IP gains")?;
-    let mut x = Experiment::new(bench, Controller::Ip, (gains.kp, gains.ki, 0.0, 0.0));
+    let designed = design::cra(&bench, Controller::Ip).context("IP design of 000 eq. 23 and eqs. 7-8")?;
+    let mut x = Experiment::new(bench, Controller::Ip, designed.gains);
     (x.step, x.t_step, x.layout, x.base_step) = (W_REF, T_STEP, Layout::TwoMass, Some(BASE_STEP));
     let mut desc = x.desc()?;
     desc.recording.every = (bench.ts / BASE_STEP).round() as u64;
@@ -152,8 +153,8 @@ pub fn simulate(out: &Path) -> anyhow::Result<DemoOutcome> {
     };
     Ok(DemoOutcome {
         bench,
-        normalized: (design.gains.kp, design.gains.ki),
-        gains: (gains.kp, gains.ki),
+        normalized: designed.normalized(),
+        gains: designed.gains,
         overshoot_pct: info.overshoot,
         settling_time: info.settled.then_some(info.settling_time),
         final_error_wl: tail(wl),

@@ -1,12 +1,12 @@
 //! `torsion sweep`: the parallel q sweep of IP and m-IP bench designs, a thin front end on the
-//! study machinery ([`torsion_script::qsweep`], [`torsion_master::study`]).
+//! study machinery ([`torsion_experiments::qsweep`], [`torsion_master::study`]).
 //!
 //! ```text
 //! torsion sweep                                   # 1000 runs, q 0.1..0.9, IP and m-IP, 4 s each
 //! torsion sweep --runs 200 --controllers ip --threads 1 --csv out/sweep.csv
 //! ```
 //! Each run designs the controller for its `q` (000 eqs. 23, 41), simulates the bench experiment
-//! (`torsion_master::bench::Experiment::desc`: 10 rad/s step, encoder, ±3.84 N·m) and keeps the
+//! (`torsion_experiments::Experiment::desc`: 10 rad/s step, encoder, ±3.84 N·m) and keeps the
 //! load-speed step figures (`step_info` against the step). Prints a summary per controller and the
 //! wall time; a progress bar on stderr when it is a terminal.
 
@@ -14,7 +14,7 @@ use anyhow::Context;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use torsion_script::qsweep::{run, Config};
+use torsion_experiments::qsweep::{run, Config};
 
 /// Arguments of `torsion sweep`.
 #[derive(clap::Args, Debug)]

@@ -110,15 +110,16 @@ fn an_fmu_instance_runs_like_the_native_block_and_saves_with_a_relative_path() {
     // The IP bench with its TwoMass plant replaced by torsion's own exported FMU (FMI 2.0):
     // bit-identical to the native plant under both couplings; the saved description names the
     // FMU relative to itself; `torsion simulate` and a script's `load_system` of it run the same.
-    use torsion_master::bench::{Controller, Experiment};
+    use torsion_design::Controller;
+    use torsion_experiments::Experiment;
     use torsion_master::{Coupling, Kind, SystemDesc};
     let dir = tempfile::tempdir().unwrap();
     let fmu = dir.path().join("fmus").join("TwoMass.fmu");
     fmi_support::export("TwoMass", &torsion_fmi::Settings::new(), &fmu);
     let p = torsion_blocks::plant::BenchParams::paper(0, 5).unwrap();
-    let g = torsion_design::design_ip(p.q).unwrap().gains.denormalize(p.jm, p.wa, p.q).unwrap();
+    let g = torsion_experiments::design::cra(&p, Controller::Ip).unwrap().gains;
     for coupling in [Coupling::GaussSeidel, Coupling::Jacobi] {
-        let mut native = Experiment::new(p, Controller::Ip, (g.kp, g.ki, 0.0, 0.0)).desc().unwrap();
+        let mut native = Experiment::new(p, Controller::Ip, g).desc().unwrap();
         native.coupling = coupling;
         let mut with_fmu = native.clone();
         let plant = with_fmu.index("plant").unwrap();

@@ -306,18 +306,6 @@ pub enum Error {
     /// An FMU instance that cannot be opened, instantiated or run (file, function, time).
     #[error(transparent)]
     Fmu(Box<torsion_fmu::FmuError>),
-    /// A bench experiment option out of range.
-    #[error("bench experiment ({controller}): option '{option}' = {value} is not allowed: {allowed}")]
-    BenchOption {
-        /// Block kind of the experiment's controller.
-        controller: String,
-        /// Name of the option, e.g. `limit`, `backlash`.
-        option: &'static str,
-        /// The value given.
-        value: f64,
-        /// The allowed range with its unit, e.g. `> 0 (N.m)`.
-        allowed: &'static str,
-    },
     /// Anything else raised by a user observer or manipulator, as a sentence.
     #[error("{0}")]
     Other(String),

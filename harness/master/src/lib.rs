@@ -30,9 +30,8 @@
 //! it; a sweep of every output and local at the end of each run call catches the
 //! values nobody reads.
 //!
-//! [`mod@bench`] assembles the paper-000 test bench (plain `TwoMass`, or the split
-//! layout rotor — Backlash — drive — Shaft — load) from
-//! [`torsion_blocks::plant::BenchParams`] with stable port paths.
+//! The papers' bench, its experiment and sweeps are built on this crate in
+//! `torsion-experiments`.
 //!
 //! See `docs/architecture.md` for the multi-rate semantics, the delay each
 //! connection adds in each [`Coupling`], and error handling.
@@ -40,7 +39,6 @@
 // `u64::is_multiple_of` needs Rust 1.87; the workspace declares rust-version 1.85.
 #![allow(clippy::manual_is_multiple_of)]
 
-pub mod bench;
 mod builder;
 pub mod desc;
 mod error;

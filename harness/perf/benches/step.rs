@@ -1,4 +1,5 @@
-//! Criterion benchmarks of the step loop. Workloads: `torsion_perf::experiment`.
+//! Criterion benchmarks of the step loop. Workloads: `torsion_experiments::workloads` (the
+//! papers' experiments) and `torsion_perf::experiment` (the inertia chain).
 //!
 //! `cargo bench -p torsion-perf --bench step [-- FILTER]`; groups:
 //! - `do_step/<kind>`: one `do_step` of every registered block kind (default parameters; sampled
@@ -19,9 +20,10 @@ use std::time::Duration;
 use torsion_blocks::{kinds, Arg, Args};
 use torsion_core::Instance;
 use torsion_design::Controller;
+use torsion_experiments::workloads::{self, backlash_bench, paper_ip, steps};
 use torsion_master::study::Exec;
-use torsion_perf::experiment::{self, backlash_bench, inertia_chain, steps};
-use torsion_perf::{fused, paper_ip, sweep};
+use torsion_perf::experiment::{self, inertia_chain};
+use torsion_perf::{fused, sweep};
 
 fn do_step(c: &mut Criterion) {
     let mut g = c.benchmark_group("do_step");
@@ -120,7 +122,7 @@ fn sweep_1000(c: &mut Criterion) {
     g.finish();
 }
 
-/// Per-run cost of a `monte_carlo` row (study machinery, `bench::Experiment::desc`, streamed
+/// Per-run cost of a `monte_carlo` row (study machinery, `Experiment::desc`, streamed
 /// `step_info` metrics) against a row of the hard-wired q sweep (`torsion_perf::sweep::run_one`:
 /// the same description, a builder and one online metrics observer), and 200 rows on 1 and 2
 /// threads.
@@ -130,7 +132,7 @@ fn study(c: &mut Criterion) {
     g.bench_function("hardwired_sweep_row", |b| {
         b.iter(|| sweep::run_one(black_box(Controller::Ip), 0.2751, 4.0).unwrap())
     });
-    let st = experiment::monte_carlo_study(200).unwrap();
+    let st = workloads::monte_carlo_study(200).unwrap();
     let mut i = 0;
     g.bench_function("monte_carlo_row", |b| {
         b.iter(|| {

@@ -9,6 +9,9 @@ pub enum Error {
     /// The master refused or failed the system (description, build, run).
     #[error(transparent)]
     Harness(Box<torsion_master::Error>),
+    /// A paper experiment could not be defined, designed or described.
+    #[error(transparent)]
+    Experiment(Box<torsion_experiments::Error>),
     /// A block could not be made from its kind, arguments and parameters.
     #[error(transparent)]
     Build(Box<torsion_blocks::BuildError>),
@@ -24,12 +27,6 @@ pub enum Error {
     /// An instance call of a hand-fused loop failed.
     #[error(transparent)]
     Instance(Box<torsion_core::Error>),
-    /// The inertia ratio of a sweep point is outside (0, 1).
-    #[error("inertia ratio q = {q} is outside the open interval (0, 1) (000 eq. 5)")]
-    BadQ {
-        /// The ratio asked for.
-        q: f64,
-    },
     /// An inertia chain needs at least one body.
     #[error("an inertia chain needs n >= 1 bodies, got n = {n}")]
     BadChain {
@@ -60,4 +57,5 @@ macro_rules! boxed_from {
     )*};
 }
 boxed_from!(torsion_master::Error => Harness, torsion_blocks::BuildError => Build,
-    torsion_design::DesignError => Design, torsion_core::Error => Instance);
+    torsion_design::DesignError => Design, torsion_core::Error => Instance,
+    torsion_experiments::Error => Experiment);

@@ -1,7 +1,7 @@
 //! Hand-fused loops of the IP bench experiment without the master: the floor of the comparison.
 //!
 //! Every loop computes exactly what the master computes for the description of a
-//! [`torsion_master::bench::Experiment`] in the two-mass layout with encoder feedback and no
+//! [`torsion_experiments::Experiment`] in the two-mass layout with encoder feedback and no
 //! load torque (instances `ref` Step, `ctrl` IP/MIP/MIPD with its own limit, `enc` Encoder,
 //! `plant` TwoMass; Gauss–Seidel coupling, every block at rate 1), with the same
 //! floating-point operations in the same order, so the results are bit-identical (tested
@@ -34,7 +34,8 @@ use torsion_blocks::plant::TwoMass;
 use torsion_blocks::signal::{Encoder, Step};
 use torsion_core::Block;
 use torsion_design::Controller;
-use torsion_master::bench::{Experiment, Layout};
+use torsion_experiments::bench::Layout;
+use torsion_experiments::Experiment;
 use torsion_master::SystemDesc;
 
 /// State after a run: `[w_m, w_l, phi_m, tau]` (rad/s, rad/s, rad, N·m) at the last point.

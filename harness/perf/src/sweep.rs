@@ -1,6 +1,6 @@
 //! The hard-wired parallel q sweep: IP and m-IP bench experiments over a grid of inertia ratios,
 //! without the study machinery (the baseline of the criterion `study/hardwired_sweep_row`
-//! comparison; `torsion sweep` runs `torsion_script::qsweep` on `torsion_master::study`).
+//! comparison; `torsion sweep` runs `torsion_experiments::qsweep` on `torsion_master::study`).
 //!
 //! Each run is the description of [`for_q`] (the experiment of `torsion sweep`: the load side
 //! of bench (0, 5), `jm = q jl/(1 − q)`, CRA design of 000 eq. 23 or 41 denormalized by
@@ -13,13 +13,13 @@
 //! `j = ⌊i/c⌋`, `n = ⌈runs/c⌉` (1000 runs, IP and m-IP: 500 values of q each, both ends included).
 
 use crate::error::Error;
-use crate::experiment::for_q;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::time::Instant;
 use torsion_design::Controller;
+pub use torsion_experiments::qsweep::{Config, Metrics, Run, Sweep};
+use torsion_experiments::workloads::for_q;
 use torsion_master::{Observer, SystemView, VarId};
-pub use torsion_script::qsweep::{Config, Metrics, Run, Sweep};
 
 /// Online step-response metrics of `plant.w_l` against the step height `r` (overshoot, and
 /// the settling time as the last point outside the band `r ± band·|r|`), of the applied torque

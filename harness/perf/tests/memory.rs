@@ -1,7 +1,8 @@
 //! Memory of a run with the StreamRecorder is flat in the number of steps; the in-memory
 //! Recorder grows by its columns per step. Counted with `torsion_perf::alloc::Counting`.
 
-use torsion_perf::{alloc, experiment, paper_ip};
+use torsion_experiments::workloads::paper_ip;
+use torsion_perf::{alloc, experiment};
 
 #[global_allocator]
 static A: alloc::Counting = alloc::Counting;

@@ -5,11 +5,12 @@
 //! their physics.
 
 use torsion_design::Controller;
-use torsion_master::bench::Experiment;
+use torsion_experiments::workloads::{backlash_bench, for_q, linear_desc, paper_ip, steps, T_END};
+use torsion_experiments::Experiment;
 use torsion_master::Recorder;
-use torsion_perf::experiment::{backlash_bench, for_q, inertia_chain, linear_desc, steps, T_END};
+use torsion_perf::experiment::inertia_chain;
+use torsion_perf::fused;
 use torsion_perf::sweep::{self, Config, StepMetrics};
-use torsion_perf::{fused, paper_ip};
 
 /// Run the description of `e` over [`T_END`] with its recorder.
 fn recorded(e: &Experiment) -> Recorder {
@@ -50,7 +51,7 @@ fn hand_fused_loops_reproduce_the_master_bit_for_bit() {
     all_loops_match_the_master(&mip, 1000);
     let g =
         Controller::Mipd.design(e.params.q).unwrap().gains.denormalize(e.params.jm, e.params.wa, e.params.q).unwrap();
-    let mipd = Experiment::new(e.params, Controller::Mipd, (g.kp, g.ki, g.kd, g.td));
+    let mipd = Experiment::new(e.params, Controller::Mipd, g);
     all_loops_match_the_master(&mipd, 1000);
     assert!(fused::equations(&mip, 10).is_err(), "the equations are written for IP only");
     assert!(fused::blocks(&backlash_bench(0.0).unwrap(), 10).is_err(), "the loops are written for the two-mass layout");
@@ -64,8 +65,9 @@ fn ip_bench_experiment_uses_the_paper_design_and_settles_clear_of_the_limit() {
     let p = e.params;
     assert!((p.q - 0.2751).abs() < 5e-5);
     let k = p.jm / p.q;
-    assert!((e.kp - 5.0 / (4.0 * 2f64.sqrt()) * k * p.wa).abs() < 1e-12 * e.kp);
-    assert!((e.ki - 0.25 * k * p.wa.powi(2)).abs() < 1e-12 * e.ki);
+    let g = e.gains;
+    assert!((g.kp - 5.0 / (4.0 * 2f64.sqrt()) * k * p.wa).abs() < 1e-12 * g.kp);
+    assert!((g.ki - 0.25 * k * p.wa.powi(2)).abs() < 1e-12 * g.ki);
     assert_eq!((e.controller, e.limit, e.h()), (Controller::Ip, 3.84, 1e-3));
     let r = recorded(&e);
     let (tau, cmd) = (r.series("tau").unwrap(), r.series("tau_cmd").unwrap());

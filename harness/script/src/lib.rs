@@ -5,7 +5,6 @@
 //! - [`metrics`]: re-export of [`torsion_master::metrics`] (`step_info` after python-control,
 //!   window statistics, fraction of time at a limit, an oscillation measure);
 //! - [`plot`]: SVG figures (plotters, SVG backend only);
-//! - [`qsweep`]: the q sweep of `torsion sweep` on the study machinery;
 //! - [`runner`]: runs scripts, collects assertions and metrics, prints the table and writes
 //!   `summary.json` (the library side of `torsion run`).
 //!
@@ -16,7 +15,6 @@ pub mod api;
 mod context;
 pub use torsion_master::metrics;
 pub mod plot;
-pub mod qsweep;
 pub mod runner;
 
 pub use context::set_memory_probe;

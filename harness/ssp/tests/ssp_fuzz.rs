@@ -12,7 +12,8 @@ use std::io::{Read, Write};
 use std::path::PathBuf;
 use std::sync::OnceLock;
 use torsion_blocks::plant::BenchParams;
-use torsion_master::bench::{Controller, Experiment};
+use torsion_design::Controller;
+use torsion_experiments::Experiment;
 use torsion_ssp::{export, import, import_ssd, ExportOptions};
 
 fn cases() -> u32 {
@@ -30,8 +31,8 @@ fn valid() -> &'static (Vec<u8>, String) {
     static V: OnceLock<(Vec<u8>, String)> = OnceLock::new();
     V.get_or_init(|| {
         let b = BenchParams::new(0, 5, 4).unwrap();
-        let g = torsion_design::design_ip(b.q).unwrap().gains.denormalize(b.jm, b.wa, b.q).unwrap();
-        let d = Experiment::new(b, Controller::Ip, (g.kp, g.ki, 0.0, 0.0)).desc().unwrap();
+        let g = torsion_experiments::design::cra(&b, Controller::Ip).unwrap().gains;
+        let d = Experiment::new(b, Controller::Ip, g).desc().unwrap();
         let p = work().join("valid.ssp");
         let e = export(&d, &p, &ExportOptions { stop_time: Some(1.0), ..Default::default() }).unwrap();
         (std::fs::read(&p).unwrap(), e.ssd)

@@ -7,7 +7,9 @@ use serde_json::{json, Value};
 use std::path::PathBuf;
 use std::process::Command;
 use torsion_blocks::plant::BenchParams;
-use torsion_master::bench::{Experiment, Layout, Mesh};
+use torsion_design::Controller;
+use torsion_experiments::bench::{Layout, Mesh};
+use torsion_experiments::Experiment;
 use torsion_master::{Coupling, SystemDesc};
 use torsion_ssp::{export, ExportOptions};
 
@@ -46,8 +48,8 @@ fn run_python(job: &Value, name: &str) -> Value {
 /// 000 Fig. 13: IP at q = 0.2751 on the two-mass bench (m = 0, n = 5, shaft 4), encoder, limit.
 fn ip_bench(layout: Layout) -> SystemDesc {
     let b = BenchParams::new(0, 5, 4).unwrap();
-    let g = torsion_design::design_ip(b.q).unwrap().gains.denormalize(b.jm, b.wa, b.q).unwrap();
-    let mut x = Experiment::new(b, torsion_master::bench::Controller::Ip, (g.kp, g.ki, 0.0, 0.0));
+    let g = torsion_experiments::design::cra(&b, Controller::Ip).unwrap().gains;
+    let mut x = Experiment::new(b, Controller::Ip, g);
     x.layout = layout;
     let mut d = x.desc().unwrap();
     d.coupling = Coupling::Jacobi;

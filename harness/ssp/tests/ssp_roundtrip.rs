@@ -5,7 +5,8 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use torsion_blocks::plant::BenchParams;
-use torsion_master::bench::Experiment;
+use torsion_design::Controller;
+use torsion_experiments::Experiment;
 use torsion_master::SystemDesc;
 use torsion_ssp::{export, import, ExportOptions};
 
@@ -17,8 +18,8 @@ fn work() -> PathBuf {
 
 fn bench() -> SystemDesc {
     let b = BenchParams::new(0, 5, 4).unwrap();
-    let g = torsion_design::design_ip(b.q).unwrap().gains.denormalize(b.jm, b.wa, b.q).unwrap();
-    let mut d = Experiment::new(b, torsion_master::bench::Controller::Ip, (g.kp, g.ki, 0.0, 0.0)).desc().unwrap();
+    let g = torsion_experiments::design::cra(&b, Controller::Ip).unwrap().gains;
+    let mut d = Experiment::new(b, Controller::Ip, g).desc().unwrap();
     d.title = Some("000 Fig. 13 IP bench".into());
     d
 }

@@ -1,12 +1,12 @@
 use super::*;
-use crate::bench::Experiment;
 use crate::metrics;
-use torsion_blocks::plant::BenchParams;
 
 /// The IP bench at q = 0.2751 (bench (0, 5)) with the gains of 000 Fig. 13, as a description.
 fn ip_desc() -> SystemDesc {
-    let p = BenchParams::paper(0, 5).unwrap();
-    Experiment::new(p, torsion_design::Controller::Ip, (0.0457, 0.566, 0.0, 0.0)).desc().unwrap()
+    let mut d = crate::tests::desc::ip_bench();
+    d.set_param("ctrl.Kp", 0.0457).unwrap();
+    d.set_param("ctrl.Ki", 0.566).unwrap();
+    d
 }
 
 fn specs(list: &[(&str, &str)]) -> Vec<MetricSpec> {

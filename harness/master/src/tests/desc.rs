@@ -1,15 +1,16 @@
 //! `SystemDesc`: the JSON format (round trip, exact numbers, errors with paths) and the build
 //! path (a description builds the same system as the builder calls it stands for).
 
-use crate::bench::{add_bench, Controller, Experiment, Layout, Mesh};
 use crate::desc::{Change, InstanceDesc};
 use crate::*;
-use torsion_blocks::plant::BenchParams;
-use torsion_blocks::{instantiate, Arg, Args};
+use torsion_blocks::{Arg, Args};
 
-fn ip_bench() -> Experiment {
-    // 000 Fig. 13 loop at q = 0.2751; the gains are not the design's (any stable pair will do here)
-    Experiment::new(BenchParams::paper(0, 5).unwrap(), Controller::Ip, (0.07244, 0.21128, 0.0, 0.0))
+/// The IP loop of the paper-000 bench at q = 0.2751 as a description: `ref` Step 10 rad/s →
+/// `ctrl` IP (Kp = 0.07244, Ki = 0.21128: any stable pair, not the design's; ±3.84 N.m) →
+/// `plant` TwoMass, `enc` Encoder (8000 ppr) → `ctrl.y`; 1 ms. The bytes are
+/// `torsion_experiments::Experiment::desc` of that loop (pinned there).
+pub(crate) fn ip_bench() -> SystemDesc {
+    SystemDesc::from_json(include_str!("ip_bench.json"), "ip_bench.json").unwrap()
 }
 
 fn json_err(text: &str) -> (String, String) {
@@ -25,14 +26,14 @@ fn json_err(text: &str) -> (String, String) {
 
 /// A small valid description as JSON, with `patch` applied to its text.
 fn patched(from: &str, to: &str) -> String {
-    let d = ip_bench().desc().unwrap().to_json();
+    let d = ip_bench().to_json();
     assert!(d.contains(from), "{from} not in the description");
     d.replacen(from, to, 1)
 }
 
 #[test]
 fn json_round_trips_exactly_and_is_a_fixed_point() {
-    let mut d = ip_bench().desc().unwrap();
+    let mut d = ip_bench();
     // numbers that only the shortest round-trip form keeps: 0.1 + 0.2, a subnormal, 1/3
     d.instances[0].params.set("amplitude", 0.1 + 0.2);
     d.instances[1].params.set("Kp", 1.0 / 3.0);
@@ -127,7 +128,7 @@ fn system_errors_name_the_element_and_the_builder_facts() {
     assert_eq!(at, "recording.vars[2].path");
     assert!(matches!(&e, Error::UnknownVariable { name, .. } if name == "w_x"));
     // a start value on an input that a connection drives is refused where it is set
-    let mut d = ip_bench().desc().unwrap();
+    let mut d = ip_bench();
     d.instances[1].params.set("r", 3.0);
     match d.check() {
         Err(Error::At { at, source }) => {
@@ -139,69 +140,14 @@ fn system_errors_name_the_element_and_the_builder_facts() {
         other => panic!("{other:?}"),
     }
     // checks that only the build can make (an unconnected input without start value) come through as they are
-    let mut d = ip_bench().desc().unwrap();
+    let mut d = ip_bench();
     d.connections.retain(|c| c.to != "enc.phi");
     assert!(matches!(d.check(), Ok(()) | Err(Error::Unconnected { .. })));
 }
 
 #[test]
-fn a_description_builds_the_system_its_builder_calls_make() {
-    // The IP bench desc against the same loop wired by hand through SystemBuilder and add_bench:
-    // every recorded value bit for bit, both couplings and both layouts.
-    for split in [false, true] {
-        for coupling in [Coupling::GaussSeidel, Coupling::Jacobi] {
-            let mut x = ip_bench();
-            let p = x.params;
-            if split {
-                x.layout = Layout::Split(Mesh::suggested(&p, 0.01));
-            }
-            let mut d = x.desc().unwrap();
-            d.coupling = coupling;
-            let sim = d.simulate(0.5, |_| {}).unwrap();
-
-            let mut b = SystemBuilder::new();
-            b.coupling(coupling);
-            let a = Args::new();
-            b.add(instantiate("ref", "Step", &a, &[("amplitude", 10.0)]).unwrap()).unwrap();
-            let c = [("Ts", p.ts), ("Kp", 0.07244), ("Ki", 0.21128), ("u_min", -3.84), ("u_max", 3.84)];
-            b.add(instantiate("ctrl", "IP", &a, &c).unwrap()).unwrap();
-            b.add(instantiate("enc", "Encoder", &a, &[("Ts", p.ts), ("ppr", 8000.0)]).unwrap()).unwrap();
-            let ports = add_bench(&mut b, "plant", &p, x.layout).unwrap();
-            // add_bench names the split parts plant_rotor, ...; the description uses rotor, ...
-            let fix = |s: &str| if split { s.replacen("plant_", "", 1) } else { s.to_string() };
-            b.connect("ref.y", "ctrl.r").unwrap();
-            b.connect(&ports.phi_m, "enc.phi").unwrap();
-            b.connect("enc.w", "ctrl.y").unwrap();
-            b.connect("ctrl.u", &ports.tau_m).unwrap();
-            let rec = b.observe(
-                Recorder::new()
-                    .record("ref.y", "w_ref")
-                    .record(&ports.w_m, "w_m")
-                    .record(&ports.w_l, "w_l")
-                    .record("enc.w", "w_meas")
-                    .record("ctrl.u_unsat", "tau_cmd")
-                    .record("ctrl.u", "tau"),
-            );
-            let mut sys = b.build(x.h(), 0.0).unwrap();
-            sys.run_until(0.5).unwrap();
-            let r = sys.observer(rec).unwrap();
-            assert_eq!(fix(&ports.w_l), d.recording.vars[2].path);
-            assert_eq!(fix(&ports.tau_m), d.connections.iter().find(|c| c.from == "ctrl.u").unwrap().to);
-            for alias in ["w_ref", "w_m", "w_l", "w_meas", "tau_cmd", "tau"] {
-                let (a, b) = (sim.recorder.series(alias).unwrap(), r.series(alias).unwrap());
-                assert_eq!(a.len(), b.len());
-                let same = a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
-                assert!(same, "split {split}, {coupling:?}: {alias} differs");
-            }
-            let wl = sim.recorder.series("w_l").unwrap();
-            assert!(wl.iter().any(|&w| w > 5.0), "split {split}, {coupling:?}: the loop moves the load");
-        }
-    }
-}
-
-#[test]
 fn end_times_must_be_on_the_grid_and_after_the_start() {
-    let d = ip_bench().desc().unwrap();
+    let d = ip_bench();
     assert_eq!(d.steps_to(0.5).unwrap(), 500);
     assert!(matches!(d.steps_to(0.0015), Err(Error::OffGrid { t, .. }) if t == 0.0015));
     assert!(matches!(d.steps_to(0.0004), Err(Error::OffGrid { .. })));
@@ -209,7 +155,7 @@ fn end_times_must_be_on_the_grid_and_after_the_start() {
     assert!(matches!(d.simulate(-1.0, |_| {}), Err(Error::InThePast { .. }) | Err(Error::OffGrid { .. })));
     // the scripted changes of a description fire on the grid: the reference amplitude set at
     // 0.2 s (Step's output is state-only, computed by do_step: it shows from the next point on)
-    let mut d = ip_bench().desc().unwrap();
+    let mut d = ip_bench();
     d.instances[0].params.set("amplitude", 0.0);
     d.changes.push(Change { t: 0.2, path: "ref.amplitude".into(), value: 10.0 });
     let sim = d.simulate(0.3, |_| {}).unwrap();
@@ -219,19 +165,6 @@ fn end_times_must_be_on_the_grid_and_after_the_start() {
     }
 }
 
-#[test]
-fn bench_experiment_refuses_options_the_controller_does_not_have() {
-    let mut x = ip_bench();
-    x.td = 0.1;
-    assert!(matches!(x.desc(), Err(Error::BenchOption { option: "td", .. })));
-    let mut x = ip_bench();
-    (x.controller, x.kd) = (Controller::Mip, 1e-3);
-    assert!(matches!(x.desc(), Err(Error::BenchOption { option: "kd", controller, .. }) if controller == "MIP"));
-    let mut x = ip_bench();
-    x.limit = 0.0;
-    assert!(matches!(x.desc(), Err(Error::BenchOption { option: "limit", value, .. }) if value == 0.0));
-}
-
 mod fuzz {
     //! The JSON reader on arbitrary bytes and on mutated valid files: always `Ok` or one
     //! error (never a panic), and an `Ok` description checks without a panic too.
@@ -239,11 +172,10 @@ mod fuzz {
     use super::*;
     use proptest::prelude::*;
 
+    /// The IP loop in the bench's split layout (rotor, gear Backlash, drive, shaft, load) with a
+    /// load torque step (`dist`): `torsion_experiments::Experiment::desc` (pinned there).
     fn valid() -> String {
-        let mut x = ip_bench();
-        x.layout = Layout::Split(Mesh::suggested(&x.params, 0.01));
-        x.load_torque = 0.5;
-        x.desc().unwrap().to_json()
+        include_str!("ip_bench_split.json").to_string()
     }
 
     fn read(text: &str) {

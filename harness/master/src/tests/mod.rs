@@ -13,7 +13,7 @@
 //! The stateless ones (`Gain`, `TwoPath`, `Sqrt`, `Typed`, `Sink`) are one `Pure` block with
 //! their equations as function pointers.
 
-mod desc;
+pub(crate) mod desc;
 mod errors;
 mod jacobi;
 mod manip;

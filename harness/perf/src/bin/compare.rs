@@ -1,4 +1,4 @@
-//! Side-by-side comparison of the IP bench experiment (000 Fig. 13, `torsion_perf::paper_ip`:
+//! Side-by-side comparison of the IP bench experiment (000 Fig. 13, `torsion_experiments::workloads::paper_ip`:
 //! Step, IP with its ±3.84 N·m limit, Encoder 8000 ppr, TwoMass bench (0, 5); 1 ms base step,
 //! 4 s = 4000 steps) across tools.
 //!
@@ -30,9 +30,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Arc;
 use std::time::Instant;
-use torsion_master::bench::Experiment;
+use torsion_experiments::workloads;
+use torsion_experiments::Experiment;
 use torsion_master::{System, SystemDesc};
-use torsion_perf::{experiment, fused};
+use torsion_perf::fused;
 
 type RunFn = fn(&Experiment, u64) -> Result<[f64; 4], torsion_perf::Error>;
 
@@ -61,7 +62,7 @@ fn master_jacobi(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::E
 }
 
 fn master_linear(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
-    let mut sys = experiment::linear_desc(e)?.build()?;
+    let mut sys = workloads::linear_desc(e)?.build()?;
     sys.run_steps(steps)?;
     plant_state(&sys)
 }
@@ -226,7 +227,7 @@ fn time_rust(
     reps: usize,
     long: u64,
 ) -> Result<(f64, f64, f64, [f64; 4]), torsion_perf::Error> {
-    let n = experiment::steps(e);
+    let n = workloads::steps(e);
     let mut out = f(e, n)?;
     for _ in 0..3 {
         out = f(e, n)?;
@@ -298,10 +299,10 @@ fn params_json(e: &Experiment, reps: usize, fmu_dir: &Path) -> Result<String, to
         p.jm,
         p.jl,
         p.ks,
-        e.kp,
-        e.ki,
+        e.gains.kp,
+        e.gains.ki,
         e.step,
-        experiment::T_END,
+        workloads::T_END,
         e.h(),
         p.ts,
         e.limit,
@@ -338,7 +339,7 @@ fn export_fmus(d: &SystemDesc, dir: &Path) -> Result<(), String> {
         let kind = i.kind.name();
         export(kind, &settings, &dir.join(format!("{kind}.fmu"))).map_err(|err| err.to_string())?;
     }
-    let sim = d.simulate(experiment::T_END, |_| {}).map_err(|err| err.to_string())?;
+    let sim = d.simulate(workloads::T_END, |_| {}).map_err(|err| err.to_string())?;
     sim.recorder.write_csv(dir.join("tau.csv")).map_err(|err| err.to_string())
 }
 
@@ -404,7 +405,7 @@ fn run(opts: Opts) -> Result<(), String> {
         print!("{}", s.summary());
         return Ok(());
     }
-    let e = torsion_perf::paper_ip().map_err(|e| e.to_string())?;
+    let e = workloads::paper_ip().map_err(|e| e.to_string())?;
     if let Some((name, steps)) = &opts.only {
         if name == "none" {
             return Ok(());
@@ -424,12 +425,12 @@ fn run(opts: Opts) -> Result<(), String> {
     println!(
         "IP bench experiment: q = {:.4}, Kp = {:.5} N.m.s/rad, Ki = {:.5} N.m/rad, step {} rad/s, {} s at h = {} s ({} steps)",
         e.params.q,
-        e.kp,
-        e.ki,
+        e.gains.kp,
+        e.gains.ki,
         e.step,
-        experiment::T_END,
+        workloads::T_END,
         e.h(),
-        experiment::steps(&e)
+        workloads::steps(&e)
     );
     // the FMUs of this experiment, for row (2d) and the FMPy and libcosim rows (an `--only` run
     // uses the FMUs already on disk, exporting them only when missing)
@@ -459,7 +460,7 @@ fn run(opts: Opts) -> Result<(), String> {
             note: String::new(),
         });
     }
-    let floor = fused::equations(&e, experiment::steps(&e)).map_err(|e| e.to_string())?;
+    let floor = fused::equations(&e, workloads::steps(&e)).map_err(|e| e.to_string())?;
     for r in rows.iter_mut().filter(|r| !matches!(r.name.as_str(), "fused" | "master-linear" | "master-jacobi")) {
         r.note = if r.check == Some(floor[2]) { "bit-identical to (1)".into() } else { "DIFFERS from (1)".into() };
     }

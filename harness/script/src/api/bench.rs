@@ -2,7 +2,7 @@
 //! bench of 000 Sec. IV ([`torsion_blocks::plant::bench`]) as a closed-loop [`System`].
 //!
 //! # Layouts (all quantities referred to the motor side)
-//! The bench mechanics are [`torsion_master::bench::bench_wiring`] (the blocks, parameters and
+//! The bench mechanics are [`torsion_experiments::bench::bench_wiring`] (the blocks, parameters and
 //! wiring of `add_bench`) replayed into the description, so that every run instantiates them
 //! afresh; the instances are named `plant` or `rotor`, `gear`, `drive`, `shaft`, `load` as
 //! documented in `docs/scripting.md`.
@@ -26,7 +26,9 @@ use super::system::System;
 use super::{check_options, err, int, opt_bool, opt_num, type_of, Res};
 use rhai::{CustomType, Dynamic, Engine, Map, TypeBuilder};
 use torsion_blocks::plant::bench::{BenchParams, SplitLayout};
-use torsion_master::bench::{Controller, Experiment, Layout, Mesh};
+use torsion_design::Controller;
+use torsion_experiments::bench::{Layout, Mesh};
+use torsion_experiments::Experiment;
 
 /// The script's `Bench`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -91,14 +93,14 @@ fn physical_gains(g: &Dynamic) -> Res<Gains> {
 }
 
 /// The closed-loop bench (module doc): the options mapped onto
-/// [`torsion_master::bench::Experiment`], whose description the `System` handles.
+/// [`torsion_experiments::Experiment`], whose description the `System` handles.
 pub fn bench_system(b: &Bench, controller: &str, gains: &Dynamic, opts: &Map) -> Res<System> {
     const W: &str = "bench_system";
     check_options(opts, W, OPTIONS)?;
     let controller: Controller = controller.parse().or_else(|e| err(format!("{W}: {e}")))?;
     let g = physical_gains(gains)?;
     let p = b.p;
-    let mut x = Experiment::new(p, controller, (g.kp, g.ki, g.kd, g.td));
+    let mut x = Experiment::new(p, controller, g.core());
     x.step = opt_num(opts, "step", W)?.unwrap_or(x.step);
     x.t_step = opt_num(opts, "t_step", W)?.unwrap_or(x.t_step);
     x.limit = opt_num(opts, "limit", W)?.unwrap_or(x.limit);

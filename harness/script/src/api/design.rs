@@ -38,7 +38,8 @@ pub struct Gains {
 }
 
 impl Gains {
-    fn core(&self) -> torsion_design::Gains {
+    /// The four gains as the design crate's [`torsion_design::Gains`].
+    pub(crate) fn core(&self) -> torsion_design::Gains {
         torsion_design::Gains { kp: self.kp, ki: self.ki, kd: self.kd, td: self.td }
     }
 }

@@ -11,10 +11,12 @@
 //! `w_l` overshoot and 2 % settling time (`step_info`, python-control's definitions), the
 //! peak `|tau|`, the fraction of samples with `|tau|` at the limit, `r − w_l(t_end)`.
 
+use crate::bench::BenchParams;
+use crate::design;
+use crate::experiment::Experiment;
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
-use torsion_blocks::plant::BenchParams;
-use torsion_master::bench::Experiment;
+use torsion_design::Controller;
 use torsion_master::metrics::StepOptions;
 use torsion_master::study::{self, Exec, Metric, MetricOptions, MetricSpec, Plan, Row, StepField, Study};
 
@@ -99,15 +101,13 @@ pub fn experiment(ctrl: &str, q: f64) -> Result<Experiment, String> {
     let mut p = BenchParams::paper(0, 5).map_err(|e| e.to_string())?;
     p.jm = q * p.jl / (1.0 - q);
     p.q = q;
-    let (kind, design) = match ctrl {
-        "IP" => (torsion_design::Controller::Ip, torsion_design::design_ip(q)),
-        "MIP" => (torsion_design::Controller::Mip, torsion_design::design_mip(q)),
+    let kind = match ctrl {
+        "IP" => Controller::Ip,
+        "MIP" => Controller::Mip,
         other => return Err(format!("controller '{other}' is not one of IP, MIP")),
     };
-    let design = design.map_err(|e| e.to_string())?;
-    let g = design.gains.denormalize(p.jm, p.wa, q).map_err(|e| e.to_string())?;
-    let td = if ctrl == "IP" { 0.0 } else { g.td };
-    let mut e = Experiment::new(p, kind, (g.kp, g.ki, 0.0, td));
+    let g = design::cra(&p, kind).map_err(|e| e.to_string())?.gains;
+    let mut e = Experiment::new(p, kind, kind.restrict(&g));
     e.base_step = Some(1e-3);
     Ok(e)
 }
