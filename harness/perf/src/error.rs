@@ -15,12 +15,6 @@ pub enum Error {
     /// A block could not be made from its kind, arguments and parameters.
     #[error(transparent)]
     Build(Box<torsion_blocks::BuildError>),
-    /// A bench configuration outside the paper's (flywheels, shaft).
-    #[error(transparent)]
-    Bench(#[from] torsion_blocks::plant::BenchError),
-    /// The controller design failed.
-    #[error("design: {0}")]
-    Design(Box<torsion_design::DesignError>),
     /// A block call of a hand-fused loop failed, or an FMU of the comparison could not be used.
     #[error(transparent)]
     Block(#[from] torsion_core::BlockError),
@@ -57,5 +51,4 @@ macro_rules! boxed_from {
     )*};
 }
 boxed_from!(torsion_master::Error => Harness, torsion_blocks::BuildError => Build,
-    torsion_design::DesignError => Design, torsion_core::Error => Instance,
-    torsion_experiments::Error => Experiment);
+    torsion_core::Error => Instance, torsion_experiments::Error => Experiment);
