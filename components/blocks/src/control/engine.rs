@@ -50,6 +50,11 @@
 //!
 //! `e = r − y`; `Ki > 0`, so the sign of the integrator input is that of `e`.
 //!
+//! # Kernel
+//! The per-sample arithmetic (output, limit, anti-windup, state update, coordinate maps) is the
+//! `no_std` kernel [`torsion_kernels::controller`]; this module discretizes ([`discretize`]),
+//! validates ([`check_limits`], [`anti_windup`]) and keeps the block's state.
+//!
 //! # The block
 //! [`Controller`] is the one [`Block`] implementation of every controller kind;
 //! a kind supplies a [`Law`] (its variable table, its gains, their continuous
@@ -69,96 +74,33 @@ use crate::lti::{Method, StateSpace};
 use nalgebra::DMatrix;
 use torsion_core::{check_sample_step, restore_into, Block, BlockError, BlockSpec, VarSpec};
 
+use torsion_kernels::controller as kernel;
 /// Largest number of controller states.
-pub const NX: usize = 2;
+pub use torsion_kernels::controller::NX;
+/// Anti-windup scheme (block parameter `aw`), output limit and anti-windup settings, the discrete
+/// matrices and coordinate maps, and the values of one sample: the kernel's types.
+pub use torsion_kernels::controller::{AntiWindup, Limits, Mats, Sample};
 
-/// Anti-windup scheme (block parameter `aw`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum AntiWindup {
-    /// `aw = 0`: the integrator runs freely.
-    None,
-    /// `aw = 1`: conditional integration (clamping).
-    Clamp,
-    /// `aw = 2`: back-calculation with gain `Kaw`.
-    BackCalculation,
+/// The anti-windup scheme of integer code 0, 1 or 2, or the error naming `aw` and the allowed codes.
+pub fn anti_windup(code: f64) -> Result<AntiWindup, BlockError> {
+    AntiWindup::from_aw(code).ok_or_else(|| {
+        BlockError::out_of_range("aw", code, "0 (none), 1 (conditional integration) or 2 (back-calculation)")
+    })
 }
 
-impl AntiWindup {
-    /// Scheme from its integer code 0, 1 or 2.
-    pub fn from_code(code: f64) -> Result<Self, BlockError> {
-        match code {
-            0.0 => Ok(AntiWindup::None),
-            1.0 => Ok(AntiWindup::Clamp),
-            2.0 => Ok(AntiWindup::BackCalculation),
-            _ => Err(BlockError::out_of_range(
-                "aw",
-                code,
-                "0 (none), 1 (conditional integration) or 2 (back-calculation)",
-            )),
-        }
+/// Check `u_min ≤ u_max` and the back-calculation gain against `ts`.
+pub fn check_limits(lim: &Limits, ts: f64) -> Result<(), BlockError> {
+    if lim.u_min > lim.u_max {
+        return Err(BlockError::inconsistent(format!("u_min = {} must not exceed u_max = {}", lim.u_min, lim.u_max)));
     }
-}
-
-/// Output limit and anti-windup settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Limits {
-    /// Lower output limit (N·m).
-    pub u_min: f64,
-    /// Upper output limit (N·m).
-    pub u_max: f64,
-    /// Anti-windup scheme.
-    pub aw: AntiWindup,
-    /// Back-calculation gain, 1/s.
-    pub kaw: f64,
-}
-
-impl Default for Limits {
-    fn default() -> Self {
-        Limits { u_min: f64::NEG_INFINITY, u_max: f64::INFINITY, aw: AntiWindup::None, kaw: 0.0 }
+    if lim.aw == AntiWindup::BackCalculation && !(lim.kaw > 0.0 && lim.kaw * ts <= 1.0) {
+        return Err(BlockError::out_of_range(
+            "Kaw",
+            lim.kaw,
+            format!("(0, 1/Ts] = (0, {}] 1/s for back-calculation (aw = 2)", 1.0 / ts),
+        ));
     }
-}
-
-impl Limits {
-    /// Check `u_min ≤ u_max` and the back-calculation gain against `ts`.
-    pub fn check(&self, ts: f64) -> Result<(), BlockError> {
-        if self.u_min > self.u_max {
-            return Err(BlockError::inconsistent(format!(
-                "u_min = {} must not exceed u_max = {}",
-                self.u_min, self.u_max
-            )));
-        }
-        if self.aw == AntiWindup::BackCalculation && !(self.kaw > 0.0 && self.kaw * ts <= 1.0) {
-            return Err(BlockError::out_of_range(
-                "Kaw",
-                self.kaw,
-                format!("(0, 1/Ts] = (0, {}] 1/s for back-calculation (aw = 2)", 1.0 / ts),
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// Discrete matrices and continuous-coordinate maps, in fixed arrays.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Mats {
-    /// Number of states in use (1 or 2; 0 before the first discretization).
-    pub n: usize,
-    /// `Ad`.
-    pub ad: [[f64; NX]; NX],
-    /// Columns `r`, `y`, `c`.
-    pub bd: [[f64; 3]; NX],
-    /// `Cd`.
-    pub cd: [f64; NX],
-    /// Columns `r`, `y` (the correction `c` never reaches the output directly).
-    pub dd: [f64; 2],
-    /// `P` of `x̂ = P xd + Q w` (module doc).
-    pub p: [[f64; NX]; NX],
-    /// `Q` of `x̂ = P xd + Q w`, columns `r`, `y`.
-    pub q: [[f64; 2]; NX],
-    /// `P⁻¹`.
-    pub pinv: [[f64; NX]; NX],
-    /// Continuous integrator input row `B[0]` for `r`, `y` (`[Ki, −Ki]`).
-    pub b_int: [f64; 2],
+    Ok(())
 }
 
 /// Largest eigenvalue magnitude of a 1×1 or 2×2 matrix (NaN if not finite).
@@ -178,60 +120,58 @@ fn spectral_radius(a: &DMatrix<f64>) -> f64 {
     }
 }
 
-impl Mats {
-    /// Discretize `ss` (inputs `[r, y, c]`, one output, ≤ 2 states) with step `ts` by `method`.
-    pub fn new(ss: &StateSpace, ts: f64, method: Method) -> Result<Self, BlockError> {
-        let n = ss.states();
-        if n == 0 || n > NX || ss.b.ncols() != 3 || ss.c.nrows() != 1 {
-            return Err(BlockError::Other(format!(
-                "controller realization must have 1..={NX} states, inputs [r, y, c] and one output"
-            )));
-        }
-        let d = ss.discretize(ts, method)?;
-        let radius = spectral_radius(&d.ad);
-        if radius.is_nan() || radius > 1.0 + 1e-9 {
-            return Err(BlockError::Other(format!(
-                "the {method:?} discretization with Ts = {} s has a discrete pole of magnitude {} > 1: the controller itself would diverge; use a smaller Ts or method 0 (Tustin), 1 (backward Euler) or 3 (ZOH)",
-                torsion_core::fmt_num(ts),
-                torsion_core::fmt_num(radius)
-            )));
-        }
-        let eye = DMatrix::<f64>::identity(n, n);
-        let wcols = ss.b.columns(0, 2).into_owned();
-        let (p, q, pinv) = match method {
-            Method::Zoh | Method::ForwardEuler => (eye.clone(), DMatrix::zeros(n, 2), eye.clone()),
-            Method::Tustin => {
-                let pinv = &eye - &ss.a * (ts / 2.0);
-                let m = pinv.clone().try_inverse().ok_or_else(|| BlockError::Other("I - A Ts/2 is singular".into()))?;
-                let q = &m * &wcols * (ts / 2.0);
-                (m, q, pinv)
-            }
-            Method::BackwardEuler => {
-                let m = (&eye - &ss.a * ts)
-                    .try_inverse()
-                    .ok_or_else(|| BlockError::Other("I - A Ts is singular".into()))?;
-                (eye.clone(), &m * &wcols * ts, eye.clone())
-            }
-        };
-        let mut out = Mats { n, ..Mats::default() };
-        for i in 0..n {
-            for j in 0..n {
-                out.ad[i][j] = d.ad[(i, j)];
-                out.p[i][j] = p[(i, j)];
-                out.pinv[i][j] = pinv[(i, j)];
-            }
-            for j in 0..3 {
-                out.bd[i][j] = d.bd[(i, j)];
-            }
-            for j in 0..2 {
-                out.q[i][j] = q[(i, j)];
-            }
-            out.cd[i] = d.cd[(0, i)];
-        }
-        out.dd = [d.dd[(0, 0)], d.dd[(0, 1)]];
-        out.b_int = [ss.b[(0, 0)], ss.b[(0, 1)]];
-        Ok(out)
+/// The kernel's [`Mats`] of `ss` (inputs `[r, y, c]`, one output, ≤ 2 states) discretized with
+/// step `ts` by `method`, with the continuous-coordinate maps of the module doc.
+pub fn discretize(ss: &StateSpace, ts: f64, method: Method) -> Result<Mats, BlockError> {
+    let n = ss.states();
+    if n == 0 || n > NX || ss.b.ncols() != 3 || ss.c.nrows() != 1 {
+        return Err(BlockError::Other(format!(
+            "controller realization must have 1..={NX} states, inputs [r, y, c] and one output"
+        )));
     }
+    let d = ss.discretize(ts, method)?;
+    let radius = spectral_radius(&d.ad);
+    if radius.is_nan() || radius > 1.0 + 1e-9 {
+        return Err(BlockError::Other(format!(
+            "the {method:?} discretization with Ts = {} s has a discrete pole of magnitude {} > 1: the controller itself would diverge; use a smaller Ts or method 0 (Tustin), 1 (backward Euler) or 3 (ZOH)",
+            torsion_core::fmt_num(ts),
+            torsion_core::fmt_num(radius)
+        )));
+    }
+    let eye = DMatrix::<f64>::identity(n, n);
+    let wcols = ss.b.columns(0, 2).into_owned();
+    let (p, q, pinv) = match method {
+        Method::Zoh | Method::ForwardEuler => (eye.clone(), DMatrix::zeros(n, 2), eye.clone()),
+        Method::Tustin => {
+            let pinv = &eye - &ss.a * (ts / 2.0);
+            let m = pinv.clone().try_inverse().ok_or_else(|| BlockError::Other("I - A Ts/2 is singular".into()))?;
+            let q = &m * &wcols * (ts / 2.0);
+            (m, q, pinv)
+        }
+        Method::BackwardEuler => {
+            let m =
+                (&eye - &ss.a * ts).try_inverse().ok_or_else(|| BlockError::Other("I - A Ts is singular".into()))?;
+            (eye.clone(), &m * &wcols * ts, eye.clone())
+        }
+    };
+    let mut out = Mats { n, ..Mats::default() };
+    for i in 0..n {
+        for j in 0..n {
+            out.ad[i][j] = d.ad[(i, j)];
+            out.p[i][j] = p[(i, j)];
+            out.pinv[i][j] = pinv[(i, j)];
+        }
+        for j in 0..3 {
+            out.bd[i][j] = d.bd[(i, j)];
+        }
+        for j in 0..2 {
+            out.q[i][j] = q[(i, j)];
+        }
+        out.cd[i] = d.cd[(0, i)];
+    }
+    out.dd = [d.dd[(0, 0)], d.dd[(0, 1)]];
+    out.b_int = [ss.b[(0, 0)], ss.b[(0, 1)]];
+    Ok(out)
 }
 
 /// The engine: matrices, discrete state, limits.
@@ -247,19 +187,6 @@ pub struct Engine {
     pub ready: bool,
 }
 
-/// Values computed at one sample instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Sample {
-    /// Limited command `min(max(u_unsat, u_min), u_max)` (N·m).
-    pub u: f64,
-    /// Command before the limit (N·m).
-    pub u_unsat: f64,
-    /// `+1` above `u_max`, `−1` below `u_min`, else 0.
-    pub at_limit: f64,
-    /// Integral-term value `x̂₀` (N·m).
-    pub i_term: f64,
-}
-
 impl Engine {
     /// `u_unsat = Cd xd + Dd w`.
     #[inline]
@@ -267,111 +194,27 @@ impl Engine {
         self.sample(w).u_unsat
     }
 
-    /// [`Engine::unsat`] for `N = n` states (`n` is 1 or 2 once configured, 0 before): the loops
-    /// over the states unroll and need no bounds checks; the operations and their order are
-    /// those of the general formula.
-    #[inline(always)]
-    fn unsat_n<const N: usize>(&self, w: [f64; 2]) -> f64 {
-        let m = &self.m;
-        let mut s = m.dd[0] * w[0] + m.dd[1] * w[1];
-        for i in 0..N {
-            s += m.cd[i] * self.x[i];
-        }
-        s
-    }
-
     /// Output, limited output, limit flag and integral term at the current instant.
     #[inline]
     pub fn sample(&self, w: [f64; 2]) -> Sample {
-        match self.m.n {
-            1 => self.sample_n::<1>(w),
-            2 => self.sample_n::<2>(w),
-            _ => self.sample_n::<0>(w),
-        }
-    }
-
-    #[inline(always)]
-    fn sample_n<const N: usize>(&self, w: [f64; 2]) -> Sample {
-        let uu = self.unsat_n::<N>(w);
-        let (lo, hi) = (self.lim.u_min, self.lim.u_max);
-        let (u, at_limit) = if uu > hi {
-            (hi, 1.0)
-        } else if uu < lo {
-            (lo, -1.0)
-        } else {
-            (uu, 0.0)
-        };
-        let i_term = self.x[0] + self.m.q[0][0] * w[0] + self.m.q[0][1] * w[1];
-        Sample { u, u_unsat: uu, at_limit, i_term }
+        kernel::sample(&self.m, &self.lim, &self.x, w)
     }
 
     /// Continuous coordinates `x̂ = P xd + Q w`.
     pub fn hat(&self, w: [f64; 2]) -> [f64; NX] {
-        let m = &self.m;
-        let mut xh = [0.0; NX];
-        for (i, xhi) in xh.iter_mut().enumerate().take(m.n) {
-            let mut s = m.q[i][0] * w[0] + m.q[i][1] * w[1];
-            for j in 0..m.n {
-                s += m.p[i][j] * self.x[j];
-            }
-            *xhi = s;
-        }
-        xh
+        kernel::hat(&self.m, &self.x, w)
     }
 
     /// Set the discrete state from continuous coordinates: `xd = P⁻¹ (x̂ − Q w)`.
     pub fn set_hat(&mut self, xh: [f64; NX], w: [f64; 2]) {
-        let m = &self.m;
-        let mut r = [0.0; NX];
-        for i in 0..m.n {
-            r[i] = xh[i] - m.q[i][0] * w[0] - m.q[i][1] * w[1];
-        }
-        let mut x = [0.0; NX];
-        for (i, xi) in x.iter_mut().enumerate().take(m.n) {
-            for (j, rj) in r.iter().enumerate().take(m.n) {
-                *xi += m.pinv[i][j] * rj;
-            }
-        }
-        self.x = x;
+        self.x = kernel::from_hat(&self.m, xh, w);
         self.ready = true;
     }
 
     /// Advance `t_k → t_{k+1}` with `w` held, deciding the anti-windup correction at `t_k`.
     #[inline]
     pub fn advance(&mut self, w: [f64; 2]) {
-        match self.m.n {
-            1 => self.advance_n::<1>(w),
-            2 => self.advance_n::<2>(w),
-            _ => self.advance_n::<0>(w),
-        }
-    }
-
-    /// [`Engine::advance`] for `N = n` states (see [`Engine::unsat_n`]).
-    #[inline(always)]
-    fn advance_n<const N: usize>(&mut self, w: [f64; 2]) {
-        let s = self.sample_n::<N>(w);
-        let m = &self.m;
-        let c = match self.lim.aw {
-            AntiWindup::None => 0.0,
-            AntiWindup::Clamp => {
-                let drive = m.b_int[0] * w[0] + m.b_int[1] * w[1];
-                if (s.at_limit > 0.0 && drive > 0.0) || (s.at_limit < 0.0 && drive < 0.0) {
-                    -drive
-                } else {
-                    0.0
-                }
-            }
-            AntiWindup::BackCalculation => self.lim.kaw * (s.u - s.u_unsat),
-        };
-        let mut xn = [0.0; NX];
-        for (i, xni) in xn.iter_mut().enumerate().take(N) {
-            let mut acc = m.bd[i][0] * w[0] + m.bd[i][1] * w[1] + m.bd[i][2] * c;
-            for j in 0..N {
-                acc += m.ad[i][j] * self.x[j];
-            }
-            *xni = acc;
-        }
-        self.x = xn;
+        kernel::advance(&self.m, &self.lim, &mut self.x, w);
     }
 }
 
@@ -515,12 +358,12 @@ impl<K: Law> Block for Controller<K> {
         let lim = Limits {
             u_min: at(slot::U_MIN),
             u_max: at(slot::U_MAX),
-            aw: AntiWindup::from_code(at(slot::AW))?,
+            aw: anti_windup(at(slot::AW))?,
             kaw: at(slot::KAW),
         };
-        lim.check(ts)?;
+        check_limits(&lim, ts)?;
         let gains = self.kind.gains(v);
-        let mats = Mats::new(&K::realization(&gains)?, ts, method)?;
+        let mats = discretize(&K::realization(&gains)?, ts, method)?;
         if self.eng.ready {
             let w = Self::w(v);
             let xh = K::map_hat(&self.gains, &gains, self.eng.hat(w), w);

@@ -219,11 +219,7 @@ impl Law for Kind {
     }
     /// Continuous state with integral term `i0` and the filter at rest for `w = [r, y]`.
     fn initial_hat(g: &IpdGains, i0: f64, w: [f64; 2]) -> [f64; NX] {
-        if g.td == 0.0 {
-            [i0, 0.0]
-        } else {
-            [i0, i0 - g.kp * w[1] + g.kd / g.td * w[1]]
-        }
+        torsion_kernels::controller::ipd_initial_hat(g.kp, g.kd, g.td, i0, w[1])
     }
 
     /// Retune map (bumpless): keep `u_unsat`. With a filter (m-IP, m-IPD) the integral term and the filter

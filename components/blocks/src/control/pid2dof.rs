@@ -223,7 +223,7 @@ impl Law for Pid2DofKind {
     }
     /// Continuous state with integral term `i0` and the derivative filter at rest (`g = 0`).
     fn initial_hat(g: &Pid2DofGains, i0: f64, w: [f64; 2]) -> [f64; NX] {
-        [i0, if g.tau == 0.0 { 0.0 } else { g.wd * w[0] - w[1] }]
+        torsion_kernels::controller::pid2dof_initial_hat(g.tau, g.wd, i0, w[0], w[1])
     }
 
     /// Retune map (bumpless): keep `u_unsat` and the filtered derivative `g`; the integral term absorbs

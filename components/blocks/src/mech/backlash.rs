@@ -48,14 +48,13 @@
 
 use std::sync::LazyLock;
 use torsion_core::{Block, BlockError, BlockSpec, VarSpec};
+use torsion_kernels::backlash as kernel;
 
-/// Gear mesh with backlash half-gap `alpha` and a non-adhesive compliant contact.
+/// Gear mesh with backlash half-gap `alpha` and a non-adhesive compliant contact (kernel
+/// [`torsion_kernels::backlash`]).
 #[derive(Debug, Clone, Default)]
 pub struct Backlash {
-    alpha: f64,
-    km: f64,
-    cm: f64,
-    pd: f64,
+    p: kernel::Params,
 }
 
 impl Backlash {
@@ -93,17 +92,7 @@ impl Backlash {
 
     /// Contact torque τs and contact flag for relative angle `delta` and speed `ddelta`.
     pub fn law(&self, delta: f64, ddelta: f64) -> (f64, i8) {
-        let (p, contact) = if delta > self.alpha {
-            (delta - self.alpha, 1)
-        } else if delta < -self.alpha {
-            (delta + self.alpha, -1)
-        } else {
-            return (0.0, 0);
-        };
-        let r = (p.abs() / self.pd).min(1.0);
-        let raw = self.km * p + self.cm * r * ddelta;
-        let tau = if p > 0.0 { raw.max(0.0) } else { raw.min(0.0) };
-        (tau, contact)
+        kernel::law(&self.p, delta, ddelta)
     }
 }
 
@@ -143,10 +132,7 @@ impl Block for Backlash {
         &SPEC
     }
     fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
-        self.alpha = v[Self::ALPHA];
-        self.km = v[Self::KM];
-        self.cm = v[Self::CM];
-        self.pd = v[Self::PD];
+        self.p = kernel::Params { alpha: v[Self::ALPHA], km: v[Self::KM], cm: v[Self::CM], pd: v[Self::PD] };
         Ok(())
     }
     fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {

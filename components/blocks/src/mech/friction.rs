@@ -52,27 +52,17 @@
 
 use std::sync::LazyLock;
 use torsion_core::{Block, BlockError, BlockSpec, VarSpec};
+use torsion_kernels::{friction as kernel, StdMath};
 
-/// Friction law selector (`model` parameter).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum FrictionModel {
-    /// Karnopp stick–slip (`model = 0`).
-    #[default]
-    Karnopp,
-    /// `tanh(ω/eps)` regularization, no stick state (`model = 1`).
-    Tanh,
-}
+/// Friction law selector (`model` parameter): `Karnopp` (`model = 0`, stick–slip) or `Tanh`
+/// (`model = 1`, `tanh(ω/eps)` regularization, no stick state).
+pub use torsion_kernels::friction::Model as FrictionModel;
 
-/// Viscous + Coulomb + Stribeck friction with Karnopp stiction or tanh regularization.
+/// Viscous + Coulomb + Stribeck friction with Karnopp stiction or tanh regularization (kernel
+/// [`torsion_kernels::friction`]).
 #[derive(Debug, Clone, Default)]
 pub struct Friction {
-    bv: f64,
-    fc: f64,
-    fs: f64,
-    ws: f64,
-    w_stick: f64,
-    model: FrictionModel,
-    eps: f64,
+    p: kernel::Params,
 }
 
 impl Friction {
@@ -108,23 +98,12 @@ impl Friction {
 
     /// Stribeck curve `g(ω) = Fc + (Fs − Fc) exp(−(ω/ws)²)`.
     pub fn stribeck(&self, w: f64) -> f64 {
-        let r = w / self.ws;
-        self.fc + (self.fs - self.fc) * (-r * r).exp()
+        kernel::stribeck::<StdMath>(&self.p, w)
     }
 
     /// Friction torque on the body and the stick flag, for speed `w` and other torques `tau_d`.
     pub fn law(&self, w: f64, tau_d: f64) -> (f64, bool) {
-        match self.model {
-            FrictionModel::Tanh => (-(w / self.eps).tanh() * self.stribeck(w) - self.bv * w, false),
-            FrictionModel::Karnopp if w.abs() < self.w_stick => {
-                if tau_d.abs() <= self.fs {
-                    ((-tau_d - self.fs * w / self.w_stick).clamp(-self.fs, self.fs), true)
-                } else {
-                    (-tau_d.signum() * self.stribeck(w) - self.bv * w, false)
-                }
-            }
-            FrictionModel::Karnopp => (-w.signum() * self.stribeck(w) - self.bv * w, false),
-        }
+        kernel::law::<StdMath>(&self.p, w, tau_d)
     }
 }
 
@@ -166,19 +145,22 @@ impl Block for Friction {
                 v[Self::FC]
             )));
         }
-        self.bv = v[Self::BV];
-        self.fc = v[Self::FC];
-        self.fs = v[Self::FS];
-        self.ws = v[Self::WS];
-        self.w_stick = v[Self::W_STICK];
-        self.eps = v[Self::EPS];
         let m = v[Self::MODEL];
-        self.model = if m == 0.0 {
+        let model = if m == 0.0 {
             FrictionModel::Karnopp
         } else if m == 1.0 {
             FrictionModel::Tanh
         } else {
             return Err(BlockError::out_of_range("model", m, "0 (Karnopp) or 1 (tanh regularized)"));
+        };
+        self.p = kernel::Params {
+            bv: v[Self::BV],
+            fc: v[Self::FC],
+            fs: v[Self::FS],
+            ws: v[Self::WS],
+            w_stick: v[Self::W_STICK],
+            model,
+            eps: v[Self::EPS],
         };
         Ok(())
     }

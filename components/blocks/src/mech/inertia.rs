@@ -49,14 +49,15 @@
 
 use std::sync::LazyLock;
 use torsion_core::{restore_into, Block, BlockError, BlockSpec, VarSpec};
+use torsion_kernels::{inertia as kernel, StdMath};
 
-/// Rigid body `J ω̇ = Σ τ − b ω`, integrated exactly for held torques.
+/// Rigid body `J ω̇ = Σ τ − b ω`, integrated exactly for held torques (kernel
+/// [`torsion_kernels::inertia`]).
 #[derive(Debug, Clone, Default)]
 pub struct Inertia {
-    j: f64,
-    b: f64,
+    p: kernel::Params,
     /// `[φ, ω]`
-    x: [f64; 2],
+    s: kernel::State,
 }
 
 impl Inertia {
@@ -108,33 +109,13 @@ static SPEC: LazyLock<BlockSpec> = LazyLock::new(|| {
     )
 });
 
-/// `E1(x) = (1 − e^(−x))/x`, `E2(x) = (x − 1 + e^(−x))/x²` for `x ≥ 0`, accurate to rounding.
-fn phi_functions(x: f64) -> (f64, f64) {
-    if x < 0.1 {
-        // E1 = Σ (−x)^n/(n+1)!, E2 = Σ (−x)^n/(n+2)!; 10 terms: truncation < 1e-17 at x = 0.1.
-        let (mut e1, mut e2) = (0.0, 0.0);
-        for n in (0..10).rev() {
-            e1 = 1.0 / factorial(n + 1) - x * e1;
-            e2 = 1.0 / factorial(n + 2) - x * e2;
-        }
-        (e1, e2)
-    } else {
-        let e1 = -(-x).exp_m1() / x;
-        (e1, (1.0 - e1) / x)
-    }
-}
-
-fn factorial(n: u32) -> f64 {
-    (1..=n).map(f64::from).product()
-}
-
 impl Inertia {
     fn torque(v: &[f64]) -> f64 {
         v[Self::TAU1] + v[Self::TAU2] + v[Self::TAU3]
     }
     fn write_state(&self, v: &mut [f64]) {
-        v[Self::PHI] = self.x[0];
-        v[Self::W] = self.x[1];
+        v[Self::PHI] = self.s.x[0];
+        v[Self::W] = self.s.x[1];
     }
 }
 
@@ -143,48 +124,44 @@ impl Block for Inertia {
         &SPEC
     }
     fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
-        self.j = v[Self::J];
-        self.b = v[Self::B];
-        let x = self.b / self.j;
+        self.p = kernel::Params { j: v[Self::J], b: v[Self::B] };
+        let x = self.p.b / self.p.j;
         if !x.is_finite() {
             return Err(BlockError::inconsistent(format!(
                 "b/J = {} / {} = {x} is not finite; J must not be that small relative to b",
-                self.b, self.j
+                self.p.b, self.p.j
             )));
         }
         Ok(())
     }
     fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        self.x = [v[Self::PHI0], v[Self::W0]];
+        self.s = kernel::State { x: [v[Self::PHI0], v[Self::W0]] };
         self.write_state(v);
         self.evaluate(t0, v);
         Ok(())
     }
     fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
-        v[Self::A] = (Self::torque(v) - self.b * self.x[1]) / self.j;
+        v[Self::A] = kernel::acceleration(&self.p, &self.s, Self::torque(v));
     }
     fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
         let tau = Self::torque(v);
         if !tau.is_finite() {
             return Err(BlockError::NonFinite { var: "tau1 + tau2 + tau3".into(), value: tau });
         }
-        let [phi, w] = self.x;
-        let f = (tau - self.b * w) / self.j;
-        let (e1, e2) = phi_functions(self.b * h / self.j);
-        let next = [phi + w * h + f * h * h * e2, w + f * h * e1];
-        if let Some(i) = next.iter().position(|x| !x.is_finite()) {
+        let next = kernel::next::<StdMath>(&self.p, &self.s, tau, h);
+        if let Some(i) = next.x.iter().position(|x| !x.is_finite()) {
             let var = ["phi", "w"][i];
-            return Err(BlockError::NonFinite { var: var.into(), value: next[i] });
+            return Err(BlockError::NonFinite { var: var.into(), value: next.x[i] });
         }
-        self.x = next;
+        self.s = next;
         self.write_state(v);
         Ok(())
     }
     fn state(&self, out: &mut Vec<f64>) {
-        out.extend_from_slice(&self.x);
+        out.extend_from_slice(&self.s.x);
     }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
-        restore_into(&mut self.x, s)
+        restore_into(&mut self.s.x, s)
     }
 }
 
@@ -285,8 +262,8 @@ mod tests {
     #[test]
     fn small_damping_joins_the_undamped_solution_continuously() {
         // The series branch (x < 0.1) and the expm1 branch agree with the closed forms.
-        for x in [1e-300, 1e-12, 1e-6, 1e-3, 0.0999, 0.1, 0.1001, 0.5, 3.0, 40.0, 1e8] {
-            let (e1, e2) = phi_functions(x);
+        for x in [1e-300f64, 1e-12, 1e-6, 1e-3, 0.0999, 0.1, 0.1001, 0.5, 3.0, 40.0, 1e8] {
+            let (e1, e2) = kernel::phi_functions::<StdMath>(x);
             let e1_ref = if x > 1e-3 {
                 (1.0 - (-x).exp()) / x
             } else {
@@ -299,7 +276,7 @@ mod tests {
             };
             assert!(close(e1, e1_ref, 1e-12) && close(e2, e2_ref, 1e-12), "x {x}: {e1} {e2}");
         }
-        assert_eq!(phi_functions(0.0), (1.0, 0.5));
+        assert_eq!(kernel::phi_functions::<StdMath>(0.0), (1.0, 0.5));
         let run = |b: f64| {
             let mut i = body(1.0, b, 0.0, 1.0);
             i.set("tau1", 1.0).unwrap();

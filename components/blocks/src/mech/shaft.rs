@@ -26,12 +26,12 @@
 
 use std::sync::LazyLock;
 use torsion_core::{Block, BlockError, BlockSpec, VarSpec};
+use torsion_kernels::shaft as kernel;
 
-/// Linear torsional spring–damper.
+/// Linear torsional spring–damper (kernel [`torsion_kernels::shaft`]).
 #[derive(Debug, Clone, Default)]
 pub struct Shaft {
-    ks: f64,
-    b: f64,
+    p: kernel::Params,
 }
 
 impl Shaft {
@@ -87,8 +87,7 @@ impl Block for Shaft {
         &SPEC
     }
     fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
-        self.ks = v[Self::KS];
-        self.b = v[Self::B];
+        self.p = kernel::Params { ks: v[Self::KS], b: v[Self::B] };
         Ok(())
     }
     fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
@@ -96,7 +95,7 @@ impl Block for Shaft {
         Ok(())
     }
     fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
-        let tau = self.ks * (v[Self::PHI_A] - v[Self::PHI_B]) + self.b * (v[Self::W_A] - v[Self::W_B]);
+        let tau = kernel::torque(&self.p, v[Self::PHI_A], v[Self::W_A], v[Self::PHI_B], v[Self::W_B]);
         v[Self::TAU] = tau;
         v[Self::TAU_A] = -tau;
         v[Self::TAU_B] = tau;

@@ -31,7 +31,8 @@
 //! `θ_i = φ_i − φ_{i+1}`; the angles are `φ_{i+1} = φ_i − θ_i`. No direct
 //! feedthrough. Exact zero-order hold by the augmented matrix exponential
 //! ([`crate::lti::Method::Zoh`]), cached per step size (module `plant::zoh`); the
-//! step is a `2n × 2n` matrix-vector product into preallocated storage.
+//! step is a `2n × 2n` matrix-vector product into preallocated storage; it and the outputs are
+//! the kernel `torsion_kernels::chain` (on slices, so generated code can pass fixed arrays).
 //!
 //! # Variables (structural argument `n`, 2..=16, default 3)
 //! Parameters (fixed): `J1..Jn` (> 0, kg.m2), `K1..K(n−1)` (> 0, N.m/rad),
@@ -41,7 +42,7 @@
 //! (rad), `tau_s1..tau_s(n−1)` (N.m). Locals `w_r1..w_r(n−1)`, `w_a1..w_a(n−1)`
 //! (rad/s). Value references: see [`ChainLayout`].
 
-use super::zoh::DynZoh;
+use super::zoh::ZohCache;
 use crate::lti::StateSpace;
 use crate::registry::{num_arg, Args};
 use nalgebra::DMatrix;
@@ -133,9 +134,13 @@ impl ChainLayout {
 pub struct NMassChain {
     spec: BlockSpec,
     lay: ChainLayout,
-    zoh: DynZoh,
+    zoh: ZohCache,
+    /// `Φ` (`2n × 2n`) and `Γ` (`2n × 2`) for the cached step, row-major.
+    ad: Vec<f64>,
+    bd: Vec<f64>,
     /// `[φ_1, θ_1..θ_{n−1}, ω_1..ω_n]`.
     x: Vec<f64>,
+    scratch: Vec<f64>,
     k: Vec<f64>,
     b: Vec<f64>,
     w_r: Vec<f64>,
@@ -263,8 +268,11 @@ impl NMassChain {
         Ok(NMassChain {
             spec: spec_for(n),
             lay: ChainLayout { n },
-            zoh: DynZoh::default(),
+            zoh: ZohCache::new(),
+            ad: vec![0.0; 4 * n * n],
+            bd: vec![0.0; 4 * n],
             x: vec![0.0; 2 * n],
+            scratch: vec![0.0; 2 * n],
             k: vec![0.0; n - 1],
             b: vec![0.0; n - 1],
             w_r: vec![0.0; n - 1],
@@ -327,18 +335,12 @@ impl NMassChain {
         (wr, modal_frequencies(clamped, &j[1..]))
     }
 
+    /// The kernel's outputs into the contiguous rows `w1..wn`, `phi1..phin`, `tau_s1..`.
     fn write_outputs(&self, v: &mut [f64]) {
         let (n, l) = (self.lay.n, self.lay);
-        let mut phi = self.x[0];
-        for i in 0..n {
-            v[l.phi(i)] = phi;
-            v[l.w(i)] = self.x[n + i];
-            if i + 1 < n {
-                let th = self.x[1 + i];
-                v[l.tau_s(i)] = self.k[i] * th + self.b[i] * (self.x[n + i] - self.x[n + i + 1]);
-                phi -= th;
-            }
-        }
+        let (w, rest) = v[l.w(0)..l.tau_s(0) + n - 1].split_at_mut(n);
+        let (phi, tau_s) = rest.split_at_mut(n);
+        torsion_kernels::chain::output(&self.k, &self.b, &self.x, w, phi, tau_s);
     }
 }
 
@@ -372,9 +374,9 @@ impl Block for NMassChain {
         Ok(())
     }
     fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        self.zoh.ensure(h)?;
-        let u = [v[self.lay.tau_m()], v[self.lay.tau_l()]];
-        self.zoh.advance(&mut self.x, u);
+        self.zoh.ensure_slices(h, &mut self.ad, &mut self.bd)?;
+        let (tau_m, tau_l) = (v[self.lay.tau_m()], v[self.lay.tau_l()]);
+        torsion_kernels::chain::step(&self.ad, &self.bd, &mut self.x, tau_m, tau_l, &mut self.scratch);
         self.write_outputs(v);
         Ok(())
     }

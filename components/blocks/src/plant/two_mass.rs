@@ -43,7 +43,8 @@
 //! inputs held over the step the sampled result is the exact solution of the ODE
 //! (error: round-off only, independent of `h`). The matrices are cached per step
 //! size and recomputed only when `h` changes (module `plant::zoh`); the step itself
-//! is a 4×4 matrix-vector product without allocation.
+//! is a 4×4 matrix-vector product without allocation, and it and the outputs are the kernel
+//! `torsion_kernels::two_mass`.
 //!
 //! # Variables
 //! Parameters (fixed): `Jm`, `Jl` (> 0), `Ks` (> 0), `b`, `bm`, `bl` (≥ 0),
@@ -51,20 +52,22 @@
 //! Inputs: `tau_m`, `tau_l` (default 0). Outputs: `w_m`, `w_l`, `phi_m`, `phi_l`,
 //! `tau_s`. Locals: `w_r`, `w_a`.
 
-use super::zoh::FixedZoh;
+use super::zoh::ZohCache;
 use crate::lti::StateSpace;
 use nalgebra::DMatrix;
 use std::sync::LazyLock;
 use torsion_core::{restore_into, Block, BlockError, BlockSpec, VarSpec};
+use torsion_kernels::two_mass as kernel;
 
-/// Linear two-mass plant with ZOH-exact discretization.
+/// Linear two-mass plant with ZOH-exact discretization; the step and the outputs are those of the
+/// kernel [`torsion_kernels::two_mass`].
 #[derive(Debug, Clone)]
 pub struct TwoMass {
-    zoh: FixedZoh<4>,
+    zoh: ZohCache,
+    /// The kernel's parameters: ZOH matrices for the cached step, `Ks`, `b`.
+    p: kernel::Params,
     /// `[φm, θ = φm − φl, ωm, ωl]`.
-    x: [f64; 4],
-    ks: f64,
-    b: f64,
+    s: kernel::State,
 }
 
 impl TwoMass {
@@ -111,7 +114,7 @@ impl TwoMass {
 
     /// A plant whose parameters come from the value vector at `configure`.
     pub fn new() -> Self {
-        TwoMass { zoh: FixedZoh::new(), x: [0.0; 4], ks: 0.0, b: 0.0 }
+        TwoMass { zoh: ZohCache::new(), p: kernel::Params::default(), s: kernel::State::default() }
     }
 
     /// The continuous model `ẋ = A x + B [τm, τl]` in the state `[φm, θ, ωm, ωl]`.
@@ -134,12 +137,12 @@ impl TwoMass {
     }
 
     fn write_outputs(&self, v: &mut [f64]) {
-        let [phi_m, theta, w_m, w_l] = self.x;
-        v[Self::PHI_M] = phi_m;
-        v[Self::PHI_L] = phi_m - theta;
-        v[Self::W_M] = w_m;
-        v[Self::W_L] = w_l;
-        v[Self::TAU_S] = self.ks * theta + self.b * (w_m - w_l);
+        let o = kernel::output(&self.p, &self.s);
+        v[Self::PHI_M] = o.phi_m;
+        v[Self::PHI_L] = o.phi_l;
+        v[Self::W_M] = o.w_m;
+        v[Self::W_L] = o.w_l;
+        v[Self::TAU_S] = o.tau_s;
     }
 }
 
@@ -183,14 +186,13 @@ impl Block for TwoMass {
     }
     fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
         let (jm, jl, ks, b) = (v[Self::JM], v[Self::JL], v[Self::KS], v[Self::B]);
-        self.ks = ks;
-        self.b = b;
+        self.p.ks = ks;
+        self.p.b = b;
         self.zoh.set_model(Self::state_space(jm, jl, ks, b, v[Self::BM], v[Self::BL]));
         Ok(())
     }
     fn initialize(&mut self, _t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        let (phi_m, phi_l) = (v[Self::PHI_M0], v[Self::PHI_L0]);
-        self.x = [phi_m, phi_m - phi_l, v[Self::W_M0], v[Self::W_L0]];
+        self.s = kernel::State::new(v[Self::PHI_M0], v[Self::W_M0], v[Self::PHI_L0], v[Self::W_L0]);
         let plant = torsion_design::TwoMass { jm: v[Self::JM], jl: v[Self::JL], ks: v[Self::KS], b: v[Self::B] };
         v[Self::W_R] = plant.wr();
         v[Self::W_A] = plant.wa();
@@ -198,16 +200,16 @@ impl Block for TwoMass {
         Ok(())
     }
     fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        self.zoh.ensure(h)?;
-        self.zoh.advance(&mut self.x, [v[Self::TAU_M], v[Self::TAU_L]]);
+        self.zoh.ensure_fixed(h, &mut self.p.zoh)?;
+        kernel::step(&self.p, &mut self.s, v[Self::TAU_M], v[Self::TAU_L]);
         self.write_outputs(v);
         Ok(())
     }
     fn state(&self, out: &mut Vec<f64>) {
-        out.extend_from_slice(&self.x);
+        out.extend_from_slice(&self.s.x);
     }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
-        restore_into(&mut self.x, s)
+        restore_into(&mut self.s.x, s)
     }
 }
 

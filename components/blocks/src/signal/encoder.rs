@@ -78,16 +78,15 @@
 //! `w` measured speed (rad/s), `phi_meas` measured angle (rad).
 
 use crate::registry::{num_arg, Args};
-use crate::signal::snap;
-use std::f64::consts::TAU;
 use std::sync::LazyLock;
 use torsion_core::{check_sample_step, restore_into, Block, BlockError, BlockSpec, VarSpec};
+use torsion_kernels::{encoder as kernel, StdMath};
 
 /// Incremental encoder with difference-quotient speed.
 #[derive(Debug, Clone, Default)]
 pub struct Encoder {
-    ts: f64,
-    ppr: f64,
+    /// `Ts`, `ppr` of the kernel [`torsion_kernels::encoder`], which counts and reads.
+    p: kernel::Params,
     /// Feedthrough: `counts_{k−1}`, the count committed at the previous sample
     /// instant. Latched: `counts_k`, the count sampled by the last `do_step`.
     prev: f64,
@@ -125,7 +124,14 @@ impl Encoder {
 
     /// Feedthrough encoder (`latch = 0`).
     pub fn new() -> Self {
-        Encoder { ts: 1e-3, ppr: 8000.0, prev: 0.0, prev2: 0.0, stepped: None, latch: false, cached: (0, 0.0) }
+        Encoder {
+            p: kernel::Params { ts: 1e-3, ppr: 8000.0 },
+            prev: 0.0,
+            prev2: 0.0,
+            stepped: None,
+            latch: false,
+            cached: (0, 0.0),
+        }
     }
 
     /// Latched encoder (`latch = 1`): outputs of the previous sample, no feedthrough.
@@ -149,14 +155,14 @@ impl Encoder {
 
     /// Counter value for angle `phi`: `floor(phi·ppr/2π)` with edge snapping.
     pub fn count(phi: f64, ppr: f64) -> f64 {
-        snap(phi * ppr / TAU, 1.0).floor()
+        kernel::count::<StdMath>(phi, ppr)
     }
 
     /// [`Encoder::count`] of `phi` for the configured `ppr`, through the cache.
     #[inline]
     fn counted(&mut self, phi: f64) -> f64 {
         if phi.to_bits() != self.cached.0 {
-            self.cached = (phi.to_bits(), Self::count(phi, self.ppr));
+            self.cached = (phi.to_bits(), Self::count(phi, self.p.ppr));
         }
         self.cached.1
     }
@@ -166,9 +172,10 @@ impl Encoder {
         let phi = v[Self::PHI];
         let stale = self.stepped.is_some_and(|p| p.to_bits() == phi.to_bits());
         let (c, c1) = if self.latch || stale { (self.prev, self.prev2) } else { (self.counted(phi), self.prev) };
-        v[Self::COUNTS] = c;
-        v[Self::PHI_MEAS] = c * TAU / self.ppr;
-        v[Self::W] = (c - c1) * TAU / (self.ppr * self.ts);
+        let r = kernel::reading(&self.p, c, c1);
+        v[Self::COUNTS] = r.counts;
+        v[Self::PHI_MEAS] = r.phi_meas;
+        v[Self::W] = r.w;
     }
 }
 
@@ -216,8 +223,7 @@ impl Block for Encoder {
         }
     }
     fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
-        self.ts = v[Self::TS];
-        self.ppr = v[Self::PPR];
+        self.p = kernel::Params { ts: v[Self::TS], ppr: v[Self::PPR] };
         self.cached = (0, 0.0);
         Ok(())
     }
@@ -232,7 +238,7 @@ impl Block for Encoder {
         self.write(v);
     }
     fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        check_sample_step(h, self.ts)?;
+        check_sample_step(h, self.p.ts)?;
         self.prev2 = self.prev;
         self.prev = self.counted(v[Self::PHI]);
         if !self.latch {
@@ -244,7 +250,7 @@ impl Block for Encoder {
         Ok(())
     }
     fn sample_time(&self) -> Option<f64> {
-        Some(self.ts)
+        Some(self.p.ts)
     }
     fn tolerates_stale_input(&self) -> bool {
         true
@@ -275,7 +281,7 @@ impl Block for Encoder {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::f64::consts::PI;
+    use std::f64::consts::{PI, TAU};
     use torsion_core::{Error, Instance};
 
     fn inst() -> Instance {

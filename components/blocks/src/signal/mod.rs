@@ -29,13 +29,10 @@ pub use table::{Table, TableError};
 /// Used before `floor`/rounding so that values meant to be exactly on a
 /// quantization edge (e.g. `φ = k·2π/ppr`, or `u = 0.3` with `q = 0.1`, where
 /// `0.3/0.1 = 2.9999999999999996`) are not put one level low by round-off.
+/// (The kernels' [`torsion_kernels::snap`] with std math.)
+#[cfg(test)]
 pub(crate) fn snap(x: f64, grid: f64) -> f64 {
-    let r = (x / grid).round() * grid;
-    if (x - r).abs() <= 1e-9 * x.abs().max(1.0) {
-        r
-    } else {
-        x
-    }
+    torsion_kernels::snap::<torsion_kernels::StdMath>(x, grid)
 }
 
 /// Register the kinds of this module.

@@ -24,55 +24,25 @@
 //! (integer 0..=3), `offset` level offset; input `u`; output `y`, same unit as
 //! `u` (units are left empty because the block is generic).
 
-use crate::signal::snap;
 use std::sync::LazyLock;
 use torsion_core::{Block, BlockError, BlockSpec, VarSpec};
+use torsion_kernels::{quantizer as kernel, StdMath};
 
-/// The rounding rule `R` of a [`Quantizer`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Rounding {
-    /// Mode 0: round half away from zero.
-    HalfAway,
-    /// Mode 1: floor.
-    Floor,
-    /// Mode 2: truncate toward zero.
-    Truncate,
-    /// Mode 3: round half to even.
-    HalfEven,
+/// The rounding rule `R` of a [`Quantizer`] (mode 0 `HalfAway`, 1 `Floor`, 2 `Truncate`,
+/// 3 `HalfEven`).
+pub use torsion_kernels::quantizer::Rounding;
+
+/// The rule of the integer `mode` parameter, or the error naming `mode` and the allowed values.
+pub fn rounding(mode: f64) -> Result<Rounding, BlockError> {
+    Rounding::from_mode(mode).ok_or_else(|| {
+        BlockError::out_of_range("mode", mode, "0 (round half away), 1 (floor), 2 (truncate) or 3 (round half even)")
+    })
 }
 
-impl Rounding {
-    /// Rule from the integer `mode` parameter.
-    pub fn from_code(mode: f64) -> Result<Rounding, BlockError> {
-        match mode {
-            0.0 => Ok(Rounding::HalfAway),
-            1.0 => Ok(Rounding::Floor),
-            2.0 => Ok(Rounding::Truncate),
-            3.0 => Ok(Rounding::HalfEven),
-            m => Err(BlockError::out_of_range(
-                "mode",
-                m,
-                "0 (round half away), 1 (floor), 2 (truncate) or 3 (round half even)",
-            )),
-        }
-    }
-    /// Apply the rule to `x`.
-    pub fn apply(self, x: f64) -> f64 {
-        match self {
-            Rounding::HalfAway => x.round(),
-            Rounding::Floor => x.floor(),
-            Rounding::Truncate => x.trunc(),
-            Rounding::HalfEven => x.round_ties_even(),
-        }
-    }
-}
-
-/// Uniform quantizer.
+/// Uniform quantizer (kernel [`torsion_kernels::quantizer`]).
 #[derive(Debug, Clone)]
 pub struct Quantizer {
-    q: f64,
-    offset: f64,
-    rule: Rounding,
+    p: kernel::Params,
 }
 
 impl Default for Quantizer {
@@ -97,12 +67,12 @@ impl Quantizer {
 
     /// A quantizer with the start values: `q = 1`, `offset = 0`, round half away from zero.
     pub fn new() -> Self {
-        Quantizer { q: 1.0, offset: 0.0, rule: Rounding::HalfAway }
+        Quantizer { p: kernel::Params { q: 1.0, offset: 0.0, rule: Rounding::HalfAway } }
     }
 
     /// `offset + q · R((u − offset)/q)`.
     pub fn quantize(&self, u: f64) -> f64 {
-        self.offset + self.q * self.rule.apply(snap((u - self.offset) / self.q, 0.5))
+        kernel::quantize::<StdMath>(&self.p, u)
     }
 }
 
@@ -128,9 +98,7 @@ impl Block for Quantizer {
         &SPEC
     }
     fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
-        self.rule = Rounding::from_code(v[Self::MODE])?;
-        self.q = v[Self::Q];
-        self.offset = v[Self::OFFSET];
+        self.p = kernel::Params { q: v[Self::Q], offset: v[Self::OFFSET], rule: rounding(v[Self::MODE])? };
         Ok(())
     }
     fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
@@ -233,7 +201,7 @@ mod tests {
         assert!(e.contains("mode = 4") && e.contains("[0, 3]"), "{e}");
         let e = i.set("mode", 1.5).unwrap_err().to_string();
         assert!(e.contains("mode = 1.5") && e.contains("integer"), "{e}");
-        assert!(Rounding::from_code(7.0).unwrap_err().to_string().contains("mode = 7"));
+        assert!(rounding(7.0).unwrap_err().to_string().contains("mode = 7"));
         i.set("u", 2.7).unwrap();
         i.initialize(0.0).unwrap();
         assert_eq!(i.get("y").unwrap(), 3.0);

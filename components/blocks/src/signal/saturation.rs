@@ -22,12 +22,12 @@
 
 use std::sync::LazyLock;
 use torsion_core::{restore_into, Block, BlockError, BlockSpec, VarSpec};
+use torsion_kernels::saturation as kernel;
 
-/// Limiter with a limit flag.
+/// Limiter with a limit flag (kernel [`torsion_kernels::saturation`]).
 #[derive(Debug, Clone)]
 pub struct Saturation {
-    lo: f64,
-    hi: f64,
+    p: kernel::Params,
 }
 
 impl Default for Saturation {
@@ -55,18 +55,12 @@ impl Saturation {
 
     /// A limiter with the bench limits `lo = −3.84`, `hi = 3.84` ([`Saturation::BENCH_LIMIT`]).
     pub fn new() -> Self {
-        Saturation { lo: -Self::BENCH_LIMIT, hi: Self::BENCH_LIMIT }
+        Saturation { p: kernel::Params { lo: -Self::BENCH_LIMIT, hi: Self::BENCH_LIMIT } }
     }
 
     /// `(y, at_limit)` for input `u`.
     pub fn apply(&self, u: f64) -> (f64, f64) {
-        if u > self.hi {
-            (self.hi, 1.0)
-        } else if u < self.lo {
-            (self.lo, -1.0)
-        } else {
-            (u, 0.0)
-        }
+        kernel::apply(&self.p, u)
     }
 }
 
@@ -98,8 +92,7 @@ impl Block for Saturation {
         if lo > hi {
             return Err(BlockError::out_of_range("lo", lo, format!("lo <= hi (hi = {hi})")));
         }
-        self.lo = lo;
-        self.hi = hi;
+        self.p = kernel::Params { lo, hi };
         Ok(())
     }
     fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {

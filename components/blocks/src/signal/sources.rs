@@ -28,12 +28,12 @@
 //! `f64::MAX` (no end; parameters must be finite) and must satisfy
 //! `t_end ≥ t_start`; `Sine.freq ≥ 0`.
 
-use std::f64::consts::TAU;
 use std::sync::LazyLock;
 use torsion_core::{restore_into, Block, BlockError, BlockSpec, VarSpec};
+use torsion_kernels::{sources as kernel, StdMath};
 
 /// Relative tolerance of the step instant against round-off of `t`.
-pub const STEP_TIME_TOL: f64 = 1e-12;
+pub use torsion_kernels::sources::STEP_TIME_TOL;
 
 /// Block glue shared by the stateless time sources: `Self::Y` is written with
 /// `self.value(t)` at `t0`, at `t` (evaluate) and at `t + h` (do_step).
@@ -106,12 +106,11 @@ static CONSTANT: LazyLock<BlockSpec> = LazyLock::new(|| {
 });
 time_source!(Constant, CONSTANT);
 
-/// `y = y0` before `t_step`, `y0 + amplitude` from `t_step` on.
+/// `y = y0` before `t_step`, `y0 + amplitude` from `t_step` on (kernel
+/// [`torsion_kernels::sources::Step`]).
 #[derive(Debug, Clone)]
 pub struct Step {
-    t_step: f64,
-    y0: f64,
-    amplitude: f64,
+    k: kernel::Step,
 }
 
 impl Step {
@@ -127,25 +126,20 @@ impl Step {
     }
     /// `t_step = 0`, `y0 = 0`, `amplitude = 1`.
     pub fn new() -> Self {
-        Step { t_step: 0.0, y0: 0.0, amplitude: 1.0 }
+        Step { k: kernel::Step { t_step: 0.0, y0: 0.0, amplitude: 1.0 } }
     }
     fn load(&mut self, v: &[f64]) -> Result<(), BlockError> {
-        self.t_step = v[Self::T_STEP];
-        self.y0 = v[Self::Y0];
-        self.amplitude = v[Self::AMPLITUDE];
+        self.k = kernel::Step { t_step: v[Self::T_STEP], y0: v[Self::Y0], amplitude: v[Self::AMPLITUDE] };
         Ok(())
     }
     /// Whether `t` counts as at or after the step (with the round-off tolerance).
     pub fn after(&self, t: f64) -> bool {
-        t >= self.t_step - STEP_TIME_TOL * self.t_step.abs().max(1.0)
+        self.k.after(t)
     }
     /// The output at time `t` (s).
+    #[inline]
     pub fn value(&self, t: f64) -> f64 {
-        if self.after(t) {
-            self.y0 + self.amplitude
-        } else {
-            self.y0
-        }
+        self.k.value(t)
     }
 }
 
@@ -163,13 +157,10 @@ static STEP: LazyLock<BlockSpec> = LazyLock::new(|| {
 });
 time_source!(Step, STEP);
 
-/// Ramp of `slope` from `t_start`, held after `t_end`.
+/// Ramp of `slope` from `t_start`, held after `t_end` (kernel [`torsion_kernels::sources::Ramp`]).
 #[derive(Debug, Clone)]
 pub struct Ramp {
-    t_start: f64,
-    slope: f64,
-    y0: f64,
-    t_end: f64,
+    k: kernel::Ramp,
 }
 
 impl Ramp {
@@ -187,19 +178,20 @@ impl Ramp {
     }
     /// `t_start = 0`, `slope = 1`, `y0 = 0`, no end.
     pub fn new() -> Self {
-        Ramp { t_start: 0.0, slope: 1.0, y0: 0.0, t_end: f64::MAX }
+        Ramp { k: kernel::Ramp { t_start: 0.0, slope: 1.0, y0: 0.0, t_end: f64::MAX } }
     }
     fn load(&mut self, v: &[f64]) -> Result<(), BlockError> {
         let (t_start, t_end) = (v[Self::T_START], v[Self::T_END]);
         if t_end < t_start {
             return Err(BlockError::out_of_range("t_end", t_end, format!("t_end >= t_start (t_start = {t_start})")));
         }
-        *self = Ramp { t_start, slope: v[Self::SLOPE], y0: v[Self::Y0], t_end };
+        self.k = kernel::Ramp { t_start, slope: v[Self::SLOPE], y0: v[Self::Y0], t_end };
         Ok(())
     }
     /// The output at time `t` (s).
+    #[inline]
     pub fn value(&self, t: f64) -> f64 {
-        self.y0 + self.slope * (t.clamp(self.t_start, self.t_end) - self.t_start)
+        self.k.value(t)
     }
 }
 
@@ -218,13 +210,10 @@ static RAMP: LazyLock<BlockSpec> = LazyLock::new(|| {
 });
 time_source!(Ramp, RAMP);
 
-/// `y = offset + amplitude·sin(2π·freq·t + phase)`.
+/// `y = offset + amplitude·sin(2π·freq·t + phase)` (kernel [`torsion_kernels::sources::Sine`]).
 #[derive(Debug, Clone)]
 pub struct Sine {
-    amplitude: f64,
-    freq: f64,
-    phase: f64,
-    offset: f64,
+    k: kernel::Sine,
 }
 
 impl Sine {
@@ -242,16 +231,21 @@ impl Sine {
     }
     /// `amplitude = 1`, `freq = 1` Hz, `phase = 0`, `offset = 0`.
     pub fn new() -> Self {
-        Sine { amplitude: 1.0, freq: 1.0, phase: 0.0, offset: 0.0 }
+        Sine { k: kernel::Sine { amplitude: 1.0, freq: 1.0, phase: 0.0, offset: 0.0 } }
     }
     fn load(&mut self, v: &[f64]) -> Result<(), BlockError> {
-        *self =
-            Sine { amplitude: v[Self::AMPLITUDE], freq: v[Self::FREQ], phase: v[Self::PHASE], offset: v[Self::OFFSET] };
+        self.k = kernel::Sine {
+            amplitude: v[Self::AMPLITUDE],
+            freq: v[Self::FREQ],
+            phase: v[Self::PHASE],
+            offset: v[Self::OFFSET],
+        };
         Ok(())
     }
     /// The output at time `t` (s).
+    #[inline]
     pub fn value(&self, t: f64) -> f64 {
-        self.offset + self.amplitude * (TAU * self.freq * t + self.phase).sin()
+        self.k.value::<StdMath>(t)
     }
 }
 

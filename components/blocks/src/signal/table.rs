@@ -213,18 +213,10 @@ impl Table {
         self.t.iter().copied().zip(self.y.iter().copied())
     }
 
-    /// Interpolated value at `t`, held constant outside the range.
+    /// Interpolated value at `t`, held constant outside the range (kernel
+    /// [`torsion_kernels::table::value`]).
     pub fn value(&self, t: f64) -> f64 {
-        let n = self.t.len();
-        if t <= self.t[0] {
-            return self.y[0];
-        }
-        if t >= self.t[n - 1] {
-            return self.y[n - 1];
-        }
-        let i = self.t.partition_point(|&ti| ti <= t); // 1 ≤ i ≤ n − 1, t_{i−1} ≤ t < t_i
-        let (t0, t1, y0, y1) = (self.t[i - 1], self.t[i], self.y[i - 1], self.y[i]);
-        y0 + (y1 - y0) * (t - t0) / (t1 - t0)
+        torsion_kernels::table::value(&self.t, &self.y, t)
     }
 }
 
