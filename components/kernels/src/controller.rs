@@ -112,6 +112,8 @@ pub fn sample(m: &Mats, lim: &Limits, x: &[f64; NX], w: [f64; 2]) -> Sample {
 
 /// [`sample`] for `N = m.n` states: the loops unroll; the operations and their order are those of
 /// the general formula.
+// the indexed loops are the formula `Σ_j a_ij x_j`, unrolled for the constant `N`
+#[allow(clippy::needless_range_loop)]
 #[inline(always)]
 fn sample_n<const N: usize>(m: &Mats, lim: &Limits, x: &[f64; NX], w: [f64; 2]) -> Sample {
     let mut uu = m.dd[0] * w[0] + m.dd[1] * w[1];
@@ -140,6 +142,8 @@ pub fn advance(m: &Mats, lim: &Limits, x: &mut [f64; NX], w: [f64; 2]) {
     }
 }
 
+// the indexed loops are the formula `Σ_j a_ij x_j`, unrolled for the constant `N`
+#[allow(clippy::needless_range_loop)]
 #[inline(always)]
 fn advance_n<const N: usize>(m: &Mats, lim: &Limits, x: &mut [f64; NX], w: [f64; 2]) {
     let s = sample_n::<N>(m, lim, x, w);
@@ -168,6 +172,7 @@ fn advance_n<const N: usize>(m: &Mats, lim: &Limits, x: &mut [f64; NX], w: [f64;
 
 /// Continuous coordinates `x̂ = P xd + Q w`.
 #[inline]
+#[allow(clippy::needless_range_loop)]
 pub fn hat(m: &Mats, x: &[f64; NX], w: [f64; 2]) -> [f64; NX] {
     let mut xh = [0.0; NX];
     for (i, xhi) in xh.iter_mut().enumerate().take(m.n) {
