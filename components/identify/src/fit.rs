@@ -36,9 +36,10 @@
 //! variance of the estimate (`var ln G ∝ (1 − γ²)/γ²`, [`crate::spectra`]). The unknowns are
 //! `θ = ln(Jm, Jl, Ks, b, bm, bl)` (positive by construction); the friction terms are kept above
 //! `1e-9 √(Ks Jl)` of the start (a ξ of 1e-9: negligible) so that a frictionless plant does not
-//! run `θ` to −∞. Levenberg–Marquardt on `C` with a forward-difference Jacobian and the normal
-//! equations solved by Cholesky (nalgebra) from two starts (`ξ_z = 0.02` and `0.1`); the lower
-//! cost wins.
+//! run `θ` to −∞ (a term at its floor whose gradient points down is held there for the step).
+//! Levenberg–Marquardt on `C` with a forward-difference Jacobian and the normal equations solved
+//! by Cholesky (nalgebra), stopped when a step lowers `C` by less than `1e-10 C`, from two starts
+//! (`ξ_z = 0.02` and `0.1`); the lower cost wins.
 //!
 //! # Start
 //! [`pick`]: `ω̂_r` is the maximum and `ω̂_a` the minimum below it of `ω |G_meas(ω)|` (which is
@@ -280,8 +281,17 @@ impl Problem<'_> {
                 let rj = self.residuals(&t).ok_or_else(|| fail("the model is not finite near the iterate", it, cost))?;
                 jac.set_column(j, &((rj - &r) / h));
             }
-            let a = jac.transpose() * &jac;
-            let g = jac.transpose() * &r;
+            let mut a = jac.transpose() * &jac;
+            let mut g = jac.transpose() * &r;
+            // active set: a friction term at its floor that the gradient pushes down stays there
+            for j in 0..6 {
+                if theta[j] <= self.floor[j] && g[j] > 0.0 {
+                    a.set_row(j, &nalgebra::RowDVector::zeros(6));
+                    a.set_column(j, &DVector::zeros(6));
+                    a[(j, j)] = 1.0;
+                    g[j] = 0.0;
+                }
+            }
             let mut improved = false;
             for _ in 0..30 {
                 let mut m = a.clone();
@@ -302,7 +312,7 @@ impl Problem<'_> {
                     Some(rt) if rt.norm_squared() < cost => {
                         let new = rt.norm_squared();
                         let moved = (0..6).map(|j| (t[j] - theta[j]).abs()).fold(0.0, f64::max);
-                        let done = cost - new <= 1e-12 * cost || moved < 1e-10;
+                        let done = cost - new <= 1e-10 * cost || moved < 1e-10;
                         (theta, r, cost) = (t, rt, new);
                         lambda = (lambda / 3.0).max(1e-12);
                         if done {

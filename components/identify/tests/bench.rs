@@ -1,0 +1,102 @@
+//! Identification on records of torsion's own bench (issue 20, item 2): a `TwoMass` plant and an
+//! 8000-count `Encoder` at 1 kHz, 20 s of PRBS on the torque, open loop and closed loop, for three
+//! plants that are not the papers' benches. Targets against the true parameters: `Jm`, `Jl`, `Ks`
+//! within 3 %, resonance and antiresonance within 1 %.
+
+mod support;
+
+use support::{bench_record, slow_pi, Loop};
+use torsion_identify::{identify, Estimator, IdentifyError, Options, Params};
+
+/// Three plants: ratio r from 1.2 to 2, antiresonance from 16 to 62 Hz, ξ_z from 0.008 to 0.03.
+fn plants() -> [(&'static str, Params); 3] {
+    [
+        ("A", Params { jm: 0.01, jl: 0.03, ks: 300.0, b: 0.05, bm: 0.002, bl: 0.001 }),
+        ("B", Params { jm: 0.004, jl: 0.006, ks: 150.0, b: 0.02, bm: 0.001, bl: 0.002 }),
+        ("C", Params { jm: 0.05, jl: 0.02, ks: 3000.0, b: 0.5, bm: 0.005, bl: 0.0 }),
+    ]
+}
+
+fn check(name: &str, truth: &Params, lp: Loop, amplitude: f64) {
+    let rec = bench_record(truth, lp, amplitude, 0x1d2c3, 20.0);
+    let id = identify(&rec, &Options::default()).unwrap_or_else(|e| panic!("plant {name}: {e}"));
+    let p = &id.plant;
+    let tm = truth.two_mass().unwrap();
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    let errs = [
+        ("Jm", rel(p.params.jm, truth.jm), 0.03),
+        ("Jl", rel(p.params.jl, truth.jl), 0.03),
+        ("Ks", rel(p.params.ks, truth.ks), 0.03),
+        ("wr", rel(p.wr, tm.wr()), 0.01),
+        ("wa", rel(p.wa, tm.wa()), 0.01),
+    ];
+    eprintln!(
+        "plant {name} {:?}: {} | xi_z {} vs {} | residual {:.4} coherence {:.3} iterations {}",
+        p.fit.estimator,
+        errs.iter().map(|(n, e, _)| format!("{n} {:.3}%", 100.0 * e)).collect::<Vec<_>>().join(", "),
+        p.xi_z,
+        tm.xi_z(),
+        p.fit.residual,
+        p.fit.coherence,
+        p.fit.iterations
+    );
+    for (what, e, tol) in errs {
+        assert!(e < tol, "plant {name}: {what} off by {:.3} % (allowed {} %)", 100.0 * e, 100.0 * tol);
+    }
+    let want = if matches!(lp, Loop::Open) { Estimator::H1 } else { Estimator::ClosedLoop };
+    assert_eq!(p.fit.estimator, want);
+    // the bound covers the sampling lag the continuous nominal plant leaves out: |e^{-iωTs} − 1| ≈ ωTs
+    for (w, d) in p.uncertainty.w.iter().zip(&p.uncertainty.delta) {
+        if *w > p.fit.band[0] && *w < p.fit.band[1] {
+            assert!(*d >= 0.8 * (w * support::TS).min(1.0), "plant {name}: |δ({w})| = {d} below the sampling lag");
+        }
+    }
+}
+
+#[test]
+fn open_loop_prbs_identifies_three_plants_within_target() {
+    for (name, p) in plants() {
+        check(name, &p, Loop::Open, 100.0 * (p.jm + p.jl));
+    }
+}
+
+#[test]
+fn closed_loop_pi_and_ip_with_prbs_at_the_torque_identify_three_plants_within_target() {
+    for (i, (name, p)) in plants().into_iter().enumerate() {
+        let (kp, ki) = slow_pi(&p);
+        // reference 0: PI (wp = 1) and IP (wp = 0) are the same loop; both kinds are exercised
+        let wp = if i % 2 == 0 { 1.0 } else { 0.0 };
+        check(name, &p, Loop::Closed { kp, ki, wp }, 100.0 * (p.jm + p.jl));
+    }
+}
+
+#[test]
+fn records_without_usable_excitation_are_one_clear_error_each() {
+    let (_, truth) = plants()[0];
+    let rec = bench_record(&truth, Loop::Open, 100.0 * (truth.jm + truth.jl), 7, 20.0);
+    let n = rec.len();
+    let t: Vec<f64> = (0..n).map(|k| k as f64 * support::TS).collect();
+    // no input at all
+    let zero = torsion_identify::Record::new(&t, vec![0.0; n], rec.y.clone(), None).unwrap();
+    let e = identify(&zero, &Options::default()).unwrap_err();
+    assert!(matches!(e, IdentifyError::NoExcitation { .. }), "{e}");
+    // an output that does not come from the input: a PRBS of another seed
+    let other = support::prbs(17, 1, 1.0, 12345, n);
+    let unrelated = torsion_identify::Record::new(&t, rec.u.clone(), other, None).unwrap();
+    let e = identify(&unrelated, &Options::default()).unwrap_err();
+    assert!(matches!(e, IdentifyError::NoExcitation { .. }), "{e}");
+    assert!(e.to_string().contains("mean coherence"), "{e}");
+    // a band below what 2048-sample segments resolve (Δω = 3.07 rad/s)
+    let e = identify(&rec, &Options { band: Some((2.0, 600.0)), ..Options::default() }).unwrap_err();
+    assert!(matches!(e, IdentifyError::TooShort { .. }), "{e}");
+    assert!(e.to_string().contains("band starts at 2 rad/s"), "{e}");
+    // a plant without resonance: a first-order lag y = u/(J s + d), sampled exactly
+    let (a, g) = ((-support::TS * 5.0f64).exp(), (1.0 - (-support::TS * 5.0f64).exp()) / 5.0 / 0.04);
+    let mut y = vec![0.0; n];
+    for k in 1..n {
+        y[k] = a * y[k - 1] + g * rec.u[k - 1];
+    }
+    let lag = torsion_identify::Record::new(&t, rec.u.clone(), y, None).unwrap();
+    let e = identify(&lag, &Options::default()).unwrap_err();
+    assert!(matches!(e, IdentifyError::NoResonance { .. }), "{e}");
+}
