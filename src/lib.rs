@@ -17,6 +17,7 @@ pub mod cli;
 pub mod demo;
 pub mod export;
 pub mod export_ssp;
+pub mod identify;
 pub mod run;
 pub mod simulate;
 pub mod study;

@@ -8,6 +8,7 @@
 //! - `torsion export-fmu KIND` — a block as an FMI 2.0 Co-Simulation FMU ([`torsion::export`]);
 //! - `torsion export-ssp FILE.json --out FILE.ssp` — a system as an SSP archive ([`torsion::export_ssp`]);
 //! - `torsion simulate FILE.json` — a saved system description ([`torsion::simulate`]);
+//! - `torsion identify DATA.csv --input COL --output COL` — the two-mass plant from a record ([`torsion::identify`]);
 //! - `torsion sweep` — the parallel q sweep ([`torsion::sweep`]);
 //! - `torsion merge DIR... --out DIR` — merge sharded study tables ([`torsion::study`]).
 
@@ -52,6 +53,8 @@ enum Command {
     ExportSsp(torsion::export_ssp::ExportSspArgs),
     /// Build and run a saved system description (JSON) and write its recording as CSV.
     Simulate(torsion::simulate::SimulateArgs),
+    /// Identify the two-mass plant from a measured record (CSV): plant.json, frf.svg and a table.
+    Identify(torsion::identify::IdentifyArgs),
     /// Run the parallel q sweep of IP and m-IP bench designs.
     Sweep(torsion::sweep::SweepArgs),
     /// Merge the study tables of sharded runs (`torsion run --shard K/N`) into the unsharded tables.
@@ -76,6 +79,7 @@ fn main() -> ExitCode {
         Command::ExportFmu(args) => torsion::export::main(args),
         Command::ExportSsp(args) => torsion::export_ssp::main(args),
         Command::Simulate(args) => torsion::simulate::main(args),
+        Command::Identify(args) => torsion::identify::main(args),
         Command::Sweep(args) => torsion::sweep::main(args),
         Command::Merge(args) => torsion::study::merge_main(args),
     };

@@ -39,7 +39,9 @@ pub enum IdentifyError {
         value: String,
     },
     /// The series of a record have different lengths.
-    #[error("record: series '{column}' has {len} samples, the time has {expected}; all series need one value per time")]
+    #[error(
+        "record: series '{column}' has {len} samples, the time has {expected}; all series need one value per time"
+    )]
     LengthMismatch {
         /// The series.
         column: String,

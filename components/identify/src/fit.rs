@@ -278,7 +278,8 @@ impl Problem<'_> {
                 let mut t = theta;
                 let h = 1e-6 * theta[j].abs().max(1.0);
                 t[j] += h;
-                let rj = self.residuals(&t).ok_or_else(|| fail("the model is not finite near the iterate", it, cost))?;
+                let rj =
+                    self.residuals(&t).ok_or_else(|| fail("the model is not finite near the iterate", it, cost))?;
                 jac.set_column(j, &((rj - &r) / h));
             }
             let mut a = jac.transpose() * &jac;
@@ -422,7 +423,11 @@ pub fn fit(frf: &Frf, opts: &FitOptions) -> Result<Fit, IdentifyError> {
     let params = Params::from_theta(&theta);
     let p = [params.jm, params.jl, params.ks, params.b, params.bm, params.bl];
     if !p.iter().all(|x| x.is_finite() && *x > 0.0) {
-        return Err(IdentifyError::NoConvergence { why: format!("non-finite parameters {params:?}"), iterations, cost });
+        return Err(IdentifyError::NoConvergence {
+            why: format!("non-finite parameters {params:?}"),
+            iterations,
+            cost,
+        });
     }
     let tm = params.two_mass().map_err(|e| IdentifyError::NoConvergence { why: e.to_string(), iterations, cost })?;
     for (name, w) in [("resonance", tm.wr()), ("antiresonance", tm.wa())] {

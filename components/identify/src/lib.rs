@@ -29,7 +29,7 @@ pub use result::{FitSummary, Picked, PlantFile};
 pub use spectra::{Estimator, Frf, Welch};
 pub use uncertainty::Uncertainty;
 
-use nalgebra::Complex;
+pub use nalgebra::Complex;
 
 /// Options of [`identify`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -59,7 +59,11 @@ impl Record {
         }
         for (name, s) in series.iter().chain(std::iter::once(&("t", t))) {
             if s.len() != t.len() {
-                return Err(IdentifyError::LengthMismatch { column: name.to_string(), len: s.len(), expected: t.len() });
+                return Err(IdentifyError::LengthMismatch {
+                    column: name.to_string(),
+                    len: s.len(),
+                    expected: t.len(),
+                });
             }
             if let Some(k) = s.iter().position(|x| !x.is_finite()) {
                 return Err(IdentifyError::NotFinite {
@@ -101,7 +105,9 @@ impl Record {
         for (row, rec) in rd.records().enumerate() {
             let rec = rec.map_err(|e| csv_err(e.to_string()))?;
             if row >= MAX_SAMPLES {
-                return Err(csv_err(format!("more than {MAX_SAMPLES} rows; a record holds at most {MAX_SAMPLES} samples")));
+                return Err(csv_err(format!(
+                    "more than {MAX_SAMPLES} rows; a record holds at most {MAX_SAMPLES} samples"
+                )));
             }
             for (c, &i) in idx.iter().enumerate() {
                 let text = rec.get(i).unwrap_or("");
@@ -144,7 +150,9 @@ impl Record {
 /// Check strictly increasing, uniform time with enough samples; return `(Ts, t_0)`.
 fn check_time(t: &[f64], origin: &str) -> Result<(f64, f64), IdentifyError> {
     if t.len() < MIN_SAMPLES {
-        return Err(IdentifyError::TooShort { what: format!("{} samples, at least {MIN_SAMPLES} are needed", t.len()) });
+        return Err(IdentifyError::TooShort {
+            what: format!("{} samples, at least {MIN_SAMPLES} are needed", t.len()),
+        });
     }
     if t.len() > MAX_SAMPLES {
         return Err(IdentifyError::TooShort {
@@ -221,7 +229,9 @@ mod tests {
         let r = Record::read_csv(&p, &cols).unwrap();
         assert_eq!((r.u[3], r.y[3], r.e.as_ref().unwrap()[3]), (3.0, 6.0, -3.0));
         let e = Record::read_csv(&p, &Columns { output: "speed", ..cols.clone() }).unwrap_err();
-        assert!(e.to_string().contains("no column 'speed' (for --output)") && e.to_string().contains("time, tau, w, e"));
+        assert!(
+            e.to_string().contains("no column 'speed' (for --output)") && e.to_string().contains("time, tau, w, e")
+        );
         std::fs::write(&p, s.replace("\n0.005,5,", "\n0.005,x,")).unwrap();
         let e = Record::read_csv(&p, &cols).unwrap_err();
         assert!(matches!(&e, IdentifyError::NotFinite { row: 6, column, .. } if column == "tau"), "{e}");

@@ -289,10 +289,8 @@ mod tests {
         // both estimates (γ² ≈ 0.5) averages out over the 1700 bins, the bias does not.
         let bins: Vec<usize> = (0..cl.w.len()).filter(|&m| cl.w[m] > 1000.0).collect();
         let mean = |f: &Frf| {
-            let sum: f64 = bins
-                .iter()
-                .map(|&m| (f.g[m] / (0.5 / (Complex::from_polar(1.0, f.w[m] * ts) - 0.9)) - 1.0).re)
-                .sum();
+            let sum: f64 =
+                bins.iter().map(|&m| (f.g[m] / (0.5 / (Complex::from_polar(1.0, f.w[m] * ts) - 0.9)) - 1.0).re).sum();
             sum / bins.len() as f64
         };
         let (bias_cl, bias_ol) = (mean(&cl), mean(&ol));

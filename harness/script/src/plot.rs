@@ -1,4 +1,5 @@
-//! SVG line figures (plotters, SVG backend only): title, labelled axes with units, legend.
+//! SVG line figures (plotters, SVG backend only): title, labelled axes with units, legend; one
+//! pair of axes ([`write_svg`]) or stacked panels over a logarithmic x axis ([`write_log_x_panels`]).
 //!
 //! Long series are reduced for drawing by keeping, per horizontal pixel bucket, the first, minimum,
 //! maximum and last sample (the drawn envelope equals the full one); the CSV keeps every sample.
@@ -143,6 +144,65 @@ pub fn write_svg(fig: &FigureData, path: &Path) -> Result<(), String> {
     Ok(())
 }
 
+/// Write panels stacked on one page (1000 px wide, 300 px per panel) over one logarithmic x axis
+/// (each panel's `x_label`, `y_label`, lines and legend as in [`write_svg`]; `title` above the
+/// first): a frequency-response figure (magnitude, phase, coherence). Non-positive x are skipped.
+pub fn write_log_x_panels(title: &str, panels: &[FigureData], path: &Path) -> Result<(), String> {
+    let e = |x: &dyn std::fmt::Display| format!("figure '{title}': {x}");
+    if panels.is_empty() || panels.iter().any(|p| p.lines.is_empty()) {
+        return Err(e(&"every panel needs at least one line"));
+    }
+    let xr = range(panels.iter().flat_map(|p| p.lines.iter().flat_map(|l| l.x.iter().copied())).filter(|x| *x > 0.0))
+        .ok_or_else(|| e(&"no positive finite x values"))?;
+    let root = SVGBackend::new(path, (1000, 300 * panels.len() as u32 + 40)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(|x| e(&x))?;
+    for (p, area) in panels.iter().zip(root.split_evenly((panels.len(), 1))) {
+        let (ylo, yhi) =
+            range(p.lines.iter().flat_map(|l| l.y.iter().copied())).ok_or_else(|| e(&"no finite y values"))?;
+        let pad = 0.05 * (yhi - ylo);
+        let mut chart = ChartBuilder::on(&area)
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(72)
+            .build_cartesian_2d((xr.0..xr.1).log_scale(), (ylo - pad)..(yhi + pad))
+            .map_err(|x| e(&x))?;
+        chart
+            .configure_mesh()
+            .x_desc(p.x_label.as_str())
+            .y_desc(p.y_label.as_str())
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 17))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|x| e(&x))?;
+        for (i, l) in p.lines.iter().enumerate() {
+            let c = PALETTE[i % PALETTE.len()];
+            let pts: Vec<(f64, f64)> =
+                l.x.iter()
+                    .zip(&l.y)
+                    .filter(|(x, y)| **x > 0.0 && x.is_finite() && y.is_finite())
+                    .map(|(x, y)| (*x, *y))
+                    .collect();
+            chart
+                .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+                .map_err(|x| e(&x))?
+                .label(l.label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()
+            .map_err(|x| e(&x))?;
+    }
+    root.present().map_err(|x| e(&x))?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -181,5 +241,16 @@ mod tests {
         for text in ["Step (test)", "time [s]", "speed [rad/s]", "reference", "load speed", "<polyline"] {
             assert!(s.contains(text), "missing {text}");
         }
+        let q = dir.path().join("g.svg");
+        let mut mag = fig.clone();
+        mag.y_label = "magnitude [dB]".into();
+        mag.lines[0].x = vec![1.0, 10.0, 100.0];
+        write_log_x_panels("Response (test)", &[mag, fig], &q).unwrap();
+        let s = std::fs::read_to_string(&q).unwrap();
+        for text in ["Response (test)", "magnitude [dB]", "speed [rad/s]", "reference"] {
+            assert!(s.contains(text), "missing {text}");
+        }
+        assert!(s.contains("<polyline"));
+        assert!(write_log_x_panels("empty", &[], &q).is_err());
     }
 }

@@ -3,6 +3,7 @@
 //! - [`system`]: `system(h)`, `System` (a description of a co-simulation), `Run`, `Series`;
 //! - [`mod@bench`]: `bench(m, n)`, `bench_system(...)` (the 000 test bench);
 //! - [`design`]: the design functions of both papers (`design_ip`, `pi_place`, `j1`, ...);
+//! - [`identify`]: `identify(t, u, y, opts)`, the two-mass plant from a record (issue 20);
 //! - [`report`]: metrics, assertions, key metrics, files, figures, progress;
 //! - [`study`]: `sweep`, `monte_carlo` and their result `Table` (parallel, sharded).
 //!
@@ -12,6 +13,7 @@
 pub mod bench;
 pub mod design;
 pub mod fmi;
+pub mod identify;
 pub mod report;
 pub mod study;
 pub mod system;
@@ -197,5 +199,6 @@ pub fn engine(limits: &EngineLimits) -> Engine {
     report::register(&mut e);
     fmi::register(&mut e);
     study::register(&mut e);
+    identify::register(&mut e);
     e
 }
