@@ -83,7 +83,10 @@ pub fn frf_panels(id: &Identification) -> Vec<FigureData> {
         out
     };
     let nominal: Vec<Complex<f64>> = w.iter().map(|&x| id.plant.params.continuous(x)).collect();
-    let line = |label: &str, y: Vec<f64>| Line { label: label.into(), x: w.clone(), y };
+    // at most about 4000 points per line (a 2^20-sample segment has 524 287 bins)
+    let step = w.len().div_ceil(4000);
+    let thin = |v: Vec<f64>| v.into_iter().step_by(step).collect::<Vec<_>>();
+    let line = |label: &str, y: Vec<f64>| Line { label: label.into(), x: thin(w.clone()), y: thin(y) };
     let x_label = "frequency [rad/s]".to_string();
     vec![
         FigureData {

@@ -26,7 +26,7 @@
 //! # Cost, weights, band
 //! Over the bins `ω_m` of the band `[ω_lo, ω_hi]` ([`FitOptions::band`]; default
 //! `[max(3 Δω, ω̂_a/3), min(4 ω̂_r, 0.8 π/Ts)]` around the picked resonance `ω̂_r` and
-//! antiresonance `ω̂_a`) the fit minimizes
+//! antiresonance `ω̂_a`; thinned to at most [`MAX_FIT_BINS`] bins) the fit minimizes
 //!
 //! ```text
 //! C(θ) = Σ_m W_m |ln(G(e^{iω_m Ts}; θ) / G_meas(ω_m))|²,   W_m = γ²_m/(1 − γ²_m),  γ²_m ≤ 0.999
@@ -162,6 +162,9 @@ pub const MIN_COHERENCE: f64 = 0.5;
 pub const MIN_BAND_COHERENCE: f64 = 0.3;
 /// Fewest bins in the band.
 pub const MIN_BINS: usize = 20;
+/// Most bins the fit uses: a band with more is thinned to every `⌈n/MAX_FIT_BINS⌉`-th bin (bounds
+/// the time of a fit; 4000 bins take about a second).
+pub const MAX_FIT_BINS: usize = 4000;
 
 /// A fitted model.
 #[derive(Debug, Clone, PartialEq)]
@@ -387,6 +390,8 @@ pub fn fit(frf: &Frf, opts: &FitOptions) -> Result<Fit, IdentifyError> {
         });
     }
     check_excitation(frf, &bins, band.0, band.1)?;
+    let thin = bins.len().div_ceil(MAX_FIT_BINS);
+    let bins: Vec<usize> = bins.into_iter().step_by(thin).collect();
     let weights: Vec<f64> = bins
         .iter()
         .map(|&m| {

@@ -51,7 +51,8 @@ pub struct Columns<'a> {
 }
 
 impl Record {
-    /// Check and build a record from series in memory (`origin` names it in errors).
+    /// Check and build a record from series in memory (errors name it `record` and the series
+    /// `t`, `u`, `y`, `e`).
     pub fn new(t: &[f64], u: Vec<f64>, y: Vec<f64>, e: Option<Vec<f64>>) -> Result<Record, IdentifyError> {
         let mut series: Vec<(&str, &[f64])> = vec![("u", &u), ("y", &y)];
         if let Some(e) = &e {
