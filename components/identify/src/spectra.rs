@@ -133,8 +133,11 @@ impl Frf {
     }
 }
 
-/// Averaged auto and cross spectra of several signals: `s[i][j] = S_{x_i x_j}` per bin.
-fn cross_spectra(x: &[&[f64]], welch: &Welch) -> Result<(Vec<Vec<Vec<Complex<f64>>>>, usize), IdentifyError> {
+/// `s[i][j][m] = S_{x_i x_j}(ω_m)` for `i ≤ j` (the rest is empty).
+type CrossSpectra = Vec<Vec<Vec<Complex<f64>>>>;
+
+/// Averaged auto and cross spectra of several signals and the number of segments.
+fn cross_spectra(x: &[&[f64]], welch: &Welch) -> Result<(CrossSpectra, usize), IdentifyError> {
     let n = x[0].len();
     let k = welch.check(n)?;
     let nfft = welch.nfft;
@@ -162,12 +165,6 @@ fn cross_spectra(x: &[&[f64]], welch: &Welch) -> Result<(Vec<Vec<Vec<Complex<f64
             }
         }
     }
-    for i in 0..x.len() {
-        for j in 0..i {
-            let c: Vec<Complex<f64>> = s[j][i].iter().map(|z| z.conj()).collect();
-            s[i][j] = c;
-        }
-    }
     Ok((s, k))
 }
 
@@ -187,13 +184,12 @@ fn coh(sxy: Complex<f64>, sxx: f64, syy: f64) -> f64 {
 pub fn h1(u: &[f64], y: &[f64], ts: f64, welch: &Welch) -> Result<Frf, IdentifyError> {
     let (s, k) = cross_spectra(&[u, y], welch)?;
     let bins = s[0][0].len();
-    let mut g = Vec::with_capacity(bins);
-    let mut coherence = Vec::with_capacity(bins);
-    for m in 0..bins {
-        let (suu, syy, suy) = (s[0][0][m].re, s[1][1][m].re, s[0][1][m]);
-        g.push(if suu > 0.0 { suy / suu } else { Complex::new(f64::NAN, f64::NAN) });
-        coherence.push(coh(suy, suu, syy));
-    }
+    let (g, coherence): (Vec<_>, Vec<_>) = (0..bins)
+        .map(|m| {
+            let (suu, syy, suy) = (s[0][0][m].re, s[1][1][m].re, s[0][1][m]);
+            (if suu > 0.0 { suy / suu } else { Complex::new(f64::NAN, f64::NAN) }, coh(suy, suu, syy))
+        })
+        .unzip();
     let input_power = s[0][0].iter().map(|z| z.re).collect();
     Ok(Frf {
         w: bin_freqs(welch.nfft, ts),
@@ -211,15 +207,15 @@ pub fn h1(u: &[f64], y: &[f64], ts: f64, welch: &Welch) -> Result<Frf, IdentifyE
 pub fn closed_loop(e: &[f64], u: &[f64], y: &[f64], ts: f64, welch: &Welch) -> Result<Frf, IdentifyError> {
     let (s, k) = cross_spectra(&[e, u, y], welch)?;
     let bins = s[0][0].len();
-    let mut g = Vec::with_capacity(bins);
-    let mut coherence = Vec::with_capacity(bins);
-    for m in 0..bins {
-        let (see, suu, syy) = (s[0][0][m].re, s[1][1][m].re, s[2][2][m].re);
-        let (seu, sey) = (s[0][1][m], s[0][2][m]);
-        g.push(if seu.norm() > 0.0 { sey / seu } else { Complex::new(f64::NAN, f64::NAN) });
-        let (a, b) = (coh(sey, see, syy), coh(seu, see, suu));
-        coherence.push(if a > 0.0 && b > 0.0 { (1.0 / (1.0 / a + 1.0 / b - 1.0)).clamp(0.0, 1.0) } else { 0.0 });
-    }
+    let (g, coherence): (Vec<_>, Vec<_>) = (0..bins)
+        .map(|m| {
+            let (see, suu, syy) = (s[0][0][m].re, s[1][1][m].re, s[2][2][m].re);
+            let (seu, sey) = (s[0][1][m], s[0][2][m]);
+            let g = if seu.norm() > 0.0 { sey / seu } else { Complex::new(f64::NAN, f64::NAN) };
+            let (a, b) = (coh(sey, see, syy), coh(seu, see, suu));
+            (g, if a > 0.0 && b > 0.0 { (1.0 / (1.0 / a + 1.0 / b - 1.0)).clamp(0.0, 1.0) } else { 0.0 })
+        })
+        .unzip();
     let input_power = s[0][0].iter().map(|z| z.re).collect();
     Ok(Frf {
         w: bin_freqs(welch.nfft, ts),

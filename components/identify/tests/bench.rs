@@ -54,6 +54,33 @@ fn check(name: &str, truth: &Params, lp: Loop, amplitude: f64) {
 }
 
 #[test]
+fn the_sampled_model_is_the_benchs_response_from_torque_command_to_encoder_speed() {
+    // An impulse u_0 = 1000 N·m on the bench (friction large enough that the rigid-body mode
+    // decays within the record, an encoder of 1e9 counts: a speed resolution of 6e-6 rad/s); the
+    // DFT of the recorded speed over u_0 is G(e^{iωTs}) of the fit's model, timing included.
+    // (The match is 1e-8 at 20 rad/s and 6e-6 at 2500 rad/s, where |G| is small against the resolution.)
+    let p = Params { jm: 0.01, jl: 0.03, ks: 300.0, b: 0.05, bm: 0.4, bl: 0.4 };
+    let n = 16_384;
+    let mut e = vec![0.0; n + 1];
+    e[0] = 1000.0;
+    let rec = support::simulate(&p, Loop::Open, e, 1e9);
+    assert_eq!(rec.u[0], 1000.0);
+    assert!(rec.y[0] == 0.0 && rec.y[1] > 0.0, "the speed responds one sample after the torque");
+    let model = torsion_identify::SampledModel::new(&p, support::TS).unwrap();
+    for w in [20.0, 99.0, 200.0, 700.0, 2500.0] {
+        let dft: torsion_identify::Complex<f64> = rec
+            .y
+            .iter()
+            .enumerate()
+            .map(|(k, y)| y * torsion_identify::Complex::from_polar(1.0, -w * support::TS * k as f64))
+            .sum::<torsion_identify::Complex<f64>>()
+            / 1000.0;
+        let g = model.response(w);
+        assert!((dft / g - 1.0).norm() < 1e-4, "ω = {w}: bench {dft}, model {g}");
+    }
+}
+
+#[test]
 fn open_loop_prbs_identifies_three_plants_within_target() {
     for (name, p) in plants() {
         check(name, &p, Loop::Open, 100.0 * (p.jm + p.jl));

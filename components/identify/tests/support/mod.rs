@@ -59,7 +59,13 @@ pub enum Loop {
 /// Simulate `t_end` seconds of the bench and return the record (`e` set in closed loop).
 pub fn bench_record(p: &Params, lp: Loop, amplitude: f64, seed: u32, t_end: f64) -> Record {
     let n = (t_end / TS).round() as usize;
-    let e = prbs(17, 1, amplitude, seed, n + 1);
+    simulate(p, lp, prbs(17, 1, amplitude, seed, n + 1), PPR)
+}
+
+/// Simulate the bench with the excitation samples `e` (one per step, `len() − 1` steps) and an
+/// encoder of `ppr` counts per revolution.
+pub fn simulate(p: &Params, lp: Loop, e: Vec<f64>, ppr: f64) -> Record {
+    let n = e.len() - 1;
     let mut b = SystemBuilder::new();
     let plant = instantiate(
         "p",
@@ -69,7 +75,7 @@ pub fn bench_record(p: &Params, lp: Loop, amplitude: f64, seed: u32, t_end: f64)
     )
     .unwrap();
     b.add(plant).unwrap();
-    b.add(instantiate("enc", "Encoder", &Args::new(), &[("Ts", TS), ("ppr", PPR)]).unwrap()).unwrap();
+    b.add(instantiate("enc", "Encoder", &Args::new(), &[("Ts", TS), ("ppr", ppr)]).unwrap()).unwrap();
     b.connect("p.phi_m", "enc.phi").unwrap();
     let closed = if let Loop::Closed { kp, ki, wp } = lp {
         let c = instantiate("c", "PI2DoF", &Args::new(), &[("Ts", TS), ("Kp", kp), ("Ki", ki), ("wp", wp)]).unwrap();
@@ -86,7 +92,7 @@ pub fn bench_record(p: &Params, lp: Loop, amplitude: f64, seed: u32, t_end: f64)
     }));
     let rec = b.observe(Recorder::new().record("p.tau_m", "u").record("enc.w", "y"));
     let mut sys = b.build(TS, 0.0).unwrap();
-    sys.run_steps(n as u64 - 1).unwrap();
+    sys.run_steps(n as u64).unwrap();
     let r = sys.observer(rec).unwrap();
     let (t, u, y) = (r.time().to_vec(), r.series("u").unwrap().to_vec(), r.series("y").unwrap().to_vec());
     let e = closed.then(|| e[..t.len()].to_vec());
