@@ -472,7 +472,11 @@ fn check_excitation(frf: &Frf, bins: &[usize], lo: f64, hi: f64) -> Result<(), I
         return Err(IdentifyError::NoExcitation {
             lo,
             hi,
-            what: format!("the excitation has no power there ({} of its total)", torsion_core::fmt_num(power / total)),
+            what: if total > 0.0 {
+                format!("the excitation has no power there ({} of its total)", torsion_core::fmt_num(power / total))
+            } else {
+                "the excitation is constant".into()
+            },
         });
     }
     let mean = bins.iter().map(|&m| frf.coherence[m]).sum::<f64>() / bins.len() as f64;
