@@ -31,12 +31,12 @@ from types import SimpleNamespace
 
 import numpy as np
 import fmpy
-from fmpy import extract, read_model_description, simulate_fmu
+from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
 import fmpy_check  # the FMI 2.0 checks: attempt(), the message list, simulate() of scalar outputs
-from fmpy_check import MESSAGES, attempt
+from fmpy_check import MESSAGES, attempt, extract_for_this_process
 
 
 def _log(env, status, category, message):
@@ -47,7 +47,7 @@ class Unit:
     def __init__(self, job):
         self.job = job
         self.md = read_model_description(job["path3"])
-        self.dir = extract(job["path3"])
+        self.dir = extract_for_this_process(job["path3"])
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.inputs = job["inputs"]
         self.outputs = job["outputs3"]

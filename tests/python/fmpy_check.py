@@ -29,6 +29,9 @@ import traceback
 
 import numpy as np
 import fmpy
+import atexit
+import shutil
+
 from fmpy import calloc, extract, free, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
@@ -41,6 +44,14 @@ from fmpy.fmi2 import (
 )
 from fmpy.logging import addLoggerProxy
 from fmpy.validation import validate_fmu
+
+
+def extract_for_this_process(path):
+    """fmpy.extract into a fresh temporary folder that is removed when this process exits (FMPy
+    leaves the folder to the caller; one unpacked FMU is ~32 MB)."""
+    d = extract(path)
+    atexit.register(shutil.rmtree, d, True)
+    return d
 
 MESSAGES = []
 
@@ -62,7 +73,7 @@ class Unit:
     def __init__(self, job):
         self.job = job
         self.md = read_model_description(job["path"])
-        self.dir = extract(job["path"])
+        self.dir = extract_for_this_process(job["path"])
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.inputs = job["inputs"]
         self.outputs = job["outputs"]

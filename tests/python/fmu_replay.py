@@ -18,15 +18,26 @@ import json
 import sys
 
 import fmpy
+import atexit
+import shutil
+
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
 
+def extract_for_this_process(path):
+    """fmpy.extract into a fresh temporary folder that is removed when this process exits (FMPy
+    leaves the folder to the caller; one unpacked FMU is ~32 MB)."""
+    d = extract(path)
+    atexit.register(shutil.rmtree, d, True)
+    return d
+
+
 def main(job_path, out_path):
     job = json.load(open(job_path))
     md = read_model_description(job["fmu"])
-    unzip = extract(job["fmu"])
+    unzip = extract_for_this_process(job["fmu"])
     var = {v.name: v for v in md.modelVariables}
     v3 = md.fmiVersion.startswith("3")
     cls = FMU3Slave if v3 else FMU2Slave
