@@ -41,8 +41,10 @@ pub struct PlatformType {
     pub align: usize,
     /// `Some(true)` signed integer, `Some(false)` unsigned integer or bool, `None` float or pointer.
     pub signed: Option<bool>,
-    /// A C enum (checked by size and enumerator values, not by type identity).
-    pub is_enum: bool,
+    /// Checked by size, alignment and values, not by type identity: the C enums (GCC makes an
+    /// enum without negative enumerators `unsigned int`, torsion passes `int`) and C `bool`
+    /// (read as a byte, see [`fmi3Boolean`]).
+    pub by_layout: bool,
 }
 
 /// A `#[repr(C)]` struct of the headers: its name, size and the offsets of its fields.
@@ -67,7 +69,7 @@ signedness!(i8 => Some(true), i16 => Some(true), i32 => Some(true), i64 => Some(
             bool => Some(false), f32 => None, f64 => None, *mut c_void => None, *const c_char => None, *const u8 => None);
 
 macro_rules! platform_types {
-    ($table:ident; $($(#[$m:meta])* $name:ident = $t:ty $(, $enum:ident)?;)*) => {
+    ($table:ident; $($(#[$m:meta])* $name:ident = $t:ty $(, $layout:ident)?;)*) => {
         $($(#[$m])* pub type $name = $t;)*
         /// Every platform type of this header, for the header check.
         pub const $table: &[PlatformType] = &[$(PlatformType {
@@ -76,7 +78,7 @@ macro_rules! platform_types {
             size: std::mem::size_of::<$t>(),
             align: std::mem::align_of::<$t>(),
             signed: <$t as Signedness>::SIGNED,
-            is_enum: false $(|| stringify!($enum).len() > 0)?,
+            by_layout: false $(|| stringify!($layout).len() > 0)?,
         }),*];
     };
 }
@@ -127,11 +129,11 @@ platform_types! { FMI2_PLATFORM_TYPES;
     /// `fmi2Byte` (`char`).
     fmi2Byte = c_char;
     /// `fmi2Status` (a C enum: `fmi2OK` = 0 … `fmi2Pending` = 5; see [`crate::Status`]).
-    fmi2Status = c_int, enum;
+    fmi2Status = c_int, by_layout;
     /// `fmi2Type` (`fmi2ModelExchange` = 0, `fmi2CoSimulation` = 1).
-    fmi2Type = c_int, enum;
+    fmi2Type = c_int, by_layout;
     /// `fmi2StatusKind` (`fmi2DoStepStatus` = 0 … `fmi2Terminated` = 3).
-    fmi2StatusKind = c_int, enum;
+    fmi2StatusKind = c_int, by_layout;
 }
 
 /// `fmi2True`.
@@ -379,8 +381,9 @@ platform_types! { FMI3_PLATFORM_TYPES;
     fmi3Int64 = i64;
     /// `fmi3UInt64`.
     fmi3UInt64 = u64;
-    /// `fmi3Boolean` (C `bool`).
-    fmi3Boolean = bool;
+    /// `fmi3Boolean` (C `bool`), read as its byte: a value other than 0 or 1 from the other side
+    /// of the ABI is then a value to check, not undefined behaviour (a Rust `bool` must be 0 or 1).
+    fmi3Boolean = u8, by_layout;
     /// `fmi3Char` (`char`).
     fmi3Char = c_char;
     /// `fmi3String` (`const fmi3Char*`).
@@ -389,14 +392,14 @@ platform_types! { FMI3_PLATFORM_TYPES;
     fmi3Byte = u8;
     /// `fmi3Binary` (`const fmi3Byte*`).
     fmi3Binary = *const u8;
-    /// `fmi3Clock` (C `bool`: active or not).
-    fmi3Clock = bool;
+    /// `fmi3Clock` (C `bool`: active or not), read as its byte like [`fmi3Boolean`].
+    fmi3Clock = u8, by_layout;
     /// `fmi3Status` (a C enum: `fmi3OK` = 0 … `fmi3Fatal` = 4; see [`crate::Status`]).
-    fmi3Status = c_int, enum;
+    fmi3Status = c_int, by_layout;
     /// `fmi3DependencyKind` (`fmi3Independent` = 0 … `fmi3Dependent` = 5).
-    fmi3DependencyKind = c_int, enum;
+    fmi3DependencyKind = c_int, by_layout;
     /// `fmi3IntervalQualifier` (`fmi3IntervalNotYetKnown` = 0, `fmi3IntervalUnchanged`, `fmi3IntervalChanged`).
-    fmi3IntervalQualifier = c_int, enum;
+    fmi3IntervalQualifier = c_int, by_layout;
 }
 
 function_types! { FMI3_CALLBACK_TYPES;

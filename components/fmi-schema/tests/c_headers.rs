@@ -84,16 +84,15 @@ fn check_file(functions_mutated: Option<(&str, usize, &'static str)>) -> String 
             s = t.size,
             a = t.align
         );
-        // C enums: GCC gives enums without negative enumerators the type unsigned int; an
-        // enum is checked by size, alignment and its enumerator values.
-        if let (Some(signed), false) = (t.signed, t.is_enum) {
+        // C enums and C bool are checked by layout (see PlatformType::by_layout).
+        if let (Some(signed), false) = (t.signed, t.by_layout) {
             c += &format!(
                 "_Static_assert((({n})-1 < ({n})0) == {}, \"signedness of {n}\");\n",
                 signed as u8,
                 n = t.name
             );
         }
-        if !t.is_enum {
+        if !t.by_layout {
             c += &format!("SAME({}, {});\n", t.name, c_type(t.rust));
         }
     }

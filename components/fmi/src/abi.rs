@@ -17,7 +17,7 @@
 #![allow(unsafe_code)] // an FMI C ABI module: each unsafe block carries a `// SAFETY:` comment
 
 use crate::fmustate::SavedState;
-use crate::slave::{Api, Slave, State};
+use crate::slave::{FmiVersion, Slave, State};
 use std::collections::BTreeMap;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -40,9 +40,9 @@ pub const FATAL: Status = 4;
 pub const MAX_LEN: usize = 1 << 24;
 
 /// `fmi2CallbackLogger` (C variadic; the message is passed as a format string with `%` doubled).
-pub type Logger2 = unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...);
+pub type Logger2 = torsion_fmi_schema::c::fmi2CallbackLogger;
 /// `fmi3LogMessageCallback`.
-pub type Logger3 = unsafe extern "C" fn(*mut c_void, Status, *const c_char, *const c_char);
+pub type Logger3 = torsion_fmi_schema::c::fmi3LogMessageCallback;
 
 /// Where an instance's messages go.
 #[derive(Clone, Copy)]
@@ -66,7 +66,7 @@ pub struct Component {
 }
 
 /// Instance pointers handed out, with the FMI version that created them.
-static LIVE: Mutex<BTreeMap<usize, Api>> = Mutex::new(BTreeMap::new());
+static LIVE: Mutex<BTreeMap<usize, FmiVersion>> = Mutex::new(BTreeMap::new());
 /// FMU-state pointers handed out, with the instance that owns them.
 static STATES: Mutex<BTreeMap<usize, usize>> = Mutex::new(BTreeMap::new());
 
@@ -137,9 +137,9 @@ impl Component {
 ///
 /// ```
 /// use torsion_fmi::abi::{check_categories, Component, Sink, OK};
-/// use torsion_fmi::{config::FmuConfig, slave::{Api, Slave}};
+/// use torsion_fmi::{config::FmuConfig, slave::{FmiVersion, Slave}};
 /// let cfg = FmuConfig::new("Saturation", Default::default(), vec![]);
-/// let slave = Slave::new(Api::Fmi3, "s", &cfg.guid.clone(), cfg, None, false).unwrap();
+/// let slave = Slave::new(FmiVersion::Fmi3, "s", &cfg.guid.clone(), cfg, None, false).unwrap();
 /// // SAFETY: no logger, so `env` is never passed to one.
 /// let c = unsafe { Component::new(c"s".into(), Sink::Fmi3(None), std::ptr::null_mut(), slave) };
 /// c.log(OK, "logAll", "dropped: no logger");
@@ -170,7 +170,7 @@ pub fn register(comp: Component) -> *mut c_void {
 ///
 /// # Safety
 /// `c` is any pointer; it is dereferenced only if registered.
-pub unsafe fn component<'a>(c: *mut c_void, func: &str, api: Api) -> Option<&'a mut Component> {
+pub unsafe fn component<'a>(c: *mut c_void, func: &str, api: FmiVersion) -> Option<&'a mut Component> {
     let created = if c.is_null() { None } else { registry(&LIVE).get(&(c as usize)).copied() };
     match created {
         Some(a) if a == api => {
@@ -199,7 +199,7 @@ pub unsafe fn component<'a>(c: *mut c_void, func: &str, api: Api) -> Option<&'a 
 pub unsafe fn call(
     c: *mut c_void,
     func: &'static str,
-    api: Api,
+    api: FmiVersion,
     m: u32,
     f: impl FnOnce(&mut Component) -> Result<Status, String>,
 ) -> Status {
@@ -243,7 +243,7 @@ pub unsafe fn call(
 ///
 /// # Safety
 /// `c` is any pointer (checked by [`component`]).
-pub unsafe fn free_instance(c: *mut c_void, func: &str, api: Api) {
+pub unsafe fn free_instance(c: *mut c_void, func: &str, api: FmiVersion) {
     if c.is_null() || component(c, func, api).is_none() {
         return;
     }

@@ -35,39 +35,10 @@ pub fn file_name() -> String {
     format!("{}torsion_fmi{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX)
 }
 
-/// The platform folder under `binaries/` for FMI version `fmi` on this target.
-pub fn platform_of(fmi: crate::slave::Api) -> &'static str {
-    match fmi {
-        crate::slave::Api::Fmi2 => platform(),
-        crate::slave::Api::Fmi3 => platform3(),
-    }
-}
-
-/// FMI 3.0 platform tuple (`<arch>-<os>`) under `binaries/` for this target.
-pub fn platform3() -> &'static str {
-    match (std::env::consts::ARCH, std::env::consts::OS) {
-        ("x86_64", "linux") => "x86_64-linux",
-        ("aarch64", "linux") => "aarch64-linux",
-        ("x86", "linux") => "x86-linux",
-        ("x86_64", "macos") => "x86_64-darwin",
-        ("aarch64", "macos") => "aarch64-darwin",
-        ("x86", "windows") => "x86-windows",
-        ("x86_64", "windows") => "x86_64-windows",
-        ("aarch64", "windows") => "aarch64-windows",
-        _ => "x86_64-linux",
-    }
-}
-
-/// FMI 2.0 platform folder under `binaries/` for this target.
-pub fn platform() -> &'static str {
-    match (std::env::consts::OS, std::env::consts::ARCH) {
-        ("linux", "x86_64" | "aarch64") => "linux64",
-        ("linux", _) => "linux32",
-        ("macos", _) => "darwin64",
-        ("windows", "x86") => "win32",
-        ("windows", _) => "win64",
-        _ => "linux64",
-    }
+/// The platform folder under `binaries/` for FMI version `fmi` on this machine (the table of
+/// [`torsion_fmi_schema::platform`]); `None` on a machine the standard names no folder for.
+pub fn platform_of(fmi: crate::slave::FmiVersion) -> Option<&'static str> {
+    torsion_fmi_schema::platform::folder(fmi)
 }
 
 /// Problems with the FMU binary.

@@ -51,7 +51,13 @@ pub fn module_doc(source: &str) -> String {
 }
 
 /// The page for `spec`; `summary` is the registry's one-line description.
-pub fn index_html(fmi: crate::slave::Api, spec: &BlockSpec, summary: &str, values: &[f64], guid: &str) -> String {
+pub fn index_html(
+    fmi: crate::slave::FmiVersion,
+    spec: &BlockSpec,
+    summary: &str,
+    values: &[f64],
+    guid: &str,
+) -> String {
     let kind = xml_escape(&spec.kind);
     let mut h = format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{kind} (torsion FMU)</title></head><body>\n\
@@ -60,9 +66,9 @@ pub fn index_html(fmi: crate::slave::Api, spec: &BlockSpec, summary: &str, value
         xml_escape(summary),
         fmi.label(),
         xml_escape(crate::config::GENERATOR),
-        if fmi == crate::slave::Api::Fmi2 { "GUID" } else { "instantiationToken" },
+        if fmi == crate::slave::FmiVersion::Fmi2 { "GUID" } else { "instantiationToken" },
         xml_escape(guid),
-        if fmi == crate::slave::Api::Fmi2 {
+        if fmi == crate::slave::FmiVersion::Fmi2 {
             String::new()
         } else {
             format!(

@@ -22,13 +22,13 @@ use crate::binary::{self, BinaryError};
 use crate::config::{ArgValue, FmuConfig};
 use crate::model::{model_description, ModelOptions};
 use crate::model3::model_description3;
-pub use crate::slave::Api as FmiVersion;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 use torsion_blocks::{Arg, Args};
 use torsion_core::{BlockSpec, Causality};
+pub use torsion_fmi_schema::FmiVersion;
 
 /// What to bake into the FMU besides the kind.
 #[derive(Debug, Clone, Default)]
@@ -76,6 +76,19 @@ impl Settings {
 /// Errors of [`export`]; each names the kind and what to fix.
 #[derive(Debug, Error)]
 pub enum ExportError {
+    #[error(
+        "cannot export '{kind}' as FMI {}: the standard names no binaries/ folder for this machine ({machine})",
+        fmi.label()
+    )]
+    /// The FMI standard has no platform folder for this machine (see `torsion_fmi_schema::platform`).
+    NoPlatform {
+        /// The block kind.
+        kind: String,
+        /// The FMI version asked for.
+        fmi: FmiVersion,
+        /// `<os>/<arch>` of this machine.
+        machine: String,
+    },
     #[error("cannot export '{kind}': {source}")]
     /// The block cannot be built from the structural arguments.
     Build {
@@ -172,14 +185,11 @@ impl Prepared {
     pub fn documentation(&self) -> String {
         crate::doc::index_html(self.fmi, &self.spec, &self.summary, &self.values, &self.cfg.guid)
     }
-    /// Path of the binary inside the FMU (`binaries/<platform>/<modelIdentifier>.so`).
+    /// Path of the binary inside the FMU (`binaries/<platform>/<modelIdentifier>.so`; [`prepare`]
+    /// refuses a machine without a platform folder, so this is `binaries/?/…` only for a `Prepared` made otherwise).
     pub fn binary_entry(&self) -> String {
-        format!(
-            "binaries/{}/{}{}",
-            binary::platform_of(self.fmi),
-            self.model_identifier(),
-            std::env::consts::DLL_SUFFIX
-        )
+        torsion_fmi_schema::platform::binary_entry(self.fmi, self.model_identifier())
+            .unwrap_or_else(|| format!("binaries/?/{}", self.model_identifier()))
     }
     /// Write `resources/` (torsion.json and shipped files) into `dir`.
     pub fn write_resources(&self, dir: &Path) -> std::io::Result<()> {
@@ -195,6 +205,13 @@ impl Prepared {
 /// Check the settings and produce the FMU content (module docs).
 pub fn prepare(kind: &str, settings: &Settings) -> Result<Prepared, ExportError> {
     let build = |source| ExportError::Build { kind: kind.to_string(), source: Box::new(source) };
+    if binary::platform_of(settings.fmi).is_none() {
+        return Err(ExportError::NoPlatform {
+            kind: kind.to_string(),
+            fmi: settings.fmi,
+            machine: torsion_fmi_schema::platform::this_machine(),
+        });
+    }
     let info = torsion_blocks::kinds().iter().find(|k| k.kind == kind);
     let block = torsion_blocks::create(kind, &settings.args).map_err(build)?;
     let mut inst = torsion_core::Instance::new("export", block);

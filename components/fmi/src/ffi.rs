@@ -25,7 +25,7 @@
 
 use crate::abi::{call, emit, opt_str, panic_text, register, slice_in, slice_out, Component, Sink};
 pub use crate::abi::{DISCARD, ERROR, FATAL, OK, WARNING};
-use crate::slave::{mask, Api, Slave};
+use crate::slave::{mask, FmiVersion, Slave};
 use std::ffi::{c_char, c_int, c_void, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -43,7 +43,7 @@ pub type Fmi2String = *const c_char;
 const CO_SIMULATION: c_int = 1;
 const LAST_SUCCESSFUL_TIME: c_int = 2;
 const TERMINATED_KIND: c_int = 3;
-const API: Api = Api::Fmi2;
+const API: FmiVersion = FmiVersion::Fmi2;
 /// Build tag: crate version and the hash of every source file the binary is
 /// compiled from (`build.rs`). The exporter packs only a binary containing
 /// these bytes ([`crate::binary::check`]); `fmi2Instantiate` and
@@ -55,19 +55,7 @@ pub const BUILD_TAG: &str =
 pub type Logger = crate::abi::Logger2;
 
 /// `fmi2CallbackFunctions`.
-#[repr(C)]
-pub struct CallbackFunctions {
-    /// `logger`: receives every message of the instance (`None`: messages are dropped).
-    pub logger: Option<Logger>,
-    /// `allocateMemory`: not used (the FMU allocates with Rust's allocator).
-    pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
-    /// `freeMemory`: not used.
-    pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
-    /// `stepFinished`: not used (`fmi2DoStep` is synchronous).
-    pub step_finished: Option<unsafe extern "C" fn(*mut c_void, Fmi2Status)>,
-    /// `componentEnvironment`, passed back to the logger.
-    pub component_environment: *mut c_void,
-}
+pub use torsion_fmi_schema::c::fmi2CallbackFunctions as CallbackFunctions;
 
 // ───────────────────────── inquire platform and version ─────────────────────────
 
@@ -121,7 +109,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
         return std::ptr::null_mut();
     }
     // SAFETY: non-null pointer to the importer's fmi2CallbackFunctions; copied, not kept.
-    let (logger, env) = ((*functions).logger, (*functions).component_environment);
+    let (logger, env) = ((*functions).logger, (*functions).componentEnvironment);
     let name = opt_str(instance_name).unwrap_or_default();
     let cname = CString::new(name.replace('\0', " ")).unwrap_or_default();
     let r = catch_unwind(AssertUnwindSafe(|| -> Result<Slave, String> {
@@ -522,6 +510,47 @@ pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
     "fmi2GetStringStatus",
 ];
 
+// Every entry point has exactly the C type of its typedef in fmi2FunctionTypes.h: the types of
+// `torsion_fmi_schema::c` are checked against the official header (components/fmi-schema/tests/c_headers.rs),
+// and an entry point whose signature differs does not compile.
+const _: () = {
+    use torsion_fmi_schema::c::*;
+    let _: fmi2GetTypesPlatformTYPE = fmi2GetTypesPlatform;
+    let _: fmi2GetVersionTYPE = fmi2GetVersion;
+    let _: fmi2SetDebugLoggingTYPE = fmi2SetDebugLogging;
+    let _: fmi2InstantiateTYPE = fmi2Instantiate;
+    let _: fmi2FreeInstanceTYPE = fmi2FreeInstance;
+    let _: fmi2SetupExperimentTYPE = fmi2SetupExperiment;
+    let _: fmi2EnterInitializationModeTYPE = fmi2EnterInitializationMode;
+    let _: fmi2ExitInitializationModeTYPE = fmi2ExitInitializationMode;
+    let _: fmi2TerminateTYPE = fmi2Terminate;
+    let _: fmi2ResetTYPE = fmi2Reset;
+    let _: fmi2GetRealTYPE = fmi2GetReal;
+    let _: fmi2GetIntegerTYPE = fmi2GetInteger;
+    let _: fmi2GetBooleanTYPE = fmi2GetBoolean;
+    let _: fmi2GetStringTYPE = fmi2GetString;
+    let _: fmi2SetRealTYPE = fmi2SetReal;
+    let _: fmi2SetIntegerTYPE = fmi2SetInteger;
+    let _: fmi2SetBooleanTYPE = fmi2SetBoolean;
+    let _: fmi2SetStringTYPE = fmi2SetString;
+    let _: fmi2GetFMUstateTYPE = fmi2GetFMUstate;
+    let _: fmi2SetFMUstateTYPE = fmi2SetFMUstate;
+    let _: fmi2FreeFMUstateTYPE = fmi2FreeFMUstate;
+    let _: fmi2SerializedFMUstateSizeTYPE = fmi2SerializedFMUstateSize;
+    let _: fmi2SerializeFMUstateTYPE = fmi2SerializeFMUstate;
+    let _: fmi2DeSerializeFMUstateTYPE = fmi2DeSerializeFMUstate;
+    let _: fmi2GetDirectionalDerivativeTYPE = fmi2GetDirectionalDerivative;
+    let _: fmi2SetRealInputDerivativesTYPE = fmi2SetRealInputDerivatives;
+    let _: fmi2GetRealOutputDerivativesTYPE = fmi2GetRealOutputDerivatives;
+    let _: fmi2DoStepTYPE = fmi2DoStep;
+    let _: fmi2CancelStepTYPE = fmi2CancelStep;
+    let _: fmi2GetStatusTYPE = fmi2GetStatus;
+    let _: fmi2GetRealStatusTYPE = fmi2GetRealStatus;
+    let _: fmi2GetIntegerStatusTYPE = fmi2GetIntegerStatus;
+    let _: fmi2GetBooleanStatusTYPE = fmi2GetBooleanStatus;
+    let _: fmi2GetStringStatusTYPE = fmi2GetStringStatus;
+};
+
 #[cfg(test)]
 mod tests {
     //! The ABI exercised directly (the rlib holds the same functions the cdylib exports).
@@ -563,10 +592,10 @@ mod tests {
         };
         let callbacks = Box::new(CallbackFunctions {
             logger: Some(logger),
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: std::ptr::null_mut(),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
         });
         Fmu {
             uri: CString::new(format!("file://{}", res.display())).unwrap(),

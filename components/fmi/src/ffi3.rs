@@ -38,7 +38,7 @@
 use crate::abi::{call, emit, opt_str, panic_text, register, slice_in, slice_out, Component, Logger3, Sink};
 use crate::abi::{ERROR, OK};
 use crate::ffi::BUILD_TAG;
-use crate::slave::{mask3, Api, Slave};
+use crate::slave::{mask3, FmiVersion, Slave};
 use std::ffi::{c_char, c_int, c_void, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
@@ -55,7 +55,7 @@ pub type Fmi3Boolean = u8;
 pub type Fmi3String = *const c_char;
 /// `fmi3ValueReference`.
 pub type Fmi3ValueReference = u32;
-const API: Api = Api::Fmi3;
+const API: FmiVersion = FmiVersion::Fmi3;
 
 fn b(x: Fmi3Boolean) -> bool {
     x != 0
@@ -139,9 +139,9 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     _logging_on: Fmi3Boolean,
     env: *mut c_void,
     log: Option<Logger3>,
-    _clock_update: *mut c_void,
-    _lock: *mut c_void,
-    _unlock: *mut c_void,
+    _clock_update: Option<torsion_fmi_schema::c::fmi3ClockUpdateCallback>,
+    _lock: Option<torsion_fmi_schema::c::fmi3LockPreemptionCallback>,
+    _unlock: Option<torsion_fmi_schema::c::fmi3UnlockPreemptionCallback>,
 ) -> Fmi3Instance {
     not_provided("fmi3InstantiateScheduledExecution", "no Scheduled Execution interface, ", env, log)
 }
@@ -162,7 +162,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     n_required_intermediate: usize,
     env: *mut c_void,
     log: Option<Logger3>,
-    _intermediate_update: *mut c_void,
+    _intermediate_update: Option<torsion_fmi_schema::c::fmi3IntermediateUpdateCallback>,
 ) -> Fmi3Instance {
     let name = opt_str(instance_name).unwrap_or_default();
     let cname = CString::new(name.replace('\0', " ")).unwrap_or_default();
@@ -352,7 +352,7 @@ pub unsafe extern "C" fn fmi3SetBoolean(
 
 /// Get and set functions of the types this FMU has no variables of.
 macro_rules! no_variables {
-    ($($get:ident, $set:ident, $ty:literal;)*) => {$(
+    ($($get:ident, $set:ident, $ty:literal, $t:ty;)*) => {$(
         #[doc = concat!("`", stringify!($get), "` (FMI 3.0 §2.2.7.2): the FMU has no ", $ty, " variables,")]
         /// so any value reference is Error.
         #[no_mangle]
@@ -360,7 +360,7 @@ macro_rules! no_variables {
             c: Fmi3Instance,
             vr: *const Fmi3ValueReference,
             nvr: usize,
-            _values: *mut c_void,
+            _values: *mut $t,
             _n: usize,
         ) -> Fmi3Status {
             call(c, stringify!($get), API, mask3::GET, |comp| {
@@ -375,7 +375,7 @@ macro_rules! no_variables {
             c: Fmi3Instance,
             vr: *const Fmi3ValueReference,
             nvr: usize,
-            _values: *const c_void,
+            _values: *const $t,
             _n: usize,
         ) -> Fmi3Status {
             call(c, stringify!($set), API, mask3::SET, |comp| {
@@ -386,15 +386,15 @@ macro_rules! no_variables {
 }
 
 no_variables! {
-    fmi3GetFloat32, fmi3SetFloat32, "Float32";
-    fmi3GetInt8, fmi3SetInt8, "Int8";
-    fmi3GetUInt8, fmi3SetUInt8, "UInt8";
-    fmi3GetInt16, fmi3SetInt16, "Int16";
-    fmi3GetUInt16, fmi3SetUInt16, "UInt16";
-    fmi3GetUInt32, fmi3SetUInt32, "UInt32";
-    fmi3GetInt64, fmi3SetInt64, "Int64";
-    fmi3GetUInt64, fmi3SetUInt64, "UInt64";
-    fmi3GetString, fmi3SetString, "String";
+    fmi3GetFloat32, fmi3SetFloat32, "Float32", torsion_fmi_schema::c::fmi3Float32;
+    fmi3GetInt8, fmi3SetInt8, "Int8", torsion_fmi_schema::c::fmi3Int8;
+    fmi3GetUInt8, fmi3SetUInt8, "UInt8", torsion_fmi_schema::c::fmi3UInt8;
+    fmi3GetInt16, fmi3SetInt16, "Int16", torsion_fmi_schema::c::fmi3Int16;
+    fmi3GetUInt16, fmi3SetUInt16, "UInt16", torsion_fmi_schema::c::fmi3UInt16;
+    fmi3GetUInt32, fmi3SetUInt32, "UInt32", torsion_fmi_schema::c::fmi3UInt32;
+    fmi3GetInt64, fmi3SetInt64, "Int64", torsion_fmi_schema::c::fmi3Int64;
+    fmi3GetUInt64, fmi3SetUInt64, "UInt64", torsion_fmi_schema::c::fmi3UInt64;
+    fmi3GetString, fmi3SetString, "String", torsion_fmi_schema::c::fmi3String;
 }
 
 /// `fmi3GetBinary` (FMI 3.0 §2.2.7.2): the FMU has no Binary variables, so any value reference is Error.
@@ -721,6 +721,88 @@ pub const FMI3_FUNCTIONS: [&str; 75] = [
     "fmi3ActivateModelPartition",
 ];
 
+// Every entry point has exactly the C type of its typedef in fmi3FunctionTypes.h: the types of
+// `torsion_fmi_schema::c` are checked against the official header (components/fmi-schema/tests/c_headers.rs),
+// and an entry point whose signature differs does not compile.
+const _: () = {
+    use torsion_fmi_schema::c::*;
+    let _: fmi3GetVersionTYPE = fmi3GetVersion;
+    let _: fmi3SetDebugLoggingTYPE = fmi3SetDebugLogging;
+    let _: fmi3InstantiateModelExchangeTYPE = fmi3InstantiateModelExchange;
+    let _: fmi3InstantiateCoSimulationTYPE = fmi3InstantiateCoSimulation;
+    let _: fmi3InstantiateScheduledExecutionTYPE = fmi3InstantiateScheduledExecution;
+    let _: fmi3FreeInstanceTYPE = fmi3FreeInstance;
+    let _: fmi3EnterInitializationModeTYPE = fmi3EnterInitializationMode;
+    let _: fmi3ExitInitializationModeTYPE = fmi3ExitInitializationMode;
+    let _: fmi3EnterEventModeTYPE = fmi3EnterEventMode;
+    let _: fmi3TerminateTYPE = fmi3Terminate;
+    let _: fmi3ResetTYPE = fmi3Reset;
+    let _: fmi3GetFloat32TYPE = fmi3GetFloat32;
+    let _: fmi3GetFloat64TYPE = fmi3GetFloat64;
+    let _: fmi3GetInt8TYPE = fmi3GetInt8;
+    let _: fmi3GetUInt8TYPE = fmi3GetUInt8;
+    let _: fmi3GetInt16TYPE = fmi3GetInt16;
+    let _: fmi3GetUInt16TYPE = fmi3GetUInt16;
+    let _: fmi3GetInt32TYPE = fmi3GetInt32;
+    let _: fmi3GetUInt32TYPE = fmi3GetUInt32;
+    let _: fmi3GetInt64TYPE = fmi3GetInt64;
+    let _: fmi3GetUInt64TYPE = fmi3GetUInt64;
+    let _: fmi3GetBooleanTYPE = fmi3GetBoolean;
+    let _: fmi3GetStringTYPE = fmi3GetString;
+    let _: fmi3GetBinaryTYPE = fmi3GetBinary;
+    let _: fmi3GetClockTYPE = fmi3GetClock;
+    let _: fmi3SetFloat32TYPE = fmi3SetFloat32;
+    let _: fmi3SetFloat64TYPE = fmi3SetFloat64;
+    let _: fmi3SetInt8TYPE = fmi3SetInt8;
+    let _: fmi3SetUInt8TYPE = fmi3SetUInt8;
+    let _: fmi3SetInt16TYPE = fmi3SetInt16;
+    let _: fmi3SetUInt16TYPE = fmi3SetUInt16;
+    let _: fmi3SetInt32TYPE = fmi3SetInt32;
+    let _: fmi3SetUInt32TYPE = fmi3SetUInt32;
+    let _: fmi3SetInt64TYPE = fmi3SetInt64;
+    let _: fmi3SetUInt64TYPE = fmi3SetUInt64;
+    let _: fmi3SetBooleanTYPE = fmi3SetBoolean;
+    let _: fmi3SetStringTYPE = fmi3SetString;
+    let _: fmi3SetBinaryTYPE = fmi3SetBinary;
+    let _: fmi3SetClockTYPE = fmi3SetClock;
+    let _: fmi3GetNumberOfVariableDependenciesTYPE = fmi3GetNumberOfVariableDependencies;
+    let _: fmi3GetVariableDependenciesTYPE = fmi3GetVariableDependencies;
+    let _: fmi3GetFMUStateTYPE = fmi3GetFMUState;
+    let _: fmi3SetFMUStateTYPE = fmi3SetFMUState;
+    let _: fmi3FreeFMUStateTYPE = fmi3FreeFMUState;
+    let _: fmi3SerializedFMUStateSizeTYPE = fmi3SerializedFMUStateSize;
+    let _: fmi3SerializeFMUStateTYPE = fmi3SerializeFMUState;
+    let _: fmi3DeserializeFMUStateTYPE = fmi3DeserializeFMUState;
+    let _: fmi3GetDirectionalDerivativeTYPE = fmi3GetDirectionalDerivative;
+    let _: fmi3GetAdjointDerivativeTYPE = fmi3GetAdjointDerivative;
+    let _: fmi3EnterConfigurationModeTYPE = fmi3EnterConfigurationMode;
+    let _: fmi3ExitConfigurationModeTYPE = fmi3ExitConfigurationMode;
+    let _: fmi3GetIntervalDecimalTYPE = fmi3GetIntervalDecimal;
+    let _: fmi3GetIntervalFractionTYPE = fmi3GetIntervalFraction;
+    let _: fmi3GetShiftDecimalTYPE = fmi3GetShiftDecimal;
+    let _: fmi3GetShiftFractionTYPE = fmi3GetShiftFraction;
+    let _: fmi3SetIntervalDecimalTYPE = fmi3SetIntervalDecimal;
+    let _: fmi3SetIntervalFractionTYPE = fmi3SetIntervalFraction;
+    let _: fmi3SetShiftDecimalTYPE = fmi3SetShiftDecimal;
+    let _: fmi3SetShiftFractionTYPE = fmi3SetShiftFraction;
+    let _: fmi3EvaluateDiscreteStatesTYPE = fmi3EvaluateDiscreteStates;
+    let _: fmi3UpdateDiscreteStatesTYPE = fmi3UpdateDiscreteStates;
+    let _: fmi3EnterContinuousTimeModeTYPE = fmi3EnterContinuousTimeMode;
+    let _: fmi3CompletedIntegratorStepTYPE = fmi3CompletedIntegratorStep;
+    let _: fmi3SetTimeTYPE = fmi3SetTime;
+    let _: fmi3SetContinuousStatesTYPE = fmi3SetContinuousStates;
+    let _: fmi3GetContinuousStateDerivativesTYPE = fmi3GetContinuousStateDerivatives;
+    let _: fmi3GetEventIndicatorsTYPE = fmi3GetEventIndicators;
+    let _: fmi3GetContinuousStatesTYPE = fmi3GetContinuousStates;
+    let _: fmi3GetNominalsOfContinuousStatesTYPE = fmi3GetNominalsOfContinuousStates;
+    let _: fmi3GetNumberOfEventIndicatorsTYPE = fmi3GetNumberOfEventIndicators;
+    let _: fmi3GetNumberOfContinuousStatesTYPE = fmi3GetNumberOfContinuousStates;
+    let _: fmi3EnterStepModeTYPE = fmi3EnterStepMode;
+    let _: fmi3GetOutputDerivativesTYPE = fmi3GetOutputDerivatives;
+    let _: fmi3DoStepTYPE = fmi3DoStep;
+    let _: fmi3ActivateModelPartitionTYPE = fmi3ActivateModelPartition;
+};
+
 #[cfg(test)]
 mod tests {
     //! The FMI 3.0 ABI exercised directly (the rlib holds the functions the cdylib exports),
@@ -783,7 +865,7 @@ mod tests {
             0,
             n.as_ptr() as *mut c_void,
             Some(record),
-            std::ptr::null_mut(),
+            None,
         )
     }
 
@@ -984,7 +1066,7 @@ mod tests {
                 1,
                 n.as_ptr() as *mut c_void,
                 Some(record),
-                std::ptr::null_mut(),
+                None,
             );
             assert!(c.is_null());
             assert!(has(s, "requiredIntermediateVariables = [3]"));
@@ -1001,7 +1083,7 @@ mod tests {
                     0,
                     n.as_ptr() as *mut c_void,
                     Some(record),
-                    std::ptr::null_mut(),
+                    None,
                 );
                 assert!(c.is_null());
                 assert!(has(s, why), "{why}: {:?}", logged(s));
@@ -1018,7 +1100,7 @@ mod tests {
                 0,
                 std::ptr::null_mut(),
                 None,
-                std::ptr::null_mut(),
+                None,
             );
             assert!(c.is_null(), "null token and path, no logger: no crash");
             let me = fmi3InstantiateModelExchange(

@@ -20,7 +20,7 @@
 //! [`crate::slave::Slave::restore`] then restores atomically (a block that
 //! rejects the state leaves the instance as it was).
 
-use crate::slave::{Api, State};
+use crate::slave::{FmiVersion, State};
 use serde::{Deserialize, Serialize};
 use torsion_core::{BlockSpec, Causality, Phase, Snapshot, VarType};
 
@@ -33,7 +33,7 @@ pub const STATE_VERSION: u32 = 2;
 #[derive(Debug, Clone, PartialEq)]
 pub struct SavedState {
     /// The FMI version of the instance that saved it.
-    pub api: Api,
+    pub api: FmiVersion,
     /// GUID / instantiationToken of the FMU that saved it.
     pub guid: String,
     /// The slave state when saved.
@@ -124,7 +124,7 @@ impl SavedState {
                 s.checksum
             ));
         }
-        let api = Api::from_number(s.fmi).map_err(|e| format!("serialized FMU state: {e}"))?;
+        let api = FmiVersion::from_number(s.fmi).map_err(|e| format!("serialized FMU state: {e}"))?;
         let f = |v: &[u64]| v.iter().map(|&x| f64::from_bits(x)).collect::<Vec<_>>();
         Ok(SavedState {
             api,
@@ -156,7 +156,7 @@ fn phase_fits(state: State, phase: Phase) -> bool {
 }
 
 /// Check `s` against the FMU it is restored into (version `api`, `kind`, `guid`, variable table `spec`).
-pub fn check_against(s: &SavedState, api: Api, kind: &str, guid: &str, spec: &BlockSpec) -> Result<(), String> {
+pub fn check_against(s: &SavedState, api: FmiVersion, kind: &str, guid: &str, spec: &BlockSpec) -> Result<(), String> {
     let snap = &s.snapshot;
     if snap.kind != kind {
         return Err(format!(
@@ -233,7 +233,7 @@ mod tests {
 
     fn sample() -> SavedState {
         SavedState {
-            api: Api::Fmi3,
+            api: FmiVersion::Fmi3,
             guid: "{g}".into(),
             state: State::StepComplete,
             t_start: 0.0,

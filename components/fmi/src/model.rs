@@ -19,8 +19,9 @@
 //! blocks is computed from parameters.
 #![forbid(unsafe_code)]
 
-use std::fmt::Write;
-use torsion_core::{BlockSpec, Causality, VarType, Variability};
+use torsion_core::{BlockSpec, Causality, VarSpec, VarType, Variability};
+use torsion_fmi_schema::{self as schema, FmiVersion};
+pub use torsion_fmi_schema::{real_text, xml_escape};
 
 /// Options that are not in the [`BlockSpec`].
 pub struct ModelOptions<'a> {
@@ -32,216 +33,171 @@ pub struct ModelOptions<'a> {
     pub sample_time: Option<f64>,
 }
 
-/// Escape text for an XML attribute value (also drops characters XML 1.0 forbids).
-pub fn xml_escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            '\n' => out.push_str("&#10;"),
-            '\t' => out.push_str("&#9;"),
-            '\r' => out.push_str("&#13;"),
-            c if (c as u32) < 0x20 => {}
-            c => out.push(c),
-        }
-    }
-    out
+pub(crate) fn int_value(x: f64) -> Option<schema::Value> {
+    (x.is_finite() && x >= i32::MIN as f64 && x <= i32::MAX as f64).then_some(schema::Value::Int(x as i64))
 }
 
-/// `xs:double` text that reads back to the same `f64` (shortest round-trip form).
-pub fn real_text(x: f64) -> String {
-    format!("{x:?}")
-}
-
-pub(crate) fn int_text(x: f64) -> Option<String> {
-    (x.is_finite() && x >= i32::MIN as f64 && x <= i32::MAX as f64).then(|| format!("{}", x as i64))
-}
-
-/// SI base-unit exponents of the unit symbols torsion uses (kg, m, s, rad), for `BaseUnit`.
-pub(crate) fn base_unit(unit: &str) -> Option<&'static str> {
+/// SI base-unit exponents (kg, m, s, A, K, mol, cd, rad) of the unit symbols torsion uses, for `BaseUnit`.
+pub(crate) fn base_unit(unit: &str) -> Option<[i32; 8]> {
     Some(match unit {
-        "rad" => r#"rad="1""#,
-        "rad/s" => r#"s="-1" rad="1""#,
-        "rad/s2" => r#"s="-2" rad="1""#,
-        "N.m" => r#"kg="1" m="2" s="-2""#,
-        "kg.m2" => r#"kg="1" m="2""#,
-        "N.m/rad" => r#"kg="1" m="2" s="-2" rad="-1""#,
-        "N.m.s/rad" => r#"kg="1" m="2" s="-1" rad="-1""#,
-        "N.m.s2/rad" => r#"kg="1" m="2" rad="-1""#,
-        "s" => r#"s="1""#,
-        "1/s" | "Hz" => r#"s="-1""#,
-        "1" => "",
+        "rad" => [0, 0, 0, 0, 0, 0, 0, 1],
+        "rad/s" => [0, 0, -1, 0, 0, 0, 0, 1],
+        "rad/s2" => [0, 0, -2, 0, 0, 0, 0, 1],
+        "N.m" => [1, 2, -2, 0, 0, 0, 0, 0],
+        "kg.m2" => [1, 2, 0, 0, 0, 0, 0, 0],
+        "N.m/rad" => [1, 2, -2, 0, 0, 0, 0, -1],
+        "N.m.s/rad" => [1, 2, -1, 0, 0, 0, 0, -1],
+        "N.m.s2/rad" => [1, 2, 0, 0, 0, 0, 0, -1],
+        "s" => [0, 0, 1, 0, 0, 0, 0, 0],
+        "1/s" | "Hz" => [0, 0, -1, 0, 0, 0, 0, 0],
+        "1" => [0; 8],
         _ => return None,
     })
 }
 
-pub(crate) fn causality_text(c: Causality) -> &'static str {
+pub(crate) fn causality(c: Causality) -> schema::Causality {
     match c {
-        Causality::Parameter => "parameter",
-        Causality::Input => "input",
-        Causality::Output => "output",
-        Causality::Local => "local",
+        Causality::Parameter => schema::Causality::Parameter,
+        Causality::Input => schema::Causality::Input,
+        Causality::Output => schema::Causality::Output,
+        Causality::Local => schema::Causality::Local,
     }
 }
 
-pub(crate) fn variability_text(v: Variability, ty: VarType) -> &'static str {
+pub(crate) fn variability(v: Variability, ty: VarType) -> schema::Variability {
     match (v, ty) {
-        (Variability::Fixed, _) => "fixed",
-        (Variability::Tunable, _) => "tunable",
-        (Variability::Discrete, _) => "discrete",
-        (Variability::Continuous, VarType::Real) => "continuous",
-        (Variability::Continuous, _) => "discrete",
+        (Variability::Fixed, _) => schema::Variability::Fixed,
+        (Variability::Tunable, _) => schema::Variability::Tunable,
+        (Variability::Discrete, _) => schema::Variability::Discrete,
+        (Variability::Continuous, VarType::Real) => schema::Variability::Continuous,
+        (Variability::Continuous, _) => schema::Variability::Discrete,
     }
 }
 
-/// `UnitDefinitions` of every unit `spec` uses (SI `BaseUnit` exponents); the same in FMI 2.0 and 3.0.
-pub(crate) fn unit_definitions(x: &mut String, spec: &BlockSpec) {
-    let mut units: Vec<&str> = Vec::new();
+/// `initial`: `exact` for parameters, `calculated` for outputs and locals, none for inputs.
+pub(crate) fn initial(c: Causality) -> Option<schema::Initial> {
+    match c {
+        Causality::Parameter => Some(schema::Initial::Exact),
+        Causality::Output | Causality::Local => Some(schema::Initial::Calculated),
+        Causality::Input => None,
+    }
+}
+
+/// The variable attributes of block variable `v` in schema form: the variable with type,
+/// causality, variability, initial, unit and range (no start, no description).
+pub(crate) fn variable(name: &str, vr: u32, v: &VarSpec) -> schema::Variable {
+    let ty = match v.ty {
+        VarType::Real => schema::VarType::Float64,
+        VarType::Integer => schema::VarType::Int32,
+        VarType::Boolean => schema::VarType::Boolean,
+    };
+    let mut s = schema::Variable::new(name, vr, ty);
+    s.causality = causality(v.causality);
+    s.variability_attr = Some(variability(v.variability, v.ty));
+    s.initial = initial(v.causality);
+    match v.ty {
+        VarType::Real => {
+            s.attrs.unit = (!v.unit.is_empty()).then(|| v.unit.to_string());
+            s.attrs.min = v.min.is_finite().then_some(schema::Value::Float(v.min));
+            s.attrs.max = v.max.is_finite().then_some(schema::Value::Float(v.max));
+        }
+        VarType::Integer => {
+            s.attrs.min = int_value(v.min);
+            s.attrs.max = int_value(v.max);
+        }
+        VarType::Boolean => {}
+    }
+    s
+}
+
+/// The start value of block variable `v` with value `x`.
+pub(crate) fn start(v: &VarSpec, x: f64) -> schema::Value {
+    match v.ty {
+        VarType::Real => schema::Value::Float(x),
+        VarType::Integer => int_value(x).unwrap_or(schema::Value::Int(0)),
+        VarType::Boolean => schema::Value::Bool(x != 0.0),
+    }
+}
+
+/// `UnitDefinitions` of every unit `spec` uses, in order of first use (SI `BaseUnit` exponents); the same in FMI 2.0 and 3.0.
+pub(crate) fn unit_definitions(spec: &BlockSpec) -> Vec<schema::Unit> {
+    let mut units: Vec<schema::Unit> = Vec::new();
     for v in &spec.vars {
-        if !v.unit.is_empty() && !units.contains(&v.unit.as_ref()) {
-            units.push(&v.unit);
+        if !v.unit.is_empty() && !units.iter().any(|u| u.name == v.unit) {
+            units.push(schema::Unit {
+                name: v.unit.to_string(),
+                base_unit: base_unit(&v.unit).map(|exponents| schema::BaseUnit { exponents, ..Default::default() }),
+                display_units: Vec::new(),
+            });
         }
     }
-    if !units.is_empty() {
-        let _ = writeln!(x, "  <UnitDefinitions>");
-        for u in &units {
-            match base_unit(u) {
-                Some(b) => {
-                    let _ = writeln!(x, r#"    <Unit name="{}"><BaseUnit {b}/></Unit>"#, xml_escape(u));
-                }
-                None => {
-                    let _ = writeln!(x, r#"    <Unit name="{}"/>"#, xml_escape(u));
-                }
-            }
-        }
-        let _ = writeln!(x, "  </UnitDefinitions>");
-    }
+    units
 }
 
 /// `LogCategories` (the categories `SetDebugLogging` accepts); the same in FMI 2.0 and 3.0.
-pub(crate) fn log_categories(x: &mut String) {
-    let _ = writeln!(x, r#"  <LogCategories>"#);
-    let _ = writeln!(
-        x,
-        r#"    <Category name="logStatusError" description="errors: illegal calls, bad arguments, block errors"/>"#
-    );
-    let _ = writeln!(x, r#"    <Category name="logAll" description="every call (when debug logging is on)"/>"#);
-    let _ = writeln!(x, r#"  </LogCategories>"#);
+pub(crate) fn log_categories() -> Vec<schema::LogCategory> {
+    [
+        ("logStatusError", "errors: illegal calls, bad arguments, block errors"),
+        ("logAll", "every call (when debug logging is on)"),
+    ]
+    .into_iter()
+    .map(|(n, d)| schema::LogCategory { name: n.into(), description: Some(d.into()) })
+    .collect()
+}
+
+/// The root attributes, units, log categories and default experiment shared by FMI 2.0 and 3.0.
+pub(crate) fn skeleton(spec: &BlockSpec, opt: &ModelOptions, fmi: FmiVersion) -> schema::ModelDescription {
+    schema::ModelDescription {
+        fmi_version: fmi,
+        model_name: spec.kind.to_string(),
+        token: opt.guid.to_string(),
+        description: Some(spec.description.to_string()),
+        generation_tool: Some(crate::config::GENERATOR.to_string()),
+        variable_naming_convention: Some("flat".into()),
+        units: unit_definitions(spec),
+        log_categories: log_categories(),
+        default_experiment: opt.sample_time.map(|ts| schema::DefaultExperiment {
+            start_time: Some(0.0),
+            step_size: Some(ts),
+            ..Default::default()
+        }),
+        ..Default::default()
+    }
+}
+
+/// The FMI 2.0 model description of a block.
+pub fn description2(spec: &BlockSpec, opt: &ModelOptions) -> schema::ModelDescription {
+    let mut md = skeleton(spec, opt, FmiVersion::Fmi2);
+    md.number_of_event_indicators = Some(0);
+    let mut cs = schema::Interface::new(schema::InterfaceKind::CoSimulation, spec.kind.to_string());
+    cs.can_handle_variable_communication_step_size = spec.variable_step;
+    cs.can_not_use_memory_management_functions = true;
+    cs.can_get_and_set_fmu_state = true;
+    cs.can_serialize_fmu_state = true;
+    md.interfaces.push(cs);
+    for (vr, v) in spec.vars.iter().enumerate() {
+        let mut s = variable(&v.name, vr as u32, v);
+        s.description = (!v.description.is_empty()).then(|| v.description.to_string());
+        if matches!(v.causality, Causality::Parameter | Causality::Input) {
+            s.start = vec![start(v, opt.values.get(vr).copied().unwrap_or(v.start))];
+        }
+        md.variables.push(s);
+    }
+    let outputs = spec.vars.iter().enumerate().filter(|(_, v)| v.causality == Causality::Output);
+    for (vr, v) in outputs {
+        md.model_structure.outputs.push(schema::Unknown {
+            value_reference: vr as u32,
+            dependencies: Some(v.depends_on.clone()),
+            dependencies_kind: None,
+        });
+        md.model_structure.initial_unknowns.push(schema::Unknown { value_reference: vr as u32, ..Default::default() });
+    }
+    md
 }
 
 /// The complete `modelDescription.xml`.
 pub fn model_description(spec: &BlockSpec, opt: &ModelOptions) -> String {
-    let mut x = String::new();
-    let kind = xml_escape(&spec.kind);
-    let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
-    let _ = writeln!(
-        x,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{kind}" guid="{}" description="{}" generationTool="{}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
-        xml_escape(opt.guid),
-        xml_escape(&spec.description),
-        xml_escape(crate::config::GENERATOR),
-    );
-    let mut flags = String::new();
-    if spec.variable_step {
-        flags.push_str(r#" canHandleVariableCommunicationStepSize="true""#);
-    }
-    let _ = writeln!(
-        x,
-        r#"  <CoSimulation modelIdentifier="{kind}"{flags} canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true"/>"#
-    );
-
-    unit_definitions(&mut x, spec);
-    log_categories(&mut x);
-
-    if let Some(ts) = opt.sample_time {
-        let _ = writeln!(x, r#"  <DefaultExperiment startTime="0.0" stepSize="{}"/>"#, real_text(ts));
-    }
-
-    let _ = writeln!(x, "  <ModelVariables>");
-    for (vr, v) in spec.vars.iter().enumerate() {
-        let _ = writeln!(x, "    <!-- index {} -->", vr + 1);
-        let mut attrs = format!(
-            r#"name="{}" valueReference="{vr}" causality="{}" variability="{}""#,
-            xml_escape(&v.name),
-            causality_text(v.causality),
-            variability_text(v.variability, v.ty)
-        );
-        let with_start = matches!(v.causality, Causality::Parameter | Causality::Input);
-        match v.causality {
-            Causality::Parameter => attrs.push_str(r#" initial="exact""#),
-            Causality::Output | Causality::Local => attrs.push_str(r#" initial="calculated""#),
-            Causality::Input => {}
-        }
-        if !v.description.is_empty() {
-            let _ = write!(attrs, r#" description="{}""#, xml_escape(&v.description));
-        }
-        let value = opt.values.get(vr).copied().unwrap_or(v.start);
-        let mut ty_attrs = String::new();
-        let element = match v.ty {
-            VarType::Real => {
-                if !v.unit.is_empty() {
-                    let _ = write!(ty_attrs, r#" unit="{}""#, xml_escape(&v.unit));
-                }
-                if v.min.is_finite() {
-                    let _ = write!(ty_attrs, r#" min="{}""#, real_text(v.min));
-                }
-                if v.max.is_finite() {
-                    let _ = write!(ty_attrs, r#" max="{}""#, real_text(v.max));
-                }
-                if with_start {
-                    let _ = write!(ty_attrs, r#" start="{}""#, real_text(value));
-                }
-                "Real"
-            }
-            VarType::Integer => {
-                if let Some(m) = int_text(v.min) {
-                    let _ = write!(ty_attrs, r#" min="{m}""#);
-                }
-                if let Some(m) = int_text(v.max) {
-                    let _ = write!(ty_attrs, r#" max="{m}""#);
-                }
-                if with_start {
-                    let s = int_text(value).unwrap_or_else(|| "0".into());
-                    let _ = write!(ty_attrs, r#" start="{s}""#);
-                }
-                "Integer"
-            }
-            VarType::Boolean => {
-                if with_start {
-                    let _ = write!(ty_attrs, r#" start="{}""#, if value != 0.0 { "true" } else { "false" });
-                }
-                "Boolean"
-            }
-        };
-        let _ = writeln!(x, "    <ScalarVariable {attrs}>");
-        let _ = writeln!(x, "      <{element}{ty_attrs}/>");
-        let _ = writeln!(x, "    </ScalarVariable>");
-    }
-    let _ = writeln!(x, "  </ModelVariables>");
-
-    let outputs: Vec<usize> =
-        spec.vars.iter().enumerate().filter(|(_, v)| v.causality == Causality::Output).map(|(i, _)| i).collect();
-    let _ = writeln!(x, "  <ModelStructure>");
-    if !outputs.is_empty() {
-        let _ = writeln!(x, "    <Outputs>");
-        for &i in &outputs {
-            let deps: Vec<String> = spec.vars[i].depends_on.iter().map(|d| (d + 1).to_string()).collect();
-            let _ = writeln!(x, r#"      <Unknown index="{}" dependencies="{}"/>"#, i + 1, deps.join(" "));
-        }
-        let _ = writeln!(x, "    </Outputs>");
-        let _ = writeln!(x, "    <InitialUnknowns>");
-        for &i in &outputs {
-            let _ = writeln!(x, r#"      <Unknown index="{}"/>"#, i + 1);
-        }
-        let _ = writeln!(x, "    </InitialUnknowns>");
-    }
-    let _ = writeln!(x, "  </ModelStructure>");
-    let _ = writeln!(x, "</fmiModelDescription>");
-    x
+    schema::write(&description2(spec, opt))
 }
 
 #[cfg(test)]
@@ -255,7 +211,7 @@ pub(crate) mod tests {
         assert_eq!(real_text(1.0), "1.0");
         assert_eq!(real_text(f64::MAX).parse::<f64>().unwrap(), f64::MAX);
         assert_eq!(real_text(0.1 + 0.2).parse::<f64>().unwrap(), 0.1 + 0.2);
-        assert_eq!(int_text(3e9), None);
+        assert_eq!(int_value(3e9), None);
     }
 
     /// A parameter, an input, a feedthrough output and an integer state output (also for `crate::model3`).

@@ -17,46 +17,22 @@
 //! and `hasEventMode="false"`; everything else keeps its default (false).
 
 use crate::arrays::groups;
-use crate::model::{
-    causality_text, int_text, log_categories, real_text, unit_definitions, variability_text, xml_escape, ModelOptions,
-};
-use std::fmt::Write;
-use torsion_core::{BlockSpec, Causality, VarType};
+use crate::model::{skeleton, start, variable, ModelOptions};
+use torsion_core::{BlockSpec, Causality};
+use torsion_fmi_schema::{self as schema, FmiVersion};
 
-fn start_text(ty: VarType, x: f64) -> String {
-    match ty {
-        VarType::Real => real_text(x),
-        VarType::Integer => int_text(x).unwrap_or_else(|| "0".into()),
-        VarType::Boolean => (if x != 0.0 { "true" } else { "false" }).into(),
+/// The FMI 3.0 model description of a block.
+pub fn description3(spec: &BlockSpec, opt: &ModelOptions) -> schema::ModelDescription {
+    let mut md = skeleton(spec, opt, FmiVersion::Fmi3);
+    let mut cs = schema::Interface::new(schema::InterfaceKind::CoSimulation, spec.kind.to_string());
+    match opt.sample_time {
+        Some(ts) => cs.fixed_internal_step_size = Some(ts),
+        None => cs.can_handle_variable_communication_step_size = spec.variable_step,
     }
-}
-
-/// The complete FMI 3.0 `modelDescription.xml`.
-pub fn model_description3(spec: &BlockSpec, opt: &ModelOptions) -> String {
-    let mut x = String::new();
-    let kind = xml_escape(&spec.kind);
-    let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
-    let _ = writeln!(
-        x,
-        r#"<fmiModelDescription fmiVersion="3.0" modelName="{kind}" instantiationToken="{}" description="{}" generationTool="{}" variableNamingConvention="flat">"#,
-        xml_escape(opt.guid),
-        xml_escape(&spec.description),
-        xml_escape(crate::config::GENERATOR),
-    );
-    let step = match opt.sample_time {
-        Some(ts) => format!(r#" fixedInternalStepSize="{}""#, real_text(ts)),
-        None if spec.variable_step => r#" canHandleVariableCommunicationStepSize="true""#.to_string(),
-        None => String::new(),
-    };
-    let _ = writeln!(
-        x,
-        r#"  <CoSimulation modelIdentifier="{kind}"{step} canGetAndSetFMUState="true" canSerializeFMUState="true" hasEventMode="false"/>"#
-    );
-    unit_definitions(&mut x, spec);
-    log_categories(&mut x);
-    if let Some(ts) = opt.sample_time {
-        let _ = writeln!(x, r#"  <DefaultExperiment startTime="0.0" stepSize="{}"/>"#, real_text(ts));
-    }
+    cs.can_get_and_set_fmu_state = true;
+    cs.can_serialize_fmu_state = true;
+    cs.has_event_mode = Some(false);
+    md.interfaces.push(cs);
 
     let gs = groups(spec);
     // block vr → declared value reference (an array's elements map to the array)
@@ -66,31 +42,14 @@ pub fn model_description3(spec: &BlockSpec, opt: &ModelOptions) -> String {
             declared[g.first + k] = g.first as u32;
         }
     }
-    let _ = writeln!(x, "  <ModelVariables>");
-    let _ = writeln!(
-        x,
-        r#"    <Float64 name="time" valueReference="{}" causality="independent" variability="continuous" description="simulation time (read-only)"/>"#,
-        spec.vars.len()
-    );
+    let mut time = schema::Variable::new("time", spec.vars.len() as u32, schema::VarType::Float64);
+    time.causality = schema::Causality::Independent;
+    time.variability_attr = Some(schema::Variability::Continuous);
+    time.description = Some("simulation time (read-only)".into());
+    md.variables.push(time);
     for g in &gs {
         let v = &spec.vars[g.first];
-        let element = match v.ty {
-            VarType::Real => "Float64",
-            VarType::Integer => "Int32",
-            VarType::Boolean => "Boolean",
-        };
-        let mut a = format!(
-            r#"name="{}" valueReference="{}" causality="{}" variability="{}""#,
-            xml_escape(&g.name),
-            g.first,
-            causality_text(v.causality),
-            variability_text(v.variability, v.ty)
-        );
-        match v.causality {
-            Causality::Parameter => a.push_str(r#" initial="exact""#),
-            Causality::Output | Causality::Local => a.push_str(r#" initial="calculated""#),
-            Causality::Input => {}
-        }
+        let mut s = variable(&g.name, g.first as u32, v);
         let last = &spec.vars[g.first + g.len - 1];
         let description = if g.is_array() && !v.description.is_empty() {
             format!("{}: {} … {}: {}", v.name, v.description, last.name, last.description)
@@ -99,61 +58,36 @@ pub fn model_description3(spec: &BlockSpec, opt: &ModelOptions) -> String {
         } else {
             v.description.to_string()
         };
-        if !description.is_empty() {
-            let _ = write!(a, r#" description="{}""#, xml_escape(&description));
-        }
-        if v.ty == VarType::Real && !v.unit.is_empty() {
-            let _ = write!(a, r#" unit="{}""#, xml_escape(&v.unit));
-        }
-        match v.ty {
-            VarType::Real => {
-                if v.min.is_finite() {
-                    let _ = write!(a, r#" min="{}""#, real_text(v.min));
-                }
-                if v.max.is_finite() {
-                    let _ = write!(a, r#" max="{}""#, real_text(v.max));
-                }
-            }
-            VarType::Integer => {
-                if let Some(m) = int_text(v.min) {
-                    let _ = write!(a, r#" min="{m}""#);
-                }
-                if let Some(m) = int_text(v.max) {
-                    let _ = write!(a, r#" max="{m}""#);
-                }
-            }
-            VarType::Boolean => {}
-        }
+        s.description = (!description.is_empty()).then_some(description);
         if matches!(v.causality, Causality::Parameter | Causality::Input) {
-            let starts: Vec<String> = (g.first..g.first + g.len)
-                .map(|i| start_text(v.ty, opt.values.get(i).copied().unwrap_or(spec.vars[i].start)))
+            s.start = (g.first..g.first + g.len)
+                .map(|i| start(v, opt.values.get(i).copied().unwrap_or(spec.vars[i].start)))
                 .collect();
-            let _ = write!(a, r#" start="{}""#, starts.join(" "));
         }
         if g.is_array() {
-            let _ = writeln!(x, "    <{element} {a}>");
-            let _ = writeln!(x, r#"      <Dimension start="{}"/>"#, g.len);
-            let _ = writeln!(x, "    </{element}>");
-        } else {
-            let _ = writeln!(x, "    <{element} {a}/>");
+            s.dimensions = vec![schema::Dimension::Fixed(g.len as u64)];
         }
+        md.variables.push(s);
     }
-    let _ = writeln!(x, "  </ModelVariables>");
-
     let outputs: Vec<_> = gs.iter().filter(|g| spec.vars[g.first].causality == Causality::Output).collect();
-    let _ = writeln!(x, "  <ModelStructure>");
     for g in &outputs {
         let mut deps: Vec<u32> = spec.vars[g.first].depends_on.iter().map(|&d| declared[d as usize]).collect();
         deps.dedup();
-        let deps: Vec<String> = deps.iter().map(u32::to_string).collect();
-        let _ = writeln!(x, r#"    <Output valueReference="{}" dependencies="{}"/>"#, g.first, deps.join(" "));
+        md.model_structure.outputs.push(schema::Unknown {
+            value_reference: g.first as u32,
+            dependencies: Some(deps),
+            dependencies_kind: None,
+        });
+        md.model_structure
+            .initial_unknowns
+            .push(schema::Unknown { value_reference: g.first as u32, ..Default::default() });
     }
-    for g in &outputs {
-        let _ = writeln!(x, r#"    <InitialUnknown valueReference="{}"/>"#, g.first);
-    }
-    let _ = writeln!(x, "  </ModelStructure>");
-    let _ = writeln!(x, "</fmiModelDescription>");
-    x
+    md
+}
+
+/// The complete FMI 3.0 `modelDescription.xml`.
+pub fn model_description3(spec: &BlockSpec, opt: &ModelOptions) -> String {
+    schema::write(&description3(spec, opt))
 }
 
 #[cfg(test)]

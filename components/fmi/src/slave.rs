@@ -31,39 +31,7 @@ use std::path::{Path, PathBuf};
 use torsion_core::{Instance, ValueRef};
 
 /// An FMI version: of an instance (which function set created it) and of an exported FMU.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Api {
-    /// FMI 2.0 (the `fmi2*` functions).
-    #[default]
-    Fmi2,
-    /// FMI 3.0 (the `fmi3*` functions).
-    Fmi3,
-}
-
-impl Api {
-    /// `2` or `3`.
-    pub fn version(self) -> u32 {
-        match self {
-            Api::Fmi2 => 2,
-            Api::Fmi3 => 3,
-        }
-    }
-    /// `2` → FMI 2.0, `3` → FMI 3.0; anything else is an error naming the allowed values.
-    pub fn from_number(v: u32) -> Result<Api, String> {
-        match v {
-            2 => Ok(Api::Fmi2),
-            3 => Ok(Api::Fmi3),
-            _ => Err(format!("FMI version {v} is not supported; allowed: 2 (FMI 2.0) or 3 (FMI 3.0)")),
-        }
-    }
-    /// `"2.0"` or `"3.0"`.
-    pub fn label(self) -> &'static str {
-        match self {
-            Api::Fmi2 => "2.0",
-            Api::Fmi3 => "3.0",
-        }
-    }
-}
+pub use torsion_fmi_schema::FmiVersion;
 
 /// Slave state (the FMI 3.0 Step Mode is `StepComplete`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -92,13 +60,13 @@ impl State {
         }
     }
     /// The state's name in the standard of `api` (`StepComplete` / `Step Mode`).
-    pub fn label(self, api: Api) -> &'static str {
+    pub fn label(self, api: FmiVersion) -> &'static str {
         match (self, api) {
             (State::Instantiated, _) => "Instantiated",
-            (State::InitializationMode, Api::Fmi2) => "InitializationMode",
-            (State::InitializationMode, Api::Fmi3) => "Initialization Mode",
-            (State::StepComplete, Api::Fmi2) => "StepComplete",
-            (State::StepComplete, Api::Fmi3) => "Step Mode",
+            (State::InitializationMode, FmiVersion::Fmi2) => "InitializationMode",
+            (State::InitializationMode, FmiVersion::Fmi3) => "Initialization Mode",
+            (State::StepComplete, FmiVersion::Fmi2) => "StepComplete",
+            (State::StepComplete, FmiVersion::Fmi3) => "Step Mode",
             (State::Terminated, _) => "Terminated",
             (State::Error, _) => "Error",
         }
@@ -194,7 +162,7 @@ pub mod mask3 {
 /// One FMU instance.
 pub struct Slave {
     /// The function set that created the instance.
-    pub api: Api,
+    pub api: FmiVersion,
     /// The FMU's `resources/torsion.json`.
     pub cfg: FmuConfig,
     /// The FMU's `resources/` folder.
@@ -218,7 +186,7 @@ impl Slave {
     /// Instantiate after the ABI layer has read the resource location; `token` is
     /// the GUID (FMI 2.0) or instantiationToken (FMI 3.0) the importer passed.
     pub fn new(
-        api: Api,
+        api: FmiVersion,
         name: &str,
         token: &str,
         cfg: FmuConfig,
@@ -226,7 +194,7 @@ impl Slave {
         logging_on: bool,
     ) -> R<Self> {
         if token != cfg.guid {
-            let what = if api == Api::Fmi2 { "GUID" } else { "instantiationToken" };
+            let what = if api == FmiVersion::Fmi2 { "GUID" } else { "instantiationToken" };
             return Err(format!(
                 "{what} mismatch: the importer passed {token}, resources/torsion.json of this FMU has {}",
                 cfg.guid
@@ -234,14 +202,16 @@ impl Slave {
         }
         let inst = cfg.instance(name, resources.as_deref())?;
         let arrays = match api {
-            Api::Fmi2 => Vec::new(),
-            Api::Fmi3 => crate::arrays::groups(inst.spec()).iter().map(|g| (g.first as ValueRef, g.len)).collect(),
+            FmiVersion::Fmi2 => Vec::new(),
+            FmiVersion::Fmi3 => {
+                crate::arrays::groups(inst.spec()).iter().map(|g| (g.first as ValueRef, g.len)).collect()
+            }
         };
         Ok(Slave { api, cfg, resources, inst, state: State::Instantiated, t_start: 0.0, logging_on, arrays })
     }
 
     /// Read `DIR/torsion.json` of an FMU's resources folder and instantiate.
-    pub fn from_resources(api: Api, name: &str, token: &str, dir: &Path, logging_on: bool) -> R<Self> {
+    pub fn from_resources(api: FmiVersion, name: &str, token: &str, dir: &Path, logging_on: bool) -> R<Self> {
         let file = dir.join("torsion.json");
         let text = std::fs::read_to_string(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
         let cfg = FmuConfig::from_json(&text)?;
