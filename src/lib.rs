@@ -105,7 +105,14 @@ pub fn describe_fmu(path: &std::path::Path) -> anyhow::Result<String> {
     let d = fmu.description();
     let spec = fmu.spec();
     let mut out = String::new();
-    writeln!(out, "{} — {} (FMI {} Co-Simulation, {})", spec.kind, spec.description, d.version.text(), path.display())?;
+    writeln!(
+        out,
+        "{} — {} (FMI {} Co-Simulation, {})",
+        spec.kind,
+        spec.description,
+        d.version.label(),
+        path.display()
+    )?;
     let cs = &d.cs;
     writeln!(
         out,

@@ -282,7 +282,7 @@ fn the_ip_experiment_from_torsions_own_fmus_is_bit_identical_to_the_native_block
                 let p = dir.join(format!("{n}.fmu"));
                 export(k, s, &p);
                 let fmu = Fmu::open(&p).unwrap();
-                let v = if fmi == Fmi2 { torsion_fmu::FmiVersion::V2 } else { torsion_fmu::FmiVersion::V3 };
+                let v = if fmi == Fmi2 { torsion_fmu::FmiVersion::Fmi2 } else { torsion_fmu::FmiVersion::Fmi3 };
                 assert_eq!(fmu.version(), v);
                 assert_eq!(fmu.spec().vars.len(), torsion_fmi::prepare(k, s).unwrap().spec.vars.len());
                 fmu.instantiate(n).unwrap()
@@ -434,7 +434,7 @@ fn a_c_fmi2_plant_closed_around_torsions_ip_controller_agrees_with_fmpy() {
 fn a_c_fmi3_plant_closed_around_torsions_ip_controller_agrees_with_fmpy() {
     let p = c_fmu("c3", &CFmu { v3: true, can_state: true, ..Default::default() });
     let fmu = Fmu::open(&p).unwrap();
-    assert_eq!(fmu.version(), torsion_fmu::FmiVersion::V3);
+    assert_eq!(fmu.version(), torsion_fmu::FmiVersion::Fmi3);
     assert!(fmu.spec().vr("time").is_none(), "the independent variable is not in the table");
     agrees_with_fmpy(&p, "c_fmi3", &[("n_sub", 3.0), ("Ks", 3.0)], &C_LOOP);
 }
@@ -690,6 +690,35 @@ fn bad_fmus_are_each_one_clear_error_without_leftovers() {
     // A description that names an unknown output index.
     let bad_index = md2.replace(r#"<Unknown index="8" dependencies=""/>"#, r#"<Unknown index="80" dependencies=""/>"#);
     has(&open_err(&mk("badindex", &bad_index, true), "badindex"), &["index=\"80\"", "1..=15"]);
+}
+
+/// Hostile model descriptions (issue #25, classes 3 and 5) are refused by the one reader
+/// (torsion-fmi-schema) with the FMU, `modelDescription.xml:line:column`, the variable, the
+/// attribute, the value and what is allowed — not turned into 0 or accepted.
+#[test]
+fn hostile_model_descriptions_are_refused_with_file_line_and_column() {
+    let md2 = model_description(&CFmu::default());
+    let mk = |tag: &str, md: &str| {
+        let p = work().join(format!("{tag}.fmu"));
+        zip_file(&p, &[("modelDescription.xml", md.as_bytes())]);
+        p
+    };
+    let line_of = |needle: &str| md2.lines().position(|l| l.contains(needle)).unwrap() + 1;
+    for bad in ["NaN", "INF", "1e400"] {
+        let md = md2.replace(r#"start="2.45""#, &format!(r#"start="{bad}""#));
+        let e = open_err(&mk(&format!("start_{bad}"), &md), &format!("start_{bad}"));
+        let at = format!("modelDescription.xml:{}:", line_of(r#"name="Ks""#));
+        has(&e, &[&format!("start_{bad}.fmu"), &at, "'Ks'", &format!("start=\"{bad}\""), "finite"]);
+    }
+    let md = md2.replace(r#"name="Jl" valueReference="1""#, r#"name="Jl" valueReference="0""#);
+    let e = open_err(&mk("dup_vr", &md), "dup_vr");
+    has(&e, &["dup_vr.fmu", "'Jl'", "'Jm'", "valueReference=\"0\"", "must be unique"]);
+    let md = md2.replace(r#"<Integer start="4" min="1"/>"#, r#"<Integer start="4294967296" min="1"/>"#);
+    has(&open_err(&mk("int_range", &md), "int_range"), &["'n_sub'", "4294967296", "[-2147483648, 2147483647]"]);
+    // Over the reader's bound (128 MiB): refused with the bound, after reading no more than it.
+    let huge = format!("{}<!--{}-->", md2, " ".repeat(torsion_fmi_schema::MAX_BYTES as usize));
+    let e = open_err(&mk("huge_md", &huge), "huge_md");
+    has(&e, &["huge_md.fmu", &format!("larger than {} bytes", torsion_fmi_schema::MAX_BYTES)]);
 }
 
 /// A doStep that returns fmi2Error stops the run: instance, function, time, log message.

@@ -38,8 +38,9 @@ impl BlockSpec {
 
     /// Check the table's invariants; `Err` names the offending variable.
     pub fn validate(&self) -> Result<(), String> {
-        for (i, v) in self.vars.iter().enumerate() {
-            if self.vars[..i].iter().any(|w| w.name == v.name) {
+        let mut names = std::collections::HashSet::with_capacity(self.vars.len());
+        for v in &self.vars {
+            if !names.insert(v.name.as_ref()) {
                 return Err(format!("{}: duplicate variable name '{}'", self.kind, v.name));
             }
             if v.causality != Causality::Output && !v.depends_on.is_empty() {

@@ -265,7 +265,7 @@ impl Library {
         const ST: &str = " (the FMU declares it can get and set its state)";
         const SER: &str = " (the FMU declares it can serialize its state)";
         let (fns, state) = match spec.version {
-            FmiVersion::V2 => {
+            FmiVersion::Fmi2 => {
                 let version: unsafe extern "C" fn() -> *const c_char = sym!("fmi2GetVersion");
                 let platform: unsafe extern "C" fn() -> *const c_char = sym!("fmi2GetTypesPlatform");
                 // SAFETY: both return a static NUL-terminated string (or NULL, checked).
@@ -314,7 +314,7 @@ impl Library {
                 };
                 (Fns::V2(f), state)
             }
-            FmiVersion::V3 => {
+            FmiVersion::Fmi3 => {
                 let version: unsafe extern "C" fn() -> *const c_char = sym!("fmi3GetVersion");
                 // SAFETY: returns a static NUL-terminated string (or NULL, checked).
                 let v = unsafe { text(version()) };

@@ -57,6 +57,18 @@ pub enum FmuError {
         /// What is wrong, naming the element or variable.
         what: String,
     },
+    /// `modelDescription.xml` is refused at a position: a value, a reference, an attribute.
+    #[error("FMU {path}: modelDescription.xml:{line}:{column}: {what}")]
+    DescriptionAt {
+        /// The FMU file.
+        path: PathBuf,
+        /// Line (1-based).
+        line: u32,
+        /// Column (1-based).
+        column: u32,
+        /// What is wrong, naming the element, variable, attribute, value and what is allowed.
+        what: String,
+    },
     /// The FMI version is not 2.0 or 3.0.
     #[error(
         "FMU {path}: fmiVersion=\"{version}\" is not supported; torsion imports FMI 2.0 and FMI 3.0 Co-Simulation FMUs"

@@ -8,12 +8,12 @@ use crate::error::FmuError;
 use crate::model::{self, FmiCausality, FmiVariability, FmiVersion, ModelDesc, ParseError, ValueKind};
 use std::borrow::Cow;
 use std::collections::HashMap;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock, Weak};
 use std::time::SystemTime;
 use torsion_core::log::LogSink;
 use torsion_core::{BlockSpec, Causality, Instance, VarSpec, VarType, Variability};
+use torsion_fmi_schema::{self as schema, ReadErrorKind};
 
 /// Where a torsion variable lives in the FMU.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,25 +80,15 @@ fn cache() -> &'static Mutex<HashMap<CacheKey, Weak<Fmu>>> {
     C.get_or_init(Default::default)
 }
 
-/// FMI 2.0 platform folder of this machine (`binaries/<platform>/`).
+/// FMI 2.0 platform folder of this machine (`binaries/<platform>/`; the table of
+/// [`torsion_fmi_schema::platform`]; `unknown` where the standard names none).
 pub fn platform2() -> &'static str {
-    match (std::env::consts::OS, std::env::consts::ARCH) {
-        ("linux", "x86_64" | "aarch64") => "linux64",
-        ("linux", _) => "linux32",
-        ("macos", _) => "darwin64",
-        ("windows", "x86") => "win32",
-        ("windows", _) => "win64",
-        _ => "unknown",
-    }
+    schema::platform::folder(FmiVersion::Fmi2).unwrap_or("unknown")
 }
 
-/// FMI 3.0 platform tuple of this machine (`binaries/<arch>-<os>/`).
+/// FMI 3.0 platform tuple of this machine (`binaries/<arch>-<os>/`; `unknown` where the standard names none).
 pub fn platform3() -> String {
-    let os = match std::env::consts::OS {
-        "macos" => "darwin",
-        o => o,
-    };
-    format!("{}-{os}", std::env::consts::ARCH)
+    schema::platform::folder(FmiVersion::Fmi3).unwrap_or("unknown").to_string()
 }
 
 impl Fmu {
@@ -133,8 +123,8 @@ impl Fmu {
         }
         let mut zip = zip::ZipArchive::new(file).map_err(|e| FmuError::NotZip { path: p(), why: e.to_string() })?;
         let names: Vec<String> = zip.file_names().map(str::to_string).collect();
-        let xml = {
-            let mut entry = match zip.by_name("modelDescription.xml") {
+        let md = {
+            let entry = match zip.by_name("modelDescription.xml") {
                 Ok(e) => e,
                 Err(_) => {
                     let mut shown: Vec<&str> = names.iter().take(8).map(String::as_str).collect();
@@ -145,24 +135,18 @@ impl Fmu {
                     return Err(FmuError::NoModelDescription { path: p(), entries });
                 }
             };
-            let mut s = String::new();
-            entry
-                .read_to_string(&mut s)
-                .map_err(|e| FmuError::Xml { path: p(), why: format!("cannot read it as UTF-8 text: {e}") })?;
-            s
+            schema::read_from(entry, &schema::ReadOptions::default()).map_err(|e| read_error(p(), e))?
         };
-        let desc = model::parse(&xml).map_err(|e| match e {
-            ParseError::Xml(why) => FmuError::Xml { path: p(), why },
+        let desc = model::from_schema(&md).map_err(|e| match e {
+            ParseError::Read(e) => read_error(p(), e),
             ParseError::Description(what) => FmuError::Description { path: p(), what },
-            ParseError::Version(version) => FmuError::Version { path: p(), version },
             ParseError::ModelExchangeOnly(model) => FmuError::ModelExchangeOnly { path: p(), model },
         })?;
+        drop(md);
         let id = &desc.cs.model_identifier;
-        let platform = match desc.version {
-            FmiVersion::V2 => platform2().to_string(),
-            FmiVersion::V3 => platform3(),
-        };
-        let binary = format!("binaries/{platform}/{id}{}", std::env::consts::DLL_SUFFIX);
+        let binary = schema::platform::binary_entry(desc.version, id).unwrap_or_else(|| {
+            format!("binaries/<no FMI platform folder for {}>/{id}", schema::platform::this_machine())
+        });
         if !names.contains(&binary) {
             let mut present: Vec<&str> =
                 names.iter().filter(|n| n.starts_with("binaries/") && !n.ends_with('/')).map(String::as_str).collect();
@@ -183,8 +167,8 @@ impl Fmu {
         let res = dir.path().join("resources");
         let _ = std::fs::create_dir_all(&res);
         let resources = match desc.version {
-            FmiVersion::V2 => file_uri(&res),
-            FmiVersion::V3 => format!("{}{}", res.display(), std::path::MAIN_SEPARATOR),
+            FmiVersion::Fmi2 => file_uri(&res),
+            FmiVersion::Fmi3 => format!("{}{}", res.display(), std::path::MAIN_SEPARATOR),
         };
         let bin_path = dir.path().join(&binary);
         let lib = Library::load(&LoadSpec {
@@ -195,9 +179,13 @@ impl Fmu {
         })
         .map_err(|e| match e {
             LoadError::Open(why) => FmuError::Load { path: p(), binary: binary.clone(), why },
-            LoadError::Missing { symbol, why } => {
-                FmuError::MissingSymbol { path: p(), binary: binary.clone(), symbol, version: desc.version.text(), why }
-            }
+            LoadError::Missing { symbol, why } => FmuError::MissingSymbol {
+                path: p(),
+                binary: binary.clone(),
+                symbol,
+                version: desc.version.label(),
+                why,
+            },
             LoadError::Mismatch(why) => FmuError::Load { path: p(), binary: binary.clone(), why },
         })?;
         let call_lock = Some(Mutex::new(()));
@@ -340,6 +328,16 @@ impl Fmu {
     }
 }
 
+/// The importer's error for a refused model description: the version, the XML or the position and what.
+fn read_error(path: PathBuf, e: schema::ReadError) -> FmuError {
+    match e.kind {
+        ReadErrorKind::Version { text } => FmuError::Version { path, version: text },
+        ReadErrorKind::Xml { why } => FmuError::Xml { path, why },
+        kind if e.line == 0 => FmuError::Description { path, what: kind.to_string() },
+        kind => FmuError::DescriptionAt { path, line: e.line, column: e.column, what: kind.to_string() },
+    }
+}
+
 /// `file:` URI of an absolute path (percent-encoding everything but unreserved characters and `/`).
 fn file_uri(p: &Path) -> String {
     let mut s = String::from("file://");
@@ -400,12 +398,19 @@ fn build_spec(d: &ModelDesc) -> Result<(BlockSpec, Vec<VarMap>), String> {
         fmi_of.push(v.vr);
     }
     let inputs: Vec<usize> = (0..vars.len()).filter(|&i| vars[i].causality == Causality::Input).collect();
+    // FMU value reference of each input → its row (linear in the number of variables and dependencies).
+    let input_row: HashMap<u32, u32> = inputs.iter().map(|&j| (fmi_of[j], j as u32)).collect();
     for i in 0..vars.len() {
         if vars[i].causality != Causality::Output {
             continue;
         }
         let deps: Vec<u32> = match d.output_deps.get(&fmi_of[i]) {
-            Some(Some(list)) => inputs.iter().filter(|&&j| list.contains(&fmi_of[j])).map(|&j| j as u32).collect(),
+            Some(Some(list)) => {
+                let mut rows: Vec<u32> = list.iter().filter_map(|vr| input_row.get(vr).copied()).collect();
+                rows.sort_unstable();
+                rows.dedup();
+                rows
+            }
             // No dependency list, or the output is not listed: depends on every input.
             _ => inputs.iter().map(|&j| j as u32).collect(),
         };
@@ -419,4 +424,37 @@ fn build_spec(d: &ModelDesc) -> Result<(BlockSpec, Vec<VarMap>), String> {
     };
     spec.validate()?;
     Ok((spec, map))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 300 000 variables (150 000 inputs, 150 000 outputs each depending on one input) become a
+    /// table. Not a speed target (docs/fmi.md has the figure); a guard against a quadratic step:
+    /// the duplicate-name check and the dependency mapping were quadratic, over 120 s at this size.
+    #[test]
+    fn three_hundred_thousand_variables_import_in_linear_time() {
+        let n = 300_000;
+        let mut x = String::from(
+            r#"<fmiModelDescription fmiVersion="2.0" modelName="big" guid="g"><CoSimulation modelIdentifier="big"/><ModelVariables>"#,
+        );
+        for i in 0..n {
+            let c = if i % 2 == 0 { "input" } else { "output" };
+            x += &format!("\n<ScalarVariable name=\"v{i}\" valueReference=\"{i}\" causality=\"{c}\"><Real start=\"0.5\"/></ScalarVariable>");
+        }
+        x += "</ModelVariables><ModelStructure><Outputs>";
+        for i in (1..n).step_by(2) {
+            x += &format!("<Unknown index=\"{}\" dependencies=\"{i}\"/>", i + 1);
+        }
+        x += "</Outputs></ModelStructure></fmiModelDescription>";
+        let t = std::time::Instant::now();
+        let desc = model::parse(&x).unwrap();
+        let (spec, map) = build_spec(&desc).unwrap();
+        let took = t.elapsed();
+        assert_eq!((spec.vars.len(), map.len()), (n, n));
+        // Output v299999 (row 299999) depends on input v299998 (row 299998) only.
+        assert_eq!(spec.vars[n - 1].depends_on, [n as u32 - 2]);
+        assert!(took.as_secs() < 30, "{took:?} for 300 000 variables");
+    }
 }

@@ -5,6 +5,7 @@ use crate::error::Error;
 use std::io::{Cursor, Read};
 use torsion_core::{Causality, VarType};
 use torsion_fmi::config::FmuConfig;
+use torsion_fmi_schema as schema;
 
 /// One `ScalarVariable` of an FMU.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,31 +48,40 @@ pub fn entry(bytes: &[u8], file: &str, name: &str) -> Result<Option<Vec<u8>>, Er
     Ok(Some(out))
 }
 
-/// The variables of the FMU `bytes` (named `file` in errors).
+/// The variables of the FMU `bytes` (named `file` in errors), read by the one model-description
+/// reader ([`torsion_fmi_schema::read_from`], bounded): the FMI 2 and FMI 3 scalars of types torsion
+/// connects (Real / Float32 / Float64, the integer types and Enumeration, Boolean); String, Binary,
+/// Clock and array variables are left out.
 pub fn fmu_variables(bytes: &[u8], file: &str) -> Result<Vec<FmuVar>, Error> {
     let md = entry(bytes, file, "modelDescription.xml")?
         .ok_or_else(|| Error::at(file, "modelDescription.xml", "the FMU has no modelDescription.xml"))?;
-    let text = String::from_utf8(md).map_err(|_| Error::at(file, "modelDescription.xml", "not UTF-8"))?;
-    let doc = roxmltree::Document::parse(&text)
-        .map_err(|e| Error::at(file, "modelDescription.xml", format!("not well-formed XML: {e}")))?;
+    let md = schema::read_from(md.as_slice(), &schema::ReadOptions::default()).map_err(|e| {
+        let element = if e.line > 0 {
+            format!("modelDescription.xml:{}:{}", e.line, e.column)
+        } else {
+            "modelDescription.xml".into()
+        };
+        Error::at(file, element, e.kind.to_string())
+    })?;
     let mut vars = Vec::new();
-    for sv in doc.descendants().filter(|n| n.has_tag_name("ScalarVariable")) {
-        let name = sv.attribute("name").unwrap_or_default().to_string();
-        let causality = match sv.attribute("causality").unwrap_or("local") {
-            "parameter" | "calculatedParameter" => Causality::Parameter,
-            "input" => Causality::Input,
-            "output" => Causality::Output,
+    for v in md.variables.iter().filter(|v| !v.is_array()) {
+        let causality = match v.causality {
+            schema::Causality::Parameter
+            | schema::Causality::CalculatedParameter
+            | schema::Causality::StructuralParameter => Causality::Parameter,
+            schema::Causality::Input => Causality::Input,
+            schema::Causality::Output => Causality::Output,
             _ => Causality::Local,
         };
-        let Some(t) = sv.children().find(|c| c.is_element()) else { continue };
-        let ty = match t.tag_name().name() {
-            "Real" => VarType::Real,
-            "Integer" | "Enumeration" => VarType::Integer,
-            "Boolean" => VarType::Boolean,
+        let ty = match v.ty {
+            t if t.is_float() => VarType::Real,
+            t if t.is_integer() => VarType::Integer,
+            schema::VarType::Boolean => VarType::Boolean,
             _ => continue,
         };
-        let unit = t.attribute("unit").map(str::to_string);
-        vars.push(FmuVar { name, causality, ty, unit });
+        let declared = v.declared_type.as_deref().and_then(|t| md.type_def(t));
+        let unit = v.attrs.unit.clone().or_else(|| declared.and_then(|t| t.attrs.unit.clone()));
+        vars.push(FmuVar { name: v.name.clone(), causality, ty, unit });
     }
     Ok(vars)
 }
