@@ -26,38 +26,8 @@ use std::ptr::NonNull;
 use std::sync::{Arc, Mutex};
 use torsion_core::log::{Level, LogRecord, LogSink};
 
-/// Status of an FMI call (FMI 2: OK, Warning, Discard, Error, Fatal, Pending; FMI 3 without Pending).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Status {
-    /// `fmi2OK` / `fmi3OK` (0).
-    Ok,
-    /// `fmi2Warning` / `fmi3Warning` (1): the call succeeded.
-    Warning,
-    /// `fmi2Discard` / `fmi3Discard` (2).
-    Discard,
-    /// `fmi2Error` / `fmi3Error` (3).
-    Error,
-    /// `fmi2Fatal` / `fmi3Fatal` (4): no further call to the instance is made.
-    Fatal,
-    /// `fmi2Pending` (5, FMI 2 only): the importer never asks for an asynchronous step.
-    Pending,
-    /// A value outside the enumeration.
-    Unknown(c_int),
-}
-
-impl Status {
-    fn from_c(s: c_int) -> Status {
-        match s {
-            0 => Status::Ok,
-            1 => Status::Warning,
-            2 => Status::Discard,
-            3 => Status::Error,
-            4 => Status::Fatal,
-            5 => Status::Pending,
-            x => Status::Unknown(x),
-        }
-    }
-}
+/// Status of an FMI call (the vocabulary's `fmi2Status` / `fmi3Status`).
+pub use torsion_fmi_schema::Status;
 
 /// A failed call: the function and what it returned.
 #[derive(Debug, Clone, PartialEq)]
@@ -89,23 +59,19 @@ fn check(function: &'static str, s: c_int) -> Result<(), Failure> {
     }
 }
 
+// Every function pointer has the type of its typedef in fmi2FunctionTypes.h / fmi3FunctionTypes.h
+// (`torsion_fmi_schema::c`, checked against the official headers by that crate's tests/c_headers.rs).
+use torsion_fmi_schema::c;
+
 type Comp = *mut c_void;
 type Vr = u32;
-type Get<T> = unsafe extern "C" fn(Comp, *const Vr, usize, *mut T) -> c_int;
-type Set<T> = unsafe extern "C" fn(Comp, *const Vr, usize, *const T) -> c_int;
-type Get3<T> = unsafe extern "C" fn(Comp, *const Vr, usize, *mut T, usize) -> c_int;
-type Set3<T> = unsafe extern "C" fn(Comp, *const Vr, usize, *const T, usize) -> c_int;
-type Call = unsafe extern "C" fn(Comp) -> c_int;
-type Free = unsafe extern "C" fn(Comp);
-type GetState = unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int;
-type SetState = unsafe extern "C" fn(Comp, *mut c_void) -> c_int;
-type StateSize = unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> c_int;
-type Serialize = unsafe extern "C" fn(Comp, *mut c_void, *mut u8, usize) -> c_int;
-type Deserialize = unsafe extern "C" fn(Comp, *const u8, usize, *mut *mut c_void) -> c_int;
-
-/// `fmi2CallbackLogger` as implemented by `c/logger.c` (C variadic).
-type Logger2 = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
-type Logger3 = unsafe extern "C" fn(*mut c_void, c_int, *const c_char, *const c_char);
+type Call = c::fmi2EnterInitializationModeTYPE;
+type Free = c::fmi2FreeInstanceTYPE;
+type GetState = c::fmi2GetFMUstateTYPE;
+type SetState = c::fmi2SetFMUstateTYPE;
+type StateSize = c::fmi2SerializedFMUstateSizeTYPE;
+type Serialize = c::fmi2SerializeFMUstateTYPE;
+type Deserialize = c::fmi2DeSerializeFMUstateTYPE;
 
 extern "C" {
     fn torsion_fmu_logger2(
@@ -121,14 +87,7 @@ extern "C" {
 }
 
 /// `fmi2CallbackFunctions`.
-#[repr(C)]
-struct Callbacks2 {
-    logger: Option<Logger2>,
-    allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
-    free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
-    step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
-    component_environment: *mut c_void,
-}
+type Callbacks2 = c::fmi2CallbackFunctions;
 
 /// State functions (present only when the FMU declares it can get and set its state).
 #[derive(Clone, Copy)]
@@ -142,64 +101,43 @@ struct StateFns {
 
 #[derive(Clone, Copy)]
 struct Fns2 {
-    instantiate: unsafe extern "C" fn(
-        *const c_char,
-        c_int,
-        *const c_char,
-        *const c_char,
-        *const Callbacks2,
-        c_int,
-        c_int,
-    ) -> Comp,
+    instantiate: c::fmi2InstantiateTYPE,
     free_instance: Free,
-    setup_experiment: unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> c_int,
+    setup_experiment: c::fmi2SetupExperimentTYPE,
     enter_init: Call,
     exit_init: Call,
     terminate: Call,
     reset: Call,
-    get_real: Get<f64>,
-    set_real: Set<f64>,
-    get_integer: Get<c_int>,
-    set_integer: Set<c_int>,
-    get_boolean: Get<c_int>,
-    set_boolean: Set<c_int>,
-    do_step: unsafe extern "C" fn(Comp, f64, f64, c_int) -> c_int,
+    get_real: c::fmi2GetRealTYPE,
+    set_real: c::fmi2SetRealTYPE,
+    get_integer: c::fmi2GetIntegerTYPE,
+    set_integer: c::fmi2SetIntegerTYPE,
+    get_boolean: c::fmi2GetBooleanTYPE,
+    set_boolean: c::fmi2SetBooleanTYPE,
+    do_step: c::fmi2DoStepTYPE,
 }
 
 #[derive(Clone, Copy)]
 struct Fns3 {
-    #[allow(clippy::type_complexity)]
-    instantiate: unsafe extern "C" fn(
-        *const c_char,
-        *const c_char,
-        *const c_char,
-        bool,
-        bool,
-        bool,
-        bool,
-        *const Vr,
-        usize,
-        *mut c_void,
-        Option<Logger3>,
-        *mut c_void,
-    ) -> Comp,
-    free_instance: Free,
-    enter_init: unsafe extern "C" fn(Comp, bool, f64, f64, bool, f64) -> c_int,
-    exit_init: Call,
-    terminate: Call,
-    reset: Call,
-    do_step: unsafe extern "C" fn(Comp, f64, f64, bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int,
-    f64: (Get3<f64>, Set3<f64>),
-    f32: (Get3<f32>, Set3<f32>),
-    i8: (Get3<i8>, Set3<i8>),
-    u8: (Get3<u8>, Set3<u8>),
-    i16: (Get3<i16>, Set3<i16>),
-    u16: (Get3<u16>, Set3<u16>),
-    i32: (Get3<i32>, Set3<i32>),
-    u32: (Get3<u32>, Set3<u32>),
-    i64: (Get3<i64>, Set3<i64>),
-    u64: (Get3<u64>, Set3<u64>),
-    boolean: (Get3<bool>, Set3<bool>),
+    instantiate: c::fmi3InstantiateCoSimulationTYPE,
+    free_instance: c::fmi3FreeInstanceTYPE,
+    enter_init: c::fmi3EnterInitializationModeTYPE,
+    exit_init: c::fmi3ExitInitializationModeTYPE,
+    terminate: c::fmi3TerminateTYPE,
+    reset: c::fmi3ResetTYPE,
+    do_step: c::fmi3DoStepTYPE,
+    f64: (c::fmi3GetFloat64TYPE, c::fmi3SetFloat64TYPE),
+    f32: (c::fmi3GetFloat32TYPE, c::fmi3SetFloat32TYPE),
+    i8: (c::fmi3GetInt8TYPE, c::fmi3SetInt8TYPE),
+    u8: (c::fmi3GetUInt8TYPE, c::fmi3SetUInt8TYPE),
+    i16: (c::fmi3GetInt16TYPE, c::fmi3SetInt16TYPE),
+    u16: (c::fmi3GetUInt16TYPE, c::fmi3SetUInt16TYPE),
+    i32: (c::fmi3GetInt32TYPE, c::fmi3SetInt32TYPE),
+    u32: (c::fmi3GetUInt32TYPE, c::fmi3SetUInt32TYPE),
+    i64: (c::fmi3GetInt64TYPE, c::fmi3SetInt64TYPE),
+    u64: (c::fmi3GetUInt64TYPE, c::fmi3SetUInt64TYPE),
+    /// `fmi3Boolean` is read and written as its byte (see `torsion_fmi_schema::c::fmi3Boolean`).
+    boolean: (c::fmi3GetBooleanTYPE, c::fmi3SetBooleanTYPE),
 }
 
 #[derive(Clone, Copy)]
@@ -533,10 +471,10 @@ impl RawInstance {
             Fns::V2(f) => {
                 let cb = Pinned::new(Box::new(Callbacks2 {
                     logger: Some(torsion_fmu_logger2),
-                    allocate_memory: Some(calloc),
-                    free_memory: Some(free),
-                    step_finished: None,
-                    component_environment: env_ptr,
+                    allocateMemory: Some(calloc),
+                    freeMemory: Some(free),
+                    stepFinished: None,
+                    componentEnvironment: env_ptr,
                 }));
                 // SAFETY: the strings are NUL-terminated and outlive the instance; the
                 // callback struct is boxed and kept for the instance's life; 1 = fmi2CoSimulation.
@@ -560,15 +498,15 @@ impl RawInstance {
                         strings[0].as_ptr(),
                         strings[1].as_ptr(),
                         strings[2].as_ptr(),
-                        false,
-                        logging_on,
-                        false,
-                        false,
+                        0,
+                        logging_on as u8,
+                        0,
+                        0,
                         std::ptr::null(),
                         0,
                         env_ptr,
                         Some(log3),
-                        std::ptr::null_mut(),
+                        None,
                     )
                 };
                 (c, None)
@@ -642,7 +580,7 @@ impl RawInstance {
             Fns::V2(f) => ("fmi2EnterInitializationMode", unsafe { (f.enter_init)(self.c()) }),
             // SAFETY: live instance handle; the other arguments are plain values.
             Fns::V3(f) => ("fmi3EnterInitializationMode", unsafe {
-                (f.enter_init)(self.c(), false, 0.0, t0, stop.is_some(), stop.unwrap_or(0.0))
+                (f.enter_init)(self.c(), 0, 0.0, t0, stop.is_some() as u8, stop.unwrap_or(0.0))
             }),
         };
         let r = check(name, s);
@@ -688,9 +626,11 @@ impl RawInstance {
             }
             Fns::V3(f) => {
                 self.dead("fmi3DoStep")?;
-                let (mut event, mut term, mut early, mut last) = (false, false, false, t);
-                // SAFETY: live instance handle; the four out-pointers are valid locals.
-                let s = unsafe { (f.do_step)(self.c(), t, h, false, &mut event, &mut term, &mut early, &mut last) };
+                let (mut event, mut term, mut early, mut last) = (0u8, 0u8, 0u8, t);
+                // SAFETY: live instance handle; the four out-pointers are valid locals (the flags are
+                // bytes: a value other than 0 or 1 written by the FMU is read as "set").
+                let s = unsafe { (f.do_step)(self.c(), t, h, 0, &mut event, &mut term, &mut early, &mut last) };
+                let term = term != 0;
                 let mut r = check("fmi3DoStep", s);
                 if r.is_ok() && term {
                     r = Err(Failure {
@@ -698,7 +638,7 @@ impl RawInstance {
                         outcome: "asked to terminate the simulation".into(),
                         fatal: false,
                     });
-                } else if r.is_ok() && early {
+                } else if r.is_ok() && early != 0 {
                     r = Err(Failure {
                         function: "fmi3DoStep",
                         outcome: format!("returned early at t = {last} (early return was not allowed)"),
@@ -765,11 +705,11 @@ impl RawInstance {
                     ValueKind::U32 => put!("fmi3SetUInt32", f.u32, u32),
                     ValueKind::I64 => put!("fmi3SetInt64", f.i64, i64),
                     ValueKind::U64 => put!("fmi3SetUInt64", f.u64, u64),
-                    ValueKind::Bool => with_buf(n, |b: &mut [bool]| {
+                    ValueKind::Bool => with_buf(n, |b: &mut [u8]| {
                         for (o, &x) in b.iter_mut().zip(vals) {
-                            *o = x != 0.0;
+                            *o = (x != 0.0) as u8;
                         }
-                        // SAFETY: `c` live; `p` and the `bool` buffer `b` hold `n` elements.
+                        // SAFETY: `c` live; `p` and the `fmi3Boolean` byte buffer `b` hold `n` elements.
                         ("fmi3SetBoolean", unsafe { (f.boolean.1)(c, p, n, b.as_ptr(), n) })
                     }),
                 }
@@ -835,10 +775,9 @@ impl RawInstance {
                     ValueKind::I64 => take!("fmi3GetInt64", f.i64, i64),
                     ValueKind::U64 => take!("fmi3GetUInt64", f.u64, u64),
                     ValueKind::Bool => with_buf(n, |b: &mut [u8]| {
-                        // SAFETY: `c` live; `p` holds `n` value references, `b` room for `n` bytes, and
-                        // `bool` has the layout of `u8`: the FMU writes `fmi3Boolean`s into bytes, so a value
-                        // other than 0 or 1 is never read as a Rust `bool`.
-                        let s = unsafe { (f.boolean.0)(c, p, n, b.as_mut_ptr() as *mut bool, n) };
+                        // SAFETY: `c` live; `p` holds `n` value references, `b` room for `n` bytes: the FMU
+                        // writes `fmi3Boolean`s into bytes, so a value other than 0 or 1 is never a Rust `bool`.
+                        let s = unsafe { (f.boolean.0)(c, p, n, b.as_mut_ptr(), n) };
                         for (o, &x) in out.iter_mut().zip(b.iter()) {
                             *o = (x != 0) as i32 as f64;
                         }
@@ -913,7 +852,7 @@ impl RawInstance {
             } else {
                 bytes = vec![0u8; len];
                 // SAFETY: the buffer has exactly `len` bytes.
-                r = check(n[4], unsafe { ser(self.c(), st, bytes.as_mut_ptr(), len) }).map_err(|mut e| {
+                r = check(n[4], unsafe { ser(self.c(), st, bytes.as_mut_ptr().cast(), len) }).map_err(|mut e| {
                     e.function = n[4];
                     e
                 });
@@ -938,7 +877,7 @@ impl RawInstance {
         self.dead(n[5])?;
         let mut st: *mut c_void = std::ptr::null_mut();
         // SAFETY: `bytes` is a valid buffer of its length; `st` a valid out-pointer.
-        let r = check(n[5], unsafe { de(self.c(), bytes.as_ptr(), bytes.len(), &mut st) });
+        let r = check(n[5], unsafe { de(self.c(), bytes.as_ptr().cast(), bytes.len(), &mut st) });
         self.guard(n[5], r)?;
         // SAFETY: `st` was just made by the FMU.
         let r = check(n[1], unsafe { (sf.set)(self.c(), st) });
