@@ -17,6 +17,10 @@
 //! Every error names the line and column of the element, the variable, the attribute, the value and
 //! what is allowed ([`ReadError`]).
 
+// A refused description is the cold path, and its error carries every fact (element, variable,
+// attribute, value, allowed) as the project's errors do: its size is not worth a box.
+#![allow(clippy::result_large_err)]
+
 use crate::model::*;
 use crate::FmiVersion;
 use roxmltree::{Document, Node};
@@ -935,7 +939,7 @@ fn parse_bool(t: &str) -> Option<bool> {
 fn parse_hex(t: &str) -> Option<Vec<u8>> {
     let s = t.trim();
     let s = s.strip_prefix("0x").or_else(|| s.strip_prefix("0X")).unwrap_or(s);
-    if s.len() % 2 != 0 || !s.bytes().all(|b| b.is_ascii_hexdigit()) {
+    if s.len() & 1 == 1 || !s.bytes().all(|b| b.is_ascii_hexdigit()) {
         return None;
     }
     (0..s.len()).step_by(2).map(|i| u8::from_str_radix(&s[i..i + 2], 16).ok()).collect()

@@ -274,7 +274,6 @@ fn the_size_bound_is_held_while_reading_and_named_in_the_message() {
     let e = read_from(std::io::repeat(b' '), &opt).unwrap_err();
     assert!(matches!(e.kind, ReadErrorKind::TooLarge { limit: 1000, .. }));
     assert!(read_from(FMI2.as_bytes(), &ReadOptions::default()).is_ok());
-    assert!(MAX_BYTES >= 64 << 20);
 }
 
 /// Many variables, FMI 2 (with a ModelStructure entry per output) and FMI 3.

@@ -138,7 +138,7 @@ impl Fmu {
             schema::read_from(entry, &schema::ReadOptions::default()).map_err(|e| read_error(p(), e))?
         };
         let desc = model::from_schema(&md).map_err(|e| match e {
-            ParseError::Read(e) => read_error(p(), e),
+            ParseError::Read(e) => read_error(p(), *e),
             ParseError::Description(what) => FmuError::Description { path: p(), what },
             ParseError::ModelExchangeOnly(model) => FmuError::ModelExchangeOnly { path: p(), model },
         })?;

@@ -142,7 +142,7 @@ pub struct ModelDesc {
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParseError {
     /// The reader refused the document (bound, XML, value, reference): where and what.
-    Read(schema::ReadError),
+    Read(Box<schema::ReadError>),
     /// Well-formed but not a usable model description: what is wrong.
     Description(String),
     /// No `<CoSimulation>`, only `<ModelExchange>`: the `modelName`.
@@ -151,7 +151,7 @@ pub enum ParseError {
 
 /// Read `modelDescription.xml` with [`torsion_fmi_schema::read`] and take the importer's view.
 pub fn parse(xml: &str) -> Result<ModelDesc, ParseError> {
-    from_schema(&schema::read(xml).map_err(ParseError::Read)?)
+    from_schema(&schema::read(xml).map_err(|e| ParseError::Read(Box::new(e)))?)
 }
 
 /// The C type of a scalar of type `t` in FMI `v`, `None` for the types the importer does not exchange.
