@@ -137,9 +137,8 @@ pub fn simulate(out: &Path) -> anyhow::Result<DemoOutcome> {
     let r = &sim.recorder;
 
     let dir = out.join("demo");
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let csv = dir.join("bench_ip.csv");
-    r.write_csv(&csv)?;
+    crate::cli::write_recording(r, &csv)?;
 
     let col = |a: &str| r.series(a).with_context(|| format!("column {a}"));
     let (t, wl, wm, tau) = (r.time(), col("w_l")?, col("w_m")?, col("tau")?);

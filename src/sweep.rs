@@ -82,7 +82,8 @@ pub fn main(args: SweepArgs) -> anyhow::Result<ExitCode> {
     let sweep = sweep.map_err(|e| anyhow::anyhow!("sweep: {e}"))?;
     print!("{}", sweep.summary());
     if let Some(path) = &args.csv {
-        let mut f = std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+        use torsion_core::output::{OutFile, Replace};
+        let mut f = OutFile::create(path, Replace::Listed).context("--csv")?;
         writeln!(f, "controller,q,overshoot_pct,settling_time_s,peak_torque_nm,at_limit_fraction,final_error,error")?;
         for r in &sweep.runs {
             match &r.outcome {
@@ -94,6 +95,10 @@ pub fn main(args: SweepArgs) -> anyhow::Result<ExitCode> {
                 Err(e) => writeln!(f, "{},{},,,,,,\"{}\"", r.ctrl, r.q, e.replace('"', "'"))?,
             }
         }
+        f.commit().context("--csv")?;
+        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        torsion_core::output::add_to_manifest(dir, &[name]).context("--csv")?;
         println!("per-run figures written to {}", path.display());
     }
     let failed = sweep.runs.iter().filter(|r| r.outcome.is_err()).count();

@@ -135,6 +135,6 @@ fn shard_sidecars_are_in_the_manifest_and_user_files_of_that_name_are_left_alone
     let f = fixture("mc.rhai");
     let (ok, text) = torsion(&["run", f.to_str().unwrap(), "--out", out.to_str().unwrap(), "--shard", "0/2"], &[]);
     assert!(!ok, "{text}");
-    assert!(text.contains("mc.shard.json") && text.contains("was not written by torsion run"), "{text}");
+    assert!(text.contains("mc.shard.json") && text.contains("was not written by torsion"), "{text}");
     assert_eq!(read(side), b"mine");
 }

@@ -32,12 +32,8 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     all.sort();
     // 64-bit FNV-1a over (relative path, NUL, content, NUL) of every file.
-    let mut h: u64 = 0xcbf29ce484222325;
-    let mut eat = |b: &[u8]| {
-        for &x in b {
-            h = (h ^ x as u64).wrapping_mul(0x100000001b3);
-        }
-    };
+    let mut h = torsion_core::hash::Fnv1a64::new();
+    let mut eat = |b: &[u8]| h = h.update(b);
     for f in &all {
         let rel = f.strip_prefix(&root).unwrap_or(f);
         eat(rel.to_string_lossy().as_bytes());
@@ -45,5 +41,5 @@ fn main() {
         eat(&std::fs::read(f).unwrap_or_default());
         eat(&[0]);
     }
-    println!("cargo:rustc-env=TORSION_FMI_SOURCE_HASH={h:016x}");
+    println!("cargo:rustc-env=TORSION_FMI_SOURCE_HASH={:016x}", h.finish());
 }

@@ -119,3 +119,15 @@ mod tests {
         assert!(format!("{}", super::Num(1e300)).len() < 10);
     }
 }
+
+/// Characters of user text a message echoes at most ([`clip_text`]).
+pub const MAX_ECHO_CHARS: usize = 200;
+
+/// `s` cut to at most `max` characters for a message, the cut marked with
+/// `... (N characters)`, so a 50 MB name or log line is never echoed whole.
+pub fn clip_text(s: &str, max: usize) -> String {
+    match s.char_indices().nth(max) {
+        None => s.to_string(),
+        Some((i, _)) => format!("{}... ({} characters)", &s[..i], s.chars().count()),
+    }
+}

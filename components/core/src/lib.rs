@@ -14,20 +14,25 @@
 //! - [`instance`]: the checked FMI-style wrapper;
 //! - [`error`]: [`BlockError`] (from block code) and [`Error`] (with instance names);
 //! - [`fmt`]: numbers in messages ([`fmt_num`], about 6 significant digits);
+//! - [`output`]: the one file writer ([`output::OutFile`]: never over a file torsion did not write);
+//! - [`hash`]: FNV-1a ([`hash::fnv1a64`], [`hash::fnv1a128`]);
 //! - [`mod@log`]: log records of running blocks ([`log::LogSink`], [`log::MemoryLog`]).
 #![forbid(unsafe_code)]
 
 pub mod block;
 pub mod error;
 pub mod fmt;
+pub mod hash;
 pub mod instance;
 pub mod log;
+pub mod output;
 pub mod spec;
 pub mod var;
 
 pub use block::{check_sample_step, restore_into, Block};
 pub use error::{BlockError, Error, Phase};
-pub use fmt::{fmt_num, shorten_long_numbers, Num};
+pub use hash::{fnv1a128, fnv1a64};
+pub use fmt::{clip_text, fmt_num, shorten_long_numbers, Num, MAX_ECHO_CHARS};
 pub use instance::{first_non_finite, Instance, Snapshot};
 pub use spec::BlockSpec;
 pub use var::{Causality, ValueRef, VarSpec, VarType, Variability};

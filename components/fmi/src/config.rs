@@ -139,7 +139,7 @@ pub fn guid_of(cfg: &FmuConfig) -> String {
     let mut c = cfg.clone();
     c.guid.clear();
     let text = serde_json::to_string(&c).expect("FmuConfig serializes");
-    let h = fnv1a128(text.as_bytes());
+    let h = torsion_core::fnv1a128(text.as_bytes());
     let mut b = h.to_be_bytes();
     b[6] = (b[6] & 0x0f) | 0x50; // version 5 (name-based)
     b[8] = (b[8] & 0x3f) | 0x80; // RFC 4122 variant
@@ -147,11 +147,6 @@ pub fn guid_of(cfg: &FmuConfig) -> String {
     format!("{{{}-{}-{}-{}-{}}}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32])
 }
 
-fn fnv1a128(data: &[u8]) -> u128 {
-    const OFFSET: u128 = 0x6c62272e07bb014262b821756295c58d;
-    const PRIME: u128 = 0x0000000001000000000000000000013B;
-    data.iter().fold(OFFSET, |h, &b| (h ^ b as u128).wrapping_mul(PRIME))
-}
 
 #[cfg(test)]
 mod tests {

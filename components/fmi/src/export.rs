@@ -18,6 +18,7 @@
 //! instantiates and initializes.
 #![forbid(unsafe_code)]
 
+use torsion_core::output::{OutFile, Replace};
 use crate::binary::{self, BinaryError};
 use crate::config::{ArgValue, FmuConfig};
 use crate::model::{model_description, ModelOptions};
@@ -281,7 +282,9 @@ pub struct Exported {
 }
 
 /// Export `kind` with `settings` as an FMI 2.0 or 3.0 ([`Settings::fmi`]) Co-Simulation FMU at `out_path`
-/// (parent folders are created; an existing file is replaced atomically).
+/// (parent folders are created; the file is written through [`torsion_core::output::OutFile`]:
+/// an existing file is replaced, atomically, only when torsion wrote it — an FMU or SSP with
+/// torsion's archive comment, or a file its folder's manifest lists).
 pub fn export(kind: &str, settings: &Settings, out_path: &Path) -> Result<Exported, ExportError> {
     let p = prepare(kind, settings)?;
     let bin = binary::locate(settings.binary.as_deref())
@@ -302,21 +305,12 @@ pub fn export(kind: &str, settings: &Settings, out_path: &Path) -> Result<Export
     files.push(("documentation/index.html".into(), p.documentation().into_bytes(), false));
 
     let werr = |why: String| ExportError::Write { path: out_path.to_path_buf(), why };
-    if let Some(dir) = out_path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| werr(format!("cannot create the folder {}: {e}", dir.display())))?;
-    }
     if out_path.is_dir() {
         return Err(werr("it is a folder; give the .fmu file to write".into()));
     }
-    let tmp = out_path.with_extension("fmu.partial");
-    let entries = write_zip(&tmp, &files).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        werr(e)
-    })?;
-    std::fs::rename(&tmp, out_path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp); // never leave the .partial behind
-        werr(format!("cannot move {} into place: {e}", tmp.display()))
-    })?;
+    let mut out = OutFile::create(out_path, Replace::ListedOrArchive).map_err(|e| werr(e.to_string()))?;
+    let entries = write_zip(&mut out, &files).map_err(werr)?;
+    out.commit().map_err(|e| werr(e.to_string()))?;
     Ok(Exported {
         fmi: p.fmi,
         path: out_path.to_path_buf(),
@@ -348,11 +342,11 @@ pub fn entry_info(fmu: &Path, name: &str) -> Result<(u64, u32), String> {
     Ok((e.size(), e.crc32()))
 }
 
-fn write_zip(path: &Path, files: &[(String, Vec<u8>, bool)]) -> Result<Vec<String>, String> {
+fn write_zip(out: &mut OutFile, files: &[(String, Vec<u8>, bool)]) -> Result<Vec<String>, String> {
     use zip::write::SimpleFileOptions;
     use zip::CompressionMethod;
-    let f = std::fs::File::create(path).map_err(|e| e.to_string())?;
-    let mut z = zip::ZipWriter::new(std::io::BufWriter::new(f));
+    let mut z = zip::ZipWriter::new(out);
+    z.set_comment(torsion_core::output::ARCHIVE_COMMENT);
     let mut names = Vec::new();
     for (name, bytes, exe) in files {
         // The binary is large and compresses slowly: fastest deflate level for it.
@@ -364,7 +358,7 @@ fn write_zip(path: &Path, files: &[(String, Vec<u8>, bool)]) -> Result<Vec<Strin
         z.write_all(bytes).map_err(|e| e.to_string())?;
         names.push(name.clone());
     }
-    let mut w = z.finish().map_err(|e| e.to_string())?;
+    let w = z.finish().map_err(|e| e.to_string())?;
     w.flush().map_err(|e| e.to_string())?;
     Ok(names)
 }

@@ -62,10 +62,7 @@ struct SerialState {
     checksum: String,
 }
 
-/// 64-bit FNV-1a.
-pub fn fnv1a64(data: &[u8]) -> u64 {
-    data.iter().fold(0xcbf29ce484222325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x100000001b3))
-}
+pub use torsion_core::fnv1a64;
 
 fn checksum_of(s: &SerialState) -> Result<String, String> {
     let mut c = serde_json::to_value(s).map_err(|e| e.to_string())?;

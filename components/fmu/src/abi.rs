@@ -386,8 +386,14 @@ pub struct LogEnv {
     pub last: Mutex<String>,
 }
 
+/// Characters of an FMU's log message (and of its category) torsion keeps: the rest is cut
+/// with a note, in the log, in error messages, study error cells and summaries alike.
+pub const MAX_LOG_MESSAGE_CHARS: usize = 1000;
+
 impl LogEnv {
     fn record(&self, status: c_int, category: String, message: String) {
+        let category = torsion_core::clip_text(&category, torsion_core::MAX_ECHO_CHARS);
+        let message = torsion_core::clip_text(&message, MAX_LOG_MESSAGE_CHARS);
         let level = match Status::from_c(status) {
             Status::Ok | Status::Pending => Level::Info,
             Status::Warning => Level::Warning,

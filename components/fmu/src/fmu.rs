@@ -2,6 +2,7 @@
 //! binary — from which any number of instances are made.
 #![forbid(unsafe_code)]
 
+use torsion_core::output::{MAX_ARCHIVE_BYTES, MAX_ARCHIVE_ENTRIES, MAX_ENTRY_BYTES};
 use crate::abi::{self, Library, LoadError, LoadSpec};
 use crate::block::FmuBlock;
 use crate::error::FmuError;
@@ -101,6 +102,93 @@ pub fn platform3() -> String {
     format!("{}-{os}", std::env::consts::ARCH)
 }
 
+/// A zip error in words: a truncated or damaged archive says so (not "i/o error").
+fn zip_why(e: &zip::result::ZipError) -> String {
+    match e {
+        zip::result::ZipError::Io(x) if x.kind() == std::io::ErrorKind::UnexpectedEof => {
+            format!("the archive is truncated ({x})")
+        }
+        zip::result::ZipError::Io(x) => format!("not a zip file, or a truncated one ({x})"),
+        e => e.to_string(),
+    }
+}
+
+/// Refuse an archive with more than [`MAX_ARCHIVE_ENTRIES`] entries, an entry declaring
+/// more than [`MAX_ENTRY_BYTES`] or all declaring more than [`MAX_ARCHIVE_BYTES`] —
+/// before anything is unpacked (the declared sizes; [`extract_bounded`] holds them while
+/// unpacking too).
+fn check_entries<R: Read + std::io::Seek>(z: &mut zip::ZipArchive<R>) -> Result<(), String> {
+    if z.len() > MAX_ARCHIVE_ENTRIES {
+        return Err(format!("{} entries, more than the limit of {MAX_ARCHIVE_ENTRIES} entries per FMU", z.len()));
+    }
+    let mut total = 0u64;
+    for i in 0..z.len() {
+        let e = z.by_index_raw(i).map_err(|e| zip_why(&e))?;
+        if e.size() > MAX_ENTRY_BYTES {
+            return Err(format!(
+                "entry '{}' declares {} bytes uncompressed, more than the limit of {MAX_ENTRY_BYTES} bytes per entry",
+                torsion_core::clip_text(e.name(), torsion_core::MAX_ECHO_CHARS),
+                e.size()
+            ));
+        }
+        total = total.saturating_add(e.size());
+    }
+    if total > MAX_ARCHIVE_BYTES {
+        return Err(format!(
+            "its entries declare {total} bytes uncompressed in all, more than the limit of {MAX_ARCHIVE_BYTES} bytes per FMU"
+        ));
+    }
+    Ok(())
+}
+
+/// Unpack every entry into `dir` (names kept inside it: `enclosed_name`), stopping an entry
+/// that unpacks to more than it declared or past [`MAX_ENTRY_BYTES`], and the archive past
+/// [`MAX_ARCHIVE_BYTES`] in all.
+fn extract_bounded<R: Read + std::io::Seek>(z: &mut zip::ZipArchive<R>, dir: &Path) -> Result<(), String> {
+    let mut total = 0u64;
+    for i in 0..z.len() {
+        let mut e = z.by_index(i).map_err(|e| zip_why(&e))?;
+        let shown = torsion_core::clip_text(e.name(), torsion_core::MAX_ECHO_CHARS);
+        let Some(rel) = e.enclosed_name() else {
+            return Err(format!("entry '{shown}' has a path outside the archive's folder"));
+        };
+        let out = dir.join(rel);
+        if e.is_dir() {
+            std::fs::create_dir_all(&out).map_err(|x| format!("cannot create {}: {x}", out.display()))?;
+            continue;
+        }
+        if let Some(parent) = out.parent() {
+            std::fs::create_dir_all(parent).map_err(|x| format!("cannot create {}: {x}", parent.display()))?;
+        }
+        let bound = e.size().min(MAX_ENTRY_BYTES).min(MAX_ARCHIVE_BYTES - total.min(MAX_ARCHIVE_BYTES));
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&out)
+            .map_err(|x| format!("cannot create {}: {x}", out.display()))?;
+        let n = std::io::copy(&mut (&mut e).take(bound + 1), &mut f).map_err(|x| {
+            if x.kind() == std::io::ErrorKind::UnexpectedEof {
+                format!("entry '{shown}': the archive is truncated ({x})")
+            } else {
+                format!("entry '{shown}': {x}")
+            }
+        })?;
+        if n > bound {
+            return Err(format!(
+                "entry '{shown}' unpacks to more than {bound} bytes (it declares {}; the limits are {MAX_ENTRY_BYTES} bytes per entry and {MAX_ARCHIVE_BYTES} bytes per FMU)",
+                e.size()
+            ));
+        }
+        total += n;
+        #[cfg(unix)]
+        if let Some(mode) = e.unix_mode() {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = std::fs::set_permissions(&out, std::fs::Permissions::from_mode(mode & 0o755));
+        }
+    }
+    Ok(())
+}
+
 impl Fmu {
     /// Open an FMU file, or return the already open one for the same file
     /// (canonical path, modification time and size), as long as it is alive.
@@ -108,7 +196,10 @@ impl Fmu {
         let path = path.as_ref();
         let read = |e: std::io::Error| FmuError::Read { path: path.to_path_buf(), why: e.to_string() };
         let canon = std::fs::canonicalize(path).map_err(read)?;
-        let meta = std::fs::metadata(&canon).map_err(read)?;
+        if canon.is_dir() {
+            return Err(FmuError::Read { path: path.to_path_buf(), why: "it is a folder".into() });
+        }
+        let meta = torsion_core::output::check_regular(&canon).map_err(read)?;
         let key = (canon.clone(), meta.modified().ok(), meta.len());
         let mut c = cache().lock().unwrap_or_else(|p| p.into_inner());
         if let Some(f) = c.get(&key).and_then(Weak::upgrade) {
@@ -127,11 +218,19 @@ impl Fmu {
 
     fn load(path: &Path, opt: &OpenOptions) -> Result<Fmu, FmuError> {
         let p = || path.to_path_buf();
-        let file = std::fs::File::open(path).map_err(|e| FmuError::Read { path: p(), why: e.to_string() })?;
-        if file.metadata().is_ok_and(|m| m.is_dir()) {
+        if path.is_dir() {
             return Err(FmuError::Read { path: p(), why: "it is a folder".into() });
         }
-        let mut zip = zip::ZipArchive::new(file).map_err(|e| FmuError::NotZip { path: p(), why: e.to_string() })?;
+        let meta = torsion_core::output::check_regular(path).map_err(|e| FmuError::Read { path: p(), why: e.to_string() })?;
+        if meta.len() > MAX_ARCHIVE_BYTES {
+            return Err(FmuError::Read {
+                path: p(),
+                why: format!("it has {} bytes, more than the limit of {MAX_ARCHIVE_BYTES} bytes for an FMU", meta.len()),
+            });
+        }
+        let file = std::fs::File::open(path).map_err(|e| FmuError::Read { path: p(), why: e.to_string() })?;
+        let mut zip = zip::ZipArchive::new(file).map_err(|e| FmuError::NotZip { path: p(), why: zip_why(&e) })?;
+        check_entries(&mut zip).map_err(|why| FmuError::Unpack { path: p(), why })?;
         let names: Vec<String> = zip.file_names().map(str::to_string).collect();
         let xml = {
             let mut entry = match zip.by_name("modelDescription.xml") {
@@ -179,7 +278,7 @@ impl Fmu {
             None => tb.tempdir(),
         }
         .map_err(|e| FmuError::Unpack { path: p(), why: format!("cannot create a temporary folder: {e}") })?;
-        zip.extract(dir.path()).map_err(|e| FmuError::Unpack { path: p(), why: e.to_string() })?;
+        extract_bounded(&mut zip, dir.path()).map_err(|why| FmuError::Unpack { path: p(), why })?;
         let res = dir.path().join("resources");
         let _ = std::fs::create_dir_all(&res);
         let resources = match desc.version {

@@ -38,7 +38,10 @@ use serde::ser::SerializeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
 use std::path::{Path, PathBuf};
-use torsion_blocks::Args;
+use torsion_blocks::{Arg, Args};
+
+/// The structural argument that names a file (`Table`'s CSV), resolved like an FMU path.
+pub const FILE_ARG: &str = "file";
 use torsion_core::Instance;
 
 /// The `format` field of every description file.
@@ -354,9 +357,19 @@ impl SystemDesc {
     pub fn instantiate(&self, i: usize) -> Result<Instance, Error> {
         let d = &self.instances[i];
         match &d.kind {
-            Kind::Block(kind) => Ok(torsion_blocks::instantiate(&d.name, kind, &d.args, &d.params.pairs())?),
+            Kind::Block(kind) => {
+                let args = match d.args.get(FILE_ARG) {
+                    Some(Arg::Text(p)) => {
+                        let mut a = d.args.clone();
+                        a.insert(FILE_ARG.into(), Arg::Text(self.resolve_file(p).to_string_lossy().into_owned()));
+                        std::borrow::Cow::Owned(a)
+                    }
+                    _ => std::borrow::Cow::Borrowed(&d.args),
+                };
+                Ok(torsion_blocks::instantiate(&d.name, kind, &args, &d.params.pairs())?)
+            }
             Kind::Fmu(path) => {
-                let full = self.fmu_path(path);
+                let full = self.resolve_file(path);
                 let fmu = torsion_fmu::Fmu::open(&full).map_err(|e| Error::Fmu(Box::new(e)))?;
                 let mut inst = fmu.instantiate(&d.name).map_err(|e| Error::Fmu(Box::new(e)))?;
                 for (n, x) in &d.params.0 {
@@ -367,13 +380,51 @@ impl SystemDesc {
         }
     }
 
-    /// The file of an FMU instance: `path` as given if absolute, else relative to
-    /// [`SystemDesc::base_dir`] (the working directory when there is none).
-    pub fn fmu_path(&self, path: &str) -> PathBuf {
+    /// The one resolver of the files a description references (an FMU instance's `path`, a
+    /// `Table`'s `file`, [`SystemDesc::file_refs`]): `path` as given if absolute, else
+    /// relative to [`SystemDesc::base_dir`] (the working directory when there is none).
+    pub fn resolve_file(&self, path: &str) -> PathBuf {
         match &self.base_dir {
             Some(b) => b.join(path),
             None => PathBuf::from(path),
         }
+    }
+
+    /// The file of an FMU instance ([`SystemDesc::resolve_file`]).
+    pub fn fmu_path(&self, path: &str) -> PathBuf {
+        self.resolve_file(path)
+    }
+
+    /// Every file the description references, as `(JSON path of the element, path as
+    /// written)`: FMU instances' `path` and the `file` structural argument (`Table`).
+    pub fn file_refs(&self) -> Vec<(String, String)> {
+        let mut out = Vec::new();
+        for (i, d) in self.instances.iter().enumerate() {
+            if let Kind::Fmu(p) = &d.kind {
+                out.push((format!("instances[{i}].path"), p.clone()));
+            }
+            if let Some(Arg::Text(p)) = d.args.get(FILE_ARG) {
+                out.push((format!("instances[{i}].args.{FILE_ARG}"), p.clone()));
+            }
+        }
+        out
+    }
+
+    /// Replace every file reference ([`SystemDesc::file_refs`]) by `f(JSON path, resolved
+    /// path)` (e.g. a sandbox's checked absolute path); the first error stops it.
+    pub fn map_file_refs<E>(&mut self, mut f: impl FnMut(&str, &Path) -> Result<PathBuf, E>) -> Result<(), E> {
+        let base = self.clone();
+        for (i, d) in self.instances.iter_mut().enumerate() {
+            if let Kind::Fmu(p) = &mut d.kind {
+                *p = f(&format!("instances[{i}].path"), &base.resolve_file(p))?.to_string_lossy().into_owned();
+            }
+            if let Some(Arg::Text(p)) = d.args.get_mut(FILE_ARG) {
+                *p = f(&format!("instances[{i}].args.{FILE_ARG}"), &base.resolve_file(p))?
+                    .to_string_lossy()
+                    .into_owned();
+            }
+        }
+        Ok(())
     }
 
     /// The description with its FMU paths rewritten relative to `dir` (where it is
@@ -382,11 +433,17 @@ impl SystemDesc {
     pub fn relocated(&self, dir: &Path) -> SystemDesc {
         let mut d = self.clone();
         let to = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
+        let rel = |p: &str| {
+            let abs = self.resolve_file(p);
+            let abs = abs.canonicalize().unwrap_or(abs);
+            relative(&abs, &to).unwrap_or(abs).to_string_lossy().into_owned()
+        };
         for inst in &mut d.instances {
             if let Kind::Fmu(p) = &mut inst.kind {
-                let abs = self.fmu_path(p);
-                let abs = abs.canonicalize().unwrap_or(abs);
-                *p = relative(&abs, &to).unwrap_or(abs).to_string_lossy().into_owned();
+                *p = rel(p);
+            }
+            if let Some(Arg::Text(p)) = inst.args.get_mut(FILE_ARG) {
+                *p = rel(p);
             }
         }
         d.base_dir = Some(dir.to_path_buf());
@@ -560,16 +617,38 @@ impl SystemDesc {
     /// Read and check a description file; relative paths in it resolve against its folder.
     pub fn load(path: &Path) -> Result<Self, Error> {
         let target = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { target: target.clone(), source })?;
+        let text = torsion_core::output::read_text_bounded(path, torsion_core::output::MAX_READ_BYTES)
+            .map_err(|source| Error::Io { target: target.clone(), source })?;
         let mut d = Self::from_json(&text, &target)?;
         d.base_dir = Some(path.parent().map(Path::to_path_buf).unwrap_or_default());
         d.check().map_err(|e| Error::In { file: target, source: Box::new(e) })?;
         Ok(d)
     }
 
-    /// Write [`SystemDesc::to_json`] to `path`.
+    /// [`SystemDesc::load`] with every file the description references replaced by
+    /// `resolve(JSON path, resolved path)` ([`SystemDesc::map_file_refs`]) *before* it is
+    /// checked — the check opens the FMUs (and loads their binaries) and the Table files, so
+    /// a sandbox must see them first.
+    pub fn load_with(
+        path: &Path,
+        resolve: impl FnMut(&str, &Path) -> Result<PathBuf, String>,
+    ) -> Result<Self, Error> {
+        let target = path.display().to_string();
+        let text = torsion_core::output::read_text_bounded(path, torsion_core::output::MAX_READ_BYTES)
+            .map_err(|source| Error::Io { target: target.clone(), source })?;
+        let mut d = Self::from_json(&text, &target)?;
+        d.base_dir = Some(path.parent().map(Path::to_path_buf).unwrap_or_default());
+        d.map_file_refs(resolve).map_err(|e| Error::In { file: target.clone(), source: Box::new(Error::Other(e)) })?;
+        d.check().map_err(|e| Error::In { file: target, source: Box::new(e) })?;
+        Ok(d)
+    }
+
+    /// Write [`SystemDesc::to_json`] to `path` (a new file, or one its folder's manifest lists:
+    /// [`torsion_core::output`]).
     pub fn save(&self, path: &Path) -> Result<(), Error> {
-        std::fs::write(path, self.to_json()).map_err(|source| Error::Io { target: path.display().to_string(), source })
+        use torsion_core::output::{write_bytes, Replace};
+        write_bytes(path, Replace::Listed, self.to_json().as_bytes())?;
+        Ok(())
     }
 }
 

@@ -2,7 +2,7 @@
 //! problem (instance and variable names, values, what is allowed).
 
 use thiserror::Error;
-use torsion_core::{Causality, Phase, VarType};
+use torsion_core::{Causality, Num, Phase, VarType};
 
 /// An error of system construction, stepping, observing or manipulating.
 #[derive(Debug, Error)]
@@ -194,6 +194,23 @@ pub enum Error {
         /// Base step of the system, s.
         h: f64,
     },
+    /// A time so far from `t0` that its step count `k = (t − t0)/h` is past what the master
+    /// counts exactly ([`MAX_GRID_STEPS`](crate::MAX_GRID_STEPS)).
+    #[error("{what} t = {} s is {} base steps of h = {} s from t0 = {} s, more than the {max} steps the master can count", Num(*t), Num(*steps), Num(*h), Num(*t0))]
+    TooManySteps {
+        /// Which time, e.g. `"end time"`.
+        what: &'static str,
+        /// The time given, s.
+        t: f64,
+        /// Start time of the system, s.
+        t0: f64,
+        /// Base step of the system, s.
+        h: f64,
+        /// `(t − t0)/h`.
+        steps: f64,
+        /// The bound.
+        max: u64,
+    },
     /// A time before the current time (or before `t0`).
     #[error("{what} t = {t} s is before the current time {now} s")]
     InThePast {
@@ -250,6 +267,10 @@ pub enum Error {
         /// The underlying error.
         source: std::io::Error,
     },
+    /// An output file that is not ours to write ([`torsion_core::output`]: a foreign file, a
+    /// link, a FIFO, a device, a folder) or could not be written.
+    #[error(transparent)]
+    Output(#[from] torsion_core::output::OutputError),
     /// CSV error while writing results.
     #[error("CSV error on {target}: {source}")]
     Csv {

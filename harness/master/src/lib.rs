@@ -56,6 +56,10 @@ mod view;
 pub use builder::SystemBuilder;
 pub use desc::{Change, Connection, InstanceDesc, Kind, Params, Record, Recording, Simulation, SystemDesc};
 pub use error::Error;
+
+/// Most base steps a time may lie from the start (`k = (t − t0)/h`): below 2^53, so every
+/// `t0 + k·h` is computed from an exact integer.
+pub const MAX_GRID_STEPS: u64 = 9_000_000_000_000_000;
 pub use manipulate::{FnManipulator, Manipulator, ScheduledSet};
 pub use observe::{AsAny, FnObserver, Handle, Observer, Recorder, StreamRecorder};
 pub use system::{Coupling, RunResult, System, SystemSnapshot};

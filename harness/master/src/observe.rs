@@ -6,6 +6,7 @@
 //! [`StreamRecorder`] writes CSV rows as it goes (memory flat in the number of
 //! steps). Both resolve their variable paths once, in [`Observer::attach`].
 
+use torsion_core::output::{OutFile, Replace};
 use crate::error::Error;
 use crate::view::{SystemView, VarId};
 use std::any::Any;
@@ -247,11 +248,14 @@ impl Recorder {
     pub fn is_empty(&self) -> bool {
         self.time.is_empty()
     }
-    /// Write `time,<aliases...>` and all rows as CSV to a file.
+    /// Write `time,<aliases...>` and all rows as CSV to a file, through
+    /// [`torsion_core::output::OutFile`]: a new file, or one the folder's manifest lists.
     pub fn write_csv(&self, path: impl AsRef<Path>) -> Result<(), Error> {
         let target = path.as_ref().display().to_string();
-        let f = std::fs::File::create(path.as_ref()).map_err(|source| Error::Io { target: target.clone(), source })?;
-        self.write_csv_to(f, &target)
+        let mut f = OutFile::create(path.as_ref(), Replace::Listed)?;
+        self.write_csv_to(&mut f, &target)?;
+        f.commit()?;
+        Ok(())
     }
     /// Write the CSV to any writer; `target` names it in errors.
     pub fn write_csv_to<W: Write>(&self, w: W, target: &str) -> Result<(), Error> {
@@ -355,9 +359,11 @@ pub struct StreamRecorder<W: Write> {
 }
 
 impl StreamRecorder<std::fs::File> {
-    /// Stream into a new file at `path`.
+    /// Stream into a new file at `path` (absent, or listed in its folder's manifest:
+    /// [`torsion_core::output::check_target`]).
     pub fn to_file(path: impl AsRef<Path>) -> Result<Self, Error> {
         let target = path.as_ref().display().to_string();
+        torsion_core::output::check_target(path.as_ref(), Replace::Listed)?;
         let f = std::fs::File::create(path.as_ref()).map_err(|source| Error::Io { target: target.clone(), source })?;
         Ok(Self::new(f).named(&target))
     }

@@ -129,7 +129,10 @@ pub(crate) fn grid_step(t: f64, t0: f64, h: f64, what: &'static str) -> Result<u
         return Err(Error::InThePast { what, t, now: t0 });
     }
     let q = ((t - t0) / h).round();
-    if (q * h - (t - t0)).abs() > 1e-9 * (t - t0).abs().max(h) || q >= 9.0e15 {
+    if q >= crate::MAX_GRID_STEPS as f64 {
+        return Err(Error::TooManySteps { what, t, t0, h, steps: q, max: crate::MAX_GRID_STEPS });
+    }
+    if (q * h - (t - t0)).abs() > 1e-9 * (t - t0).abs().max(h) {
         return Err(Error::OffGrid { what, t, t0, h });
     }
     Ok(q as u64)

@@ -5,6 +5,7 @@
 //! runner installs for the duration of one script ([`Scope`]).
 
 use crate::api::{err, Res};
+use torsion_core::output::Replace;
 use indicatif::ProgressBar;
 use serde::Serialize;
 use std::cell::RefCell;
@@ -94,32 +95,10 @@ impl Default for RunLimits {
 }
 
 /// Name of the manifest file the runner keeps in every folder it writes to: the files it wrote
-/// there, one name a line. Only the files it lists are ever removed or overwritten.
-pub const MANIFEST: &str = ".torsion-manifest";
-
-/// The file names (no folders, no `..`) listed in `dir`'s manifest.
-pub(crate) fn read_manifest(dir: &Path) -> Vec<String> {
-    std::fs::read_to_string(dir.join(MANIFEST))
-        .map(|t| {
-            t.lines()
-                .map(str::trim)
-                .filter(|n| !n.is_empty() && !n.starts_with('.') && !n.contains(['/', '\\']))
-                .map(str::to_string)
-                .collect()
-        })
-        .unwrap_or_default()
-}
-
-/// Write `dir`'s manifest (the names in `names`).
-pub(crate) fn write_manifest(dir: &Path, names: &[String]) -> std::io::Result<()> {
-    let mut text =
-        String::from("# files written by `torsion run`; only these are removed or overwritten by the next run\n");
-    for n in names {
-        text.push_str(n);
-        text.push('\n');
-    }
-    std::fs::write(dir.join(MANIFEST), text)
-}
+/// there, one name a line. Only the files it lists are ever removed or overwritten
+/// ([`torsion_core::output`]).
+pub use torsion_core::output::MANIFEST;
+pub(crate) use torsion_core::output::{read_manifest, write_manifest};
 
 pub(crate) struct Ctx {
     pub script_dir: PathBuf,
@@ -315,10 +294,10 @@ pub fn claim_output(path: &Path, what: &str) -> Res<()> {
                 "{what}: this script already wrote {shown}; output names must be unique within a script (choose another name)"
             ));
         }
-        if path.exists() && !c.previous.contains(&name) {
-            return err(format!(
-                "{what}: {shown} exists and was not written by torsion run (it is not in {MANIFEST}); it is left alone: move it or choose another --out folder"
-            ));
+        let listed = c.previous.contains(&name);
+        let replace = if listed { Replace::Regular } else { Replace::Nothing };
+        if let Err(e) = torsion_core::output::check_target(path, replace) {
+            return err(format!("{what}: {e}"));
         }
         if c.files >= c.limits.max_runs {
             return err(format!(
@@ -385,7 +364,7 @@ pub(crate) fn clip(s: &str, max: usize) -> String {
 }
 
 /// Largest file a script may read (`read_csv`, a `Table` file).
-pub const MAX_READ_BYTES: u64 = 256 << 20;
+pub const MAX_READ_BYTES: u64 = torsion_core::output::MAX_READ_BYTES;
 
 /// The file a script may read: `path` relative to the script's folder (or absolute), with
 /// symlinks and `..` resolved, inside the script's folder or an `--allow-read` folder.
@@ -396,7 +375,10 @@ pub fn resolve_read(path: &str, what: &str) -> Res<PathBuf> {
     let full =
         joined.canonicalize().or_else(|e| err(format!("{what}: cannot read '{path}' ({}): {e}", joined.display())))?;
     if roots.iter().any(|r| full.starts_with(r)) {
-        let len = std::fs::metadata(&full).map_or(0, |m| m.len());
+        // A FIFO or a device would block the script forever (the time limit cannot stop a read).
+        let len = torsion_core::output::check_regular(&full)
+            .or_else(|e| err(format!("{what}: cannot read '{path}' ({}): {e}", full.display())))?
+            .len();
         if len > MAX_READ_BYTES {
             return err(format!(
                 "{what}: '{path}' has {len} bytes, more than the read limit of {MAX_READ_BYTES} bytes per file"

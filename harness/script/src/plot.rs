@@ -103,14 +103,23 @@ pub fn write_svg(fig: &FigureData, path: &Path) -> Result<(), String> {
     let (ylo, yhi) =
         range(fig.lines.iter().flat_map(|l| l.y.iter().copied())).ok_or_else(|| e(&"no finite y values"))?;
     let pad = 0.05 * (yhi - ylo);
-    let root = SVGBackend::new(path, (1000, 560)).into_drawing_area();
+    let mut svg = String::new();
+    draw(fig, &mut svg, xr, (ylo - pad, yhi + pad)).map_err(|x| e(&x))?;
+    torsion_core::output::write_bytes(path, torsion_core::output::Replace::Listed, svg.as_bytes())
+        .map_err(|x| e(&x))?;
+    Ok(())
+}
+
+fn draw(fig: &FigureData, svg: &mut String, xr: (f64, f64), yr: (f64, f64)) -> Result<(), String> {
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    let root = SVGBackend::with_string(svg, (1000, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(&fig.title, ("sans-serif", 22))
         .margin(16)
         .x_label_area_size(48)
         .y_label_area_size(72)
-        .build_cartesian_2d(xr.0..xr.1, (ylo - pad)..(yhi + pad))
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
         .map_err(|x| e(&x))?;
     chart
         .configure_mesh()
@@ -140,6 +149,7 @@ pub fn write_svg(fig: &FigureData, path: &Path) -> Result<(), String> {
         .draw()
         .map_err(|x| e(&x))?;
     root.present().map_err(|x| e(&x))?;
+    drop(root);
     Ok(())
 }
 

@@ -9,6 +9,7 @@
 
 use crate::api::{self, EngineLimits};
 use crate::context::{self, fmt_num, Assertion, Metric, RunLimits, Scope, MANIFEST};
+use torsion_core::output::Replace;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -204,14 +205,9 @@ pub enum RunnerError {
         /// Which folder it contains.
         why: String,
     },
-    /// A file the runner would write that exists and is not in the folder's manifest.
-    #[error("{path} exists and was not written by torsion run (it is not in {manifest}); it is left alone: move it or choose another --out folder")]
-    Foreign {
-        /// The existing file.
-        path: String,
-        /// File name of the manifest, [`MANIFEST`].
-        manifest: &'static str,
-    },
+    /// An output file or folder that is not ours to write ([`torsion_core::output`]).
+    #[error(transparent)]
+    Output(#[from] torsion_core::output::OutputError),
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> RunnerError + '_ {
@@ -241,6 +237,11 @@ pub fn collect_scripts(paths: &[PathBuf], filter: Option<&str>) -> Result<Vec<Pa
             walk(p, &mut all)?;
         } else if p.is_file() {
             all.push(p.clone());
+        } else if let Err(source) = p.metadata().and_then(|_| torsion_core::output::check_regular(p)) {
+            if source.kind() != std::io::ErrorKind::NotFound {
+                return Err(RunnerError::Io { path: p.display().to_string(), source });
+            }
+            return Err(RunnerError::NotFound { path: p.display().to_string() });
         } else {
             return Err(RunnerError::NotFound { path: p.display().to_string() });
         }
@@ -344,9 +345,24 @@ pub fn run_script_with(
     allow_read: &[PathBuf],
 ) -> ScriptReport {
     let start = Instant::now();
+    if let Ok(m) = out_dir.symlink_metadata() {
+        if !m.is_dir() {
+            let e = torsion_core::output::output_dir(out_dir).err().map(|e| e.to_string()).unwrap_or_default();
+            return ScriptReport {
+                script: path.display().to_string(),
+                stem: out_dir.file_name().map_or_else(|| stem_of(path), |s| s.to_string_lossy().into_owned()),
+                status: Status::Error,
+                wall_s: 0.0,
+                error: Some(ScriptError { line: 0, column: 0, message: format!("output folder: {e}") }),
+                metrics: Vec::new(),
+                assertions: Vec::new(),
+                outputs: Vec::new(),
+            };
+        }
+    }
     clear_outputs(out_dir);
     let scope = Scope::new(&script_folder(path), out_dir, limits.run_limits(), progress, allow_read);
-    let error = match std::fs::read_to_string(path) {
+    let error = match torsion_core::output::read_text_bounded(path, torsion_core::output::MAX_READ_BYTES) {
         Err(e) => Some(ScriptError { line: 0, column: 0, message: format!("cannot read the script: {e}") }),
         Ok(text) => {
             let engine = api::engine(&limits.engine);
@@ -357,7 +373,7 @@ pub fn run_script_with(
                     message: format!("syntax error: {}", e.err_type()),
                 }),
                 Ok(ast) => {
-                    let _ = std::fs::create_dir_all(out_dir);
+                    let _ = torsion_core::output::output_dir(out_dir);
                     engine.run_ast(&ast).err().map(|e| runtime_error(&e, limits))
                 }
             }
@@ -370,17 +386,12 @@ pub fn run_script_with(
     let mut written: Vec<String> =
         outputs.iter().filter_map(|p| Path::new(p).file_name().map(|n| n.to_string_lossy().into_owned())).collect();
     if !log.is_empty() {
-        let _ = std::fs::create_dir_all(out_dir);
         let p = out_dir.join("log.txt");
-        if p.exists() && !context::read_manifest(out_dir).iter().any(|n| n == "log.txt") {
-            error.get_or_insert(ScriptError {
-                line: 0,
-                column: 0,
-                message: RunnerError::Foreign { path: p.display().to_string(), manifest: MANIFEST }.to_string(),
-            });
-        } else {
-            let _ = std::fs::write(&p, log);
-            written.push("log.txt".into());
+        match torsion_core::output::write_bytes(&p, Replace::Listed, log.as_bytes()) {
+            Ok(_) => written.push("log.txt".into()),
+            Err(e) => {
+                error.get_or_insert(ScriptError { line: 0, column: 0, message: e.to_string() });
+            }
         }
     }
     if out_dir.is_dir() {
@@ -442,13 +453,10 @@ fn check_out(out: &Path, scripts: &[PathBuf], allow_read: &[PathBuf]) -> Result<
 pub fn run_all(opts: &RunnerOptions) -> Result<Summary, RunnerError> {
     let scripts = collect_scripts(&opts.paths, opts.filter.as_deref())?;
     check_out(&opts.out, &scripts, &opts.allow_read)?;
-    std::fs::create_dir_all(&opts.out).map_err(io(&opts.out))?;
+    torsion_core::output::output_dir(&opts.out)?;
     check_out(&opts.out, &scripts, &opts.allow_read)?;
     let path = opts.out.join("summary.json");
-    let ours = context::read_manifest(&opts.out).iter().any(|n| n == "summary.json");
-    if path.exists() && !ours {
-        return Err(RunnerError::Foreign { path: path.display().to_string(), manifest: MANIFEST });
-    }
+    torsion_core::output::check_target(&path, Replace::Listed)?;
     let bar = if opts.progress && scripts.len() > 1 {
         let b = indicatif::ProgressBar::new(scripts.len() as u64);
         if let Ok(st) = indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {elapsed} {msg}") {
@@ -484,8 +492,8 @@ pub fn run_all(opts: &RunnerOptions) -> Result<Summary, RunnerError> {
     let summary = Summary { failed: reports.len() - passed, passed, scripts: reports };
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|source| RunnerError::Json { path: path.display().to_string(), source })?;
-    std::fs::write(&path, json).map_err(io(&path))?;
-    context::write_manifest(&opts.out, &["summary.json".to_string()]).map_err(io(&opts.out))?;
+    torsion_core::output::write_bytes(&path, Replace::Listed, json.as_bytes())?;
+    context::write_manifest(&opts.out, &["summary.json".to_string()])?;
     Ok(summary)
 }
 

@@ -171,7 +171,7 @@ fn the_runner_removes_only_the_files_it_wrote() {
     let r = run_script(&third, &out, &Limits::default(), false);
     let (line, m) = error_of(&r);
     assert_eq!(line, 4);
-    assert!(m.contains("was not written by torsion run") && m.contains("mine.csv"), "{m}");
+    assert!(m.contains("was not written by torsion") && m.contains("mine.csv"), "{m}");
     assert_eq!(std::fs::read_to_string(out.join("mine.csv")).unwrap(), "user data");
 }
 
@@ -223,7 +223,7 @@ fn a_summary_json_the_runner_did_not_write_is_not_overwritten() {
         allow_read: vec![],
     };
     let e = run_all(&opts).unwrap_err().to_string();
-    assert!(e.contains("summary.json exists and was not written by torsion run"), "{e}");
+    assert!(e.contains("summary.json exists and was not written by torsion"), "{e}");
     assert_eq!(std::fs::read_to_string(out.path().join("summary.json")).unwrap(), "mine");
     std::fs::remove_file(out.path().join("summary.json")).unwrap();
     run_all(&opts).unwrap();

@@ -47,8 +47,8 @@ fn variables(desc: &SystemDesc, i: usize, file: &str) -> Result<Vec<FmuVar>, Err
             Ok(FmuVar::of_block(b.spec()))
         }
         Kind::Fmu(path) => {
-            let full = desc.base_dir.as_deref().unwrap_or(Path::new("")).join(path);
-            let bytes = std::fs::read(&full).map_err(|e| Error::Io {
+            let full = desc.resolve_file(path);
+            let bytes = torsion_core::output::read_bounded(&full, torsion_core::output::MAX_ARCHIVE_BYTES).map_err(|e| Error::Io {
                 file: full.display().to_string(),
                 msg: format!("instances[{i}] ('{}'): cannot read the FMU: {e}", d.name),
             })?;
@@ -86,7 +86,12 @@ fn build(desc: &SystemDesc, opts: &ExportOptions, file: &str, scratch: &Path) ->
                         *n += 1;
                         let stem = if *n == 1 { kind.clone() } else { format!("{kind}_{n}") };
                         let entry = format!("resources/{stem}.fmu");
-                        let mut settings = torsion_fmi::Settings { args: d.args.clone(), ..Default::default() };
+                        // a file argument (Table's `file`) resolves like every reference of the description
+                        let mut args = d.args.clone();
+                        if let Some(torsion_blocks::Arg::Text(p)) = args.get_mut(torsion_master::desc::FILE_ARG) {
+                            *p = desc.resolve_file(p).to_string_lossy().into_owned();
+                        }
+                        let mut settings = torsion_fmi::Settings { args, ..Default::default() };
                         settings.binary = opts.binary.clone();
                         let tmp = scratch.join(format!("{stem}.fmu"));
                         torsion_fmi::export(kind, &settings, &tmp).map_err(|e| Error::Fmu {
@@ -103,9 +108,9 @@ fn build(desc: &SystemDesc, opts: &ExportOptions, file: &str, scratch: &Path) ->
                 }
             }
             Kind::Fmu(path) => {
-                let full = desc.base_dir.as_deref().unwrap_or(Path::new("")).join(path);
+                let full = desc.resolve_file(path);
                 let name = Path::new(path).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
-                let bytes = std::fs::read(&full)
+                let bytes = torsion_core::output::read_bounded(&full, torsion_core::output::MAX_ARCHIVE_BYTES)
                     .map_err(|e| Error::Io { file: full.display().to_string(), msg: e.to_string() })?;
                 // the FMU under its own file name; another FMU of the same name gets `_2`, `_3`, …
                 let (stem, ext) = name.rsplit_once('.').unwrap_or((&name, "fmu"));
@@ -149,7 +154,7 @@ fn build(desc: &SystemDesc, opts: &ExportOptions, file: &str, scratch: &Path) ->
                     format!("'{}' has no variable '{name}'", d.name),
                 )
             })?;
-            bindings.push(Binding { name: name.clone(), ty: v.ty, value: *value });
+            bindings.push(Binding { name: name.clone(), ty: v.ty, value: *value, unit: None });
         }
         let m = rates[i];
         components.push(Component {
@@ -218,21 +223,34 @@ fn scratch_dir() -> Result<PathBuf, Error> {
 /// `resources/`.
 pub fn export(desc: &SystemDesc, out: &Path, opts: &ExportOptions) -> Result<Exported, Error> {
     let file = out.display().to_string();
+    if let Some(t) = opts.stop_time {
+        if !(t.is_finite() && t > desc.start_time) {
+            return Err(Error::Io {
+                file,
+                msg: format!(
+                    "stop time {} s: must be finite and after the start time {} s (the SSP's DefaultExperiment stopTime)",
+                    torsion_core::Num(t),
+                    torsion_core::Num(desc.start_time)
+                ),
+            });
+        }
+    }
     let scratch = scratch_dir()?;
     let built = build(desc, opts, &file, &scratch);
     let _ = std::fs::remove_dir_all(&scratch);
     let (ssd, fmus) = built?;
     let text = ssd.to_xml();
     let io = |msg: String| Error::Io { file: file.clone(), msg };
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| io(format!("cannot create the folder {}: {e}", dir.display())))?;
+    if out.is_dir() {
+        return Err(io(format!("{} is a folder; give the .ssp file to write (e.g. {})", out.display(), out.join("system.ssp").display())));
     }
-    let tmp = out.with_extension("ssp.partial");
-    let write = || -> Result<Vec<String>, String> {
+    use torsion_core::output::{OutFile, Replace};
+    let mut f = OutFile::create(out, Replace::ListedOrArchive).map_err(|e| io(e.to_string()))?;
+    let write = |f: &mut OutFile| -> Result<Vec<String>, String> {
         use zip::write::SimpleFileOptions;
         use zip::CompressionMethod;
-        let f = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
-        let mut z = zip::ZipWriter::new(std::io::BufWriter::new(f));
+        let mut z = zip::ZipWriter::new(f);
+        z.set_comment(torsion_core::output::ARCHIVE_COMMENT);
         let mut names = vec!["SystemStructure.ssd".to_string()];
         let opt = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated).unix_permissions(0o644);
         z.start_file("SystemStructure.ssd", opt).map_err(|e| e.to_string())?;
@@ -244,14 +262,11 @@ pub fn export(desc: &SystemDesc, out: &Path, opts: &ExportOptions) -> Result<Exp
             z.write_all(&f.bytes).map_err(|e| e.to_string())?;
             names.push(f.entry.clone());
         }
-        let mut w = z.finish().map_err(|e| e.to_string())?;
+        let w = z.finish().map_err(|e| e.to_string())?;
         w.flush().map_err(|e| e.to_string())?;
         Ok(names)
     };
-    let entries = write().map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io(format!("cannot write: {e}"))
-    })?;
-    std::fs::rename(&tmp, out).map_err(|e| io(format!("cannot move {} into place: {e}", tmp.display())))?;
+    let entries = write(&mut f).map_err(|e| io(format!("cannot write: {e}")))?;
+    f.commit().map_err(|e| io(e.to_string()))?;
     Ok(Exported { path: out.to_path_buf(), entries, ssd: text })
 }

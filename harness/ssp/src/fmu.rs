@@ -36,15 +36,53 @@ impl FmuVar {
 
 /// The bytes of entry `name` of the zip `bytes`, `None` if it has no such entry.
 pub fn entry(bytes: &[u8], file: &str, name: &str) -> Result<Option<Vec<u8>>, Error> {
-    let mut z = zip::ZipArchive::new(Cursor::new(bytes))
-        .map_err(|e| Error::at(file, "(archive)", format!("not a zip file: {e}")))?;
+    use torsion_core::output::{MAX_ARCHIVE_ENTRIES, MAX_ENTRY_BYTES};
+    let mut z = zip::ZipArchive::new(Cursor::new(bytes)).map_err(|e| Error::at(file, "(archive)", zip_error(&e)))?;
+    if z.len() > MAX_ARCHIVE_ENTRIES {
+        return Err(Error::at(
+            file,
+            "(archive)",
+            format!("{} entries, more than the limit of {MAX_ARCHIVE_ENTRIES} entries per archive", z.len()),
+        ));
+    }
     let mut e = match z.by_name(name) {
         Ok(e) => e,
         Err(_) => return Ok(None),
     };
-    let mut out = Vec::new();
-    e.read_to_end(&mut out).map_err(|e| Error::at(file, name, format!("cannot read: {e}")))?;
+    let too_big = |n: u64| {
+        Error::at(file, name, format!("{n} bytes uncompressed, more than the limit of {MAX_ENTRY_BYTES} bytes per entry"))
+    };
+    if e.size() > MAX_ENTRY_BYTES {
+        return Err(too_big(e.size()));
+    }
+    let mut out = Vec::with_capacity(e.size() as usize);
+    (&mut e)
+        .take(MAX_ENTRY_BYTES + 1)
+        .read_to_end(&mut out)
+        .map_err(|x| Error::at(file, name, format!("cannot read: {}", io_zip_error(&x))))?;
+    if out.len() as u64 > MAX_ENTRY_BYTES {
+        return Err(too_big(out.len() as u64));
+    }
     Ok(Some(out))
+}
+
+/// A zip error in words: a truncated or damaged archive says so (not "i/o error").
+pub(crate) fn zip_error(e: &zip::result::ZipError) -> String {
+    match e {
+        zip::result::ZipError::Io(x) => format!("not a zip file, or a truncated one: {}", io_zip_error(x)),
+        e => format!("not a zip file, or a damaged one: {e}"),
+    }
+}
+
+/// An I/O error while unpacking: an unexpected end is a truncated archive.
+pub(crate) fn io_zip_error(e: &std::io::Error) -> String {
+    if e.kind() == std::io::ErrorKind::UnexpectedEof {
+        format!("the archive is truncated ({e})")
+    } else if e.kind() == std::io::ErrorKind::InvalidData {
+        format!("the archive is damaged ({e})")
+    } else {
+        e.to_string()
+    }
 }
 
 /// The variables of the FMU `bytes` (named `file` in errors).

@@ -127,7 +127,8 @@ fn parameter_set(c: &Ctx, set: Node, prefix: &str, out: &mut Vec<(Binding, Strin
                     VarType::Real => c.num(v, "value")?.unwrap_or_default(),
                 };
                 let name = name.strip_prefix(prefix).unwrap_or(name).to_string();
-                out.push((Binding { name, ty, value }, c.name(p)));
+                let unit = v.attribute("unit").map(str::to_string);
+                out.push((Binding { name, ty, value, unit }, c.name(p)));
             }
         } else if !is(ps, NS_SSV, "Enumerations")
             && !is(ps, NS_SSV, "Units")
@@ -149,7 +150,13 @@ impl Archive {
     fn get(&self, file: &str, name: &str) -> R<Option<Vec<u8>>> {
         match self {
             Archive::Zip(b) => crate::fmu::entry(b, file, name),
-            Archive::Dir(d) => Ok(std::fs::read(d.join(name)).ok()),
+            Archive::Dir(d) => {
+                use torsion_core::output::{read_bounded, resolve_inside, MAX_ENTRY_BYTES};
+                let Some(p) = resolve_inside(d, name).map_err(|e| Error::at(file, name, e))? else {
+                    return Ok(None);
+                };
+                read_bounded(&p, MAX_ENTRY_BYTES).map(Some).map_err(|e| Error::at(file, name, format!("cannot read: {e}")))
+            }
         }
     }
 }
@@ -510,10 +517,6 @@ pub fn cache_root() -> PathBuf {
     std::env::temp_dir().join("torsion-ssp-fmus")
 }
 
-fn fnv1a(b: &[u8]) -> u64 {
-    b.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &x| (h ^ u64::from(x)).wrapping_mul(0x0000_0100_0000_01b3))
-}
-
 /// The cache entry of the FMU `bytes` named `name` (its file name in the archive): the
 /// folder `cache_root()/<key>` holding `<name>` and, when `resources` is set, the FMU's
 /// `resources/` tree. `<key>` is the FNV-1a hash and length of the bytes; the folder is
@@ -525,7 +528,7 @@ fn fnv1a(b: &[u8]) -> u64 {
 fn cache_fmu(bytes: &[u8], name: &str, resources: bool, file: &str) -> R<String> {
     let root = cache_root();
     let io = |p: &Path, e: std::io::Error| Error::Io { file: file.to_string(), msg: format!("{}: {e}", p.display()) };
-    let base = format!("{:016x}-{}", fnv1a(bytes), bytes.len());
+    let base = format!("{:016x}-{}", torsion_core::fnv1a64(bytes), bytes.len());
     for n in 1..=16 {
         let key = if n == 1 { base.clone() } else { format!("{base}-{n}") };
         let dir = root.join(&key);
@@ -570,17 +573,42 @@ fn write_new(p: &Path, bytes: &[u8]) -> std::io::Result<()> {
 
 /// Unpack every entry under `resources/` of the FMU `bytes` into `dir`.
 fn unpack_resources(bytes: &[u8], file: &str, dir: &Path) -> R<()> {
+    use torsion_core::output::{MAX_ARCHIVE_BYTES, MAX_ARCHIVE_ENTRIES, MAX_ENTRY_BYTES};
     let mut z = zip::ZipArchive::new(std::io::Cursor::new(bytes))
-        .map_err(|e| Error::at(file, "(archive)", format!("not a zip file: {e}")))?;
+        .map_err(|e| Error::at(file, "(archive)", crate::fmu::zip_error(&e)))?;
+    if z.len() > MAX_ARCHIVE_ENTRIES {
+        return Err(Error::at(
+            file,
+            "(archive)",
+            format!("{} entries, more than the limit of {MAX_ARCHIVE_ENTRIES} entries per archive", z.len()),
+        ));
+    }
+    let mut total = 0u64;
     for i in 0..z.len() {
-        let mut e = z.by_index(i).map_err(|e| Error::at(file, "(archive)", e.to_string()))?;
+        let mut e = z.by_index(i).map_err(|e| Error::at(file, "(archive)", crate::fmu::zip_error(&e)))?;
         let name = e.name().to_string();
         if let Some(rest) = name.strip_prefix("resources/") {
             if rest.is_empty() || rest.contains("..") || rest.ends_with('/') {
                 continue;
             }
+            let big = |n: u64, what: &str, max: u64| {
+                Error::at(file, &name, format!("{n} bytes uncompressed{what}, more than the limit of {max} bytes"))
+            };
+            if e.size() > MAX_ENTRY_BYTES {
+                return Err(big(e.size(), "", MAX_ENTRY_BYTES));
+            }
             let mut b = Vec::new();
-            e.read_to_end(&mut b).map_err(|e| Error::at(file, &name, e.to_string()))?;
+            (&mut e)
+                .take(MAX_ENTRY_BYTES + 1)
+                .read_to_end(&mut b)
+                .map_err(|e| Error::at(file, &name, crate::fmu::io_zip_error(&e)))?;
+            if b.len() as u64 > MAX_ENTRY_BYTES {
+                return Err(big(b.len() as u64, "", MAX_ENTRY_BYTES));
+            }
+            total += b.len() as u64;
+            if total > MAX_ARCHIVE_BYTES {
+                return Err(big(total, " in all", MAX_ARCHIVE_BYTES));
+            }
             let p = dir.join(rest);
             if let Some(parent) = p.parent() {
                 let _ = std::fs::create_dir_all(parent);
@@ -602,8 +630,8 @@ pub fn import(path: &Path) -> R<SystemDesc> {
     let archive = if path.is_dir() {
         Archive::Dir(path.to_path_buf())
     } else {
-        let bytes =
-            std::fs::read(path).map_err(|e| Error::Io { file: file.clone(), msg: format!("cannot read: {e}") })?;
+        let bytes = torsion_core::output::read_bounded(path, torsion_core::output::MAX_ARCHIVE_BYTES)
+            .map_err(|e| Error::Io { file: file.clone(), msg: format!("cannot read: {e}") })?;
         if zip::ZipArchive::new(std::io::Cursor::new(&bytes)).is_err() {
             return Err(Error::at(&file, "(archive)", "not an SSP archive: the file is not a zip file"));
         }
@@ -685,11 +713,44 @@ pub fn import(path: &Path) -> R<SystemDesc> {
                 ));
             }
         }
-        for (b, bl) in comp.bindings.iter().zip(blabels) {
+        for (j, (b, bl)) in comp.bindings.iter().zip(blabels).enumerate() {
+            let at = || format!("{label} {bl}");
+            if let Some((_, first)) = comp.bindings[..j].iter().zip(blabels).find(|(o, _)| o.name == b.name) {
+                return Err(Error::at(
+                    &ssd_file,
+                    at(),
+                    format!("duplicate binding: '{}' is already bound by {first}; bind each parameter once", b.name),
+                ));
+            }
             let ok = vars
                 .iter()
                 .find(|v| v.name == b.name)
                 .filter(|v| matches!(v.causality, Causality::Parameter | Causality::Input));
+            if let Some(v) = ok {
+                let fits = b.ty == v.ty || (b.ty == VarType::Integer && v.ty == VarType::Real);
+                if !fits {
+                    return Err(Error::at(
+                        &ssd_file,
+                        at(),
+                        format!(
+                            "binding type mismatch: an ssv:{:?} value for '{}', which is {:?} in the FMU '{}'",
+                            b.ty, b.name, v.ty, comp.source
+                        ),
+                    ));
+                }
+                if let (Some(bu), Some(vu)) = (&b.unit, &v.unit) {
+                    if bu != vu {
+                        return Err(Error::at(
+                            &ssd_file,
+                            at(),
+                            format!(
+                                "binding unit mismatch: '{}' is given in '{bu}', the FMU '{}' declares it in '{vu}' (unit conversion of bindings is not supported)",
+                                b.name, comp.source
+                            ),
+                        ));
+                    }
+                }
+            }
             if ok.is_none() {
                 return Err(Error::at(
                     &ssd_file,

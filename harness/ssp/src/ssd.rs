@@ -51,6 +51,8 @@ pub struct Binding {
     pub ty: VarType,
     /// The value (an integer or 0/1 for those types).
     pub value: f64,
+    /// The `unit` attribute of an `ssv:Real`, if given (checked against the variable's unit).
+    pub unit: Option<String>,
 }
 
 /// An `ssd:Component` (always an FMU).

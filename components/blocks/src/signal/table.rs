@@ -132,9 +132,9 @@ impl Table {
     pub fn from_csv_path(path: impl AsRef<Path>) -> Result<Table, TableError> {
         let path = path.as_ref();
         let origin = format!("file '{}'", path.display());
-        let file = std::fs::File::open(path)
-            .map_err(|e| TableError::Read { origin: origin.clone(), message: format!("cannot open: {e}") })?;
-        Self::from_csv_reader(file, &origin)
+        let text = torsion_core::output::read_bounded(path, torsion_core::output::MAX_READ_BYTES)
+            .map_err(|e| TableError::Read { origin: origin.clone(), message: format!("cannot read: {e}") })?;
+        Self::from_csv_reader(text.as_slice(), &origin)
     }
 
     /// Table from CSV text read from `rdr`; `origin` names the source in errors.

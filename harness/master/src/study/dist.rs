@@ -12,6 +12,7 @@
 //!   (two draws per value, the sine branch discarded);
 //! - lognormal `(mu, sigma)`: `exp(mu + sigma·z)` (the parameters of the underlying normal).
 
+use torsion_core::Num;
 use super::StudyError;
 
 /// A distribution of one parameter.
@@ -40,6 +41,10 @@ pub enum Dist {
     },
 }
 
+/// Standard deviations from the mean a normal draw can reach: the Box–Muller radius
+/// `√(−2 ln u)` with `u ≥ 2⁻⁵³` is at most 8.57.
+const MAX_SIGMAS: f64 = 9.0;
+
 impl Dist {
     /// A checked distribution: finite parameters, `lo ≤ hi`, `sd ≥ 0`, `sigma ≥ 0`;
     /// `path` names the parameter in the error.
@@ -50,8 +55,25 @@ impl Dist {
         }
         match kind {
             "uniform" if a > b => bad(format!("uniform [lo, hi] = [{a}, {b}]: needs lo <= hi")),
+            "uniform" if !(b - a).is_finite() => bad(format!(
+                "uniform [lo, hi] = [{}, {}]: the width hi - lo overflows to inf, so draws would be inf; needs hi - lo <= {}",
+                Num(a),
+                Num(b),
+                Num(f64::MAX)
+            )),
             "uniform" => Ok(Dist::Uniform { lo: a, hi: b }),
             "normal" if b < 0.0 => bad(format!("normal [mean, sd] = [{a}, {b}]: needs sd >= 0")),
+            "normal" if !(a.abs() + MAX_SIGMAS * b).is_finite() => bad(format!(
+                "normal [mean, sd] = [{}, {}]: a draw (up to {MAX_SIGMAS} sd from the mean) would overflow to inf",
+                Num(a),
+                Num(b)
+            )),
+            "lognormal" if (a + MAX_SIGMAS * b).exp().is_infinite() => bad(format!(
+                "lognormal [mu, sigma] = [{}, {}]: a draw exp(mu + {MAX_SIGMAS} sigma) would overflow to inf; needs mu + {MAX_SIGMAS} sigma <= {}",
+                Num(a),
+                Num(b),
+                Num(f64::MAX.ln())
+            )),
             "normal" => Ok(Dist::Normal { mean: a, sd: b }),
             "lognormal" if b < 0.0 => bad(format!("lognormal [mu, sigma] = [{a}, {b}]: needs sigma >= 0")),
             "lognormal" => Ok(Dist::LogNormal { mu: a, sigma: b }),

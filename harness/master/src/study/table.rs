@@ -10,6 +10,7 @@
 use super::{Shard, StudyError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use torsion_core::output::{OutFile, Replace};
 
 /// One run of a study.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,6 +54,8 @@ struct Sidecar {
 }
 
 const SIDECAR: &str = "torsion-study-shard";
+/// Largest shard sidecar [`merge`] reads (bytes).
+const MAX_SIDECAR_BYTES: u64 = 1 << 20;
 
 fn io(target: &Path) -> impl Fn(std::io::Error) -> StudyError + '_ {
     move |e| StudyError::Bad { what: format!("{}: {e}", target.display()) }
@@ -131,7 +134,9 @@ impl Table {
     /// `<stem>.shard.json`, the file [`merge`] looks for). Nothing else is touched: a stale
     /// sidecar of an earlier sharded run is left to the runner's manifest.
     pub fn write_csv(&self, path: &Path) -> Result<(), StudyError> {
-        std::fs::write(path, self.to_csv()?).map_err(io(path))?;
+        use torsion_core::output::{write_bytes, Replace};
+        let out = |e: torsion_core::output::OutputError| StudyError::Bad { what: e.to_string() };
+        write_bytes(path, Replace::Listed, &self.to_csv()?).map_err(out)?;
         if let Some(s) = self.shard {
             let side = sidecar_path(path);
             let csv = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
@@ -144,7 +149,7 @@ impl Table {
                 csv,
             };
             let text = serde_json::to_string_pretty(&sc).expect("a sidecar serializes") + "\n";
-            std::fs::write(&side, text).map_err(io(&side))?;
+            write_bytes(&side, Replace::Listed, text.as_bytes()).map_err(out)?;
         }
         Ok(())
     }
@@ -209,9 +214,20 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, StudyError> {
         return Err(m("no shard folder given".into()));
     }
     let mut rels: Vec<PathBuf> = Vec::new();
+    let out_c = out.canonicalize().ok();
     for d in dirs {
         if !d.is_dir() {
             return Err(m(format!("{} is not a folder", d.display())));
+        }
+        if let (Some(o), Ok(c)) = (&out_c, d.canonicalize()) {
+            if c.starts_with(o) || o.starts_with(&c) {
+                return Err(m(format!(
+                    "--out {} {} the shard folder {}: the merged tables would replace or mix with the shards'; choose an output folder outside every shard folder",
+                    out.display(),
+                    if c == *o { "is" } else if c.starts_with(o) { "contains" } else { "is inside" },
+                    d.display()
+                )));
+            }
         }
         let mut found = Vec::new();
         walk(d, Path::new(""), &mut found)?;
@@ -236,7 +252,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, StudyError> {
             if !p.exists() {
                 continue;
             }
-            let text = std::fs::read_to_string(&p).map_err(io(&p))?;
+            let text = torsion_core::output::read_text_bounded(&p, MAX_SIDECAR_BYTES).map_err(io(&p))?;
             let sc: Sidecar =
                 serde_json::from_str(&text).map_err(|e| m(format!("{}: not a shard sidecar: {e}", p.display())))?;
             if sc.format != SIDECAR {
@@ -256,16 +272,20 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, StudyError> {
                     s.study
                 )));
             }
-            if s.shards != s0.shards || s.rows != s0.rows || s.csv != s0.csv {
-                return Err(m(format!(
-                    "{} says {} shards / {} rows, {} says {} / {}",
-                    p0.display(),
-                    s0.shards,
-                    s0.rows,
-                    p.display(),
-                    s.shards,
-                    s.rows
-                )));
+            for (field, a, b) in [
+                ("shards", s0.shards.to_string(), s.shards.to_string()),
+                ("rows", s0.rows.to_string(), s.rows.to_string()),
+                ("csv", s0.csv.clone(), s.csv.clone()),
+            ] {
+                if a != b {
+                    return Err(m(format!(
+                        "{} and {} differ in \"{field}\": {} and {}",
+                        p0.display(),
+                        p.display(),
+                        torsion_core::clip_text(&a, 200),
+                        torsion_core::clip_text(&b, 200)
+                    )));
+                }
             }
         }
         let n = s0.shards;
@@ -286,7 +306,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, StudyError> {
         let mut header: Option<csv::StringRecord> = None;
         let mut records: Vec<(usize, csv::StringRecord)> = Vec::with_capacity(s0.rows);
         for (p, s) in &parts {
+            if s.csv.contains(['/', '\\']) || s.csv.starts_with('.') || !s.csv.ends_with(".csv") {
+                return Err(m(format!("{}: \"csv\" must name a .csv file next to it", p.display())));
+            }
             let csv_path = p.with_file_name(&s.csv);
+            torsion_core::output::check_regular(&csv_path).map_err(|e| m(format!("{}: {e}", csv_path.display())))?;
             let mut r = csv::Reader::from_path(&csv_path).map_err(|e| m(format!("{}: {e}", csv_path.display())))?;
             let h = r.headers().map_err(|e| m(format!("{}: {e}", csv_path.display())))?.clone();
             match &header {
@@ -313,6 +337,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, StudyError> {
             }
         }
         records.sort_by_key(|(i, _)| *i);
+        if let Some(w) = records.windows(2).find(|w| w[0].0 == w[1].0) {
+            return Err(m(format!(
+                "{}: run {} is in the shards more than once (each run must be in exactly one shard's table)",
+                rel.display(),
+                w[0].0
+            )));
+        }
         if records.len() != s0.rows || records.iter().enumerate().any(|(k, (i, _))| k != *i) {
             return Err(m(format!(
                 "{}: the shards hold {} rows, the study has {} (runs 0..{} each once)",
@@ -323,15 +354,18 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, StudyError> {
             )));
         }
         let target_dir = out.join(rel.parent().unwrap_or(Path::new("")));
-        std::fs::create_dir_all(&target_dir).map_err(io(&target_dir))?;
         let target = target_dir.join(&s0.csv);
-        let mut w = csv::Writer::from_path(&target).map_err(|e| m(format!("{}: {e}", target.display())))?;
+        let oerr = |e: torsion_core::output::OutputError| m(e.to_string());
+        let f = OutFile::create(&target, Replace::Listed).map_err(oerr)?;
+        let mut w = csv::Writer::from_writer(f);
         let werr = |e: csv::Error| StudyError::Merge { what: format!("{}: {e}", target.display()) };
         w.write_record(header.as_ref().expect("a shard CSV has a header")).map_err(werr)?;
         for (_, rec) in &records {
             w.write_record(rec).map_err(werr)?;
         }
-        w.flush().map_err(io(&target))?;
+        let f = w.into_inner().map_err(|e| m(format!("{}: {}", target.display(), e.error())))?;
+        f.commit().map_err(oerr)?;
+        torsion_core::output::add_to_manifest(&target_dir, &[s0.csv.clone()]).map_err(oerr)?;
         report.tables.push((target, s0.rows, n));
     }
     Ok(report)

@@ -78,7 +78,7 @@ impl CustomType for Figure {
 
 fn save_figure(f: &FigureData) -> Res<String> {
     let dir = context::with(|c| c.out_dir.clone());
-    std::fs::create_dir_all(&dir).or_else(|e| err(format!("cannot create {}: {e}", dir.display())))?;
+    torsion_core::output::output_dir(&dir).or_else(|e| err(e.to_string()))?;
     let path = dir.join(format!("{}.svg", f.name));
     let what = format!("figure '{}'", f.name);
     context::claim_output(&path, &what)?;
@@ -332,7 +332,7 @@ pub mod report_api {
             return err(format!("write_csv: column '{}' has {} values, the first has {n}", header[i], c.len()));
         }
         let dir = context::with(|c| c.out_dir.clone());
-        std::fs::create_dir_all(&dir).or_else(|e| err(format!("cannot create {}: {e}", dir.display())))?;
+        torsion_core::output::output_dir(&dir).or_else(|e| err(e.to_string()))?;
         let path = dir.join(format!("{name}.csv"));
         let what = format!("write_csv('{name}')");
         context::claim_output(&path, &what)?;
@@ -344,7 +344,8 @@ pub mod report_api {
         }
         let bytes = w.into_inner().or_else(|e| err(format!("write_csv {}: {e}", path.display())))?;
         context::charge_output(bytes.len() as u64, &what)?;
-        std::fs::write(&path, bytes).or_else(|e| err(format!("write_csv {}: {e}", path.display())))?;
+        torsion_core::output::write_bytes(&path, torsion_core::output::Replace::Listed, &bytes)
+            .or_else(|e| err(format!("write_csv: {e}")))?;
         let p = path.display().to_string();
         context::with(|c| c.outputs.push(p.clone()));
         Ok(p)

@@ -173,8 +173,7 @@ fn run_study(st: Study, name: String, what: &str) -> Res<Table> {
     bar.finish_and_clear();
     let t = t?;
     let dir = context::with(|c| c.out_dir.clone());
-    std::fs::create_dir_all(&dir)
-        .or_else(|e| err(format!("cannot create the output folder {}: {e}", dir.display())))?;
+    torsion_core::output::output_dir(&dir).or_else(|e| err(e.to_string()))?;
     let path = dir.join(format!("{name}.csv"));
     let side = t.sidecar_path(&path);
     context::claim_output(&path, what)?;

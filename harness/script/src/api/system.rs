@@ -210,8 +210,7 @@ impl System {
         };
         file_stem(stem, "save: file")?;
         let dir = context::with(|c| c.out_dir.clone());
-        std::fs::create_dir_all(&dir)
-            .or_else(|e| err(format!("cannot create the output folder {}: {e}", dir.display())))?;
+        torsion_core::output::output_dir(&dir).or_else(|e| err(e.to_string()))?;
         let path = dir.join(name);
         context::claim_output(&path, &format!("save('{name}')"))?;
         self.desc.relocated(&dir).save(&path).or_else(|e| err(plain(e)))?;
@@ -245,7 +244,13 @@ impl System {
             let desc = torsion_ssp::import(&full).or_else(|e| err(format!("load_system('{path}'): {e}")))?;
             return Ok(System { desc });
         }
-        let desc = SystemDesc::load(&full).or_else(|e| err(format!("load_system('{path}'): {}", plain(e))))?;
+        // Every file the description references obeys the script's read sandbox, like
+        // `add_fmu` and `Table` (one resolver: relative to the description's folder), before
+        // any of them is opened.
+        let desc = SystemDesc::load_with(&full, |at, p| {
+            context::resolve_read(&p.to_string_lossy(), at).map_err(|e| e.to_string())
+        })
+        .or_else(|e| err(format!("load_system('{path}'): {}", plain(e))))?;
         Ok(System { desc })
     }
 
@@ -280,7 +285,18 @@ impl System {
         };
         let mut progress = None;
         let show = context::with(|c| c.show_progress) && steps >= 200_000;
+        let (deadline, timeout) = context::with(|c| (c.deadline, c.limits.timeout));
         let sim = d.simulate(t_end, |b| {
+            // The script's time limit holds inside the run (the engine's hook does not see it).
+            if let Some(deadline) = deadline {
+                b.observe(torsion_master::FnObserver(move |k: u64, _t: f64, _v: &torsion_master::SystemView<'_>| {
+                    #[allow(clippy::manual_is_multiple_of)] // u64::is_multiple_of needs Rust 1.87 (workspace: 1.85)
+                    if k % 1024 == 0 && std::time::Instant::now() >= deadline {
+                        return Err(Error::Other(context::timeout_message(timeout)));
+                    }
+                    Ok(())
+                }));
+            }
             if !show {
                 return;
             }
@@ -311,8 +327,7 @@ impl System {
             c.runs += 1;
             c.out_dir.clone()
         });
-        std::fs::create_dir_all(&dir)
-            .or_else(|e| err(format!("cannot create the output folder {}: {e}", dir.display())))?;
+        torsion_core::output::output_dir(&dir).or_else(|e| err(e.to_string()))?;
         let path = dir.join(format!("{name}.csv"));
         context::claim_output(&path, &format!("run '{name}'"))?; // unique names, no foreign file, run limit
         rec.write_csv(&path).or_else(err)?;

@@ -1,0 +1,110 @@
+//! Running rows: over the threads of [`Exec`], each built and measured with a
+//! [`MetricsObserver`]; a failed row keeps its error text.
+
+use super::{Exec, Metric, MetricsObserver, Row, Study, StudyError};
+use crate::desc::SystemDesc;
+use rayon::prelude::*;
+
+/// Build `desc`, attach a [`MetricsObserver`] for the study's metrics, run to `t_end`:
+/// the metric values, or the error text (with `diverged` metrics set to 1 when the run
+/// stopped on a non-finite value).
+pub(super) fn run_metrics(
+    desc: &SystemDesc,
+    t_end: f64,
+    st: &Study,
+    extra: impl FnOnce(&mut crate::SystemBuilder),
+) -> (Vec<f64>, Option<String>) {
+    let rows = (st.steps / desc.recording.every.max(1)) as usize + 2;
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<Vec<f64>, (String, bool)> {
+        let mut b = desc.builder().map_err(|e| (e.to_string(), false))?;
+        let obs = MetricsObserver::new(&st.paths, &st.keep, desc.recording.every, &st.options, rows);
+        let h = b.observe(obs);
+        extra(&mut b);
+        let mut sys = b.build(desc.base_step, desc.start_time).map_err(|e| (e.to_string(), false))?;
+        let r = sys.run_until(t_end);
+        if let Err(e) = r {
+            let nonfinite = matches!(e, crate::Error::NonFinite { .. });
+            return Err((e.to_string(), nonfinite));
+        }
+        sys.terminate().map_err(|e| (e.to_string(), false))?;
+        let o = sys.take_observer(h).ok_or_else(|| ("the metrics observer was lost".to_string(), false))?;
+        o.values(&st.metrics, &st.alias_index, &st.options.step).map_err(|e| (e, false))
+    }));
+    match result {
+        Ok(Ok(v)) => (v, None),
+        Ok(Err((e, nonfinite))) => {
+            let v = if nonfinite {
+                st.metrics.iter().map(|m| if m.metric == Metric::Diverged { 1.0 } else { f64::NAN }).collect()
+            } else {
+                vec![]
+            };
+            (v, Some(e))
+        }
+        Err(p) => {
+            let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned());
+            (vec![], Some(format!("the run panicked: {}", msg.unwrap_or_else(|| "(no message)".into()))))
+        }
+    }
+}
+
+/// `exec` on one thread when an FMU of `desc` declares `canBeInstantiatedOnlyOncePerProcess`
+/// (its rows cannot run side by side; one at a time every row runs, whatever `--threads`).
+pub(super) fn serialized(desc: &SystemDesc, exec: &Exec) -> Exec {
+    let once = desc.instances.iter().any(|d| match &d.kind {
+        crate::Kind::Fmu(p) => torsion_fmu::Fmu::open(desc.resolve_file(p)).is_ok_and(|f| f.description().cs.only_once_per_process),
+        crate::Kind::Block(_) => false,
+    });
+    if once {
+        Exec { threads: Some(1), ..*exec }
+    } else {
+        *exec
+    }
+}
+
+/// Run `f(i)` for the rows `0..n` of `exec.shard`, over `exec.threads` threads, in row order.
+pub fn run_rows<R: Send>(
+    n: usize,
+    exec: &Exec,
+    progress: &(dyn Fn() + Sync),
+    f: impl Fn(usize) -> R + Sync,
+) -> Result<Vec<R>, StudyError> {
+    exec.check()?;
+    let mine: Vec<usize> = (0..n).filter(|&i| exec.shard.is_none_or(|s| s.has(i))).collect();
+    let work = || {
+        mine.par_iter()
+            .with_max_len(1)
+            .map(|&i| {
+                let r = f(i);
+                progress();
+                r
+            })
+            .collect::<Vec<R>>()
+    };
+    match exec.threads {
+        None => Ok(work()),
+        Some(t) => rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .map_err(|e| StudyError::Bad { what: format!("cannot start {t} worker threads: {e}") })
+            .map(|pool| pool.install(work)),
+    }
+}
+
+/// A generic study of rows computed by `f` (used by front ends whose rows are not
+/// parameter paths, e.g. `torsion sweep`, which designs a controller per row): each row
+/// is built from `row(i)` = `(values, desc)` and measured like a [`Study`] row of `template`.
+pub fn run_custom(
+    template: &Study,
+    n: usize,
+    exec: &Exec,
+    progress: &(dyn Fn() + Sync),
+    row: impl Fn(usize) -> Result<(Vec<f64>, SystemDesc), (Vec<f64>, String)> + Sync,
+) -> Result<Vec<Row>, StudyError> {
+    run_rows(n, &serialized(&template.desc, exec), progress, |i| match row(i) {
+        Ok((params, d)) => {
+            let (metrics, error) = run_metrics(&d, template.t_end, template, |_| {});
+            Row { run: i, params, metrics, error }
+        }
+        Err((params, e)) => Row { run: i, params, metrics: vec![], error: Some(e) },
+    })
+}
