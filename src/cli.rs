@@ -144,6 +144,21 @@ pub fn install_print_failure_hook() {
     }));
 }
 
+/// Write `rec` as the CSV `csv` for a command (`demo`, `simulate`): its folder is created, an
+/// existing file is replaced only when that folder's manifest lists it (torsion wrote it,
+/// [`torsion_core::output`]), and the file is added to the manifest.
+pub fn write_recording(rec: &torsion_master::Recorder, csv: &std::path::Path) -> anyhow::Result<()> {
+    let dir = match csv.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    };
+    torsion_core::output::output_dir(&dir)?;
+    rec.write_csv(csv)?;
+    let name = csv.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    torsion_core::output::add_to_manifest(&dir, &[name])?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -185,19 +200,4 @@ mod tests {
         assert!(no_duplicates("--controllers", &["ip", "mip", "ip"], |s| s.to_string()).is_err());
         assert!(no_duplicates("--controllers", &["ip", "mip"], |s| s.to_string()).is_ok());
     }
-}
-
-/// Write `rec` as the CSV `csv` for a command (`demo`, `simulate`): its folder is created, an
-/// existing file is replaced only when that folder's manifest lists it (torsion wrote it,
-/// [`torsion_core::output`]), and the file is added to the manifest.
-pub fn write_recording(rec: &torsion_master::Recorder, csv: &std::path::Path) -> anyhow::Result<()> {
-    let dir = match csv.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    torsion_core::output::output_dir(&dir)?;
-    rec.write_csv(csv)?;
-    let name = csv.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    torsion_core::output::add_to_manifest(&dir, &[name])?;
-    Ok(())
 }

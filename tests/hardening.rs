@@ -192,13 +192,21 @@ fn a_fifo_is_refused_before_it_is_opened_everywhere_a_file_is_read() {
     mkfifo(&d.join("p.json"));
     mkfifo(&d.join("p.fmu"));
     mkfifo(&d.join("p.ssp"));
-    for args in [vec!["blocks", "--fmu", "p.fmu"], vec!["simulate", "p.json"], vec!["simulate", "p.ssp"], vec!["export-ssp", "p.json", "--out", "x.ssp"]] {
+    for args in [
+        vec!["blocks", "--fmu", "p.fmu"],
+        vec!["simulate", "p.json"],
+        vec!["simulate", "p.ssp"],
+        vec!["export-ssp", "p.json", "--out", "x.ssp"],
+    ] {
         let e = fails(&torsion(&args, d));
         assert!(e.contains("FIFO (named pipe), not a regular file"), "{args:?}: {e}");
     }
     // A shard table that is a FIFO.
     std::fs::create_dir_all(d.join("s0/st")).unwrap();
-    write(&d.join("s0/st/t.shard.json"), r#"{"format": "torsion-study-shard", "study": "x", "shard": 0, "shards": 1, "rows": 1, "csv": "t.csv"}"#);
+    write(
+        &d.join("s0/st/t.shard.json"),
+        r#"{"format": "torsion-study-shard", "study": "x", "shard": 0, "shards": 1, "rows": 1, "csv": "t.csv"}"#,
+    );
     mkfifo(&d.join("s0/st/t.csv"));
     let e = fails(&torsion(&["merge", "s0", "--out", "m"], d));
     assert!(e.contains("FIFO"), "{e}");
@@ -224,7 +232,10 @@ fn simulate_is_bounded_like_a_script_run() {
     write(&d.join("sys.json"), &desc("", ""));
     // 1e15 steps: refused before anything is allocated, the bound in the message.
     let e = fails(&torsion(&["simulate", "sys.json", "--t-end", "1e12"], d));
-    assert!(e.contains("1e15 base steps") && e.contains("more than the limit of 20000000") && e.contains("--max-steps"), "{e}");
+    assert!(
+        e.contains("1e15 base steps") && e.contains("more than the limit of 20000000") && e.contains("--max-steps"),
+        "{e}"
+    );
     let e = fails(&torsion(&["simulate", "sys.json", "--t-end", "1e14", "--max-steps", "18446744073709551615"], d));
     assert!(e.contains("more than the 9000000000000000 steps the master can count"), "{e}");
     assert!(!e.contains("not on the time grid"), "{e}");
@@ -234,4 +245,60 @@ fn simulate_is_bounded_like_a_script_run() {
     assert!(e.contains("output limit: the CSV would be more than 5000 bytes"), "{e}");
     assert!(!d.join("out/sys.csv").exists());
     no_partial(d);
+}
+
+/// A zip of `entries` (name, bytes), stored.
+fn zip_of(entries: &[(&str, &[u8])]) -> Vec<u8> {
+    use std::io::Write;
+    let mut z = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let opt = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+    for (n, b) in entries {
+        z.start_file(*n, opt).unwrap();
+        z.write_all(b).unwrap();
+    }
+    z.finish().unwrap().into_inner()
+}
+
+#[test]
+fn fmu_archives_are_bounded_in_entry_size_and_count_before_unpacking() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // An entry declaring 4 GiB in the zip directory (the 4 MB FMU with a 4 GiB entry).
+    let mut bytes = zip_of(&[("modelDescription.xml", b"<x/>"), ("big.bin", b"0123456789")]);
+    let cd: Vec<usize> = bytes.windows(4).enumerate().filter(|(_, w)| *w == b"PK\x01\x02").map(|(i, _)| i).collect();
+    bytes[cd[1] + 24..cd[1] + 28].copy_from_slice(&0xFFFF_FFF0u32.to_le_bytes());
+    std::fs::write(d.join("bomb.fmu"), &bytes).unwrap();
+    let e = fails(&torsion(&["blocks", "--fmu", "bomb.fmu"], d));
+    assert!(
+        e.contains(
+            "entry 'big.bin' declares 4294967280 bytes uncompressed, more than the limit of 1073741824 bytes per entry"
+        ),
+        "{e}"
+    );
+    let names: Vec<String> = (0..10_001).map(|i| format!("f{i}")).collect();
+    let many: Vec<(&str, &[u8])> = names.iter().map(|n| (n.as_str(), &b""[..])).collect();
+    std::fs::write(d.join("many.fmu"), zip_of(&many)).unwrap();
+    let e = fails(&torsion(&["blocks", "--fmu", "many.fmu"], d));
+    assert!(e.contains("10001 entries, more than the limit of 10000 entries per FMU"), "{e}");
+    let t = std::fs::read(d.join("bomb.fmu")).unwrap();
+    std::fs::write(d.join("cut.fmu"), &t[..t.len() / 2]).unwrap();
+    let e = fails(&torsion(&["blocks", "--fmu", "cut.fmu"], d));
+    assert!(!e.contains("i/o error"), "{e}");
+}
+
+#[test]
+fn the_time_limit_holds_inside_a_long_native_run_and_stop_times_are_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let src = "let sys = system(0.000001);\nsys.add(\"s\", \"Sine\");\nsys.record(\"s.y\", \"y\");\nsys.every(1000);\nsys.run(19.0);\nassert_true(\"ran\", true);\n";
+    write(&d.join("long.rhai"), src);
+    let t = std::time::Instant::now();
+    let o = torsion(&["run", "long.rhai", "--out", "o", "--timeout", "1"], d);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("long.rhai:5:") && text.contains("script exceeded the time limit (1 s"), "{text}");
+    assert!(t.elapsed().as_secs_f64() < 30.0, "{:?}", t.elapsed());
+    write(&d.join("sys.json"), &desc("", ""));
+    let e = fails(&torsion(&["export-ssp", "sys.json", "--t-end", "nan", "--out", "x.ssp"], d));
+    assert!(e.contains("stop time NaN s: must be finite and after the start time"), "{e}");
+    assert!(!d.join("x.ssp").exists());
 }

@@ -87,6 +87,18 @@ pub fn shorten_long_numbers(msg: &str) -> String {
     out
 }
 
+/// Characters of user text a message echoes at most ([`clip_text`]).
+pub const MAX_ECHO_CHARS: usize = 200;
+
+/// `s` cut to at most `max` characters for a message, the cut marked with
+/// `... (N characters)`, so a 50 MB name or log line is never echoed whole.
+pub fn clip_text(s: &str, max: usize) -> String {
+    match s.char_indices().nth(max) {
+        None => s.to_string(),
+        Some((i, _)) => format!("{}... ({} characters)", &s[..i], s.chars().count()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::{fmt_num, shorten_long_numbers};
@@ -118,16 +130,13 @@ mod tests {
         assert_eq!(fmt_num(f64::NEG_INFINITY), "-inf");
         assert!(format!("{}", super::Num(1e300)).len() < 10);
     }
-}
 
-/// Characters of user text a message echoes at most ([`clip_text`]).
-pub const MAX_ECHO_CHARS: usize = 200;
-
-/// `s` cut to at most `max` characters for a message, the cut marked with
-/// `... (N characters)`, so a 50 MB name or log line is never echoed whole.
-pub fn clip_text(s: &str, max: usize) -> String {
-    match s.char_indices().nth(max) {
-        None => s.to_string(),
-        Some((i, _)) => format!("{}... ({} characters)", &s[..i], s.chars().count()),
+    #[test]
+    fn long_user_text_is_clipped_with_its_length() {
+        use super::clip_text;
+        assert_eq!(clip_text("abc", 5), "abc");
+        let long = "é".repeat(300);
+        let c = clip_text(&long, 200);
+        assert!(c.starts_with(&"é".repeat(200)) && c.ends_with("... (300 characters)"), "{c}");
     }
 }

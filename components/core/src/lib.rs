@@ -31,8 +31,8 @@ pub mod var;
 
 pub use block::{check_sample_step, restore_into, Block};
 pub use error::{BlockError, Error, Phase};
-pub use hash::{fnv1a128, fnv1a64};
 pub use fmt::{clip_text, fmt_num, shorten_long_numbers, Num, MAX_ECHO_CHARS};
+pub use hash::{fnv1a128, fnv1a64};
 pub use instance::{first_non_finite, Instance, Snapshot};
 pub use spec::BlockSpec;
 pub use var::{Causality, ValueRef, VarSpec, VarType, Variability};

@@ -219,8 +219,7 @@ pub fn read_manifest(dir: &Path) -> Vec<String> {
 
 /// Write `dir`'s [`MANIFEST`]: exactly the names in `names`.
 pub fn write_manifest(dir: &Path, names: &[String]) -> Result<(), OutputError> {
-    let mut text =
-        String::from("# files written by torsion; only these are removed or overwritten by the next run\n");
+    let mut text = String::from("# files written by torsion; only these are removed or overwritten by the next run\n");
     for n in names {
         text.push_str(n);
         text.push('\n');
@@ -367,7 +366,11 @@ pub const MAX_ARCHIVE_BYTES: u64 = 2 << 30;
 pub fn resolve_inside(dir: &Path, name: &str) -> Result<Option<PathBuf>, String> {
     let p = Path::new(name);
     if p.is_absolute() || p.has_root() {
-        return Err(format!("'{}' is an absolute path; only files inside {} may be referenced", clip(name), dir.display()));
+        return Err(format!(
+            "'{}' is an absolute path; only files inside {} may be referenced",
+            clip(name),
+            dir.display()
+        ));
     }
     let root = dir.canonicalize().map_err(|e| format!("{}: {e}", dir.display()))?;
     let joined = root.join(p);
@@ -432,8 +435,11 @@ mod tests {
 
     fn tmp() -> PathBuf {
         static N: AtomicU64 = AtomicU64::new(0);
-        let d = std::env::temp_dir()
-            .join(format!("torsion-output-{}-{}", std::process::id(), N.fetch_add(1, Ordering::Relaxed)));
+        let d = std::env::temp_dir().join(format!(
+            "torsion-output-{}-{}",
+            std::process::id(),
+            N.fetch_add(1, Ordering::Relaxed)
+        ));
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).unwrap();
         d

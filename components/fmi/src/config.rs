@@ -147,7 +147,6 @@ pub fn guid_of(cfg: &FmuConfig) -> String {
     format!("{{{}-{}-{}-{}-{}}}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32])
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

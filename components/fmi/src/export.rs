@@ -18,7 +18,6 @@
 //! instantiates and initializes.
 #![forbid(unsafe_code)]
 
-use torsion_core::output::{OutFile, Replace};
 use crate::binary::{self, BinaryError};
 use crate::config::{ArgValue, FmuConfig};
 use crate::model::{model_description, ModelOptions};
@@ -29,6 +28,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 use torsion_blocks::{Arg, Args};
+use torsion_core::output::{OutFile, Replace};
 use torsion_core::{BlockSpec, Causality};
 
 /// What to bake into the FMU besides the kind.

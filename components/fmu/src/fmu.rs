@@ -2,7 +2,6 @@
 //! binary — from which any number of instances are made.
 #![forbid(unsafe_code)]
 
-use torsion_core::output::{MAX_ARCHIVE_BYTES, MAX_ARCHIVE_ENTRIES, MAX_ENTRY_BYTES};
 use crate::abi::{self, Library, LoadError, LoadSpec};
 use crate::block::FmuBlock;
 use crate::error::FmuError;
@@ -14,6 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock, Weak};
 use std::time::SystemTime;
 use torsion_core::log::LogSink;
+use torsion_core::output::{MAX_ARCHIVE_BYTES, MAX_ARCHIVE_ENTRIES, MAX_ENTRY_BYTES};
 use torsion_core::{BlockSpec, Causality, Instance, VarSpec, VarType, Variability};
 
 /// Where a torsion variable lives in the FMU.
@@ -221,11 +221,15 @@ impl Fmu {
         if path.is_dir() {
             return Err(FmuError::Read { path: p(), why: "it is a folder".into() });
         }
-        let meta = torsion_core::output::check_regular(path).map_err(|e| FmuError::Read { path: p(), why: e.to_string() })?;
+        let meta =
+            torsion_core::output::check_regular(path).map_err(|e| FmuError::Read { path: p(), why: e.to_string() })?;
         if meta.len() > MAX_ARCHIVE_BYTES {
             return Err(FmuError::Read {
                 path: p(),
-                why: format!("it has {} bytes, more than the limit of {MAX_ARCHIVE_BYTES} bytes for an FMU", meta.len()),
+                why: format!(
+                    "it has {} bytes, more than the limit of {MAX_ARCHIVE_BYTES} bytes for an FMU",
+                    meta.len()
+                ),
             });
         }
         let file = std::fs::File::open(path).map_err(|e| FmuError::Read { path: p(), why: e.to_string() })?;

@@ -629,10 +629,7 @@ impl SystemDesc {
     /// `resolve(JSON path, resolved path)` ([`SystemDesc::map_file_refs`]) *before* it is
     /// checked — the check opens the FMUs (and loads their binaries) and the Table files, so
     /// a sandbox must see them first.
-    pub fn load_with(
-        path: &Path,
-        resolve: impl FnMut(&str, &Path) -> Result<PathBuf, String>,
-    ) -> Result<Self, Error> {
+    pub fn load_with(path: &Path, resolve: impl FnMut(&str, &Path) -> Result<PathBuf, String>) -> Result<Self, Error> {
         let target = path.display().to_string();
         let text = torsion_core::output::read_text_bounded(path, torsion_core::output::MAX_READ_BYTES)
             .map_err(|source| Error::Io { target: target.clone(), source })?;

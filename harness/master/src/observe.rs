@@ -6,13 +6,13 @@
 //! [`StreamRecorder`] writes CSV rows as it goes (memory flat in the number of
 //! steps). Both resolve their variable paths once, in [`Observer::attach`].
 
-use torsion_core::output::{OutFile, Replace};
 use crate::error::Error;
 use crate::view::{SystemView, VarId};
 use std::any::Any;
 use std::io::Write;
 use std::marker::PhantomData;
 use std::path::Path;
+use torsion_core::output::{OutFile, Replace};
 
 /// Downcasting support for observers and manipulators held by a system.
 pub trait AsAny: Any {

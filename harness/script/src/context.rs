@@ -5,7 +5,6 @@
 //! runner installs for the duration of one script ([`Scope`]).
 
 use crate::api::{err, Res};
-use torsion_core::output::Replace;
 use indicatif::ProgressBar;
 use serde::Serialize;
 use std::cell::RefCell;
@@ -13,6 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
+use torsion_core::output::Replace;
 
 /// One assertion as recorded by an `assert_*` call.
 #[derive(Debug, Clone, PartialEq, Serialize)]

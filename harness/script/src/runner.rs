@@ -9,12 +9,12 @@
 
 use crate::api::{self, EngineLimits};
 use crate::context::{self, fmt_num, Assertion, Metric, RunLimits, Scope, MANIFEST};
-use torsion_core::output::Replace;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use thiserror::Error;
+use torsion_core::output::Replace;
 
 /// Sandbox limits of one script (each hit stops that script with its place and the limit's name;
 /// the next script still runs).

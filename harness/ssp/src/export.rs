@@ -48,10 +48,13 @@ fn variables(desc: &SystemDesc, i: usize, file: &str) -> Result<Vec<FmuVar>, Err
         }
         Kind::Fmu(path) => {
             let full = desc.resolve_file(path);
-            let bytes = torsion_core::output::read_bounded(&full, torsion_core::output::MAX_ARCHIVE_BYTES).map_err(|e| Error::Io {
-                file: full.display().to_string(),
-                msg: format!("instances[{i}] ('{}'): cannot read the FMU: {e}", d.name),
-            })?;
+            let bytes =
+                torsion_core::output::read_bounded(&full, torsion_core::output::MAX_ARCHIVE_BYTES).map_err(|e| {
+                    Error::Io {
+                        file: full.display().to_string(),
+                        msg: format!("instances[{i}] ('{}'): cannot read the FMU: {e}", d.name),
+                    }
+                })?;
             fmu_variables(&bytes, &full.display().to_string())
         }
     }
@@ -242,7 +245,11 @@ pub fn export(desc: &SystemDesc, out: &Path, opts: &ExportOptions) -> Result<Exp
     let text = ssd.to_xml();
     let io = |msg: String| Error::Io { file: file.clone(), msg };
     if out.is_dir() {
-        return Err(io(format!("{} is a folder; give the .ssp file to write (e.g. {})", out.display(), out.join("system.ssp").display())));
+        return Err(io(format!(
+            "{} is a folder; give the .ssp file to write (e.g. {})",
+            out.display(),
+            out.join("system.ssp").display()
+        )));
     }
     use torsion_core::output::{OutFile, Replace};
     let mut f = OutFile::create(out, Replace::ListedOrArchive).map_err(|e| io(e.to_string()))?;

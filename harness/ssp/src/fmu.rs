@@ -50,7 +50,11 @@ pub fn entry(bytes: &[u8], file: &str, name: &str) -> Result<Option<Vec<u8>>, Er
         Err(_) => return Ok(None),
     };
     let too_big = |n: u64| {
-        Error::at(file, name, format!("{n} bytes uncompressed, more than the limit of {MAX_ENTRY_BYTES} bytes per entry"))
+        Error::at(
+            file,
+            name,
+            format!("{n} bytes uncompressed, more than the limit of {MAX_ENTRY_BYTES} bytes per entry"),
+        )
     };
     if e.size() > MAX_ENTRY_BYTES {
         return Err(too_big(e.size()));

@@ -155,7 +155,9 @@ impl Archive {
                 let Some(p) = resolve_inside(d, name).map_err(|e| Error::at(file, name, e))? else {
                     return Ok(None);
                 };
-                read_bounded(&p, MAX_ENTRY_BYTES).map(Some).map_err(|e| Error::at(file, name, format!("cannot read: {e}")))
+                read_bounded(&p, MAX_ENTRY_BYTES)
+                    .map(Some)
+                    .map_err(|e| Error::at(file, name, format!("cannot read: {e}")))
             }
         }
     }

@@ -125,6 +125,34 @@ fn bad_ssp_files_are_one_clear_error_naming_file_and_element() {
             && e.contains("unknown parameter"),
         "{e}"
     );
+    // a Boolean bound to a Real parameter, and the same parameter bound twice
+    let kp = |s: &str| {
+        let a = s.find("<ssv:Parameter name=\"Kp\">").unwrap();
+        let b = a + s[a..].find("</ssv:Parameter>").unwrap() + "</ssv:Parameter>".len();
+        (a, b)
+    };
+    let tb = with_ssd(
+        &p,
+        "bool_to_real.ssp",
+        |s| {
+            let (a, b) = kp(s);
+            format!("{}<ssv:Parameter name=\"Kp\"><ssv:Boolean value=\"true\"/></ssv:Parameter>{}", &s[..a], &s[b..])
+        },
+        None,
+    );
+    let e = import_err(&tb);
+    assert!(e.contains("binding type mismatch") && e.contains("'Kp'") && e.contains("Real"), "{e}");
+    let dup = with_ssd(
+        &p,
+        "duplicate_binding.ssp",
+        |s| {
+            let (a, b) = kp(s);
+            format!("{}{}{}", &s[..b], &s[a..b], &s[b..])
+        },
+        None,
+    );
+    let e = import_err(&dup);
+    assert!(e.contains("duplicate binding: 'Kp' is already bound"), "{e}");
     // unsupported features: nested system, linear transformation with a factor, parameter mapping, signal dictionary
     let nest = with_ssd(
         &p,

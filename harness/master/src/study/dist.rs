@@ -12,8 +12,8 @@
 //!   (two draws per value, the sine branch discarded);
 //! - lognormal `(mu, sigma)`: `exp(mu + sigma·z)` (the parameters of the underlying normal).
 
-use torsion_core::Num;
 use super::StudyError;
+use torsion_core::Num;
 
 /// A distribution of one parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -10,8 +10,8 @@ pub enum StudyError {
     Path {
         /// The path as given, `instance.variable`.
         path: String,
-        /// What is wrong, e.g. `given twice` or the master's error text.
-        why: String,
+        /// What is wrong.
+        why: PathProblem,
     },
     /// The values of one grid path: empty, non-finite, or a `zip` length mismatch.
     #[error("grid '{path}': {why}")]
@@ -51,7 +51,7 @@ pub enum StudyError {
         /// The shard as given, e.g. `4/4`.
         spec: String,
         /// The rule it breaks.
-        why: String,
+        why: ShardRule,
     },
     /// Shard tables that cannot be merged (missing, of another study, duplicated, unreadable).
     #[error("merge: {what}")]
@@ -63,4 +63,46 @@ pub enum StudyError {
 
 pub(super) fn bad<T>(what: impl Into<String>) -> Result<T, StudyError> {
     Err(StudyError::Bad { what: what.into() })
+}
+
+/// Why a varied path is refused ([`StudyError::Path`]).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PathProblem {
+    /// The path is in the plan twice.
+    #[error("given twice")]
+    GivenTwice,
+    /// The description refuses it: the master's error (unknown instance or variable, not
+    /// settable, a value it refuses).
+    #[error("{0}")]
+    NotSettable(String),
+}
+
+/// The rule a shard specification breaks ([`StudyError::Shard`]).
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum ShardRule {
+    /// Not `K/N`.
+    #[error("expected K/N, e.g. 0/4 (K is 0-based)")]
+    NotKOverN,
+    /// `K` is not a non-negative integer.
+    #[error("K must be a non-negative integer (0-based)")]
+    BadIndex,
+    /// `N` is not a positive integer.
+    #[error("N must be a positive integer")]
+    BadCount,
+    /// `N` outside `[1, max]`.
+    #[error("the shard count must be in [1, {max}], got {count}")]
+    CountOutOfRange {
+        /// `N` as given.
+        count: usize,
+        /// The largest shard count.
+        max: usize,
+    },
+    /// `K ≥ N`.
+    #[error("the shard index must be in [0, {}] (0-based, below the count {count}), got {index}", count - 1)]
+    IndexOutOfRange {
+        /// `K` as given.
+        index: usize,
+        /// `N`.
+        count: usize,
+    },
 }

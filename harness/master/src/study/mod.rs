@@ -35,20 +35,20 @@ mod shards;
 mod table;
 
 pub use dist::{Dist, SplitMix64};
+use errors::bad;
+pub use errors::{PathProblem, ShardRule, StudyError};
+pub use metrics::{Metric, MetricOptions, MetricSpec, StepField, METRICS};
 pub use observe::MetricsObserver;
-pub use errors::StudyError;
-pub use metrics::{MetricOptions, MetricSpec, Metric, StepField, METRICS};
 pub use plan::Plan;
 pub use run::{run_custom, run_rows};
+use run::{run_metrics, serialized};
 pub use shards::{Exec, Shard};
 pub use table::{merge, MergeReport, Row, Table};
-use errors::bad;
-use run::{run_metrics, serialized};
 
-use torsion_core::Num;
 use crate::desc::SystemDesc;
 use crate::split_path;
 use std::fmt::Write as _;
+use torsion_core::Num;
 
 /// Most rows of one study.
 pub const MAX_RUNS: usize = 1_000_000;
@@ -98,7 +98,7 @@ impl Study {
         }
         for (j, p) in paths.iter().enumerate() {
             if paths[..j].contains(p) {
-                return Err(StudyError::Path { path: p.clone(), why: "given twice".into() });
+                return Err(StudyError::Path { path: p.clone(), why: PathProblem::GivenTwice });
             }
             check_path(&desc, p)?;
         }
@@ -272,7 +272,7 @@ impl Study {
 
 /// Check that `path` names a parameter (or input start value) of an instance of `desc`.
 fn check_path(desc: &SystemDesc, path: &str) -> Result<(), StudyError> {
-    let e = |why: String| StudyError::Path { path: path.into(), why };
+    let e = |why: String| StudyError::Path { path: path.into(), why: PathProblem::NotSettable(why) };
     let (i, _) = split_path(path).map_err(|x| e(x.to_string()))?;
     desc.index(i).map_err(|x| e(x.to_string()))?;
     let mut d = desc.clone();

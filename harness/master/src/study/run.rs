@@ -51,7 +51,9 @@ pub(super) fn run_metrics(
 /// (its rows cannot run side by side; one at a time every row runs, whatever `--threads`).
 pub(super) fn serialized(desc: &SystemDesc, exec: &Exec) -> Exec {
     let once = desc.instances.iter().any(|d| match &d.kind {
-        crate::Kind::Fmu(p) => torsion_fmu::Fmu::open(desc.resolve_file(p)).is_ok_and(|f| f.description().cs.only_once_per_process),
+        crate::Kind::Fmu(p) => {
+            torsion_fmu::Fmu::open(desc.resolve_file(p)).is_ok_and(|f| f.description().cs.only_once_per_process)
+        }
         crate::Kind::Block(_) => false,
     });
     if once {

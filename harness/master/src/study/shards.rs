@@ -1,6 +1,7 @@
 //! How a study is run: [`Shard`] (`K/N` of a cluster array job) and [`Exec`] (threads, shard).
 
 use super::errors::bad;
+use super::errors::ShardRule;
 use super::{StudyError, MAX_THREADS};
 
 /// Shard `index` of `count` (0-based: `0 ≤ index < count`).
@@ -18,24 +19,21 @@ impl Shard {
 
     /// A checked shard.
     pub fn new(index: usize, count: usize, spec: &str) -> Result<Shard, StudyError> {
-        let e = |why: String| Err(StudyError::Shard { spec: spec.into(), why });
+        let e = |why: ShardRule| Err(StudyError::Shard { spec: spec.into(), why });
         if count == 0 || count > Shard::MAX {
-            return e(format!("the shard count must be in [1, {}], got {count}", Shard::MAX));
+            return e(ShardRule::CountOutOfRange { count, max: Shard::MAX });
         }
         if index >= count {
-            return e(format!(
-                "the shard index must be in [0, {}] (0-based, below the count {count}), got {index}",
-                count - 1
-            ));
+            return e(ShardRule::IndexOutOfRange { index, count });
         }
         Ok(Shard { index, count })
     }
     /// `"K/N"` (0-based `K`).
     pub fn parse(spec: &str) -> Result<Shard, StudyError> {
-        let e = |why: &str| StudyError::Shard { spec: spec.into(), why: why.into() };
-        let (k, n) = spec.split_once('/').ok_or_else(|| e("expected K/N, e.g. 0/4 (K is 0-based)"))?;
-        let k: usize = k.trim().parse().map_err(|_| e("K must be a non-negative integer (0-based)"))?;
-        let n: usize = n.trim().parse().map_err(|_| e("N must be a positive integer"))?;
+        let e = |why: ShardRule| StudyError::Shard { spec: spec.into(), why };
+        let (k, n) = spec.split_once('/').ok_or_else(|| e(ShardRule::NotKOverN))?;
+        let k: usize = k.trim().parse().map_err(|_| e(ShardRule::BadIndex))?;
+        let n: usize = n.trim().parse().map_err(|_| e(ShardRule::BadCount))?;
         Shard::new(k, n, spec)
     }
     /// Row `i` belongs to this shard.

@@ -365,7 +365,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, StudyError> {
         }
         let f = w.into_inner().map_err(|e| m(format!("{}: {}", target.display(), e.error())))?;
         f.commit().map_err(oerr)?;
-        torsion_core::output::add_to_manifest(&target_dir, &[s0.csv.clone()]).map_err(oerr)?;
+        torsion_core::output::add_to_manifest(&target_dir, std::slice::from_ref(&s0.csv)).map_err(oerr)?;
         report.tables.push((target, s0.rows, n));
     }
     Ok(report)

@@ -33,6 +33,11 @@ fn mc(n: usize, seed: u64) -> Plan {
     }
 }
 
+/// [`options`] with its window inside a 0.3 s run.
+fn short() -> MetricOptions {
+    MetricOptions { window: Some((0.1, 0.3)), ..options() }
+}
+
 fn options() -> MetricOptions {
     MetricOptions {
         step: metrics::StepOptions { y_final: Some(10.0), ..Default::default() },
@@ -92,7 +97,7 @@ fn csv_of(st: &Study, exec: Exec) -> Vec<u8> {
 
 #[test]
 fn threads_and_merged_shards_give_byte_identical_tables() {
-    let st = Study::new(ip_desc(), 0.3, mc(13, 5), specs(METRIC_LIST), options()).unwrap();
+    let st = Study::new(ip_desc(), 0.3, mc(13, 5), specs(METRIC_LIST), short()).unwrap();
     let one = csv_of(&st, Exec { threads: Some(1), shard: None });
     assert_eq!(one, csv_of(&st, Exec::default()));
     assert_eq!(one, csv_of(&st, Exec { threads: Some(3), shard: None }));
@@ -113,7 +118,7 @@ fn threads_and_merged_shards_give_byte_identical_tables() {
     // a missing shard and shards of another study are refused
     let e = merge(&dirs[..3], &tmp.path().join("m2")).unwrap_err().to_string();
     assert!(e.contains("shard(s) 3 of 4 missing"), "{e}");
-    let other = Study::new(ip_desc(), 0.3, mc(13, 6), specs(METRIC_LIST), options()).unwrap();
+    let other = Study::new(ip_desc(), 0.3, mc(13, 6), specs(METRIC_LIST), short()).unwrap();
     let t = other.run(&Exec { threads: None, shard: Some(Shard::new(3, 4, "t").unwrap()) }, &|| {}).unwrap();
     let odir = tmp.path().join("other");
     std::fs::create_dir_all(odir.join("script")).unwrap();
@@ -205,4 +210,45 @@ fn bad_studies_are_refused_with_the_option_and_the_rule() {
     assert_eq!(Shard::parse("3/4").unwrap(), Shard { index: 3, count: 4 });
     let e = Exec { threads: Some(0), shard: None }.check().unwrap_err().to_string();
     assert!(e.contains("threads = 0") && e.contains("[1, 256]"), "{e}");
+}
+
+#[test]
+fn a_window_outside_the_run_and_overflowing_draws_are_refused() {
+    let m = || specs(&[("w_l", "mean")]);
+    let e = Study::new(ip_desc(), 0.3, mc(2, 1), m(), options()).unwrap_err().to_string();
+    assert!(e.contains("window [0.5, 1] s lies outside the run [0, 0.3] s"), "{e}");
+    let e = Dist::new("uniform", -1e308, 1e308, "plant.Jl").unwrap_err().to_string();
+    assert!(e.contains("plant.Jl") && e.contains("overflows to inf"), "{e}");
+    assert!(Dist::new("normal", 1e308, 1e300, "x.y").unwrap_err().to_string().contains("overflow"));
+    assert!(Dist::new("lognormal", 700.0, 10.0, "x.y").unwrap_err().to_string().contains("overflow"));
+    assert!(Dist::new("uniform", -1e307, 1e307, "x.y").is_ok());
+}
+
+#[test]
+fn merge_names_the_differing_field_the_duplicated_run_and_refuses_a_shard_folder_as_out() {
+    let st = Study::new(ip_desc(), 0.3, mc(4, 5), specs(&[("w_l", "overshoot")]), short()).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let mut dirs = vec![];
+    for k in 0..2 {
+        let dir = tmp.path().join(format!("s{k}/script"));
+        let t = st.run(&Exec { threads: Some(1), shard: Some(Shard::new(k, 2, "t").unwrap()) }, &|| {}).unwrap();
+        t.write_csv(&dir.join("mc.csv")).unwrap();
+        dirs.push(tmp.path().join(format!("s{k}")));
+    }
+    let e = merge(&dirs, &dirs[0]).unwrap_err().to_string();
+    assert!(e.contains("is the shard folder"), "{e}");
+    // shard 0's table holds run 0 twice
+    let csv0 = dirs[0].join("script/mc.csv");
+    let text = std::fs::read_to_string(&csv0).unwrap();
+    let row0 = text.lines().nth(1).unwrap().to_string();
+    std::fs::write(&csv0, format!("{text}{row0}\n")).unwrap();
+    let e = merge(&dirs, &tmp.path().join("m")).unwrap_err().to_string();
+    assert!(e.contains("run 0 is in the shards more than once"), "{e}");
+    std::fs::write(&csv0, text).unwrap();
+    // a sidecar naming another csv
+    let side = dirs[1].join("script/mc.shard.json");
+    let s = std::fs::read_to_string(&side).unwrap().replace("\"mc.csv\"", "\"other.csv\"");
+    std::fs::write(&side, s).unwrap();
+    let e = merge(&dirs, &tmp.path().join("m2")).unwrap_err().to_string();
+    assert!(e.contains("differ in \"csv\""), "{e}");
 }

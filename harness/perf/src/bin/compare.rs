@@ -339,7 +339,8 @@ fn export_fmus(d: &SystemDesc, dir: &Path) -> Result<(), String> {
         export(kind, &settings, &dir.join(format!("{kind}.fmu"))).map_err(|err| err.to_string())?;
     }
     let sim = d.simulate(experiment::T_END, |_| {}).map_err(|err| err.to_string())?;
-    sim.recorder.write_csv(dir.join("tau.csv")).map_err(|err| err.to_string())
+    sim.recorder.write_csv(dir.join("tau.csv")).map_err(|err| err.to_string())?;
+    torsion_core::output::add_to_manifest(dir, &["tau.csv".into()]).map_err(|err| err.to_string())
 }
 
 /// Run one Python script; each output line `ROW name|what|wall_s|cpu_s|phi_m|note` is a row.
