@@ -899,3 +899,34 @@ fn an_ssp_keeps_different_fmus_of_the_same_file_name_apart() {
     assert_eq!(bytes(1), std::fs::read(&b).unwrap());
     assert_eq!(bytes(2), std::fs::read(&a).unwrap());
 }
+
+/// Issue 25: a study over an FMU declaring `canBeInstantiatedOnlyOncePerProcess` runs its
+/// rows one at a time, so the table does not depend on `--threads` (it had rows fail at
+/// random with "a second instance is refused").
+#[test]
+fn a_study_of_a_once_per_process_fmu_gives_the_same_table_at_any_thread_count() {
+    use torsion_master::study::{Exec, MetricOptions, MetricSpec, Plan, Study};
+    let p =
+        c_fmu("once_study", &CFmu { cs_attrs: r#"canBeInstantiatedOnlyOncePerProcess="true""#, ..Default::default() });
+    let mut d = torsion_master::SystemDesc::new(1e-3);
+    d.instances.push(torsion_master::InstanceDesc {
+        name: "plant".into(),
+        kind: torsion_master::Kind::Fmu(p.display().to_string()),
+        args: Default::default(),
+        params: Default::default(),
+        rate: None,
+    });
+    d.recording.vars.push(torsion_master::Record { path: "plant.w_l".into(), alias: "w".into() });
+    d.set_param("plant.tau", 0.1).unwrap();
+    let plan = Plan::Grid {
+        paths: vec!["plant.Jl".into()],
+        values: vec![vec![0.004, 0.005, 0.006, 0.007, 0.008, 0.009]],
+        zip: false,
+    };
+    let m = vec![MetricSpec { alias: "w".into(), metric: torsion_master::study::Metric::parse("w", "final").unwrap() }];
+    let st = Study::new(d, 0.05, plan, m, MetricOptions::default()).unwrap();
+    let csv = |t: usize| st.run(&Exec { threads: Some(t), shard: None }, &|| {}).unwrap().to_csv().unwrap();
+    let one = csv(1);
+    assert!(!String::from_utf8_lossy(&one).contains("refused"), "{}", String::from_utf8_lossy(&one));
+    assert_eq!(csv(4), one);
+}

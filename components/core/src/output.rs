@@ -162,11 +162,14 @@ pub fn check_target(path: &Path, replace: Replace) -> Result<(), OutputError> {
     Err(OutputError::Foreign { path: shown(), archive })
 }
 
-/// Create the folder `dir` (and its parents) unless it exists; refuse a `dir` that is a file,
-/// a symbolic link or anything else but a folder (its message names what it is).
+/// Create the folder `dir` (and its parents) unless it exists; refuse a `dir` that is a file
+/// or anything else but a folder (its message names what it is). A link to a folder is taken
+/// (a user's `--out` may be one); a folder torsion creates itself inside an output folder
+/// (the runner's `DIR/<stem>/`) is checked with [`own_dir`].
 pub fn output_dir(dir: &Path) -> Result<(), OutputError> {
     match std::fs::symlink_metadata(dir) {
         Ok(m) if m.is_dir() => Ok(()),
+        Ok(m) if m.file_type().is_symlink() && dir.is_dir() => Ok(()),
         Ok(m) => Err(OutputError::NotFolder {
             path: dir.display().to_string(),
             what: kind_of(m.file_type()).unwrap_or("a file"),
@@ -184,6 +187,17 @@ pub fn output_dir(dir: &Path) -> Result<(), OutputError> {
             }
         }
     }
+}
+
+/// [`output_dir`] for a folder torsion names inside an output folder (the runner's
+/// `DIR/<stem>/`): a symbolic link there is refused (it would lead the writes elsewhere).
+pub fn own_dir(dir: &Path) -> Result<(), OutputError> {
+    if let Ok(m) = std::fs::symlink_metadata(dir) {
+        if m.file_type().is_symlink() {
+            return Err(OutputError::NotFolder { path: dir.display().to_string(), what: "a symbolic link" });
+        }
+    }
+    output_dir(dir)
 }
 
 /// A zip archive whose comment is [`ARCHIVE_COMMENT`] (read from the file's last bytes: the

@@ -85,7 +85,7 @@ pub struct SystemDesc {
     /// not written when none.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub changes: Vec<Change>,
-    /// Folder that relative paths in the description (FMU files) resolve
+    /// Folder that relative paths in the description (FMU files, Table files) resolve
     /// against: the description file's folder when read from a file. Not
     /// part of the file.
     #[serde(skip)]

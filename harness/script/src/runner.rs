@@ -347,7 +347,7 @@ pub fn run_script_with(
     let start = Instant::now();
     if let Ok(m) = out_dir.symlink_metadata() {
         if !m.is_dir() {
-            let e = torsion_core::output::output_dir(out_dir).err().map(|e| e.to_string()).unwrap_or_default();
+            let e = torsion_core::output::own_dir(out_dir).err().map(|e| e.to_string()).unwrap_or_default();
             return ScriptReport {
                 script: path.display().to_string(),
                 stem: out_dir.file_name().map_or_else(|| stem_of(path), |s| s.to_string_lossy().into_owned()),
@@ -373,7 +373,7 @@ pub fn run_script_with(
                     message: format!("syntax error: {}", e.err_type()),
                 }),
                 Ok(ast) => {
-                    let _ = torsion_core::output::output_dir(out_dir);
+                    let _ = torsion_core::output::own_dir(out_dir);
                     engine.run_ast(&ast).err().map(|e| runtime_error(&e, limits))
                 }
             }

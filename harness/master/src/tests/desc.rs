@@ -259,6 +259,49 @@ mod fuzz {
             read(&s);
         }
 
+        /// Descriptions with file references (a Table's `file`, an FMU's `path`), mutated:
+        /// every reference goes through the one resolver, and one that keeps files inside a
+        /// folder (`torsion_core::output::resolve_inside`) never lets a path out of it.
+        #[test]
+        fn references_of_mutated_files_all_pass_the_resolver(
+            edits in proptest::collection::vec((any::<prop::sample::Index>(), 0usize..6, "[-0-9a-z./\"{}\\[\\]:,]{0,4}"), 1..4)
+        ) {
+            let root = std::env::temp_dir().join(format!("torsion-desc-fuzz-{}", std::process::id()));
+            std::fs::create_dir_all(root.join("sub")).unwrap();
+            std::fs::write(root.join("sub/p.csv"), "0,1\n1,2\n").unwrap();
+            let text = r#"{"format": "torsion-system", "version": 1, "base_step": 0.001,
+              "instances": [{"name": "t", "kind": "Table", "args": {"file": "sub/p.csv"}},
+                            {"name": "f", "kind": "fmu", "path": "sub/m.fmu"}]}"#;
+            let mut s = text.as_bytes().to_vec();
+            for (at, len, with) in edits {
+                let i = at.index(s.len());
+                let j = (i + len).min(s.len());
+                s.splice(i..j, with.bytes());
+            }
+            let Ok(text) = std::str::from_utf8(&s) else { return Ok(()) };
+            let Ok(mut d) = SystemDesc::from_json(text, "f.json") else { return Ok(()) };
+            d.base_dir = Some(root.clone());
+            let refs = d.file_refs();
+            let mut seen = Vec::new();
+            let r: Result<(), String> = d.map_file_refs(|at, p| {
+                seen.push(at.to_string());
+                let rel = p.strip_prefix(&root).map_err(|_| format!("{} is not under the root", p.display()))?;
+                match torsion_core::output::resolve_inside(&root, &rel.to_string_lossy())? {
+                    Some(full) => Ok(full),
+                    None => Ok(root.join(rel)),
+                }
+            });
+            if r.is_ok() {
+                prop_assert_eq!(seen, refs.iter().map(|(at, _)| at.clone()).collect::<Vec<_>>());
+                let root = root.canonicalize().unwrap();
+                for (_, p) in d.file_refs() {
+                    let p = std::path::Path::new(&p);
+                    prop_assert!(p.canonicalize().map_or(true, |c| c.starts_with(&root)), "{} escapes", p.display());
+                }
+                let _ = d.check();
+            }
+        }
+
         #[test]
         fn mutated_files_are_refused_or_read(
             edits in proptest::collection::vec((any::<prop::sample::Index>(), 0usize..6, "[-0-9a-z.\"{}\\[\\]:,e]{0,4}"), 1..4)

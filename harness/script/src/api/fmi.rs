@@ -59,7 +59,7 @@ mod fmi_api {
         let name = file_stem(name, "fmu")?;
         let s = settings(kind, &params)?.fmi(version);
         let dir = context::with(|c| c.out_dir.clone());
-        torsion_core::output::output_dir(&dir).or_else(|e| err(e.to_string()))?;
+        torsion_core::output::own_dir(&dir).or_else(|e| err(e.to_string()))?;
         let path = dir.join(format!("{name}.fmu"));
         let what = format!("export_fmu({kind}, '{name}')");
         context::claim_output(&path, &what)?;

@@ -78,7 +78,7 @@ impl CustomType for Figure {
 
 fn save_figure(f: &FigureData) -> Res<String> {
     let dir = context::with(|c| c.out_dir.clone());
-    torsion_core::output::output_dir(&dir).or_else(|e| err(e.to_string()))?;
+    torsion_core::output::own_dir(&dir).or_else(|e| err(e.to_string()))?;
     let path = dir.join(format!("{}.svg", f.name));
     let what = format!("figure '{}'", f.name);
     context::claim_output(&path, &what)?;
@@ -332,7 +332,7 @@ pub mod report_api {
             return err(format!("write_csv: column '{}' has {} values, the first has {n}", header[i], c.len()));
         }
         let dir = context::with(|c| c.out_dir.clone());
-        torsion_core::output::output_dir(&dir).or_else(|e| err(e.to_string()))?;
+        torsion_core::output::own_dir(&dir).or_else(|e| err(e.to_string()))?;
         let path = dir.join(format!("{name}.csv"));
         let what = format!("write_csv('{name}')");
         context::claim_output(&path, &what)?;

@@ -173,7 +173,7 @@ fn run_study(st: Study, name: String, what: &str) -> Res<Table> {
     bar.finish_and_clear();
     let t = t?;
     let dir = context::with(|c| c.out_dir.clone());
-    torsion_core::output::output_dir(&dir).or_else(|e| err(e.to_string()))?;
+    torsion_core::output::own_dir(&dir).or_else(|e| err(e.to_string()))?;
     let path = dir.join(format!("{name}.csv"));
     let side = t.sidecar_path(&path);
     context::claim_output(&path, what)?;

@@ -210,7 +210,7 @@ impl System {
         };
         file_stem(stem, "save: file")?;
         let dir = context::with(|c| c.out_dir.clone());
-        torsion_core::output::output_dir(&dir).or_else(|e| err(e.to_string()))?;
+        torsion_core::output::own_dir(&dir).or_else(|e| err(e.to_string()))?;
         let path = dir.join(name);
         context::claim_output(&path, &format!("save('{name}')"))?;
         self.desc.relocated(&dir).save(&path).or_else(|e| err(plain(e)))?;
@@ -327,7 +327,7 @@ impl System {
             c.runs += 1;
             c.out_dir.clone()
         });
-        torsion_core::output::output_dir(&dir).or_else(|e| err(e.to_string()))?;
+        torsion_core::output::own_dir(&dir).or_else(|e| err(e.to_string()))?;
         let path = dir.join(format!("{name}.csv"));
         context::claim_output(&path, &format!("run '{name}'"))?; // unique names, no foreign file, run limit
         rec.write_csv(&path).or_else(err)?;
