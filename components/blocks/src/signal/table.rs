@@ -133,7 +133,7 @@ impl Table {
         let path = path.as_ref();
         let origin = format!("file '{}'", path.display());
         let text = torsion_core::output::read_bounded(path, torsion_core::output::MAX_READ_BYTES)
-            .map_err(|e| TableError::Read { origin: origin.clone(), message: format!("cannot read: {e}") })?;
+            .map_err(|e| TableError::Read { origin: origin.clone(), message: format!("cannot open: {e}") })?;
         Self::from_csv_reader(text.as_slice(), &origin)
     }
 

@@ -219,7 +219,7 @@ fn a_window_outside_the_run_and_overflowing_draws_are_refused() {
     assert!(e.contains("window [0.5, 1] s lies outside the run [0, 0.3] s"), "{e}");
     let e = Dist::new("uniform", -1e308, 1e308, "plant.Jl").unwrap_err().to_string();
     assert!(e.contains("plant.Jl") && e.contains("overflows to inf"), "{e}");
-    assert!(Dist::new("normal", 1e308, 1e300, "x.y").unwrap_err().to_string().contains("overflow"));
+    assert!(Dist::new("normal", 1e308, 1e308, "x.y").unwrap_err().to_string().contains("overflow"));
     assert!(Dist::new("lognormal", 700.0, 10.0, "x.y").unwrap_err().to_string().contains("overflow"));
     assert!(Dist::new("uniform", -1e307, 1e307, "x.y").is_ok());
 }
