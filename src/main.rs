@@ -59,6 +59,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    torsion_fmu::isolate::serve_if_host(); // `torsion __torsion-fmu-host`: the host of an isolated FMU
     torsion::cli::install_print_failure_hook();
     torsion_script::set_memory_probe(heap::in_use);
     let cli = Cli::parse();

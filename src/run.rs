@@ -58,11 +58,17 @@ pub struct RunArgs {
     /// A folder scripts may read besides their own (repeatable; must exist).
     #[arg(long, value_name = "DIR")]
     pub allow_read: Vec<PathBuf>,
+    /// Run every FMU instance in a host process of its own (as `isolate: true`; docs/fmi.md, "Isolation").
+    #[arg(long)]
+    pub isolate_fmus: bool,
 }
 
 /// Run the subcommand.
 pub fn main(args: RunArgs) -> anyhow::Result<ExitCode> {
     args.study.apply()?;
+    if args.isolate_fmus {
+        torsion_master::desc::set_isolate_all_fmus(true);
+    }
     for d in &args.allow_read {
         if !d.is_dir() {
             anyhow::bail!("--allow-read {}: not an existing folder", d.display());

@@ -23,6 +23,9 @@ pub struct SimulateArgs {
     /// Name of the CSV file (without `.csv`); default: the description file's stem.
     #[arg(long, value_name = "NAME")]
     pub name: Option<String>,
+    /// Run every FMU instance in a host process of its own (as `isolate: true`; docs/fmi.md, "Isolation").
+    #[arg(long)]
+    pub isolate_fmus: bool,
 }
 
 /// What `simulate` did.
@@ -38,6 +41,9 @@ pub struct Simulated {
 
 /// Load `args.file`, run it to the stop time, write the CSV.
 pub fn simulate(args: &SimulateArgs) -> anyhow::Result<Simulated> {
+    if args.isolate_fmus {
+        torsion_master::desc::set_isolate_all_fmus(true);
+    }
     let is_ssp = args.file.extension().is_some_and(|e| e == "ssp") || args.file.is_dir();
     let desc = if is_ssp { torsion_ssp::import(&args.file)? } else { SystemDesc::load(&args.file)? };
     let t_end = match (args.t_end, desc.stop_time) {

@@ -34,7 +34,13 @@ fn a_saved_script_system_simulates_to_the_same_bytes_and_reloads_to_the_same_jso
     let script_csv = std::fs::read(out.join("ip_bench.csv")).unwrap();
 
     let cli_out = dir.path().join("cli");
-    let args = SimulateArgs { file: out.join("ip_bench.json"), t_end: Some(1.0), out: cli_out.clone(), name: None };
+    let args = SimulateArgs {
+        file: out.join("ip_bench.json"),
+        t_end: Some(1.0),
+        out: cli_out.clone(),
+        name: None,
+        isolate_fmus: false,
+    };
     let s = simulate(&args).unwrap();
     assert_eq!(s.csv, cli_out.join("ip_bench.csv"));
     assert_eq!(s.steps, 1000);
@@ -62,7 +68,13 @@ fn a_saved_script_system_simulates_to_the_same_bytes_and_reloads_to_the_same_jso
 fn simulate_needs_a_stop_time_and_names_bad_files() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("s.json");
-    let args = |t: Option<f64>| SimulateArgs { file: f.clone(), t_end: t, out: dir.path().join("o"), name: None };
+    let args = |t: Option<f64>| SimulateArgs {
+        file: f.clone(),
+        t_end: t,
+        out: dir.path().join("o"),
+        name: None,
+        isolate_fmus: false,
+    };
     std::fs::write(&f, "{\"format\": \"torsion-system\", \"version\": 1, \"base_step\": 0.001, \"instances\": []}")
         .unwrap();
     let e = format!("{:#}", simulate(&args(None)).unwrap_err());
@@ -137,7 +149,13 @@ fn an_fmu_instance_runs_like_the_native_block_and_saves_with_a_relative_path() {
             with_fmu.relocated(&out).save(&f).unwrap();
             let text = std::fs::read_to_string(&f).unwrap();
             assert!(text.contains("\"kind\": \"fmu\",\n      \"path\": \"../fmus/TwoMass.fmu\""), "{text}");
-            let args = SimulateArgs { file: f.clone(), t_end: Some(0.5), out: dir.path().join("cli"), name: None };
+            let args = SimulateArgs {
+                file: f.clone(),
+                t_end: Some(0.5),
+                out: dir.path().join("cli"),
+                name: None,
+                isolate_fmus: false,
+            };
             assert_eq!(std::fs::read(simulate(&args).unwrap().csv).unwrap(), csv_a);
             assert_eq!(SystemDesc::load(&f).unwrap().to_json(), text);
         }

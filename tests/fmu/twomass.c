@@ -7,7 +7,11 @@
  * token passed as -DTOKEN="...". Faults for the bad-FMU tests:
  *   -DFAULT_NULL   instantiate logs a message and returns NULL;
  *   -DOMIT_DOSTEP  the doStep function is not compiled in;
- *   parameter fail_at: doStep returns Error (with a log message) once t >= fail_at.
+ *   parameter fail_at: doStep returns Error (with a log message) once t >= fail_at;
+ *   -DFAULT=SEGV|ABORT|EXIT|SPIN|ALLOC  (tests/fmu_isolate.rs) instead, once t >= fail_at, doStep
+ *   dereferences NULL, calls abort(), calls exit(3), spins forever, or allocates and touches
+ *   memory without bound (writing through the NULL that malloc finally returns);
+ *   -DCHATTY  every doStep writes a line to stdout and to stderr.
  *
  * Value references: 0 Jm, 1 Jl, 2 Ks, 3 bs, 4 n_sub (Integer), 5 fail_at,
  * 6 tau (input), 7 w_m, 8 phi_m, 9 w_l, 10 phi_l, 11 tau_s, 12 p = tau*w_m
@@ -15,6 +19,33 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <stdio.h>
+
+#define FAULT_SEGV 1
+#define FAULT_ABORT 2
+#define FAULT_EXIT 3
+#define FAULT_SPIN 4
+#define FAULT_ALLOC 5
+#define FAULT_CAT(x) FAULT_##x
+#define FAULT_KIND(x) FAULT_CAT(x)
+
+#ifdef FAULT
+/* The fault of -DFAULT=..., at doStep once t >= fail_at. */
+static void fault(void) {
+    volatile int *volatile null = 0; /* volatile: the compiler may not drop the dereference as undefined */
+    switch (FAULT_KIND(FAULT)) {
+    case FAULT_SEGV: *null = 1; break;
+    case FAULT_ABORT: abort();
+    case FAULT_EXIT: exit(3);
+    case FAULT_SPIN: for (volatile unsigned long i = 0;; i++) {} break;
+    case FAULT_ALLOC:
+        for (;;) {
+            volatile char *volatile p = (volatile char *)malloc(64u << 20);
+            for (size_t i = 0; i < (64u << 20); i += 4096) p[i] = 1; /* p == NULL at the bound: SIGSEGV */
+        }
+    }
+}
+#endif
 
 typedef struct {
     double Jm, Jl, Ks, bs, fail_at, tau;
@@ -168,6 +199,13 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet) {
     Inst *s = (Inst *)c;
     (void)noSet;
+#ifdef CHATTY
+    printf("twomass_c: doStep at t = %g\n", t); fflush(stdout);
+    fprintf(stderr, "twomass_c: stderr at t = %g\n", t);
+#endif
+#ifdef FAULT
+    if (t >= s->m.fail_at) fault();
+#endif
     if (t >= s->m.fail_at) {
         ((const fmi2CallbackFunctions *)s->cb)->logger(((const fmi2CallbackFunctions *)s->cb)->componentEnvironment, s->name,
             fmi2Error, "logStatusError", "doStep at t = %g: fail_at = %g reached", t, s->m.fail_at);
@@ -304,6 +342,9 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean 
     Inst *s = (Inst *)c;
     (void)noSet;
     *event = fmi3False; *term = fmi3False; *early = fmi3False; *last = t;
+#ifdef FAULT
+    if (t >= s->m.fail_at) fault();
+#endif
     if (t >= s->m.fail_at) { say3(s, fmi3Error, "doStep: fail_at reached"); return fmi3Error; }
     step(&s->m, h);
     s->m.t = t + h; *last = t + h;

@@ -70,6 +70,16 @@ pub struct Failure {
     pub fatal: bool,
 }
 
+static CALL_OBSERVER: std::sync::OnceLock<fn(&'static str)> = std::sync::OnceLock::new();
+
+/// Have `f` called with the name of every FMI function (or `set` / `get` for the
+/// typed setters and getters) just before the importer calls it, process-wide
+/// and once for the process's life: an FMU host (`crate::isolate`) records where
+/// the FMU was when it crashed. Returns `false` if an observer was set before.
+pub fn set_call_observer(f: fn(&'static str)) -> bool {
+    CALL_OBSERVER.set(f).is_ok()
+}
+
 /// Run `f` on a zeroed scratch buffer of `n` elements: on the stack for up to
 /// 32 (the usual case: no allocation per call), else on the heap.
 fn with_buf<T: Default + Copy, R>(n: usize, f: impl FnOnce(&mut [T]) -> R) -> R {
@@ -615,6 +625,9 @@ impl RawInstance {
     }
 
     fn dead(&self, function: &'static str) -> Result<(), Failure> {
+        if let Some(observe) = CALL_OBSERVER.get() {
+            observe(function);
+        }
         if self.fatal {
             Err(Failure { function, outcome: "not called: an earlier call returned Fatal".into(), fatal: true })
         } else {

@@ -9,6 +9,15 @@ use thiserror::Error;
 /// An error of the FMU importer.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum FmuError {
+    /// An isolated instance (`crate::isolate`): its host cannot be started, or it
+    /// failed or died while opening and instantiating the FMU.
+    #[error("FMU {path}: isolated instance: {why}")]
+    Host {
+        /// The FMU file.
+        path: PathBuf,
+        /// What failed.
+        why: String,
+    },
     /// The file cannot be read.
     #[error("FMU {path}: cannot read the file: {why}")]
     Read {

@@ -125,7 +125,30 @@ pub struct InstanceDesc {
     /// `rate`: step multiple `m` (`h_i = m·h`), ≥ 1; default 1, or derived from the
     /// sample time of a sampled block.
     pub rate: Option<u32>,
+    /// `isolate` (kind `fmu` only): run the FMU in a host process of its own
+    /// (`torsion_fmu::isolate`: a crash or a hang is an error of this instance);
+    /// default false, not written when false. [`set_isolate_all_fmus`] isolates every FMU.
+    pub isolate: bool,
+    /// `call_timeout` (kind `fmu` only): when isolated, the longest one call into the
+    /// FMU may take (s), in (0, 86400]; default `torsion_fmu::isolate::DEFAULT_CALL_TIMEOUT`.
+    pub call_timeout: Option<f64>,
 }
+
+static ISOLATE_ALL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Isolate every FMU instance made by [`SystemDesc::instantiate`] in this process from now
+/// on, as if each had `isolate: true` (`torsion run --isolate-fmus`, `torsion simulate --isolate-fmus`).
+pub fn set_isolate_all_fmus(on: bool) {
+    ISOLATE_ALL.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Whether [`set_isolate_all_fmus`] is on.
+pub fn isolate_all_fmus() -> bool {
+    ISOLATE_ALL.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Largest `call_timeout` (s): one day.
+pub const MAX_CALL_TIMEOUT: f64 = 86_400.0;
 
 impl InstanceDesc {
     /// An instance of registry kind `kind` without arguments or parameters.
@@ -136,6 +159,8 @@ impl InstanceDesc {
             args: Args::new(),
             params: Params::default(),
             rate: None,
+            isolate: false,
+            call_timeout: None,
         }
     }
     /// Builder-style: set parameters in order.
@@ -161,6 +186,10 @@ struct RawInstance {
     params: Params,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     rate: Option<u32>,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    isolate: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    call_timeout: Option<f64>,
 }
 
 impl TryFrom<RawInstance> for InstanceDesc {
@@ -176,7 +205,25 @@ impl TryFrom<RawInstance> for InstanceDesc {
                 return Err(format!("instance '{}': \"path\" is only for kind \"fmu\", not for kind \"{k}\"", r.name))
             }
         };
-        Ok(InstanceDesc { name: r.name, kind, args: r.args, params: r.params, rate: r.rate })
+        if !matches!(kind, Kind::Fmu(_)) && (r.isolate || r.call_timeout.is_some()) {
+            return Err(format!(
+                "instance '{}': \"isolate\" and \"call_timeout\" are only for kind \"fmu\", not for kind \"{}\"",
+                r.name,
+                kind.name()
+            ));
+        }
+        if let Some(s) = r.call_timeout.filter(|s| !(s.is_finite() && *s > 0.0 && *s <= MAX_CALL_TIMEOUT)) {
+            return Err(format!("instance '{}': call_timeout = {s} s is outside (0, {MAX_CALL_TIMEOUT}] s", r.name));
+        }
+        Ok(InstanceDesc {
+            name: r.name,
+            kind,
+            args: r.args,
+            params: r.params,
+            rate: r.rate,
+            isolate: r.isolate,
+            call_timeout: r.call_timeout,
+        })
     }
 }
 
@@ -186,7 +233,16 @@ impl From<InstanceDesc> for RawInstance {
             Kind::Block(k) => (k, None),
             Kind::Fmu(p) => ("fmu".to_string(), Some(p)),
         };
-        RawInstance { name: d.name, kind, path, args: d.args, params: d.params, rate: d.rate }
+        RawInstance {
+            name: d.name,
+            kind,
+            path,
+            args: d.args,
+            params: d.params,
+            rate: d.rate,
+            isolate: d.isolate,
+            call_timeout: d.call_timeout,
+        }
     }
 }
 
@@ -357,8 +413,17 @@ impl SystemDesc {
             Kind::Block(kind) => Ok(torsion_blocks::instantiate(&d.name, kind, &d.args, &d.params.pairs())?),
             Kind::Fmu(path) => {
                 let full = self.fmu_path(path);
-                let fmu = torsion_fmu::Fmu::open(&full).map_err(|e| Error::Fmu(Box::new(e)))?;
-                let mut inst = fmu.instantiate(&d.name).map_err(|e| Error::Fmu(Box::new(e)))?;
+                let fmu_err = |e| Error::Fmu(Box::new(e));
+                let mut inst = if d.isolate || isolate_all_fmus() {
+                    use torsion_fmu::isolate::{self, IsolateOptions};
+                    let mut opt = IsolateOptions::default();
+                    if let Some(s) = d.call_timeout {
+                        opt.call_timeout = std::time::Duration::from_secs_f64(s);
+                    }
+                    isolate::instantiate(&full, &d.name, &Default::default(), &opt).map_err(fmu_err)?
+                } else {
+                    torsion_fmu::Fmu::open(&full).map_err(fmu_err)?.instantiate(&d.name).map_err(fmu_err)?
+                };
                 for (n, x) in &d.params.0 {
                     inst.set(n, *x)?;
                 }

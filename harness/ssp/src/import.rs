@@ -702,7 +702,7 @@ pub fn import(path: &Path) -> R<SystemDesc> {
             }
             params.set(&b.name, b.value);
         }
-        let mut inst = InstanceDesc { name: comp.name.clone(), kind, args, params, rate: None };
+        let mut inst = InstanceDesc { kind, args, params, ..InstanceDesc::block(&comp.name, "") };
         if ssd.experiment.is_none() {
             if let Some(h) = comp.step {
                 let m = (h / ssd.base_step).round();

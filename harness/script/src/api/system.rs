@@ -96,8 +96,7 @@ impl System {
             }
         }
         context::sandbox_args(name, &mut args)?; // reads only inside the sandbox (docs/reliability.md)
-        let inst =
-            InstanceDesc { name: name.to_string(), kind: Kind::Block(kind.to_string()), args, params: ps, rate: None };
+        let inst = InstanceDesc { params: ps, args, ..InstanceDesc::block(name, kind) };
         self.edit(&format!("add('{name}', '{kind}')"), |d| {
             d.instances.push(inst);
             Ok(())
@@ -105,8 +104,47 @@ impl System {
     }
 
     /// Add an instance of the FMU file `path` (relative to the script's folder, inside it, or
-    /// where `--allow-read` allows); `params` sets parameters and start values by name.
+    /// where `--allow-read` allows); `params` sets parameters and start values by name;
+    /// `options`: `isolate` (bool: a host process of its own) and `call_timeout` (s).
+    pub fn add_fmu_with(&mut self, name: &str, path: &str, params: &Map, options: &Map) -> Res<()> {
+        let (mut isolate, mut call_timeout) = (false, None);
+        for (k, v) in options {
+            match k.as_str() {
+                "isolate" => {
+                    isolate =
+                        v.as_bool().or_else(|_| err(format!("add_fmu('{name}'): isolate must be true or false")))?
+                }
+                "call_timeout" => {
+                    let s = super::num(v, &format!("call_timeout of '{name}' (FMU {path})"))?;
+                    if !(s.is_finite() && s > 0.0 && s <= torsion_master::desc::MAX_CALL_TIMEOUT) {
+                        return err(format!(
+                            "add_fmu('{name}'): call_timeout = {s} s is outside (0, {}] s",
+                            torsion_master::desc::MAX_CALL_TIMEOUT
+                        ));
+                    }
+                    call_timeout = Some(s);
+                }
+                other => {
+                    return err(format!("add_fmu('{name}'): unknown option '{other}'; options: isolate, call_timeout"))
+                }
+            }
+        }
+        self.add_fmu_inst(name, path, params, isolate, call_timeout)
+    }
+
+    /// [`System::add_fmu_with`] without options.
     pub fn add_fmu(&mut self, name: &str, path: &str, params: &Map) -> Res<()> {
+        self.add_fmu_inst(name, path, params, false, None)
+    }
+
+    fn add_fmu_inst(
+        &mut self,
+        name: &str,
+        path: &str,
+        params: &Map,
+        isolate: bool,
+        call_timeout: Option<f64>,
+    ) -> Res<()> {
         let full = context::readable(path, "add_fmu")?;
         let mut ps = Params::default();
         for (k, v) in params {
@@ -115,7 +153,15 @@ impl System {
             ps.set(k, x);
         }
         let kind = Kind::Fmu(full.to_string_lossy().into_owned());
-        let inst = InstanceDesc { name: name.to_string(), kind, args: Args::new(), params: ps, rate: None };
+        let inst = InstanceDesc {
+            name: name.to_string(),
+            kind,
+            args: Args::new(),
+            params: ps,
+            rate: None,
+            isolate,
+            call_timeout,
+        };
         self.edit(&format!("add_fmu('{name}', '{path}')"), |d| {
             d.instances.push(inst);
             Ok(())
@@ -472,6 +518,9 @@ impl CustomType for System {
             .with_fn("add", |s: &mut System, name: &str, kind: &str, p: Map| s.add(name, kind, &p))
             .with_fn("add_fmu", |s: &mut System, name: &str, path: &str| s.add_fmu(name, path, &Map::new()))
             .with_fn("add_fmu", |s: &mut System, name: &str, path: &str, p: Map| s.add_fmu(name, path, &p))
+            .with_fn("add_fmu", |s: &mut System, name: &str, path: &str, p: Map, o: Map| {
+                s.add_fmu_with(name, path, &p, &o)
+            })
             .with_fn("set", |s: &mut System, path: &str, x: Dynamic| {
                 let x = finite(&x, &format!("set('{path}', x): x"))?;
                 s.set(path, x)

@@ -1,0 +1,237 @@
+//! The exchange area's layout and the handshake between the parent and a host.
+//!
+//! One request at a time: the parent writes the operands, then increments the
+//! request word `REQ` (release) and wakes the host if it sleeps; the host
+//! answers, stores the sequence number into `RESP` (release) and wakes the
+//! parent if it sleeps. A waiter spins first (a call is usually a microsecond
+//! or two of work in the FMU), then sets its sleep flag, re-reads the word and
+//! sleeps on it with `futex`; the waker wakes only when it finds the flag set
+//! (`SeqCst` on both: either the waiter sees the new word or the waker sees the
+//! flag), so a busy exchange makes no system call. The parent sleeps in slices
+//! of [`SLICE`] and looks at the host between them (`waitpid`), so a dead host
+//! is seen within one slice and a call longer than the timeout is stopped.
+#![forbid(unsafe_code)]
+
+use super::os::Shared;
+use rustix::thread::futex;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+/// Atomic words (indices into [`Shared::word`]).
+pub mod w {
+    /// Request sequence number (parent writes).
+    pub const REQ: usize = 0;
+    /// The host sleeps on `REQ`.
+    pub const REQ_SLEEP: usize = 1;
+    /// Sequence number of the last answered request (host writes).
+    pub const RESP: usize = 2;
+    /// The parent sleeps on `RESP`.
+    pub const RESP_SLEEP: usize = 3;
+    /// The operation ([`super::Op`]).
+    pub const OP: usize = 4;
+    /// The answer: 0 done, 1 error with text, 2 wrong snapshot length.
+    pub const STATUS: usize = 5;
+    /// Number of `f64`s (or bytes of an encoded message) in the data area.
+    pub const N: usize = 6;
+    /// Length of the name of the FMI function being called (in the host).
+    pub const CALL_LEN: usize = 7;
+    /// Bytes of log records in the log area.
+    pub const LOG_LEN: usize = 8;
+    /// Log records that did not fit in the log area.
+    pub const LOG_DROPPED: usize = 9;
+    /// Bytes of text in the text area.
+    pub const TEXT_LEN: usize = 10;
+    /// Status 2: expected and given snapshot lengths.
+    pub const EXPECTED: usize = 11;
+    /// See [`EXPECTED`].
+    pub const GOT: usize = 12;
+}
+
+/// Byte offset of the time `t` (f64).
+pub const T: usize = 64;
+/// Byte offset of the FMI function name.
+pub const CALL: usize = 80;
+/// Room for the FMI function name.
+pub const CALL_CAP: usize = 128;
+/// Byte offset of the log records.
+pub const LOG: usize = 4096;
+/// Room for the log records of one call.
+pub const LOG_CAP: usize = 256 << 10;
+/// Byte offset of the text (an error message).
+pub const TEXT: usize = LOG + LOG_CAP;
+/// Room for the text.
+pub const TEXT_CAP: usize = 64 << 10;
+/// Byte offset of the data: the value vector, a snapshot, an encoded message.
+pub const DATA: usize = TEXT + TEXT_CAP;
+/// Room for the data (pages are only allocated when written).
+pub const DATA_CAP: usize = 64 << 20;
+/// Length of the whole area.
+pub const AREA: usize = DATA + DATA_CAP;
+
+/// How long the parent sleeps at most before it looks at the host again.
+pub const SLICE: Duration = Duration::from_millis(20);
+
+/// Spin this long for an answer before sleeping.
+const SPIN: Duration = Duration::from_micros(50);
+
+/// Publish a new value of word `word` and wake the other side if it sleeps on it.
+pub fn publish(a: &Shared, word: usize, sleep: usize, value: u32) {
+    a.word(word).store(value, Ordering::SeqCst);
+    if a.word(sleep).swap(0, Ordering::SeqCst) == 1 {
+        let _ = futex::wake(a.word(word), futex::Flags::empty(), i32::MAX as u32);
+    }
+}
+
+/// Wait until word `word` equals `value`: spin for [`SPIN`], then sleep on it for at
+/// most `slice` at a time, calling `between` after each sleep (`Err` ends the wait).
+pub fn wait_for<E>(
+    a: &Shared,
+    word: usize,
+    sleep: usize,
+    value: u32,
+    slice: Option<Duration>,
+    mut between: impl FnMut() -> Result<(), E>,
+) -> Result<(), E> {
+    let wd: &AtomicU32 = a.word(word);
+    let start = Instant::now();
+    let mut i = 0u32;
+    loop {
+        if wd.load(Ordering::Acquire) == value {
+            return Ok(());
+        }
+        i += 1;
+        if i % 64 == 0 {
+            if start.elapsed() > SPIN {
+                break;
+            }
+            std::thread::yield_now();
+        } else {
+            std::hint::spin_loop();
+        }
+    }
+    let ts = slice.map(|s| futex::Timespec { tv_sec: s.as_secs() as _, tv_nsec: s.subsec_nanos() as _ });
+    loop {
+        a.word(sleep).store(1, Ordering::SeqCst);
+        let cur = wd.load(Ordering::SeqCst);
+        if cur == value {
+            a.word(sleep).store(0, Ordering::SeqCst);
+            return Ok(());
+        }
+        let _ = futex::wait(wd, futex::Flags::empty(), cur, ts.as_ref());
+        if wd.load(Ordering::Acquire) == value {
+            return Ok(());
+        }
+        between()?;
+    }
+}
+
+/// Write a text (truncated to the room there is, at a character boundary).
+pub fn put_text(a: &Shared, text: &str) {
+    let mut n = text.len().min(TEXT_CAP);
+    while !text.is_char_boundary(n) {
+        n -= 1;
+    }
+    a.write(TEXT, &text.as_bytes()[..n]);
+    a.word(w::TEXT_LEN).store(n as u32, Ordering::Relaxed);
+}
+
+/// The text written by [`put_text`].
+pub fn text(a: &Shared) -> String {
+    let n = (a.word(w::TEXT_LEN).load(Ordering::Relaxed) as usize).min(TEXT_CAP);
+    let mut b = vec![0u8; n];
+    a.read(TEXT, &mut b);
+    String::from_utf8_lossy(&b).into_owned()
+}
+
+/// Write an encoded message into the data area.
+pub fn put_bytes(a: &Shared, b: &[u8]) -> Result<(), String> {
+    if b.len() > DATA_CAP {
+        return Err(format!("a message of {} bytes does not fit the exchange area ({DATA_CAP} bytes)", b.len()));
+    }
+    a.write(DATA, b);
+    a.word(w::N).store(b.len() as u32, Ordering::Relaxed);
+    Ok(())
+}
+
+/// The message written by [`put_bytes`].
+pub fn bytes(a: &Shared) -> Vec<u8> {
+    let n = (a.word(w::N).load(Ordering::Relaxed) as usize).min(DATA_CAP);
+    let mut b = vec![0u8; n];
+    a.read(DATA, &mut b);
+    b
+}
+
+/// Write `f64`s into the data area.
+pub fn put_f64s(a: &Shared, v: &[f64]) -> Result<(), String> {
+    if v.len() * 8 > DATA_CAP {
+        return Err(format!("{} values do not fit the exchange area ({DATA_CAP} bytes)", v.len()));
+    }
+    a.write_f64s(DATA, v);
+    a.word(w::N).store(v.len() as u32, Ordering::Relaxed);
+    Ok(())
+}
+
+/// The number of `f64`s in the data area.
+pub fn n(a: &Shared) -> usize {
+    (a.word(w::N).load(Ordering::Relaxed) as usize).min(DATA_CAP / 8)
+}
+
+/// The FMI function the host is in (or was in when it died).
+pub fn call_name(a: &Shared) -> String {
+    let n = (a.word(w::CALL_LEN).load(Ordering::Relaxed) as usize).min(CALL_CAP);
+    let mut b = vec![0u8; n];
+    a.read(CALL, &mut b);
+    String::from_utf8_lossy(&b).into_owned()
+}
+
+/// Record the FMI function the host is about to call.
+pub fn set_call_name(a: &Shared, name: &str) {
+    let n = name.len().min(CALL_CAP);
+    a.write(CALL, &name.as_bytes()[..n]);
+    a.word(w::CALL_LEN).store(n as u32, Ordering::Relaxed);
+}
+
+/// Append one log record (`level`: 0 info, 1 warning, 2 error); counted as dropped
+/// when the log area is full.
+pub fn push_log(a: &Shared, level: u8, category: &str, message: &str) {
+    let len = a.word(w::LOG_LEN).load(Ordering::Relaxed) as usize;
+    let (c, m) = (category.as_bytes(), message.as_bytes());
+    let need = 9 + c.len() + m.len();
+    if len + need > LOG_CAP {
+        a.word(w::LOG_DROPPED).fetch_add(1, Ordering::Relaxed);
+        return;
+    }
+    let mut rec = Vec::with_capacity(need);
+    rec.push(level);
+    rec.extend_from_slice(&(c.len() as u32).to_le_bytes());
+    rec.extend_from_slice(&(m.len() as u32).to_le_bytes());
+    rec.extend_from_slice(c);
+    rec.extend_from_slice(m);
+    a.write(LOG + len, &rec);
+    a.word(w::LOG_LEN).store((len + need) as u32, Ordering::Relaxed);
+}
+
+/// Take the log records (level, category, message) and the count of dropped ones,
+/// leaving the log area empty.
+pub fn take_log(a: &Shared) -> (Vec<(u8, String, String)>, u32) {
+    let len = (a.word(w::LOG_LEN).load(Ordering::Relaxed) as usize).min(LOG_CAP);
+    let dropped = a.word(w::LOG_DROPPED).swap(0, Ordering::Relaxed);
+    if len == 0 {
+        return (Vec::new(), dropped);
+    }
+    let mut b = vec![0u8; len];
+    a.read(LOG, &mut b);
+    a.word(w::LOG_LEN).store(0, Ordering::Relaxed);
+    let mut out = Vec::new();
+    let mut i = 0;
+    let u32_at = |b: &[u8], i: usize| b.get(i..i + 4).map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]) as usize);
+    while i + 9 <= b.len() {
+        let (Some(cl), Some(ml)) = (u32_at(&b, i + 1), u32_at(&b, i + 5)) else { break };
+        let (cs, ms) = (i + 9, i + 9 + cl);
+        let Some(end) = ms.checked_add(ml).filter(|&e| e <= b.len()) else { break };
+        let s = |r: std::ops::Range<usize>| String::from_utf8_lossy(&b[r]).into_owned();
+        out.push((b[i], s(cs..ms), s(ms..end)));
+        i = end;
+    }
+    (out, dropped)
+}

@@ -1,0 +1,203 @@
+//! Out-of-process FMUs (issue 23, `torsion_fmu::isolate`).
+//!
+//! C FMUs built at test time from tests/fmu/twomass.c (`-DFAULT=…`, `-DCHATTY`) that
+//! segfault, abort, exit, spin, allocate without bound or write to stdout and stderr:
+//! - alone, each fault is one error of that instance naming the FMU, the model, the
+//!   signal or exit status (or the timeout), the FMI function and the time; the master
+//!   stops at the faulting step; the host process is gone afterwards (reaped);
+//! - an isolated FMU gives the bits of the in-process one, through a snapshot, a run
+//!   on, a restore and a rerun;
+//! - in a Monte Carlo (`torsion run --isolate-fmus`) the rows whose `fail_at` falls
+//!   inside the run crash and record the error, the other rows are byte-identical to
+//!   the in-process study of the same FMU built without the fault (where those rows
+//!   end with an `fmi2Error` instead), and `torsion run` ends normally;
+//! - the host's stdout and stderr never reach torsion's (`torsion simulate --isolate-fmus`).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+use std::time::Duration;
+use torsion_core::Instance;
+use torsion_fmu::isolate::{self, IsolateOptions};
+use torsion_fmu::Fmu;
+use torsion_master::SystemBuilder;
+
+#[path = "fmi_support/mod.rs"]
+mod fmi_support;
+use fmi_support::{python, root, work};
+
+const TOKEN: &str = "{5d7c2a4e-23aa-4c1e-9f00-1501a7ed0023}";
+
+/// FMPy's FMI headers (`fmpy/c-code`).
+fn fmi_headers() -> &'static Path {
+    static H: OnceLock<PathBuf> = OnceLock::new();
+    H.get_or_init(|| {
+        let out = Command::new(python())
+            .args(["-c", "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))"])
+            .output()
+            .unwrap();
+        PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())
+    })
+}
+
+/// The FMI 2.0 description of the C plant: the parameters, the input `tau`, four outputs.
+fn model_description() -> String {
+    let real = |n: &str, vr: u32, a: &str, s: &str| {
+        format!(r#"<ScalarVariable name="{n}" valueReference="{vr}" {a}><Real {s}/></ScalarVariable>"#)
+    };
+    let p = r#"causality="parameter" variability="fixed" initial="exact""#;
+    let o = r#"causality="output" variability="continuous" initial="calculated""#;
+    let vars = [
+        real("Jm", 0, p, r#"start="0.004""#),
+        real("Jl", 1, p, r#"start="0.006""#),
+        real("Ks", 2, p, r#"start="2.45""#),
+        real("fail_at", 5, p, r#"start="1e9""#),
+        real("tau", 6, r#"causality="input" variability="continuous""#, r#"start="0""#),
+        real("w_m", 7, o, ""),
+        real("phi_m", 8, o, ""),
+        real("w_l", 9, o, ""),
+        real("phi_l", 10, o, ""),
+    ];
+    format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="twomass_c" guid="{TOKEN}">
+  <CoSimulation modelIdentifier="twomass_c" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true"/>
+  <ModelVariables>
+    {}
+  </ModelVariables>
+  <ModelStructure><Outputs>
+    <Unknown index="6" dependencies=""/><Unknown index="7" dependencies=""/><Unknown index="8" dependencies=""/><Unknown index="9" dependencies=""/>
+  </Outputs></ModelStructure>
+</fmiModelDescription>
+"#,
+        vars.join("\n    ")
+    )
+}
+
+/// tests/fmu/twomass.c compiled with `defines`, packed as `<tag>.fmu`.
+fn c_fmu(tag: &str, defines: &[&str]) -> PathBuf {
+    let dir = work().join(format!("iso_{tag}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let so = dir.join("twomass_c.so");
+    let st = Command::new("cc")
+        .args(["-shared", "-fPIC", "-O1", "-std=c99", "-Wall", "-DFMI_VERSION=2"])
+        .arg(format!("-DTOKEN=\"{TOKEN}\""))
+        .args(defines.iter().map(|d| format!("-D{d}")))
+        .arg("-I")
+        .arg(fmi_headers())
+        .arg(root().join("tests/fmu/twomass.c"))
+        .arg("-o")
+        .arg(&so)
+        .arg("-lm")
+        .status()
+        .expect("cannot run cc (a C compiler is needed for the C FMU tests)");
+    assert!(st.success(), "cc failed on tests/fmu/twomass.c with {defines:?}");
+    let path = work().join(format!("iso_{tag}.fmu"));
+    let f = std::fs::File::create(&path).unwrap();
+    let mut z = zip::ZipWriter::new(f);
+    let opt = zip::write::SimpleFileOptions::default();
+    z.start_file("modelDescription.xml", opt).unwrap();
+    std::io::Write::write_all(&mut z, model_description().as_bytes()).unwrap();
+    z.start_file(format!("binaries/{}/twomass_c.so", torsion_fmu::fmu::platform2()), opt).unwrap();
+    std::io::Write::write_all(&mut z, &std::fs::read(&so).unwrap()).unwrap();
+    z.finish().unwrap();
+    path
+}
+
+/// Isolation options with the `torsion` binary as host.
+fn iso(timeout_s: f64, memory_mib: u64) -> IsolateOptions {
+    IsolateOptions {
+        call_timeout: Duration::from_secs_f64(timeout_s),
+        memory_limit: memory_mib << 20,
+        host: Some(PathBuf::from(env!("CARGO_BIN_EXE_torsion"))),
+    }
+}
+
+fn alive(pid: u32) -> bool {
+    Path::new(&format!("/proc/{pid}")).exists()
+}
+
+fn has(e: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(e.contains(p), "expected '{p}' in: {e}");
+    }
+}
+
+/// A source driving `tau` of the plant `inst`; system at h = 1 ms.
+fn driven(plant: Instance) -> torsion_master::System {
+    let mut b = SystemBuilder::new();
+    let a = torsion_blocks::Args::new();
+    b.add(torsion_blocks::instantiate("src", "Sine", &a, &[("amplitude", 0.3), ("freq", 7.0)]).unwrap()).unwrap();
+    b.add(plant).unwrap();
+    b.connect("src.y", "crash.tau").unwrap();
+    b.build(1e-3, 0.0).unwrap()
+}
+
+#[test]
+fn each_fault_of_an_isolated_fmu_is_one_named_error_of_that_instance() {
+    let cases: [(&str, f64, u64, &[&str]); 5] = [
+        ("SEGV", 60.0, 2048, &["crashed (SIGSEGV) in fmi2DoStep at t = 0.011 s", "bounded to 2048 MiB"]),
+        ("ABORT", 60.0, 2048, &["crashed (SIGABRT) in fmi2DoStep at t = 0.011 s"]),
+        ("EXIT", 60.0, 2048, &["ended the host process (exit status 3) in fmi2DoStep at t = 0.011 s"]),
+        (
+            "SPIN",
+            0.5,
+            2048,
+            &["): fmi2DoStep at t = 0.011 s did not return within 0.5 s (call_timeout); the host was killed"],
+        ),
+        ("ALLOC", 60.0, 512, &["crashed (SIGSEGV) in fmi2DoStep at t = 0.011 s", "bounded to 512 MiB"]),
+    ];
+    for (fault, timeout, mib, parts) in cases {
+        let path = c_fmu(&fault.to_lowercase(), &[&format!("FAULT={fault}")]);
+        let block = isolate::block(&path, "crash", &Default::default(), &iso(timeout, mib)).unwrap();
+        let pid = block.host_pid();
+        assert!(alive(pid), "{fault}: the host runs");
+        let mut plant = Instance::new("crash", Box::new(block));
+        plant.set("fail_at", 0.0105).unwrap();
+        let mut sys = driven(plant);
+        let e = sys.run_steps(100).unwrap_err().to_string();
+        eprintln!("{fault}: {e}");
+        has(&e, &["FMU 'crash' (twomass_c)"]);
+        has(&e, parts);
+        assert_eq!(sys.step_count(), 11, "{fault}: the run stops at the faulting step: {e}");
+        let again = sys.step().unwrap_err().to_string();
+        assert!(again.contains("FMU 'crash'"), "{fault}: the instance stays failed: {again}");
+        assert!(!alive(pid), "{fault}: the host {pid} is gone and reaped");
+        drop(sys);
+    }
+}
+
+/// Every value of every step, as bits.
+fn trace(sys: &mut torsion_master::System, steps: u64) -> Vec<u64> {
+    let names = ["crash.w_m", "crash.phi_m", "crash.w_l", "crash.phi_l", "src.y"];
+    let mut out = Vec::new();
+    for _ in 0..steps {
+        sys.step().unwrap();
+        out.extend(names.iter().map(|n| sys.get(n).unwrap().to_bits()));
+    }
+    out
+}
+
+#[test]
+fn an_isolated_fmu_gives_the_bits_of_the_in_process_one_through_save_and_restore() {
+    let path = c_fmu("plain", &[]);
+    let run = |plant: Instance| {
+        let mut sys = driven(plant);
+        let mut t = trace(&mut sys, 300);
+        let snap = sys.snapshot();
+        let ahead = trace(&mut sys, 200);
+        sys.restore(&snap).unwrap();
+        let again = trace(&mut sys, 200);
+        assert_eq!(ahead, again, "a restore replays the same bits");
+        t.extend(ahead);
+        t
+    };
+    let mut native = Fmu::open(&path).unwrap().instantiate("crash").unwrap();
+    native.set("Jl", 7.5e-3).unwrap();
+    let mut isolated = isolate::instantiate(&path, "crash", &Default::default(), &iso(60.0, 2048)).unwrap();
+    isolated.set("Jl", 7.5e-3).unwrap();
+    let (a, b) = (run(native), run(isolated));
+    assert_eq!(a.len(), 500 * 5);
+    assert!(a == b, "isolated and in-process FMU differ");
+}
