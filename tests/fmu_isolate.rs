@@ -201,3 +201,107 @@ fn an_isolated_fmu_gives_the_bits_of_the_in_process_one_through_save_and_restore
     assert_eq!(a.len(), 500 * 5);
     assert!(a == b, "isolated and in-process FMU differ");
 }
+
+/// `torsion <args>` in `dir`: (success, stdout, stderr).
+fn torsion(dir: &Path, args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_torsion")).current_dir(dir).args(args).output().unwrap();
+    let s = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+    (out.status.success(), s(&out.stdout), s(&out.stderr))
+}
+
+/// Hosts (`… __torsion-fmu-host`) whose parent is not this test process: orphans of a CLI run.
+fn stray_hosts() -> Vec<String> {
+    let me = std::process::id().to_string();
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let cmd = std::fs::read(e.path().join("cmdline")).unwrap_or_default();
+        if !String::from_utf8_lossy(&cmd).contains(isolate::HOST_ARG) {
+            continue;
+        }
+        let stat = std::fs::read_to_string(e.path().join("stat")).unwrap_or_default();
+        let ppid = stat.rsplit_once(')').and_then(|(_, r)| r.split_whitespace().nth(1)).unwrap_or("");
+        if ppid != me {
+            out.push(format!("{} (parent {ppid})", e.file_name().to_string_lossy()));
+        }
+    }
+    out
+}
+
+/// The study script of the Monte Carlo tests: `fail_at` uniform on [0, 0.2] s, runs of 0.1 s.
+const MC: &str = r#"
+let sys = system(1e-3);
+sys.add("src", "Sine", #{ amplitude: 0.3, freq: 7.0 });
+sys.add_fmu("crash", "crash.fmu", #{ Jl: 7.5e-3 }, OPTIONS);
+sys.connect("src.y", "crash.tau");
+sys.record("crash.w_l", "w_l");
+let t = monte_carlo(sys, 0.1, 16, #{ "crash.fail_at": #{ uniform: [0.0, 0.2] } },
+                    #{ metrics: #{ w_l: ["final", "max_abs"] }, seed: 3, name: "mc" });
+assert_true("every row is in the table", t.len() == 16);
+"#;
+
+/// Run [`MC`] over `fmu` with `options` (rhai map) and `flags`; the rows of `mc.csv`.
+fn mc(tag: &str, fmu: &Path, options: &str, flags: &[&str]) -> Vec<String> {
+    let dir = work().join(format!("mc_{tag}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("s")).unwrap();
+    std::fs::copy(fmu, dir.join("s/crash.fmu")).unwrap();
+    std::fs::write(dir.join("s/mc.rhai"), MC.replace("OPTIONS", options)).unwrap();
+    let mut args = vec!["run", "s", "--out", "out", "--threads", "2"];
+    args.extend(flags);
+    let (ok, out, err) = torsion(&dir, &args);
+    assert!(ok, "{tag}: torsion run ends normally\n{out}\n{err}");
+    assert!(!out.contains("twomass_c:") && !err.contains("twomass_c:"), "{tag}: no FMU output in torsion's");
+    let csv = std::fs::read_to_string(dir.join("out/mc/mc.csv")).unwrap();
+    csv.lines().map(str::to_string).collect()
+}
+
+#[test]
+fn a_monte_carlo_over_a_crashing_fmu_keeps_its_good_rows_bit_for_bit() {
+    let plain = c_fmu("mc_plain", &[]);
+    let segv = c_fmu("mc_segv", &["FAULT=SEGV"]);
+    let native = mc("native", &plain, "#{}", &[]);
+    let by_flag = mc("flag", &segv, "#{}", &["--isolate-fmus"]);
+    let by_option = mc("option", &segv, "#{ isolate: true, call_timeout: 5.0 }", &[]);
+    assert_eq!(native.len(), 17, "header and 16 rows: {native:?}");
+    assert_eq!(native[0], by_flag[0]);
+    let (mut good, mut bad) = (0, 0);
+    for (i, row) in native.iter().enumerate().skip(1) {
+        if row.contains("returned Error") {
+            bad += 1;
+            for iso in [&by_flag[i], &by_option[i]] {
+                has(iso, &["FMU 'crash' (twomass_c) crashed (SIGSEGV) in fmi2DoStep at t = "]);
+                let p = |r: &str| r.split(',').take(2).collect::<Vec<_>>().join(",");
+                assert_eq!(p(iso), p(row), "row {i}: the same run and parameter value");
+            }
+        } else {
+            good += 1;
+            assert_eq!(&by_flag[i], row, "row {i}: a good row is the in-process row");
+            assert_eq!(&by_option[i], row, "row {i}: a good row is the in-process row");
+        }
+    }
+    assert!(good >= 4 && bad >= 4, "the draw has good and crashing rows: {good} good, {bad} bad");
+    assert_eq!(stray_hosts(), Vec::<String>::new(), "no host outlives torsion run");
+}
+
+#[test]
+fn the_hosts_output_stays_out_of_torsions_and_the_csv_is_the_in_process_one() {
+    let fmu = c_fmu("chatty", &["CHATTY"]);
+    let dir = work().join("chatty");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(&fmu, dir.join("chatty.fmu")).unwrap();
+    let desc = r#"{"format": "torsion-system", "version": 1, "base_step": 0.001, "stop_time": 0.05,
+        "instances": [{"name": "src", "kind": "Sine", "params": {"amplitude": 0.3, "freq": 7.0}},
+                      {"name": "crash", "kind": "fmu", "path": "chatty.fmu", "params": {"Jl": 0.0075}}],
+        "connections": [{"from": "src.y", "to": "crash.tau"}],
+        "recording": {"vars": [{"path": "crash.w_l", "alias": "w_l"}, {"path": "crash.phi_m", "alias": "phi_m"}]}}"#;
+    std::fs::write(dir.join("chatty.json"), desc).unwrap();
+    let (ok, out, err) = torsion(&dir, &["simulate", "chatty.json", "--out", "native"]);
+    assert!(ok, "{out}\n{err}");
+    assert!(out.contains("twomass_c: doStep at t = 0.049"), "in process, the FMU writes into torsion's stdout");
+    let (ok, out, err) = torsion(&dir, &["simulate", "chatty.json", "--out", "iso", "--isolate-fmus"]);
+    assert!(ok, "{out}\n{err}");
+    assert!(!out.contains("twomass_c:") && !err.contains("twomass_c:"), "isolated, it does not:\n{out}\n{err}");
+    let csv = |d: &str| std::fs::read(dir.join(d).join("chatty.csv")).unwrap();
+    assert_eq!(csv("native"), csv("iso"), "the same CSV bytes");
+}
