@@ -3,8 +3,8 @@
 //! One request at a time: the parent writes the operands, then increments the
 //! request word `REQ` (release) and wakes the host if it sleeps; the host
 //! answers, stores the sequence number into `RESP` (release) and wakes the
-//! parent if it sleeps. A waiter spins first (a call is usually a microsecond
-//! or two of work in the FMU), then sets its sleep flag, re-reads the word and
+//! parent if it sleeps. A waiter spins for [`SPIN`] (zero: see there), then
+//! sets its sleep flag, re-reads the word and
 //! sleeps on it with `futex`; the waker wakes only when it finds the flag set
 //! (`SeqCst` on both: either the waiter sees the new word or the waker sees the
 //! flag), so a busy exchange makes no system call. The parent sleeps in slices
@@ -71,8 +71,12 @@ pub const AREA: usize = DATA + DATA_CAP;
 /// How long the parent sleeps at most before it looks at the host again.
 pub const SLICE: Duration = Duration::from_millis(20);
 
-/// Spin this long for an answer before sleeping.
-const SPIN: Duration = Duration::from_micros(50);
+/// Spin this long for an answer before sleeping. Zero: on the shared 2-core machine every
+/// spin measured slower than sleeping at once (a spinning side keeps the CPU the other side
+/// needs to answer; `sched_yield` hands it to another process for a whole time slice): 50 µs
+/// with yields 380–650 µs per step of the bench, 10 µs without 1000 µs, none 115–510 µs
+/// (docs/performance.md, "Isolated FMUs"). Kept as a knob for machines with idle cores.
+const SPIN: Duration = Duration::ZERO;
 
 /// Publish a new value of word `word` and wake the other side if it sleeps on it.
 pub fn publish(a: &Shared, word: usize, sleep: usize, value: u32) {
@@ -94,18 +98,11 @@ pub fn wait_for<E>(
 ) -> Result<(), E> {
     let wd: &AtomicU32 = a.word(word);
     let start = Instant::now();
-    let mut i = 0u32;
-    loop {
-        if wd.load(Ordering::Acquire) == value {
-            return Ok(());
-        }
-        i += 1;
-        if i % 64 == 0 {
-            if start.elapsed() > SPIN {
-                break;
+    while start.elapsed() <= SPIN {
+        for _ in 0..16 {
+            if wd.load(Ordering::Acquire) == value {
+                return Ok(());
             }
-            std::thread::yield_now();
-        } else {
             std::hint::spin_loop();
         }
     }

@@ -19,10 +19,10 @@
 //!   [`Block`] call there on a copy of the value vector: the numbers are those of
 //!   the in-process importer by construction (the same code on the same bits),
 //!   snapshots included.
-//! - **Exchange**: one `memfd` area mapped by both (`os`), with a
-//!   spin-then-futex handshake per [`Block`] call (`link`): one call carries the
-//!   whole value vector in and out (inputs set, step, outputs read in one go); no
-//!   socket, no system call on a busy exchange.
+//! - **Exchange**: one `memfd` area mapped by both (`os`), with a futex
+//!   handshake per [`Block`] call (`link`; an optional spin first): one call
+//!   carries the whole value vector in and out (inputs set, step, outputs read in
+//!   one go); no socket, no serialization on the step path.
 //! - **Faults**: the parent looks at the host between sleeps (`waitpid`); death
 //!   by a signal or an exit becomes [`IsolatedBlock`]'s error (and that of every
 //!   later call), a call longer than [`IsolateOptions::call_timeout`] kills the
@@ -373,6 +373,12 @@ pub struct IsolatedBlock {
     last_log: RefCell<String>,
     /// Messages of snapshots that could not be taken because the host was gone.
     snap_errors: RefCell<Vec<String>>,
+    /// The FMU has outputs that depend on inputs or locals that are not fixed: its
+    /// `evaluate` reads something (see [`IsolatedBlock::evaluate`]).
+    evaluates: bool,
+    /// A `configure` or `set_state` since the last forwarded `evaluate` (after which the
+    /// in-process importer's `evaluate` reads every output).
+    dirty: bool,
 }
 
 /// Start a host for the FMU at `path` and instantiate it there as `name`.
@@ -419,6 +425,11 @@ pub fn block(
     };
     match reply {
         Ok(reply) => Ok(IsolatedBlock {
+            evaluates: reply.spec.vars.iter().any(|v| {
+                !v.depends_on.is_empty()
+                    || (v.causality == Causality::Local && v.variability != torsion_core::Variability::Fixed)
+            }),
+            dirty: false,
             spec: reply.spec,
             sample_time: reply.sample_time,
             model: reply.model,
@@ -582,6 +593,7 @@ impl Block for IsolatedBlock {
     }
 
     fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
+        self.dirty = true;
         let mut copy = v.to_vec();
         self.exchange(Op::Configure, f64::NAN, 0.0, &mut copy, false)
     }
@@ -591,7 +603,15 @@ impl Block for IsolatedBlock {
         self.exchange(Op::Initialize, t0, 0.0, v, true)
     }
 
+    /// Forwarded unless it would do nothing in the host: [`crate::FmuBlock::evaluate`] reads the
+    /// feedthrough outputs and the locals that are not fixed, and after a retune or a restore
+    /// every output; an FMU with neither and no retune or restore since the last evaluation
+    /// costs no exchange (one fewer round trip per step for a source or a plant).
     fn evaluate(&mut self, t: f64, v: &mut [f64]) {
+        if !self.evaluates && !self.dirty {
+            return;
+        }
+        self.dirty = false;
         if let Err(e) = self.exchange(Op::Evaluate, t, 0.0, v, true) {
             if self.dead.borrow().is_some() {
                 for (x, s) in v.iter_mut().zip(&self.spec.vars) {
@@ -657,6 +677,7 @@ impl Block for IsolatedBlock {
             host.call(Op::SetState, self.opt.call_timeout)
         };
         self.pending = None;
+        self.dirty = true;
         self.after(r, Op::SetState, self.t.get())
     }
 }

@@ -111,7 +111,7 @@ impl Shared {
 
     /// Copy `f64`s from offset `off` (8-aligned) into `dst`.
     pub fn read_f64s(&self, off: usize, dst: &mut [f64]) {
-        assert!(off % 8 == 0);
+        assert_eq!(off & 7, 0, "unaligned offset {off}");
         self.check(off, dst.len() * 8);
         // SAFETY: as for `read`; `f64` has no invalid bit patterns and `off` is aligned.
         unsafe { std::ptr::copy_nonoverlapping(self.ptr.as_ptr().add(off).cast::<f64>(), dst.as_mut_ptr(), dst.len()) }
@@ -119,7 +119,7 @@ impl Shared {
 
     /// Copy `src` to offset `off` (8-aligned).
     pub fn write_f64s(&self, off: usize, src: &[f64]) {
-        assert!(off % 8 == 0);
+        assert_eq!(off & 7, 0, "unaligned offset {off}");
         self.check(off, src.len() * 8);
         // SAFETY: as for `read_f64s`, in the other direction.
         unsafe { std::ptr::copy_nonoverlapping(src.as_ptr(), self.ptr.as_ptr().add(off).cast::<f64>(), src.len()) }

@@ -275,3 +275,27 @@ mod fuzz {
         }
     }
 }
+
+/// `isolate` and `call_timeout` belong to kind `fmu`; `call_timeout` is in (0, 86400] s; both
+/// survive a round trip and are not written when not set.
+#[test]
+fn isolate_and_call_timeout_are_for_fmus_and_bounded() {
+    let (path, msg) = json_err(&patched("\"kind\": \"Encoder\"", "\"kind\": \"Encoder\", \"isolate\": true"));
+    assert_eq!(path, "instances[2]");
+    assert!(
+        msg.contains("\"isolate\" and \"call_timeout\" are only for kind \"fmu\", not for kind \"Encoder\""),
+        "{msg}"
+    );
+    let fmu = "\"kind\": \"fmu\", \"path\": \"enc.fmu\"";
+    for bad in ["0.0", "-1.0", "86401.0"] {
+        let (path, msg) = json_err(&patched("\"kind\": \"Encoder\"", &format!("{fmu}, \"call_timeout\": {bad}")));
+        assert_eq!(path, "instances[2]");
+        assert!(msg.contains("s is outside (0, 86400] s"), "{bad}: {msg}");
+    }
+    let text = patched("\"kind\": \"Encoder\"", &format!("{fmu}, \"isolate\": true, \"call_timeout\": 2.5"));
+    let d = SystemDesc::from_json(&text, "x.json").unwrap();
+    assert!(d.instances[2].isolate);
+    assert_eq!(d.instances[2].call_timeout, Some(2.5));
+    assert_eq!(SystemDesc::from_json(&d.to_json(), "x.json").unwrap(), d);
+    assert!(!ip_bench().desc().unwrap().to_json().contains("isolate"), "not written when false");
+}

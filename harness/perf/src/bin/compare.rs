@@ -110,12 +110,28 @@ fn close_bench_fmus() {
 /// (2d): the master over the exported FMI 2.0 FMUs of the description's instances (parameters
 /// baked at export), imported with torsion-fmu, connected as the description.
 fn master_fmu(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
+    master_over_fmus(e, steps, false)
+}
+
+/// (2e): (2d) with every FMU in a host process of its own (`torsion_fmu::isolate`; this
+/// binary is the host), the hosts started anew for each run.
+fn master_fmu_isolated(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
+    master_over_fmus(e, steps, true)
+}
+
+fn master_over_fmus(e: &Experiment, steps: u64, isolated: bool) -> Result<[f64; 4], torsion_perf::Error> {
     let d = e.desc()?;
     let f = bench_fmus(&d)?;
     let mut b = torsion_master::SystemBuilder::new();
     for i in &d.instances {
         let fmu = f.iter().find(|(k, _)| k == i.kind.name()).map(|(_, f)| f).ok_or_else(|| other("FMU missing"))?;
-        b.add(fmu.instantiate(&i.name).map_err(other)?)?;
+        let inst = if isolated {
+            let opt = torsion_fmu::isolate::IsolateOptions::default();
+            torsion_fmu::isolate::instantiate(fmu.path(), &i.name, &Default::default(), &opt)
+        } else {
+            fmu.instantiate(&i.name)
+        };
+        b.add(inst.map_err(other)?)?;
     }
     for c in &d.connections {
         b.connect(&c.from, &c.to)?;
@@ -133,7 +149,7 @@ fn dyn_check(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error
     fused::dyn_loop(e, steps, true)
 }
 
-const RUST_ROWS: [(&str, &str, RunFn); 11] = [
+const RUST_ROWS: [(&str, &str, RunFn); 12] = [
     ("fused", "(1) hand-fused equations, static, no master (floor)", fused::equations),
     ("blocks", "(1b) library block structs, static dispatch, no master", fused::blocks),
     ("dyn", "(1c) minimal loop over dyn Block instances, no checks", dyn_nocheck),
@@ -144,6 +160,11 @@ const RUST_ROWS: [(&str, &str, RunFn); 11] = [
     ("master-rec", "(2b) torsion master, Recorder of 6 columns", master_recorded),
     ("master-jacobi", "(2c) torsion master, Jacobi coupling (libcosim's algorithm)", master_jacobi),
     ("master-fmu", "(2d) torsion master over the 4 exported FMI 2.0 FMUs (torsion-fmu import)", master_fmu),
+    (
+        "master-fmu-isolated",
+        "(2e) (2d) with each FMU in a host process of its own (isolate; CPU columns: this process only)",
+        master_fmu_isolated,
+    ),
     ("master-linear", "(5r) torsion master, linear loop (no encoder/limit)", master_linear),
 ];
 
@@ -375,6 +396,7 @@ fn python_rows(py: &Path, script: &Path, params: &str) -> Result<Vec<Row>, Strin
 }
 
 fn main() -> std::process::ExitCode {
+    torsion_fmu::isolate::serve_if_host(); // the host of row (2e)'s isolated FMUs
     let code = main_inner();
     close_bench_fmus();
     code
