@@ -11,7 +11,8 @@
 //!   inside the run crash and record the error, the other rows are byte-identical to
 //!   the in-process study of the same FMU built without the fault (where those rows
 //!   end with an `fmi2Error` instead), and `torsion run` ends normally;
-//! - the host's stdout and stderr never reach torsion's (`torsion simulate --isolate-fmus`).
+//! - the host's stdout and stderr never reach torsion's (`torsion simulate --isolate-fmus`);
+//! - rhai `add_fmu` options are checked by name and range.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -304,4 +305,28 @@ fn the_hosts_output_stays_out_of_torsions_and_the_csv_is_the_in_process_one() {
     assert!(!out.contains("twomass_c:") && !err.contains("twomass_c:"), "isolated, it does not:\n{out}\n{err}");
     let csv = |d: &str| std::fs::read(dir.join(d).join("chatty.csv")).unwrap();
     assert_eq!(csv("native"), csv("iso"), "the same CSV bytes");
+}
+
+#[test]
+fn add_fmu_options_are_checked_by_name() {
+    let fmu = c_fmu("opts", &[]);
+    for (opts, expect) in [
+        ("#{ isolate: 1 }", "isolate must be true or false"),
+        ("#{ call_timeout: -1.0 }", "call_timeout = -1 s is outside (0, 86400] s"),
+        ("#{ isolated: true }", "unknown option 'isolated'; options: isolate, call_timeout"),
+    ] {
+        let dir = work().join("opts");
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("s")).unwrap();
+        std::fs::copy(&fmu, dir.join("s/crash.fmu")).unwrap();
+        let script = format!("let sys = system(1e-3);\nsys.add_fmu(\"crash\", \"crash.fmu\", #{{}}, {opts});\n");
+        std::fs::write(dir.join("s/o.rhai"), script).unwrap();
+        let (ok, out, err) = torsion(&dir, &["run", "s", "--out", "out"]);
+        let summary = std::fs::read_to_string(dir.join("out/summary.json")).unwrap_or_default();
+        assert!(!ok, "{opts}: the script fails");
+        assert!(
+            summary.contains(expect) || out.contains(expect) || err.contains(expect),
+            "{opts}: {summary}\n{out}\n{err}"
+        );
+    }
 }
