@@ -37,6 +37,9 @@ pub struct SimulateArgs {
     /// Most bytes of the CSV written.
     #[arg(long, value_name = "BYTES", default_value_t = torsion_script::runner::DEFAULT_MAX_OUTPUT)]
     pub max_output: u64,
+    /// Run every FMU instance in a host process of its own (as `isolate: true`; docs/fmi.md, "Isolation").
+    #[arg(long)]
+    pub isolate_fmus: bool,
 }
 
 impl SimulateArgs {
@@ -51,6 +54,7 @@ impl SimulateArgs {
             max_steps: l.max_steps,
             max_values: l.max_values,
             max_output: torsion_script::runner::DEFAULT_MAX_OUTPUT,
+            isolate_fmus: false,
         }
     }
 }
@@ -118,6 +122,9 @@ fn check_limits(desc: &SystemDesc, t_end: f64, args: &SimulateArgs) -> anyhow::R
 
 /// Load `args.file`, run it to the stop time, write the CSV.
 pub fn simulate(args: &SimulateArgs) -> anyhow::Result<Simulated> {
+    if args.isolate_fmus {
+        torsion_master::desc::set_isolate_all_fmus(true);
+    }
     let is_ssp = args.file.extension().is_some_and(|e| e == "ssp") || args.file.is_dir();
     let desc = if is_ssp { torsion_ssp::import(&args.file)? } else { SystemDesc::load(&args.file)? };
     let t_end = match (args.t_end, desc.stop_time) {

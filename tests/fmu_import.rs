@@ -944,6 +944,8 @@ fn a_study_of_a_once_per_process_fmu_gives_the_same_table_at_any_thread_count() 
         args: Default::default(),
         params: Default::default(),
         rate: None,
+        isolate: false,
+        call_timeout: None,
     });
     d.recording.vars.push(torsion_master::Record { path: "plant.w_l".into(), alias: "w".into() });
     d.set_param("plant.tau", 0.1).unwrap();
