@@ -290,7 +290,9 @@ fn fmu_archives_are_bounded_in_entry_size_and_count_before_unpacking() {
 fn the_time_limit_holds_inside_a_long_native_run_and_stop_times_are_checked() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let src = "let sys = system(0.000001);\nsys.add(\"s\", \"Sine\");\nsys.record(\"s.y\", \"y\");\nsys.every(1000);\nsys.run(19.0);\nassert_true(\"ran\", true);\n";
+    // 200 native runs of 1.9e7 base steps each (just under the step limit of one run): minutes at any
+    // speed, so only the time limit, checked inside the run, ends it within 1 s and a check interval.
+    let src = "let sys = system(0.000001);\nsys.add(\"s\", \"Sine\");\nsys.record(\"s.y\", \"y\");\nsys.every(1000000);\nfor i in 0..200 { sys.run(19.0); }\nassert_true(\"ran\", true);\n";
     write(&d.join("long.rhai"), src);
     let t = std::time::Instant::now();
     let o = torsion(&["run", "long.rhai", "--out", "o", "--timeout", "1"], d);

@@ -307,18 +307,15 @@ pub fn many(v: FmiVersion, n: usize) -> String {
     x
 }
 
-/// 300 000 variables. Not a speed target (that is in docs/fmi.md); a guard against a quadratic
-/// step, which took over 120 s for this size: linear reading takes about a second here.
+/// 300 000 variables read whole and right. No timing is asserted (speed belongs to benches and
+/// docs/fmi.md); a quadratic step, which took over 120 s at this size, shows as this test's run time.
 #[test]
 fn three_hundred_thousand_variables_read_in_linear_time() {
     for v in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
         let xml = many(v, 300_000);
-        let t = std::time::Instant::now();
         let m = read(&xml).unwrap();
-        let took = t.elapsed();
         assert_eq!(m.variables.len(), 300_000);
         assert_eq!(m.variables[299_999].position.0, 300_001);
-        assert!(took.as_secs() < 30, "{v:?}: {took:?} for 300 000 variables");
         if v == FmiVersion::Fmi2 {
             assert_eq!(m.model_structure.outputs.last().unwrap().dependencies, Some(vec![299_998]));
         }

@@ -20,10 +20,17 @@ fn cases() -> u32 {
     std::env::var("TORSION_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(64)
 }
 
+/// This test binary's own work folder next to it, emptied once per process: files a previous
+/// run left there (written by an older torsion, or by a failed run) are not taken for a user's.
 fn work() -> PathBuf {
-    let d = std::env::current_exe().unwrap().parent().unwrap().join("ssp_fuzz_work");
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    static W: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    W.get_or_init(|| {
+        let d = std::env::current_exe().unwrap().parent().unwrap().join("ssp_fuzz_work");
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    })
+    .clone()
 }
 
 /// The exported archive (bytes) and its SSD text.

@@ -10,10 +10,17 @@ use torsion_experiments::Experiment;
 use torsion_master::SystemDesc;
 use torsion_ssp::{export, import, ExportOptions};
 
+/// This test binary's own work folder next to it, emptied once per process: files a previous
+/// run left there (written by an older torsion, or by a failed run) are not taken for a user's.
 fn work() -> PathBuf {
-    let d = std::env::current_exe().unwrap().parent().unwrap().join("ssp_roundtrip_work");
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    static W: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    W.get_or_init(|| {
+        let d = std::env::current_exe().unwrap().parent().unwrap().join("ssp_roundtrip_work");
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    })
+    .clone()
 }
 
 fn bench() -> SystemDesc {
