@@ -15,6 +15,9 @@ pub use torsion_master as harness;
 
 pub mod cli;
 pub mod demo;
+/// `torsion design` (file `design.rs`; `design` is the re-exported design crate).
+#[path = "design.rs"]
+pub mod design_cli;
 pub mod export;
 pub mod export_ssp;
 pub mod run;

@@ -4,6 +4,7 @@
 //! - `torsion blocks [KIND]` — block kinds with their variable tables ([`torsion::describe_blocks`]);
 //!   `torsion blocks --fmu FILE.fmu` — an FMU's variables as torsion imports them ([`torsion::describe_fmu`]);
 //! - `torsion demo [--out DIR]` — the built-in demonstration run ([`torsion::demo`]);
+//! - `torsion design --plant FILE.json --controller KIND` — a speed loop for a plant file ([`torsion::design_cli`]);
 //! - `torsion run [PATH...]` — the rhai experiment scripts ([`torsion::run`]);
 //! - `torsion export-fmu KIND` — a block as an FMI 2.0 Co-Simulation FMU ([`torsion::export`]);
 //! - `torsion export-ssp FILE.json --out FILE.ssp` — a system as an SSP archive ([`torsion::export_ssp`]);
@@ -44,6 +45,8 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
     },
+    /// Design a speed controller (IP, MIP, MIPD, PI, PID) for a plant file and write the loop as files.
+    Design(Box<torsion::design_cli::DesignArgs>),
     /// Run rhai experiment scripts, report, plot, and exit non-zero on any failure.
     Run(torsion::run::RunArgs),
     /// Export a block kind as an FMI 2.0 Co-Simulation FMU.
@@ -72,6 +75,7 @@ fn main() -> ExitCode {
         Command::Demo { out } => torsion::demo::run(&out)
             .and_then(|report| torsion::cli::print(&report.to_string()))
             .map(|()| ExitCode::SUCCESS),
+        Command::Design(args) => torsion::design_cli::main(*args),
         Command::Run(args) => torsion::run::main(args),
         Command::ExportFmu(args) => torsion::export::main(args),
         Command::ExportSsp(args) => torsion::export_ssp::main(args),

@@ -12,12 +12,15 @@
 //!   `torsion demo`, `torsion sweep` and the perf workloads run;
 //! - [`design`]: the design step, the CRA design of 000 at the bench's `q` in physical units
 //!   ([`torsion_design::Gains`]);
+//! - [`commission`]: the one-command design of `torsion design` from a plant file (IP, m-IP,
+//!   m-IPD by CRA; PI, PID by partial pole placement with the J1 argmax and the ω_δmax cap);
 //! - [`qsweep`]: the q sweep of `torsion sweep` on the study machinery;
 //! - [`workloads`]: the experiments the benchmarks and the comparison run (the IP bench of
 //!   000 Fig. 13, its sweep variant, its linear loop, the backlash bench, a Monte Carlo study).
 #![forbid(unsafe_code)]
 
 pub mod bench;
+pub mod commission;
 pub mod design;
 mod error;
 mod experiment;
