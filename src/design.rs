@@ -179,8 +179,8 @@ pub fn table(c: &Commissioned) -> String {
         let _ = writeln!(s, "  {bound}");
         let _ = writeln!(
             s,
-            "  J1 = {} rad/s, J2 = {:.4}, bandwidth = {} rad/s, peak = {:.4}",
-            p.j1.map_or("none (peak >= M_T)".into(), |x| format!("{x:.4}")),
+            "  J1 = {}, J2 = {:.4}, bandwidth = {} rad/s, peak = {:.4}",
+            p.j1.map_or("none (peak >= M_T)".into(), |x| format!("{x:.4} rad/s")),
             p.j2,
             p.bandwidth.map_or("none".into(), |x| format!("{x:.4}")),
             p.peak

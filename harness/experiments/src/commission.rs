@@ -788,3 +788,175 @@ pub fn system_desc(c: &Commissioned) -> SystemDesc {
     d.recording.vars = rec.into_iter().map(|(p, a)| Record { path: p.into(), alias: a.into() }).collect();
     d
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::BenchParams;
+    use torsion_design::robust::omega_delta_max;
+    use torsion_design::Poly;
+
+    /// The plant of 001 Sec. 4 (r = 3, ξ_z = 0.005) in physical form, eq. 11: Jm = 1, Jl = k = 8, b = 0.08.
+    fn sec4(uncertainty: Option<Uncertainty>) -> PlantFile {
+        let params = PlantParams { jm: 1.0, jl: 8.0, ks: 8.0, b: 0.08, bm: 0.0, bl: 0.0 };
+        PlantFile { params, uncertainty }
+    }
+
+    fn bench_file(p: &BenchParams) -> PlantFile {
+        PlantFile { params: PlantParams { jm: p.jm, jl: p.jl, ks: p.ks, b: 0.0, bm: 0.0, bl: 0.0 }, uncertainty: None }
+    }
+
+    fn rel(a: f64, b: f64) -> f64 {
+        (a - b).abs() / b.abs()
+    }
+
+    #[test]
+    fn cra_gains_are_design_cra_of_the_000_bench_and_eq_23() {
+        // 000 Sec. IV bench (m = 0, n = 5, q = 0.2751): eq. 23 K_p* = 5/(4√2), K_i* = 1/4.
+        let p = BenchParams::paper(0, 5).unwrap();
+        for (kind, ctrl) in [(Kind::Ip, Controller::Ip), (Kind::Mip, Controller::Mip), (Kind::Mipd, Controller::Mipd)] {
+            let c = design(&bench_file(&p), &Options::new(kind)).unwrap();
+            let want = crate::design::cra(&p, ctrl).unwrap().gains;
+            let g = c.gains;
+            for (a, b) in [(g.kp, want.kp), (g.ki, want.ki), (g.kd, want.kd), (g.td, want.td)] {
+                assert!((a - b).abs() <= 1e-12 * b.abs().max(1e-300), "{kind}: {g:?} vs {want}");
+            }
+            assert!(c.stable, "{kind}: {}", c.stability);
+        }
+        let c = design(&bench_file(&p), &Options::new(Kind::Ip)).unwrap();
+        assert!((c.normalized.kp - 5.0 / (4.0 * 2f64.sqrt())).abs() < 1e-12 && (c.normalized.ki - 0.25).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pi_at_001_sec_4_is_the_j1_argmax_with_the_printed_gains() {
+        // 001 Sec. 4: max J1 = 1.12 rad/s at ω* = 0.65, K_p = 6.41, K_i = 1.37 (printed to 2-3 digits;
+        // the refined argmax here is ω* ≈ 0.675, docs/papers.md).
+        let mut o = Options::new(Kind::Pi);
+        o.wp = Some(1.0);
+        let c = design(&sec4(None), &o).unwrap();
+        let p = c.placement.as_ref().unwrap();
+        let np = NormalizedPlant::new(3.0, 0.005).unwrap();
+        let best = j1_argmax(&np, 1.0, 1.0, DEFAULT_M_T, SCAN_POINTS).unwrap();
+        assert_eq!((c.gains.kp, c.gains.ki, p.w_star), (best.gains.kp, best.gains.ki, best.w_s), "Jm = ω_z = 1");
+        assert!(rel(c.gains.kp, 6.41) < 0.01 && rel(c.gains.ki, 1.37) < 0.01, "{:?}", c.gains);
+        assert!(rel(p.j1.unwrap(), 1.12) < 0.01 && p.active_bound == "J1" && p.w_delta_max.is_none(), "{p:?}");
+        // PID of Sec. 4: K_d = 2, τ = 0.125, ω* = 1 → K_p = 9.89, K_i = 2.94 printed (computed 9.94, 2.96).
+        let mut o = Options::new(Kind::Pid);
+        (o.kd, o.tau, o.omega_star) = (2.0, 0.125, Some(1.0));
+        let c = design(&sec4(None), &o).unwrap();
+        let want = place_pid_shifted(&np, 2.0, 0.125, 1.0, 1.0, 1.0, 0.0).unwrap();
+        assert_eq!((c.gains.kp, c.gains.ki, c.gains.kd, c.gains.td), (want.kp, want.ki, want.kd, want.tau));
+        assert!(rel(c.gains.kp, 9.89) < 0.01 && rel(c.gains.ki, 2.94) < 0.01, "{:?}", c.gains);
+    }
+
+    #[test]
+    fn physical_units_scale_by_jm_and_omega_z() {
+        // The Sec. 4 plant with Jm = 2e-3 kg.m2 and ω_z = 50 rad/s: K_p = Jm ω_z K̂_p, K_i = Jm ω_z² K̂_i,
+        // ω* = ω_z ω̂* (001 step 6), the normalized design unchanged.
+        let (jm, wz): (f64, f64) = (2e-3, 50.0);
+        let jl = 8.0 * jm;
+        let ks = wz * wz * jl;
+        let b = 2.0 * 0.005 * (ks * jl).sqrt();
+        let f = PlantFile { params: PlantParams { jm, jl, ks, b, bm: 0.0, bl: 0.0 }, uncertainty: None };
+        let mut o = Options::new(Kind::Pi);
+        o.wp = Some(1.0);
+        let c = design(&f, &o).unwrap();
+        let n = design(&sec4(None), &o).unwrap();
+        assert!(rel(c.gains.kp, jm * wz * n.gains.kp) < 1e-9 && rel(c.gains.ki, jm * wz * wz * n.gains.ki) < 1e-9);
+        let (p, q) = (c.placement.unwrap(), n.placement.unwrap());
+        assert!(rel(p.w_star, wz * q.w_star) < 1e-9 && rel(p.j1.unwrap(), wz * q.j1.unwrap()) < 1e-9);
+        let (a, b) = (c.predicted.unwrap(), n.predicted.unwrap());
+        assert!(rel(a.rise_time, b.rise_time / wz) < 1e-6 && (a.overshoot - b.overshoot).abs() < 1e-6);
+    }
+
+    /// `|δ(iω)|` of an unmodelled lag `P = P_n/(τ_s s + 1)`: `δ = −τ_s s/(τ_s s + 1)` (normalized time).
+    fn lag(ts: f64, wz: f64) -> (Uncertainty, Tf) {
+        let w: Vec<f64> = (0..2000).map(|k| wz * 10f64.powf(-3.0 + 6.0 * k as f64 / 1999.0)).collect();
+        let delta = w.iter().map(|x| (ts * x / wz) / (1.0 + (ts * x / wz).powi(2)).sqrt()).collect();
+        (Uncertainty { w, delta }, Tf::new(Poly::new(&[0.0, -ts]), Poly::new(&[1.0, ts])))
+    }
+
+    #[test]
+    fn omega_delta_max_caps_the_j1_argmax_only_when_the_uncertainty_says_so() {
+        let np = NormalizedPlant::new(3.0, 0.005).unwrap();
+        let mut o = Options::new(Kind::Pi);
+        o.wp = Some(1.0);
+        // A large lag (τ_s = 10/ω_z): ω_δmax of the exact δ (torsion_design::robust) lies below the J1
+        // argmax ≈ 0.675, so the cap is active and ω* = ω_δmax.
+        let (u, d) = lag(10.0, 1.0);
+        let exact = omega_delta_max(&np, 1.0, &d, SCAN_POINTS).unwrap();
+        assert!(exact < 0.6, "the test needs an active cap: {exact}");
+        let c = design(&sec4(Some(u)), &o).unwrap();
+        let p = c.placement.unwrap();
+        assert_eq!(p.active_bound, "omega_delta_max");
+        assert_eq!(p.w_star, p.w_delta_max.unwrap());
+        assert!(rel(p.w_star, exact) < 0.01, "sampled {} vs exact {exact}", p.w_star);
+        assert!(p.robust_norm.unwrap() < 1.0 + 1e-6);
+        // A small lag (τ_s = 0.01): ω_δmax is above the argmax, the cap is inactive.
+        let (u, d) = lag(0.01, 1.0);
+        let exact = omega_delta_max(&np, 1.0, &d, SCAN_POINTS).unwrap();
+        let c = design(&sec4(Some(u)), &o).unwrap();
+        let p = c.placement.unwrap();
+        assert_eq!(p.active_bound, "J1");
+        assert!(p.w_delta_max.unwrap() > p.w_star && rel(p.w_delta_max.unwrap(), exact) < 0.01, "{p:?} vs {exact}");
+        // A given ω* above ω_δmax is capped too.
+        let (u, _) = lag(10.0, 1.0);
+        o.omega_star = Some(0.9);
+        let p = design(&sec4(Some(u)), &o).unwrap().placement.unwrap();
+        assert_eq!(p.active_bound, "omega_delta_max");
+    }
+
+    #[test]
+    fn bad_plant_files_and_options_name_the_json_path_or_option() {
+        let e = |t: &str| PlantFile::parse(t).unwrap_err().to_string();
+        assert!(e(r#"{"kind": "TwoMass"}"#).contains("params: missing"));
+        assert!(e(r#"{"params": {"Jl": 1, "Ks": 1}}"#).contains("params.Jm: missing"));
+        assert!(
+            e(r#"{"params": {"Jm": -1, "Jl": 1, "Ks": 1}}"#).contains("params.Jm: -1 is out of range; allowed: > 0")
+        );
+        assert!(e(r#"{"params": {"Jm": 1, "Jl": 1, "Ks": 1, "b": -0.1}}"#).contains("params.b: -0.1"));
+        assert!(e(r#"{"params": {"Jm": 1, "Jl": "x", "Ks": 1}}"#).contains("params.Jl: \"x\" is not a finite number"));
+        assert!(e(r#"{"params": {"Jm": 1, "Jl": 1, "Ks": 1}, "uncertainty": {"w": [1, 0.5], "delta": [0, 0]}}"#)
+            .contains("uncertainty.w[1]"));
+        assert!(e(r#"{"params": {"Jm": 1, "Jl": 1, "Ks": 1}, "uncertainty": {"w": [1], "delta": []}}"#)
+            .contains("uncertainty: w has 1 and delta 0 points"));
+        assert!(e("[1]").contains("$: must be an object"));
+        let extra = r#"{"kind": "TwoMass", "params": {"Jm": 1, "Jl": 8, "Ks": 8, "b": 0.08}, "wr": 3, "fit": {"band": [1, 2]}}"#;
+        assert_eq!(PlantFile::parse(extra).unwrap(), sec4(None), "identify's extra keys are ignored");
+        assert!("PIDD".parse::<Kind>().unwrap_err().to_string().contains("--controller: 'PIDD' is unknown"));
+        assert_eq!("m-ipd".parse::<Kind>().unwrap(), Kind::Mipd);
+        let msg = design(&sec4(None), &Options::new(Kind::Pi)).unwrap_err().to_string();
+        assert!(msg.contains("--controller: PI needs a way to choose ω*") && msg.contains("--omega-star"), "{msg}");
+        let mut o = Options::new(Kind::Pi);
+        o.omega_star = Some(5.0);
+        let msg = design(&sec4(None), &o).unwrap_err().to_string();
+        assert!(msg.contains("--omega-star: 5 rad/s is above ω*_max = 1 rad/s"), "{msg}");
+        let mut o = Options::new(Kind::Ip);
+        o.kd = 1.0;
+        assert!(design(&sec4(None), &o).unwrap_err().to_string().contains("--kd: is for --controller PID"));
+        // The undamped bench has ξ_z = 0, outside the 001 normalization (0 < ξ_z < 1).
+        let p = BenchParams::paper(0, 5).unwrap();
+        let mut o = Options::new(Kind::Pi);
+        o.omega_star = Some(5.0);
+        let msg = design(&bench_file(&p), &o).unwrap_err().to_string();
+        assert!(msg.contains("xi_z"), "{msg}");
+    }
+
+    #[test]
+    fn the_system_description_is_the_designed_loop() {
+        let p = BenchParams::paper(0, 5).unwrap();
+        let mut o = Options::new(Kind::Mipd);
+        (o.limit, o.encoder, o.method) = (Some(3.84), Some(8000), Some(1));
+        let c = design(&bench_file(&p), &o).unwrap();
+        let d = system_desc(&c);
+        d.check().unwrap();
+        let ctrl = d.instances.iter().find(|i| i.name == "ctrl").unwrap();
+        for (n, v) in [("Kp", c.gains.kp), ("Ki", c.gains.ki), ("Kd", c.gains.kd), ("Td", c.gains.td), ("u_max", 3.84)]
+        {
+            assert_eq!(ctrl.params.get(n), Some(v), "{n}");
+        }
+        assert_eq!(ctrl.params.get("method"), Some(1.0));
+        assert!(d.connections.iter().any(|k| k.from == "enc.w" && k.to == "ctrl.y"));
+        assert_eq!(d.stop_time, Some(c.stop_time));
+    }
+}
