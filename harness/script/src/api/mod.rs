@@ -3,6 +3,7 @@
 //! - [`system`]: `system(h)`, `System` (a description of a co-simulation), `Run`, `Series`;
 //! - [`mod@bench`]: `bench(m, n)`, `bench_system(...)` (the 000 test bench);
 //! - [`design`]: the design functions of both papers (`design_ip`, `pi_place`, `j1`, ...);
+//! - [`commission`]: `design(plant, controller, opts)`, the one-command design of `torsion design`;
 //! - [`report`]: metrics, assertions, key metrics, files, figures, progress;
 //! - [`study`]: `sweep`, `monte_carlo` and their result `Table` (parallel, sharded).
 //!
@@ -10,6 +11,7 @@
 //! column) instead of panicking.
 
 pub mod bench;
+pub mod commission;
 pub mod design;
 pub mod fmi;
 pub mod report;
@@ -194,6 +196,7 @@ pub fn engine(limits: &EngineLimits) -> Engine {
     system::register(&mut e);
     bench::register(&mut e);
     design::register(&mut e);
+    commission::register(&mut e);
     report::register(&mut e);
     fmi::register(&mut e);
     study::register(&mut e);
