@@ -141,3 +141,50 @@ fn encoder_limit_and_method_reach_the_system_and_bad_input_writes_nothing() {
         assert!(!d.join(&o).exists(), "case {i}: no output folder or file is written");
     }
 }
+
+#[test]
+fn export_fmu_writes_the_tuned_controller() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    std::fs::write(d.join("sec4.json"), r#"{"params": {"Jm": 1, "Jl": 8, "Ks": 8, "b": 0.08}}"#).unwrap();
+    let args = [
+        "design",
+        "--plant",
+        "sec4.json",
+        "--controller",
+        "PID",
+        "--kd",
+        "2",
+        "--tau",
+        "0.125",
+        "--omega-star",
+        "1",
+        "--export-fmu",
+        "--out",
+        "f",
+    ];
+    let (mut ok, mut out) = torsion(&args, d);
+    if !ok && out.contains("libtorsion_fmi") {
+        // The FMU binary is built by `cargo test --workspace`; a lone `--test design_cli` may lack it.
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let st = Command::new(cargo)
+            .args(["build", "--profile", "test", "-p", "torsion-fmi"])
+            .current_dir(root)
+            .status()
+            .unwrap();
+        assert!(st.success());
+        (ok, out) = torsion(&args, d);
+    }
+    assert!(ok, "{out}");
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("f/design.json")).unwrap()).unwrap();
+    let fmu = torsion::fmu::Fmu::open(&d.join("f/controller.fmu")).unwrap();
+    let spec = fmu.spec();
+    let start = |n: &str| spec.vars.iter().find(|v| v.name == n).unwrap().start;
+    assert!(spec.kind.ends_with("PID2DoF"), "{}", spec.kind);
+    for (var, key) in [("Kp", "kp"), ("Ki", "ki"), ("Kd", "kd"), ("tau", "td")] {
+        assert_eq!(start(var), j["gains"][key].as_f64().unwrap(), "{var}");
+    }
+    assert_eq!(start("Ts"), 1e-3);
+}
