@@ -179,7 +179,7 @@ fn export_fmu_writes_the_tuned_controller() {
     assert!(ok, "{out}");
     let j: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("f/design.json")).unwrap()).unwrap();
-    let fmu = torsion::fmu::Fmu::open(&d.join("f/controller.fmu")).unwrap();
+    let fmu = torsion::fmu::Fmu::open(d.join("f/controller.fmu")).unwrap();
     let spec = fmu.spec();
     let start = |n: &str| spec.vars.iter().find(|v| v.name == n).unwrap().start;
     assert!(spec.kind.ends_with("PID2DoF"), "{}", spec.kind);

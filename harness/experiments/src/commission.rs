@@ -185,6 +185,7 @@ fn plant_err<T>(path: &str, message: impl Into<String>) -> Result<T, CommissionE
     Err(CommissionError::Plant { path: path.into(), message: message.into() })
 }
 
+/// A finite number (so the range checks below need no NaN guard).
 fn number(v: &Value, path: &str) -> Result<f64, CommissionError> {
     match v.as_f64() {
         Some(x) if x.is_finite() => Ok(x),
@@ -220,10 +221,10 @@ impl PlantFile {
                 None => 0.0,
                 Some(x) => number(x, &path)?,
             };
-            if required && !(x > 0.0) {
+            if required && x <= 0.0 {
                 return plant_err(&path, format!("{x} is out of range; allowed: > 0"));
             }
-            if !(x >= 0.0) {
+            if x < 0.0 {
                 return plant_err(&path, format!("{x} is out of range; allowed: >= 0"));
             }
             Ok(x)
@@ -262,10 +263,10 @@ impl PlantFile {
             );
         }
         for i in 0..w.len() {
-            if !(w[i] > 0.0) || (i > 0 && !(w[i] > w[i - 1])) {
+            if w[i] <= 0.0 || (i > 0 && w[i] <= w[i - 1]) {
                 return plant_err(&format!("uncertainty.w[{i}]"), format!("{}: need > 0 and increasing", w[i]));
             }
-            if !(delta[i] >= 0.0) {
+            if delta[i] < 0.0 {
                 return plant_err(&format!("uncertainty.delta[{i}]"), format!("{}: need >= 0", delta[i]));
             }
         }
