@@ -20,6 +20,7 @@ pub mod demo;
 pub mod design_cli;
 pub mod export;
 pub mod export_ssp;
+pub mod identify;
 pub mod run;
 pub mod simulate;
 pub mod study;
@@ -108,7 +109,14 @@ pub fn describe_fmu(path: &std::path::Path) -> anyhow::Result<String> {
     let d = fmu.description();
     let spec = fmu.spec();
     let mut out = String::new();
-    writeln!(out, "{} — {} (FMI {} Co-Simulation, {})", spec.kind, spec.description, d.version.text(), path.display())?;
+    writeln!(
+        out,
+        "{} — {} (FMI {} Co-Simulation, {})",
+        spec.kind,
+        spec.description,
+        d.version.label(),
+        path.display()
+    )?;
     let cs = &d.cs;
     writeln!(
         out,

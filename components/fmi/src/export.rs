@@ -22,13 +22,14 @@ use crate::binary::{self, BinaryError};
 use crate::config::{ArgValue, FmuConfig};
 use crate::model::{model_description, ModelOptions};
 use crate::model3::model_description3;
-pub use crate::slave::Api as FmiVersion;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 use torsion_blocks::{Arg, Args};
+use torsion_core::output::{OutFile, Replace};
 use torsion_core::{BlockSpec, Causality};
+pub use torsion_fmi_schema::FmiVersion;
 
 /// What to bake into the FMU besides the kind.
 #[derive(Debug, Clone, Default)]
@@ -76,6 +77,19 @@ impl Settings {
 /// Errors of [`export`]; each names the kind and what to fix.
 #[derive(Debug, Error)]
 pub enum ExportError {
+    #[error(
+        "cannot export '{kind}' as FMI {}: the standard names no binaries/ folder for this machine ({machine})",
+        fmi.label()
+    )]
+    /// The FMI standard has no platform folder for this machine (see `torsion_fmi_schema::platform`).
+    NoPlatform {
+        /// The block kind.
+        kind: String,
+        /// The FMI version asked for.
+        fmi: FmiVersion,
+        /// `<os>/<arch>` of this machine.
+        machine: String,
+    },
     #[error("cannot export '{kind}': {source}")]
     /// The block cannot be built from the structural arguments.
     Build {
@@ -172,14 +186,11 @@ impl Prepared {
     pub fn documentation(&self) -> String {
         crate::doc::index_html(self.fmi, &self.spec, &self.summary, &self.values, &self.cfg.guid)
     }
-    /// Path of the binary inside the FMU (`binaries/<platform>/<modelIdentifier>.so`).
+    /// Path of the binary inside the FMU (`binaries/<platform>/<modelIdentifier>.so`; [`prepare`]
+    /// refuses a machine without a platform folder, so this is `binaries/?/…` only for a `Prepared` made otherwise).
     pub fn binary_entry(&self) -> String {
-        format!(
-            "binaries/{}/{}{}",
-            binary::platform_of(self.fmi),
-            self.model_identifier(),
-            std::env::consts::DLL_SUFFIX
-        )
+        torsion_fmi_schema::platform::binary_entry(self.fmi, self.model_identifier())
+            .unwrap_or_else(|| format!("binaries/?/{}", self.model_identifier()))
     }
     /// Write `resources/` (torsion.json and shipped files) into `dir`.
     pub fn write_resources(&self, dir: &Path) -> std::io::Result<()> {
@@ -195,6 +206,13 @@ impl Prepared {
 /// Check the settings and produce the FMU content (module docs).
 pub fn prepare(kind: &str, settings: &Settings) -> Result<Prepared, ExportError> {
     let build = |source| ExportError::Build { kind: kind.to_string(), source: Box::new(source) };
+    if binary::platform_of(settings.fmi).is_none() {
+        return Err(ExportError::NoPlatform {
+            kind: kind.to_string(),
+            fmi: settings.fmi,
+            machine: torsion_fmi_schema::platform::this_machine(),
+        });
+    }
     let info = torsion_blocks::kinds().iter().find(|k| k.kind == kind);
     let block = torsion_blocks::create(kind, &settings.args).map_err(build)?;
     let mut inst = torsion_core::Instance::new("export", block);
@@ -281,7 +299,9 @@ pub struct Exported {
 }
 
 /// Export `kind` with `settings` as an FMI 2.0 or 3.0 ([`Settings::fmi`]) Co-Simulation FMU at `out_path`
-/// (parent folders are created; an existing file is replaced atomically).
+/// (parent folders are created; the file is written through [`torsion_core::output::OutFile`]:
+/// an existing file is replaced, atomically, only when torsion wrote it — an FMU or SSP with
+/// torsion's archive comment, or a file its folder's manifest lists).
 pub fn export(kind: &str, settings: &Settings, out_path: &Path) -> Result<Exported, ExportError> {
     let p = prepare(kind, settings)?;
     let bin = binary::locate(settings.binary.as_deref())
@@ -302,21 +322,12 @@ pub fn export(kind: &str, settings: &Settings, out_path: &Path) -> Result<Export
     files.push(("documentation/index.html".into(), p.documentation().into_bytes(), false));
 
     let werr = |why: String| ExportError::Write { path: out_path.to_path_buf(), why };
-    if let Some(dir) = out_path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| werr(format!("cannot create the folder {}: {e}", dir.display())))?;
-    }
     if out_path.is_dir() {
         return Err(werr("it is a folder; give the .fmu file to write".into()));
     }
-    let tmp = out_path.with_extension("fmu.partial");
-    let entries = write_zip(&tmp, &files).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        werr(e)
-    })?;
-    std::fs::rename(&tmp, out_path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp); // never leave the .partial behind
-        werr(format!("cannot move {} into place: {e}", tmp.display()))
-    })?;
+    let mut out = OutFile::create(out_path, Replace::ListedOrArchive).map_err(|e| werr(e.to_string()))?;
+    let entries = write_zip(&mut out, &files).map_err(werr)?;
+    out.commit().map_err(|e| werr(e.to_string()))?;
     Ok(Exported {
         fmi: p.fmi,
         path: out_path.to_path_buf(),
@@ -348,11 +359,11 @@ pub fn entry_info(fmu: &Path, name: &str) -> Result<(u64, u32), String> {
     Ok((e.size(), e.crc32()))
 }
 
-fn write_zip(path: &Path, files: &[(String, Vec<u8>, bool)]) -> Result<Vec<String>, String> {
+fn write_zip(out: &mut OutFile, files: &[(String, Vec<u8>, bool)]) -> Result<Vec<String>, String> {
     use zip::write::SimpleFileOptions;
     use zip::CompressionMethod;
-    let f = std::fs::File::create(path).map_err(|e| e.to_string())?;
-    let mut z = zip::ZipWriter::new(std::io::BufWriter::new(f));
+    let mut z = zip::ZipWriter::new(out);
+    z.set_comment(torsion_core::output::ARCHIVE_COMMENT);
     let mut names = Vec::new();
     for (name, bytes, exe) in files {
         // The binary is large and compresses slowly: fastest deflate level for it.
@@ -364,7 +375,7 @@ fn write_zip(path: &Path, files: &[(String, Vec<u8>, bool)]) -> Result<Vec<Strin
         z.write_all(bytes).map_err(|e| e.to_string())?;
         names.push(name.clone());
     }
-    let mut w = z.finish().map_err(|e| e.to_string())?;
+    let w = z.finish().map_err(|e| e.to_string())?;
     w.flush().map_err(|e| e.to_string())?;
     Ok(names)
 }

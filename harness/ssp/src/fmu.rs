@@ -5,6 +5,7 @@ use crate::error::Error;
 use std::io::{Cursor, Read};
 use torsion_core::{Causality, VarType};
 use torsion_fmi::config::FmuConfig;
+use torsion_fmi_schema as schema;
 
 /// One `ScalarVariable` of an FMU.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,42 +37,93 @@ impl FmuVar {
 
 /// The bytes of entry `name` of the zip `bytes`, `None` if it has no such entry.
 pub fn entry(bytes: &[u8], file: &str, name: &str) -> Result<Option<Vec<u8>>, Error> {
-    let mut z = zip::ZipArchive::new(Cursor::new(bytes))
-        .map_err(|e| Error::at(file, "(archive)", format!("not a zip file: {e}")))?;
+    use torsion_core::output::{MAX_ARCHIVE_ENTRIES, MAX_ENTRY_BYTES};
+    let mut z = zip::ZipArchive::new(Cursor::new(bytes)).map_err(|e| Error::at(file, "(archive)", zip_error(&e)))?;
+    if z.len() > MAX_ARCHIVE_ENTRIES {
+        return Err(Error::at(
+            file,
+            "(archive)",
+            format!("{} entries, more than the limit of {MAX_ARCHIVE_ENTRIES} entries per archive", z.len()),
+        ));
+    }
     let mut e = match z.by_name(name) {
         Ok(e) => e,
         Err(_) => return Ok(None),
     };
-    let mut out = Vec::new();
-    e.read_to_end(&mut out).map_err(|e| Error::at(file, name, format!("cannot read: {e}")))?;
+    let too_big = |n: u64| {
+        Error::at(
+            file,
+            name,
+            format!("{n} bytes uncompressed, more than the limit of {MAX_ENTRY_BYTES} bytes per entry"),
+        )
+    };
+    if e.size() > MAX_ENTRY_BYTES {
+        return Err(too_big(e.size()));
+    }
+    let mut out = Vec::with_capacity(e.size() as usize);
+    (&mut e)
+        .take(MAX_ENTRY_BYTES + 1)
+        .read_to_end(&mut out)
+        .map_err(|x| Error::at(file, name, format!("cannot read: {}", io_zip_error(&x))))?;
+    if out.len() as u64 > MAX_ENTRY_BYTES {
+        return Err(too_big(out.len() as u64));
+    }
     Ok(Some(out))
 }
 
-/// The variables of the FMU `bytes` (named `file` in errors).
+/// A zip error in words: a truncated or damaged archive says so (not "i/o error").
+pub(crate) fn zip_error(e: &zip::result::ZipError) -> String {
+    match e {
+        zip::result::ZipError::Io(x) => format!("not a zip file, or a truncated one: {}", io_zip_error(x)),
+        e => format!("not a zip file, or a damaged one: {e}"),
+    }
+}
+
+/// An I/O error while unpacking: an unexpected end is a truncated archive.
+pub(crate) fn io_zip_error(e: &std::io::Error) -> String {
+    if e.kind() == std::io::ErrorKind::UnexpectedEof {
+        format!("the archive is truncated ({e})")
+    } else if e.kind() == std::io::ErrorKind::InvalidData {
+        format!("the archive is damaged ({e})")
+    } else {
+        e.to_string()
+    }
+}
+
+/// The variables of the FMU `bytes` (named `file` in errors), read by the one model-description
+/// reader ([`torsion_fmi_schema::read_from`], bounded): the FMI 2 and FMI 3 scalars of types torsion
+/// connects (Real / Float32 / Float64, the integer types and Enumeration, Boolean); String, Binary,
+/// Clock and array variables are left out.
 pub fn fmu_variables(bytes: &[u8], file: &str) -> Result<Vec<FmuVar>, Error> {
     let md = entry(bytes, file, "modelDescription.xml")?
         .ok_or_else(|| Error::at(file, "modelDescription.xml", "the FMU has no modelDescription.xml"))?;
-    let text = String::from_utf8(md).map_err(|_| Error::at(file, "modelDescription.xml", "not UTF-8"))?;
-    let doc = roxmltree::Document::parse(&text)
-        .map_err(|e| Error::at(file, "modelDescription.xml", format!("not well-formed XML: {e}")))?;
+    let md = schema::read_from(md.as_slice(), &schema::ReadOptions::default()).map_err(|e| {
+        let element = if e.line > 0 {
+            format!("modelDescription.xml:{}:{}", e.line, e.column)
+        } else {
+            "modelDescription.xml".into()
+        };
+        Error::at(file, element, e.kind.to_string())
+    })?;
     let mut vars = Vec::new();
-    for sv in doc.descendants().filter(|n| n.has_tag_name("ScalarVariable")) {
-        let name = sv.attribute("name").unwrap_or_default().to_string();
-        let causality = match sv.attribute("causality").unwrap_or("local") {
-            "parameter" | "calculatedParameter" => Causality::Parameter,
-            "input" => Causality::Input,
-            "output" => Causality::Output,
+    for v in md.variables.iter().filter(|v| !v.is_array()) {
+        let causality = match v.causality {
+            schema::Causality::Parameter
+            | schema::Causality::CalculatedParameter
+            | schema::Causality::StructuralParameter => Causality::Parameter,
+            schema::Causality::Input => Causality::Input,
+            schema::Causality::Output => Causality::Output,
             _ => Causality::Local,
         };
-        let Some(t) = sv.children().find(|c| c.is_element()) else { continue };
-        let ty = match t.tag_name().name() {
-            "Real" => VarType::Real,
-            "Integer" | "Enumeration" => VarType::Integer,
-            "Boolean" => VarType::Boolean,
+        let ty = match v.ty {
+            t if t.is_float() => VarType::Real,
+            t if t.is_integer() => VarType::Integer,
+            schema::VarType::Boolean => VarType::Boolean,
             _ => continue,
         };
-        let unit = t.attribute("unit").map(str::to_string);
-        vars.push(FmuVar { name, causality, ty, unit });
+        let declared = v.declared_type.as_deref().and_then(|t| md.type_def(t));
+        let unit = v.attrs.unit.clone().or_else(|| declared.and_then(|t| t.attrs.unit.clone()));
+        vars.push(FmuVar { name: v.name.clone(), causality, ty, unit });
     }
     Ok(vars)
 }

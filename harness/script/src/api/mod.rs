@@ -4,6 +4,7 @@
 //! - [`mod@bench`]: `bench(m, n)`, `bench_system(...)` (the 000 test bench);
 //! - [`design`]: the design functions of both papers (`design_ip`, `pi_place`, `j1`, ...);
 //! - [`commission`]: `design(plant, controller, opts)`, the one-command design of `torsion design`;
+//! - [`identify`]: `identify(t, u, y, opts)`, the two-mass plant from a record (issue 20);
 //! - [`report`]: metrics, assertions, key metrics, files, figures, progress;
 //! - [`study`]: `sweep`, `monte_carlo` and their result `Table` (parallel, sharded).
 //!
@@ -14,6 +15,7 @@ pub mod bench;
 pub mod commission;
 pub mod design;
 pub mod fmi;
+pub mod identify;
 pub mod report;
 pub mod study;
 pub mod system;
@@ -200,5 +202,6 @@ pub fn engine(limits: &EngineLimits) -> Engine {
     report::register(&mut e);
     fmi::register(&mut e);
     study::register(&mut e);
+    identify::register(&mut e);
     e
 }
