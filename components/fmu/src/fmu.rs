@@ -8,6 +8,7 @@ use crate::error::FmuError;
 use crate::model::{self, FmiCausality, FmiVariability, FmiVersion, ModelDesc, ParseError, ValueKind};
 use std::borrow::Cow;
 use std::collections::HashMap;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock, Weak};
 use std::time::SystemTime;
