@@ -3,7 +3,9 @@
 //! [`torsion_experiments::commission::design`], written as `DIR/design.json` (gains, the 001
 //! quantities, stability, predicted step metrics), `DIR/system.json` (the closed loop for
 //! `torsion simulate`), `DIR/step.svg`, `DIR/bode.svg` and, with `--export-fmu`, the tuned
-//! controller as `DIR/controller.fmu`. Every input is checked before any file is written.
+//! controller as `DIR/controller.fmu`. Every input is checked before any file is written; the
+//! files go through [`torsion_core::output`] (an existing file is replaced only when the folder's
+//! manifest lists it, the FMU when it is torsion's archive).
 
 use anyhow::Context;
 use std::fmt::Write as _;
@@ -91,7 +93,8 @@ pub fn read_plant(path: &Path) -> anyhow::Result<PlantFile> {
     if meta.len() > MAX_PLANT_BYTES {
         anyhow::bail!("--plant {}: {} bytes; at most {MAX_PLANT_BYTES}", path.display(), meta.len());
     }
-    let text = std::fs::read_to_string(path).with_context(|| format!("--plant {}", path.display()))?;
+    let text = torsion_core::output::read_text_bounded(path, MAX_PLANT_BYTES)
+        .with_context(|| format!("--plant {}", path.display()))?;
     PlantFile::parse(&text).with_context(|| format!("--plant {}", path.display()))
 }
 
@@ -215,14 +218,22 @@ pub fn design(a: &DesignArgs) -> anyhow::Result<(Commissioned, Vec<PathBuf>)> {
     } else {
         None
     };
-    std::fs::create_dir_all(&a.out).with_context(|| format!("--out {}: cannot create the folder", a.out.display()))?;
+    use torsion_core::output::{add_to_manifest, check_target, output_dir, write_bytes, Replace};
+    output_dir(&a.out).context("--out")?;
+    let mut names = vec!["design.json".to_string(), "system.json".to_string()];
+    names.extend(figs.iter().map(|f| format!("{}.svg", f.name)));
+    for n in &names {
+        check_target(&a.out.join(n), Replace::Listed)?;
+    }
+    if fmu_settings.is_some() {
+        check_target(&a.out.join("controller.fmu"), Replace::ListedOrArchive)?;
+    }
     let mut written = Vec::new();
-    let p = a.out.join("design.json");
-    std::fs::write(&p, c.to_json()).with_context(|| format!("writing {}", p.display()))?;
-    written.push(p);
-    let p = a.out.join("system.json");
-    desc.save(&p)?;
-    written.push(p);
+    for (n, text) in [("design.json", c.to_json()), ("system.json", desc.to_json())] {
+        let p = a.out.join(n);
+        write_bytes(&p, Replace::Listed, text.as_bytes())?;
+        written.push(p);
+    }
     for fig in &figs {
         let p = a.out.join(format!("{}.svg", fig.name));
         write_svg(fig, &p).map_err(anyhow::Error::msg)?;
@@ -233,6 +244,7 @@ pub fn design(a: &DesignArgs) -> anyhow::Result<(Commissioned, Vec<PathBuf>)> {
         torsion_fmi::export(c.controller.block(), &s, &p)?;
         written.push(p);
     }
+    add_to_manifest(&a.out, &names)?;
     Ok((c, written))
 }
 
