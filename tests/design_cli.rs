@@ -116,6 +116,15 @@ fn encoder_limit_and_method_reach_the_system_and_bad_input_writes_nothing() {
     assert!(sys.contains("\"Encoder\"") && sys.contains("3.84") && sys.contains("\"method\""), "{sys}");
     let (ok, out) = torsion(&["simulate", "e/system.json", "--out", "e"], d);
     assert!(ok, "{out}");
+    // A second design into the same folder replaces its own files; a file it did not write is kept.
+    let (ok, out) = torsion(&["design", "--plant", "bench.json", "--controller", "IP", "--out", "e"], d);
+    assert!(ok, "{out}");
+    std::fs::create_dir(d.join("mine")).unwrap();
+    std::fs::write(d.join("mine/system.json"), "my own").unwrap();
+    let (ok, out) = torsion(&["design", "--plant", "bench.json", "--controller", "IP", "--out", "mine"], d);
+    assert!(!ok && out.contains("system.json"), "{out}");
+    assert_eq!(std::fs::read_to_string(d.join("mine/system.json")).unwrap(), "my own");
+    assert!(!d.join("mine/design.json").exists(), "checked before the first write");
 
     let cases: [(&str, &[&str], &str); 5] = [
         (r#"{"kind": "TwoMass"}"#, &["--controller", "IP"], "params: missing"),
