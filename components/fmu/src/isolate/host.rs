@@ -58,7 +58,8 @@ fn answer(a: &Shared, seq: u32, r: Result<(), BlockError>) {
 fn open(a: &Shared) -> Result<(FmuBlock, Vec<f64>), String> {
     let req: OpenRequest = ciborium::from_reader(&link::bytes(a)[..]).map_err(|e| format!("bad request: {e}"))?;
     link::set_call_name(a, "opening the FMU");
-    let fmu = Fmu::open(&req.path).map_err(|e| e.to_string())?;
+    let fmu = Fmu::open_with(&req.path, &crate::OpenOptions { temp_root: Some(req.temp_root.clone()) })
+        .map_err(|e| e.to_string())?;
     let inst = match fmu.version() {
         crate::FmiVersion::Fmi2 => "fmi2Instantiate",
         crate::FmiVersion::Fmi3 => "fmi3InstantiateCoSimulation",

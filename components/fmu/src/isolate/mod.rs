@@ -123,6 +123,9 @@ impl Op {
 #[derive(Serialize, Deserialize)]
 struct OpenRequest {
     path: PathBuf,
+    /// The folder the host unpacks the FMU into: the proxy's, so that it is removed even when the
+    /// host dies without cleaning up.
+    temp_root: PathBuf,
     name: String,
     debug_log: bool,
 }
@@ -379,6 +382,8 @@ pub struct IsolatedBlock {
     /// A `configure` or `set_state` since the last forwarded `evaluate` (after which the
     /// in-process importer's `evaluate` reads every output).
     dirty: bool,
+    /// The host's unpack folder, removed after the host (declared last: dropped after `host`).
+    _unpack: tempfile::TempDir,
 }
 
 /// Start a host for the FMU at `path` and instantiate it there as `name`.
@@ -395,9 +400,18 @@ pub fn block(
         Some(p) => p.clone(),
         None => host_program().map_err(err)?,
     };
+    let unpack = tempfile::Builder::new()
+        .prefix("torsion-fmu-host-")
+        .tempdir()
+        .map_err(|e| err(format!("cannot create a temporary folder: {e}")))?;
     let mut host = Host::start(&program, opt).map_err(err)?;
     let log = inst.log.clone().unwrap_or_else(|| Arc::new(torsion_core::log::global().clone()));
-    let req = OpenRequest { path: path.clone(), name: name.to_string(), debug_log: inst.debug_log };
+    let req = OpenRequest {
+        path: path.clone(),
+        temp_root: unpack.path().to_path_buf(),
+        name: name.to_string(),
+        debug_log: inst.debug_log,
+    };
     let mut buf = Vec::new();
     ciborium::into_writer(&req, &mut buf).map_err(|e| err(e.to_string()))?;
     link::put_bytes(&host.area, &buf).map_err(err)?;
@@ -444,6 +458,7 @@ pub fn block(
             log,
             last_log: RefCell::new(records),
             snap_errors: RefCell::new(Vec::new()),
+            _unpack: unpack,
         }),
         Err(why) => {
             host.stop(opt.call_timeout);
