@@ -48,6 +48,11 @@
 //! both of `|ω̂_a² − ω²|/(ω |G_meas| |ω̂_r² − ω²|)` (the undamped `P1 = (1/Jm)(s² + ω_a²)/(s (s² + ω_r²))`),
 //! `Jl = Jm (r² − 1)`, `Ks = Jl ω̂_a²`, `b = 2 ξ_z √(Ks Jl)`, `bm = bl = 0.01 b`.
 //!
+//! # Verdict
+//! A fit is returned only when it is a two-mass plant the record shows: finite positive
+//! parameters, the resonance and antiresonance within a factor 2 of the band, and the two at
+//! least [`MIN_PAIR_BINS`] frequency bins apart; otherwise the error says which test failed.
+//!
 //! # Identifiability
 //! `Jm`, `Jl`, `Ks` and `b` shape the band around the resonance and are well determined there.
 //! `bm` and `bl` enter mainly through the low-frequency pole `≈ (bm + bl)/(Jm + Jl)` and the
@@ -162,6 +167,10 @@ pub const MIN_COHERENCE: f64 = 0.5;
 pub const MIN_BAND_COHERENCE: f64 = 0.3;
 /// Fewest bins in the band.
 pub const MIN_BINS: usize = 20;
+/// Fewest frequency bins between the fitted antiresonance and resonance: a pair closer than this
+/// is not resolved by the measurement (a rigid body fits as a two-mass plant with a vanishing load
+/// whose pole and zero nearly cancel) and is refused.
+pub const MIN_PAIR_BINS: f64 = 2.0;
 /// Most bins the fit uses: a band with more is thinned to every `⌈n/MAX_FIT_BINS⌉`-th bin (bounds
 /// the time of a fit; 4000 bins take about a second).
 pub const MAX_FIT_BINS: usize = 4000;
@@ -448,6 +457,21 @@ pub fn fit(frf: &Frf, opts: &FitOptions) -> Result<Fit, IdentifyError> {
                 cost,
             });
         }
+    }
+    if tm.wr() - tm.wa() < MIN_PAIR_BINS * dw {
+        return Err(IdentifyError::NoResonance {
+            lo: band.0,
+            hi: band.1,
+            why: format!(
+                "the fitted antiresonance {} and resonance {} rad/s are {} rad/s apart, less than {MIN_PAIR_BINS} \
+                 frequency bins of {} rad/s: the record shows no resolved two-mass mode (a rigid load, or a mode \
+                 the resolution cannot separate: longer segments, --nfft, resolve it)",
+                torsion_core::fmt_num(tm.wa()),
+                torsion_core::fmt_num(tm.wr()),
+                torsion_core::fmt_num(tm.wr() - tm.wa()),
+                torsion_core::fmt_num(dw)
+            ),
+        });
     }
     let wsum: f64 = weights.iter().sum();
     let coherence = bins.iter().map(|&m| frf.coherence[m]).sum::<f64>() / bins.len() as f64;

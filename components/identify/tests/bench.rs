@@ -6,6 +6,7 @@
 mod support;
 
 use support::{bench_record, slow_pi, Loop};
+use torsion_blocks::registry::{instantiate, Args};
 use torsion_identify::{identify, Estimator, IdentifyError, Options, Params};
 
 /// Three plants: ratio r from 1.2 to 2, antiresonance from 16 to 62 Hz, ξ_z from 0.008 to 0.03.
@@ -61,9 +62,8 @@ fn the_sampled_model_is_the_benchs_response_from_torque_command_to_encoder_speed
     // (The match is 1e-8 at 20 rad/s and 6e-6 at 2500 rad/s, where |G| is small against the resolution.)
     let p = Params { jm: 0.01, jl: 0.03, ks: 300.0, b: 0.05, bm: 0.4, bl: 0.4 };
     let n = 16_384;
-    let mut e = vec![0.0; n + 1];
-    e[0] = 1000.0;
-    let rec = support::simulate(&p, Loop::Open, e, 1e9);
+    let impulse = support::Excitation::Table(vec![(0.0, 1000.0), (0.5 * support::TS, 0.0)]);
+    let rec = support::simulate(&p, Loop::Open, &impulse, 1e9, n);
     assert_eq!(rec.u[0], 1000.0);
     assert!(rec.y[0] == 0.0 && rec.y[1] > 0.0, "the speed responds one sample after the torque");
     let model = torsion_identify::SampledModel::new(&p, support::TS).unwrap();
@@ -107,8 +107,8 @@ fn records_without_usable_excitation_are_one_clear_error_each() {
     let zero = torsion_identify::Record::new(&t, vec![0.0; n], rec.y.clone(), None).unwrap();
     let e = identify(&zero, &Options::default()).unwrap_err();
     assert!(matches!(e, IdentifyError::NoExcitation { .. }), "{e}");
-    // an output that does not come from the input: a PRBS of another seed
-    let other = support::prbs(17, 1, 1.0, 12345, n);
+    // an output that does not come from the input: a PRBS of another register length
+    let other = support::prbs(15, 1.0, 12345, n);
     let unrelated = torsion_identify::Record::new(&t, rec.u.clone(), other, None).unwrap();
     let e = identify(&unrelated, &Options::default()).unwrap_err();
     assert!(matches!(e, IdentifyError::NoExcitation { .. }), "{e}");
@@ -126,4 +126,68 @@ fn records_without_usable_excitation_are_one_clear_error_each() {
     let lag = torsion_identify::Record::new(&t, rec.u.clone(), y, None).unwrap();
     let e = identify(&lag, &Options::default()).unwrap_err();
     assert!(matches!(e, IdentifyError::NoResonance { .. }), "{e}");
+}
+
+#[test]
+fn records_the_two_mass_model_cannot_fit_are_an_error_not_a_wrong_plant() {
+    // Three records with no two-mass motor-side response in them, each over the default band and
+    // over bands where the measurement is coherent: every one is an error, never a plant.
+    let (_, a) = plants()[0];
+    let amplitude = 100.0 * (a.jm + a.jl);
+    let steps = 20_000;
+    let bands = [None, Some((10.0, 100.0)), Some((10.0, 300.0)), Some((30.0, 600.0)), Some((50.0, 400.0))];
+    let fails = |name: &str, rec: &torsion_identify::Record| -> Vec<IdentifyError> {
+        bands
+            .iter()
+            .map(|&band| match identify(rec, &Options { band, ..Options::default() }) {
+                Ok(id) => panic!("{name}, band {band:?}: a plant {:?} from a record that has none", id.plant.params),
+                Err(e) => e,
+            })
+            .collect()
+    };
+    // a rigid body (one Inertia of the plant's total inertia, with friction): over 30–600 rad/s it
+    // fits as Jl → 0 with its pole and zero 0.6 rad/s apart, less than a bin — refused as unresolved
+    let one_mass = support::open_record(
+        |b| {
+            b.add(instantiate("j", "Inertia", &Args::new(), &[("J", a.jm + a.jl), ("b", 0.01)]).unwrap()).unwrap();
+        },
+        "j.tau1",
+        "j.phi",
+        amplitude,
+        7,
+        steps,
+    );
+    let e = fails("one mass", &one_mass);
+    assert!(matches!(e[0], IdentifyError::NoExcitation { .. }), "{}", e[0]);
+    assert!(
+        matches!(&e[3], IdentifyError::NoResonance { why, .. } if why.contains("no resolved two-mass mode")),
+        "{}",
+        e[3]
+    );
+    // the wrong sensor: the encoder on the load side of plant A (a resonance, no antiresonance)
+    let load_side = support::open_record(
+        |b| {
+            let p = [("Jm", a.jm), ("Jl", a.jl), ("Ks", a.ks), ("b", a.b), ("bm", a.bm), ("bl", a.bl)];
+            b.add(instantiate("p", "TwoMass", &Args::new(), &p).unwrap()).unwrap();
+        },
+        "p.tau_m",
+        "p.phi_l",
+        amplitude,
+        7,
+        steps,
+    );
+    let e = fails("load side", &load_side);
+    assert!(e.iter().any(|e| matches!(e, IdentifyError::NoConvergence { .. })), "{e:?}");
+    assert!(
+        matches!(&e[4], IdentifyError::NoResonance { why, .. } if why.contains("no antiresonance dip")),
+        "{}",
+        e[4]
+    );
+    // pure noise: a "speed" that is Gaussian noise (the Noise block), nothing of the torque in it
+    let rec = bench_record(&a, Loop::Open, amplitude, 7, 20.0);
+    let t: Vec<f64> = (0..rec.len()).map(|k| k as f64 * support::TS).collect();
+    let noise = torsion_identify::Record::new(&t, rec.u.clone(), support::noise(1.0, 99, rec.len()), None).unwrap();
+    for e in fails("noise", &noise) {
+        assert!(matches!(e, IdentifyError::NoExcitation { .. }), "{e}");
+    }
 }
