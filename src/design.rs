@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use torsion_experiments::commission::{self, Commissioned, Kind, Options, PlantFile};
-use torsion_script::plot::{write_svg, FigureData, Line};
+use torsion_script::plot::{write_log_x_panels, write_svg, FigureData, Line};
 
 /// Largest plant file read (bytes).
 pub const MAX_PLANT_BYTES: u64 = 64 << 20;
@@ -98,39 +98,70 @@ pub fn read_plant(path: &Path) -> anyhow::Result<PlantFile> {
     PlantFile::parse(&text).with_context(|| format!("--plant {}", path.display()))
 }
 
-/// The figures of a design: the predicted step (load speed) and the magnitude plot.
+/// `x` to 4 significant digits (for a figure's title).
+fn round4(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let k = 10f64.powi(3 - x.abs().log10().floor() as i32);
+    (x * k).round() / k
+}
+
+/// The figures of a design: the predicted step (load speed, with the reference and the 2 % band)
+/// and the magnitude plot over a logarithmic frequency axis (written with
+/// [`write_log_x_panels`]).
 pub fn figures(c: &Commissioned, f: &PlantFile) -> anyhow::Result<Vec<FigureData>> {
     let mut out = Vec::new();
     let Some(pl) = &c.pl else { return Ok(out) };
     if c.stable {
         let (t, y) = pl.step(c.stop_time * c.wa, c.stop_time * c.wa / 2000.0)?;
+        let title = match &c.predicted {
+            Some(m) => format!(
+                "{} loop: predicted load-speed step (rise {} s, settling {} s, overshoot {} %)",
+                c.controller,
+                torsion_core::fmt_num(round4(m.rise_time)),
+                torsion_core::fmt_num(round4(m.settling_time)),
+                torsion_core::fmt_num(round4(m.overshoot))
+            ),
+            None => format!("{} loop: predicted load-speed step", c.controller),
+        };
+        let (hi, lo) = (1.02 * c.step, 0.98 * c.step);
+        let band = Line {
+            label: "2 % settling band".into(),
+            x: vec![0.0, c.stop_time, c.stop_time, 0.0],
+            y: vec![hi, hi, lo, lo],
+        };
         out.push(FigureData {
             name: "step".into(),
-            title: format!("{} loop: predicted load-speed step", c.controller),
+            title,
             x_label: "time [s]".into(),
-            y_label: "speed [rad/s]".into(),
+            y_label: "load speed [rad/s]".into(),
             lines: vec![
+                Line {
+                    label: "w_ref (reference)".into(),
+                    x: vec![0.0, 0.0, c.stop_time],
+                    y: vec![0.0, c.step, c.step],
+                },
+                band,
                 Line {
                     label: "w_l (predicted)".into(),
                     x: t.iter().map(|x| x / c.wa).collect(),
                     y: y.iter().map(|v| v * c.step).collect(),
                 },
-                Line { label: "w_ref".into(), x: vec![0.0, c.stop_time], y: vec![c.step, c.step] },
             ],
         });
     }
     let n = 400;
     let w: Vec<f64> = (0..n).map(|k| c.wa * 10f64.powf(-2.0 + 4.0 * k as f64 / (n - 1) as f64)).collect();
-    let lw: Vec<f64> = w.iter().map(|x| x.log10()).collect();
     let db =
         |t: &torsion_design::Tf| -> Vec<f64> { w.iter().map(|x| 20.0 * t.freq(x / c.wa).norm().log10()).collect() };
-    let mut lines = vec![Line { label: "|P_l^cl| (reference -> load speed)".into(), x: lw.clone(), y: db(pl) }];
+    let mut lines = vec![Line { label: "|P_l^cl| (reference -> load speed)".into(), x: w.clone(), y: db(pl) }];
     if let Some(t) = &c.t {
-        lines.push(Line { label: "|T| (001 eq. 24)".into(), x: lw.clone(), y: db(t) });
+        lines.push(Line { label: "|T| (001 eq. 24)".into(), x: w.clone(), y: db(t) });
     }
     if let Some(u) = &f.uncertainty {
         let pts: Vec<(f64, f64)> =
-            u.w.iter().zip(&u.delta).filter(|(_, d)| **d > 0.0).map(|(w, d)| (w.log10(), -20.0 * d.log10())).collect();
+            u.w.iter().zip(&u.delta).filter(|(_, d)| **d > 0.0).map(|(w, d)| (*w, -20.0 * d.log10())).collect();
         if !pts.is_empty() {
             lines.push(Line {
                 label: "1/|delta| (robust bound: |T| below it)".into(),
@@ -142,7 +173,7 @@ pub fn figures(c: &Commissioned, f: &PlantFile) -> anyhow::Result<Vec<FigureData
     out.push(FigureData {
         name: "bode".into(),
         title: format!("{} loop: magnitude", c.controller),
-        x_label: "log10 frequency [rad/s]".into(),
+        x_label: "frequency [rad/s]".into(),
         y_label: "magnitude [dB]".into(),
         lines,
     });
@@ -236,7 +267,12 @@ pub fn design(a: &DesignArgs) -> anyhow::Result<(Commissioned, Vec<PathBuf>)> {
     }
     for fig in &figs {
         let p = a.out.join(format!("{}.svg", fig.name));
-        write_svg(fig, &p).map_err(anyhow::Error::msg)?;
+        if fig.name == "bode" {
+            write_log_x_panels(&fig.title, std::slice::from_ref(fig), &p)
+        } else {
+            write_svg(fig, &p)
+        }
+        .map_err(anyhow::Error::msg)?;
         written.push(p);
     }
     if let Some(s) = fmu_settings {

@@ -8,13 +8,15 @@
 //!
 //! and print a short table. Bad input (a CSV that is not a uniformly sampled record, NaN, a
 //! record too short for the band, no excitation in the band, a fit that does not converge) is one
-//! error, and nothing is written.
+//! error, and nothing is written. A `plant.json` or `frf.svg` already in `DIR` is replaced only when
+//! the folder's manifest lists it (torsion wrote it); the two names are added to the manifest.
 
 use anyhow::Context;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use torsion_identify::{Columns, Complex, Identification, Options, Record};
-use torsion_script::plot::{FigureData, Line};
+use torsion_identify::{Columns, Identification, Options, Record};
+use torsion_script::api::identify::{frf_panels, frf_title};
+use torsion_script::plot::render_log_x_panels;
 
 /// Arguments of `torsion identify`.
 #[derive(clap::Args, Debug)]
@@ -67,60 +69,6 @@ pub struct Identified {
     pub frf_svg: PathBuf,
 }
 
-/// The panels of `frf.svg`: magnitude (dB), phase (deg), coherence over ω (rad/s).
-pub fn frf_panels(id: &Identification) -> Vec<FigureData> {
-    let w = &id.frf.w;
-    let db = |g: &[Complex<f64>]| g.iter().map(|z| 20.0 * z.norm().log10()).collect::<Vec<_>>();
-    let deg = |g: &[Complex<f64>]| {
-        let mut out: Vec<f64> = Vec::with_capacity(g.len());
-        for z in g {
-            let mut p = z.arg().to_degrees();
-            if let Some(prev) = out.last() {
-                p -= 360.0 * ((p - prev) / 360.0).round();
-            }
-            out.push(p);
-        }
-        out
-    };
-    let nominal: Vec<Complex<f64>> = w.iter().map(|&x| id.plant.params.continuous(x)).collect();
-    // at most about 4000 points per line (a 2^20-sample segment has 524 287 bins)
-    let step = w.len().div_ceil(4000);
-    let thin = |v: Vec<f64>| v.into_iter().step_by(step).collect::<Vec<_>>();
-    let line = |label: &str, y: Vec<f64>| Line { label: label.into(), x: thin(w.clone()), y: thin(y) };
-    let x_label = "frequency [rad/s]".to_string();
-    vec![
-        FigureData {
-            name: "frf".into(),
-            title: String::new(),
-            x_label: x_label.clone(),
-            y_label: "magnitude [dB re 1 rad/s/N.m]".into(),
-            lines: vec![
-                line("measured", db(&id.frf.g)),
-                line("fit (sampled model)", db(&id.model)),
-                line("nominal P1 (001 eq. 8)", db(&nominal)),
-            ],
-        },
-        FigureData {
-            name: "frf".into(),
-            title: String::new(),
-            x_label: x_label.clone(),
-            y_label: "phase [deg]".into(),
-            lines: vec![
-                line("measured", deg(&id.frf.g)),
-                line("fit (sampled model)", deg(&id.model)),
-                line("nominal P1 (001 eq. 8)", deg(&nominal)),
-            ],
-        },
-        FigureData {
-            name: "frf".into(),
-            title: String::new(),
-            x_label,
-            y_label: "coherence [1]".into(),
-            lines: vec![line("coherence", id.frf.coherence.clone())],
-        },
-    ]
-}
-
 /// Read, identify, write `plant.json` and `frf.svg`.
 pub fn identify(args: &IdentifyArgs) -> anyhow::Result<Identified> {
     let cols =
@@ -128,19 +76,17 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<Identified> {
     let record = Record::read_csv(&args.data, &cols)?;
     let id = torsion_identify::identify(&record, &Options { nfft: args.nfft, band: args.band })
         .with_context(|| format!("identifying {}", args.data.display()))?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-    let frf_svg = args.out.join("frf.svg");
-    let title = format!(
-        "{}: {} response, fit over {}–{} rad/s",
-        args.data.display(),
-        if args.excitation.is_some() { "closed-loop S_ey/S_eu" } else { "H1" },
-        torsion_core::fmt_num(id.plant.fit.band[0]),
-        torsion_core::fmt_num(id.plant.fit.band[1])
-    );
-    torsion_script::plot::write_log_x_panels(&title, &frf_panels(&id), &frf_svg).map_err(anyhow::Error::msg)?;
-    let plant_json = args.out.join("plant.json");
-    std::fs::write(&plant_json, id.plant.to_json() + "\n")
-        .with_context(|| format!("writing {}", plant_json.display()))?;
+    let source = args.data.file_name().map_or_else(|| args.data.display().to_string(), |n| n.to_string_lossy().into());
+    let svg = render_log_x_panels(&frf_title(&source, &id), &frf_panels(&id)).map_err(anyhow::Error::msg)?;
+    use torsion_core::output::{add_to_manifest, check_target, output_dir, write_bytes, Replace};
+    output_dir(&args.out).context("--out")?;
+    let (plant_json, frf_svg) = (args.out.join("plant.json"), args.out.join("frf.svg"));
+    for p in [&plant_json, &frf_svg] {
+        check_target(p, Replace::Listed)?;
+    }
+    write_bytes(&frf_svg, Replace::Listed, svg.as_bytes())?;
+    write_bytes(&plant_json, Replace::Listed, (id.plant.to_json() + "\n").as_bytes())?;
+    add_to_manifest(&args.out, &["plant.json".to_string(), "frf.svg".to_string()])?;
     Ok(Identified { id, plant_json, frf_svg })
 }
 

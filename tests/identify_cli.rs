@@ -69,9 +69,29 @@ fn identify_writes_plant_json_and_frf_svg_and_rhai_returns_the_same_content() {
     let (w, d) = (json["uncertainty"]["w"].as_array().unwrap(), json["uncertainty"]["delta"].as_array().unwrap());
     assert!(w.len() > 20 && w.len() == d.len());
     let svg = std::fs::read_to_string(dir.path().join("id/frf.svg")).unwrap();
-    for text in ["magnitude [dB", "phase [deg]", "coherence", "measured", "fit (sampled model)", "frequency [rad/s]"] {
+    for text in [
+        "magnitude [dB",
+        "phase [deg]",
+        "coherence",
+        "measured",
+        "fit (sampled model)",
+        "frequency [rad/s]",
+        "fitted band",
+    ] {
         assert!(svg.contains(text), "frf.svg has no '{text}'");
     }
+    assert!(svg.contains("rec.csv: closed-loop S_ey/S_eu response"), "the title names the record by its file name");
+
+    // a second run replaces its own files; a user's frf.svg in another folder is kept and nothing is written
+    let again = ["identify", "rec.csv", "--input", "tau", "--output", "w", "--excitation", "e", "--out", "id"];
+    assert!(torsion(&again, dir.path()).status.success(), "a second identify into the same folder");
+    std::fs::create_dir(dir.path().join("mine")).unwrap();
+    std::fs::write(dir.path().join("mine/frf.svg"), "my figure").unwrap();
+    let o = torsion(&["identify", "rec.csv", "--input", "tau", "--output", "w", "--out", "mine"], dir.path());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("was not written by torsion"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(dir.path().join("mine/frf.svg")).unwrap(), "my figure");
+    assert!(!dir.path().join("mine/plant.json").exists(), "nothing is written");
 
     // rhai on the same record: the same numbers (the CSV round-trips every f64 exactly)
     let engine = torsion_script::api::engine(&torsion_script::api::EngineLimits::default());

@@ -1,5 +1,7 @@
 //! SVG line figures (plotters, SVG backend only): title, labelled axes with units, legend; one
-//! pair of axes ([`write_svg`]) or stacked panels over a logarithmic x axis ([`write_log_x_panels`]).
+//! pair of axes ([`write_svg`]) or stacked panels over a logarithmic x axis ([`write_log_x_panels`]),
+//! both drawn by one axes routine. Files are written only where nothing is or where the folder's
+//! manifest lists a file torsion wrote (`torsion_core::output`).
 //!
 //! Long series are reduced for drawing by keeping, per horizontal pixel bucket, the first, minimum,
 //! maximum and last sample (the drawn envelope equals the full one); the CSV keeps every sample.
@@ -46,19 +48,25 @@ const PALETTE: [RGBColor; 8] = [
 
 /// Reduce to at most ~4 points per bucket over `buckets` equal x intervals (module doc).
 pub fn reduce(x: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> {
-    let n = x.len().min(y.len());
+    reduce_by(x, x, y, buckets)
+}
+
+/// [`reduce`] with the buckets equal intervals of `key` (one per sample, increasing; e.g.
+/// `log10 x` for a logarithmic axis).
+fn reduce_by(key: &[f64], x: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> {
+    let n = x.len().min(y.len()).min(key.len());
     if n <= 4 * buckets || n < 2 {
-        return x.iter().zip(y).map(|(a, b)| (*a, *b)).collect();
+        return x.iter().zip(y).take(n).map(|(a, b)| (*a, *b)).collect();
     }
-    let (x0, x1) = (x[0], x[n - 1]);
+    let (x0, x1) = (key[0], key[n - 1]);
     let w = (x1 - x0) / buckets as f64;
     let mut out = Vec::with_capacity(4 * buckets + 2);
     let mut k = 0;
     while k < n {
-        let b = if w > 0.0 { ((x[k] - x0) / w).floor() } else { 0.0 };
+        let b = if w > 0.0 { ((key[k] - x0) / w).floor() } else { 0.0 };
         let mut j = k;
         let (mut lo, mut hi) = (k, k);
-        while j + 1 < n && (w <= 0.0 || ((x[j + 1] - x0) / w).floor() == b) {
+        while j + 1 < n && (w <= 0.0 || ((key[j + 1] - x0) / w).floor() == b) {
             j += 1;
             if y[j] < y[lo] {
                 lo = j;
@@ -94,123 +102,158 @@ fn range(vals: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     Some((lo, hi))
 }
 
-/// Write the figure as SVG (1000×560 px).
-pub fn write_svg(fig: &FigureData, path: &Path) -> Result<(), String> {
+/// The x axis of a figure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum XAxis {
+    /// Linear.
+    Linear,
+    /// Base-10 logarithmic (non-positive x are skipped).
+    Log,
+}
+
+impl XAxis {
+    fn keeps(self, x: f64) -> bool {
+        x.is_finite() && (self == XAxis::Linear || x > 0.0)
+    }
+}
+
+/// The y range of a figure's lines with 5 % padding.
+fn y_range(fig: &FigureData) -> Option<(f64, f64)> {
+    let (lo, hi) = range(fig.lines.iter().flat_map(|l| l.y.iter().copied()))?;
+    let pad = 0.05 * (hi - lo);
+    Some((lo - pad, hi + pad))
+}
+
+/// A caption's font size: 22 px, smaller for a long text so that it fits 1000 px.
+fn caption_size(text: &str) -> u32 {
+    let n = text.chars().count().max(1) as u32;
+    if n <= 80 {
+        22
+    } else {
+        (22 * 80 / n).max(12)
+    }
+}
+
+/// One pair of axes on `area`: mesh with the axis labels, the lines (reduced to the pixel
+/// buckets of the axis), the legend at `legend`.
+fn draw_axes<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    fig: &FigureData,
+    caption: Option<&str>,
+    axis: XAxis,
+    xr: (f64, f64),
+    legend: SeriesLabelPosition,
+) -> Result<(), String> {
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    let yr = y_range(fig).ok_or_else(|| format!("figure '{}': no finite y values", fig.name))?;
+    let mut b = ChartBuilder::on(area);
+    if let Some(c) = caption {
+        b.caption(c, ("sans-serif", caption_size(c)));
+    }
+    b.margin(if caption.is_some() { 16 } else { 12 }).x_label_area_size(48).y_label_area_size(72);
+    let points = |l: &Line| -> Vec<(f64, f64)> {
+        let (x, y): (Vec<f64>, Vec<f64>) =
+            l.x.iter().zip(&l.y).filter(|(x, y)| axis.keeps(**x) && y.is_finite()).map(|(x, y)| (*x, *y)).unzip();
+        let key: Vec<f64> = if axis == XAxis::Log { x.iter().map(|v| v.log10()).collect() } else { x.clone() };
+        reduce_by(&key, &x, &y, 1000)
+    };
+    macro_rules! finish {
+        ($chart:expr) => {{
+            let mut chart = $chart.map_err(|x| e(&x))?;
+            chart
+                .configure_mesh()
+                .x_desc(fig.x_label.as_str())
+                .y_desc(fig.y_label.as_str())
+                .label_style(("sans-serif", 15))
+                .axis_desc_style(("sans-serif", 17))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(|x| e(&x))?;
+            for (i, l) in fig.lines.iter().enumerate() {
+                let c = PALETTE[i % PALETTE.len()];
+                chart
+                    .draw_series(LineSeries::new(points(l), c.stroke_width(2)))
+                    .map_err(|x| e(&x))?
+                    .label(l.label.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2)));
+            }
+            chart
+                .configure_series_labels()
+                .position(legend)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 15))
+                .draw()
+                .map_err(|x| e(&x))?;
+        }};
+    }
+    match axis {
+        XAxis::Linear => finish!(b.build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)),
+        XAxis::Log => finish!(b.build_cartesian_2d((xr.0..xr.1).log_scale(), yr.0..yr.1)),
+    }
+    Ok(())
+}
+
+/// The x range of `figs` on `axis`.
+fn x_range(figs: &[FigureData], axis: XAxis) -> Option<(f64, f64)> {
+    range(figs.iter().flat_map(|f| f.lines.iter().flat_map(|l| l.x.iter().copied())).filter(|x| axis.keeps(*x)))
+}
+
+/// The figure as SVG text (1000×560 px): title, axes, lines, legend (lower right).
+pub fn render_svg(fig: &FigureData) -> Result<String, String> {
     let e = |x: &dyn std::fmt::Display| format!("figure '{}': {x}", fig.name);
     if fig.lines.is_empty() {
         return Err(e(&"no lines to draw (add some with line, series or xy)"));
     }
-    let xr = range(fig.lines.iter().flat_map(|l| l.x.iter().copied())).ok_or_else(|| e(&"no finite x values"))?;
-    let (ylo, yhi) =
-        range(fig.lines.iter().flat_map(|l| l.y.iter().copied())).ok_or_else(|| e(&"no finite y values"))?;
-    let pad = 0.05 * (yhi - ylo);
+    let xr = x_range(std::slice::from_ref(fig), XAxis::Linear).ok_or_else(|| e(&"no finite x values"))?;
     let mut svg = String::new();
-    draw(fig, &mut svg, xr, (ylo - pad, yhi + pad)).map_err(|x| e(&x))?;
-    torsion_core::output::write_bytes(path, torsion_core::output::Replace::Listed, svg.as_bytes())
-        .map_err(|x| e(&x))?;
-    Ok(())
-}
-
-fn draw(fig: &FigureData, svg: &mut String, xr: (f64, f64), yr: (f64, f64)) -> Result<(), String> {
-    let e = |x: &dyn std::fmt::Display| x.to_string();
-    let root = SVGBackend::with_string(svg, (1000, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(&fig.title, ("sans-serif", 22))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(72)
-        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-        .map_err(|x| e(&x))?;
-    chart
-        .configure_mesh()
-        .x_desc(fig.x_label.as_str())
-        .y_desc(fig.y_label.as_str())
-        .label_style(("sans-serif", 15))
-        .axis_desc_style(("sans-serif", 17))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|x| e(&x))?;
-    for (i, l) in fig.lines.iter().enumerate() {
-        let c = PALETTE[i % PALETTE.len()];
-        let pts: Vec<(f64, f64)> =
-            reduce(&l.x, &l.y, 1000).into_iter().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
-        chart
-            .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-            .map_err(|x| e(&x))?
-            .label(l.label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2)));
+    {
+        let root = SVGBackend::with_string(&mut svg, (1000, 560)).into_drawing_area();
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        draw_axes(&root, fig, Some(&fig.title), XAxis::Linear, xr, SeriesLabelPosition::LowerRight)
+            .map_err(|x| e(&x))?;
+        root.present().map_err(|x| e(&x))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()
-        .map_err(|x| e(&x))?;
-    root.present().map_err(|x| e(&x))?;
-    drop(root);
-    Ok(())
+    Ok(svg)
 }
 
-/// Write panels stacked on one page (1000 px wide, 300 px per panel) over one logarithmic x axis
-/// (each panel's `x_label`, `y_label`, lines and legend as in [`write_svg`]; `title` above the
-/// first): a frequency-response figure (magnitude, phase, coherence). Non-positive x are skipped.
-pub fn write_log_x_panels(title: &str, panels: &[FigureData], path: &Path) -> Result<(), String> {
+/// Panels stacked on one page as SVG text (1000 px wide, 300 px per panel) over one logarithmic
+/// x axis (each panel's `x_label`, `y_label`, lines and legend (lower left) as in [`render_svg`];
+/// `title` above the first): a frequency-response figure (magnitude, phase, coherence).
+/// Non-positive x are skipped.
+pub fn render_log_x_panels(title: &str, panels: &[FigureData]) -> Result<String, String> {
     let e = |x: &dyn std::fmt::Display| format!("figure '{title}': {x}");
     if panels.is_empty() || panels.iter().any(|p| p.lines.is_empty()) {
         return Err(e(&"every panel needs at least one line"));
     }
-    let xr = range(panels.iter().flat_map(|p| p.lines.iter().flat_map(|l| l.x.iter().copied())).filter(|x| *x > 0.0))
-        .ok_or_else(|| e(&"no positive finite x values"))?;
-    let root = SVGBackend::new(path, (1000, 300 * panels.len() as u32 + 40)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    let root = root.titled(title, ("sans-serif", 22)).map_err(|x| e(&x))?;
-    for (p, area) in panels.iter().zip(root.split_evenly((panels.len(), 1))) {
-        let (ylo, yhi) =
-            range(p.lines.iter().flat_map(|l| l.y.iter().copied())).ok_or_else(|| e(&"no finite y values"))?;
-        let pad = 0.05 * (yhi - ylo);
-        let mut chart = ChartBuilder::on(&area)
-            .margin(12)
-            .x_label_area_size(44)
-            .y_label_area_size(72)
-            .build_cartesian_2d((xr.0..xr.1).log_scale(), (ylo - pad)..(yhi + pad))
-            .map_err(|x| e(&x))?;
-        chart
-            .configure_mesh()
-            .x_desc(p.x_label.as_str())
-            .y_desc(p.y_label.as_str())
-            .label_style(("sans-serif", 15))
-            .axis_desc_style(("sans-serif", 17))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(|x| e(&x))?;
-        for (i, l) in p.lines.iter().enumerate() {
-            let c = PALETTE[i % PALETTE.len()];
-            let pts: Vec<(f64, f64)> =
-                l.x.iter()
-                    .zip(&l.y)
-                    .filter(|(x, y)| **x > 0.0 && x.is_finite() && y.is_finite())
-                    .map(|(x, y)| (*x, *y))
-                    .collect();
-            chart
-                .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-                .map_err(|x| e(&x))?
-                .label(l.label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2)));
+    let xr = x_range(panels, XAxis::Log).ok_or_else(|| e(&"no positive finite x values"))?;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1000, 300 * panels.len() as u32 + 40)).into_drawing_area();
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let root = root.titled(title, ("sans-serif", caption_size(title))).map_err(|x| e(&x))?;
+        for (p, area) in panels.iter().zip(root.split_evenly((panels.len(), 1))) {
+            draw_axes(&area, p, None, XAxis::Log, xr, SeriesLabelPosition::LowerLeft).map_err(|x| e(&x))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .draw()
-            .map_err(|x| e(&x))?;
+        root.present().map_err(|x| e(&x))?;
     }
-    root.present().map_err(|x| e(&x))?;
-    Ok(())
+    Ok(svg)
+}
+
+fn write(path: &Path, svg: &str, what: &str) -> Result<(), String> {
+    torsion_core::output::write_bytes(path, torsion_core::output::Replace::Listed, svg.as_bytes())
+        .map(|_| ())
+        .map_err(|x| format!("figure '{what}': {x}"))
+}
+
+/// Write [`render_svg`] to `path` (a new file or one the folder's manifest lists).
+pub fn write_svg(fig: &FigureData, path: &Path) -> Result<(), String> {
+    write(path, &render_svg(fig)?, &fig.name)
+}
+
+/// Write [`render_log_x_panels`] to `path` (a new file or one the folder's manifest lists).
+pub fn write_log_x_panels(title: &str, panels: &[FigureData], path: &Path) -> Result<(), String> {
+    write(path, &render_log_x_panels(title, panels)?, title)
 }
 
 #[cfg(test)]

@@ -6,11 +6,94 @@
 //!
 //! `t`, `u`, `y` are arrays of numbers or `Series` (of a run: the values are taken). Options:
 //! `excitation` (array or `Series`: the signal added to the torque in a closed-loop record,
-//! selecting the `S_ey/S_eu` estimate), `nfft` (Welch segment length), `band` (`[lo, hi]` rad/s).
+//! selecting the `S_ey/S_eu` estimate), `nfft` (Welch segment length), `band` (`[lo, hi]` rad/s),
+//! `figure` (a file stem: also write `DIR/<stem>/<figure>.svg`, the frf.svg of `torsion identify`,
+//! [`frf_panels`]).
 
-use super::system::Series;
+use super::system::{file_stem, Series};
 use super::{check_options, err, int, nums, Res};
+use crate::plot::{FigureData, Line};
 use rhai::{Array, Dynamic, Engine, Map};
+use torsion_identify::{Complex, Identification};
+
+/// The panels of frf.svg: magnitude (dB) and phase (deg) of the measured response, of the fitted
+/// sampled model and of the continuous nominal `P1` (001 eq. 8), and the coherence with the fitted
+/// band marked, over ω (rad/s). The measured phase is wrapped to within 180° of the fit's (its
+/// noise at low coherence would otherwise unwrap into whole turns).
+pub fn frf_panels(id: &Identification) -> Vec<FigureData> {
+    let w = &id.frf.w;
+    let db = |g: &[Complex<f64>]| g.iter().map(|z| 20.0 * z.norm().log10()).collect::<Vec<_>>();
+    let unwrap = |g: &[Complex<f64>]| {
+        let mut out: Vec<f64> = Vec::with_capacity(g.len());
+        for z in g {
+            let mut p = z.arg().to_degrees();
+            if let Some(prev) = out.last() {
+                p -= 360.0 * ((p - prev) / 360.0).round();
+            }
+            out.push(p);
+        }
+        out
+    };
+    let nominal: Vec<Complex<f64>> = w.iter().map(|&x| id.plant.params.continuous(x)).collect();
+    let fit_phase = unwrap(&id.model);
+    let measured_phase: Vec<f64> = id
+        .frf
+        .g
+        .iter()
+        .zip(&fit_phase)
+        .map(|(z, f)| {
+            let p = z.arg().to_degrees();
+            p - 360.0 * ((p - f) / 360.0).round()
+        })
+        .collect();
+    // at most about 4000 points per line (a 2^20-sample segment has 524 287 bins)
+    let step = w.len().div_ceil(4000);
+    let thin = |v: Vec<f64>| v.into_iter().step_by(step).collect::<Vec<_>>();
+    let line = |label: &str, y: Vec<f64>| Line { label: label.into(), x: thin(w.clone()), y: thin(y) };
+    let panel = |y_label: &str, lines: Vec<Line>| FigureData {
+        name: "frf".into(),
+        title: String::new(),
+        x_label: "frequency [rad/s]".into(),
+        y_label: y_label.into(),
+        lines,
+    };
+    let [lo, hi] = id.plant.fit.band;
+    vec![
+        panel(
+            "magnitude [dB re 1 rad/s/N.m]",
+            vec![
+                line("measured", db(&id.frf.g)),
+                line("fit (sampled model)", db(&id.model)),
+                line("nominal P1 (001 eq. 8)", db(&nominal)),
+            ],
+        ),
+        panel(
+            "phase [deg]",
+            vec![
+                line("measured", measured_phase),
+                line("fit (sampled model)", fit_phase),
+                line("nominal P1 (001 eq. 8)", unwrap(&nominal)),
+            ],
+        ),
+        panel(
+            "coherence [1]",
+            vec![
+                line("coherence", id.frf.coherence.clone()),
+                Line { label: "fitted band".into(), x: vec![lo, lo, hi, hi], y: vec![0.0, 1.0, 1.0, 0.0] },
+            ],
+        ),
+    ]
+}
+
+/// The title of frf.svg for a record named `source`.
+pub fn frf_title(source: &str, id: &Identification) -> String {
+    format!(
+        "{source}: {} response, fit over {}–{} rad/s",
+        if id.frf.estimator == torsion_identify::Estimator::H1 { "open-loop H1" } else { "closed-loop S_ey/S_eu" },
+        torsion_core::fmt_num(id.plant.fit.band[0]),
+        torsion_core::fmt_num(id.plant.fit.band[1])
+    )
+}
 
 fn values(d: &Dynamic, what: &str) -> Res<Vec<f64>> {
     if let Some(s) = d.read_lock::<Series>() {
@@ -39,7 +122,14 @@ fn to_dynamic(v: &serde_json::Value) -> Dynamic {
 
 fn identify(t: &Dynamic, u: &Dynamic, y: &Dynamic, opts: &Map) -> Res<Map> {
     const WHAT: &str = "identify()";
-    check_options(opts, WHAT, &["excitation", "nfft", "band"])?;
+    check_options(opts, WHAT, &["excitation", "nfft", "band", "figure"])?;
+    let figure = match opts.get("figure") {
+        None => None,
+        Some(d) => match d.clone().into_string() {
+            Ok(name) => Some(file_stem(&name, "identify(): option 'figure'")?),
+            Err(t) => return err(format!("identify(): option 'figure' must be a file stem (string), got {t}")),
+        },
+    };
     let (t, u, y) = (values(t, "identify(): t")?, values(u, "identify(): u")?, values(y, "identify(): y")?);
     let e = opts.get("excitation").map(|d| values(d, "identify(): option 'excitation'")).transpose()?;
     let nfft = match opts.get("nfft") {
@@ -64,6 +154,10 @@ fn identify(t: &Dynamic, u: &Dynamic, y: &Dynamic, opts: &Map) -> Res<Map> {
     let rec = torsion_identify::Record::new(&t, u, y, e).or_else(|x| err(format!("{WHAT}: {x}")))?;
     let id = torsion_identify::identify(&rec, &torsion_identify::Options { nfft, band })
         .or_else(|x| err(format!("{WHAT}: {x}")))?;
+    if let Some(name) = figure {
+        let svg = crate::plot::render_log_x_panels(&frf_title("identify()", &id), &frf_panels(&id)).or_else(err)?;
+        super::report::save_svg(&name, &svg)?;
+    }
     let json = serde_json::to_value(&id.plant).or_else(|x| err(format!("{WHAT}: {x}")))?;
     match to_dynamic(&json).try_cast::<Map>() {
         Some(m) => Ok(m),

@@ -77,15 +77,21 @@ impl CustomType for Figure {
 }
 
 fn save_figure(f: &FigureData) -> Res<String> {
+    save_svg(&f.name, &crate::plot::render_svg(f).or_else(err)?)
+}
+
+/// Write `svg` as `DIR/<stem>/<name>.svg` (a checked file stem), counted against the output limits.
+pub(crate) fn save_svg(name: &str, svg: &str) -> Res<String> {
     let dir = context::with(|c| c.out_dir.clone());
     torsion_core::output::own_dir(&dir).or_else(|e| err(e.to_string()))?;
-    let path = dir.join(format!("{}.svg", f.name));
-    let what = format!("figure '{}'", f.name);
+    let path = dir.join(format!("{name}.svg"));
+    let what = format!("figure '{name}'");
     context::claim_output(&path, &what)?;
-    crate::plot::write_svg(f, &path).or_else(err)?;
+    context::charge_output(svg.len() as u64, &what)?;
+    torsion_core::output::write_bytes(&path, torsion_core::output::Replace::Listed, svg.as_bytes())
+        .or_else(|e| err(format!("{what}: {e}")))?;
     let p = path.display().to_string();
     context::with(|c| c.outputs.push(p.clone()));
-    context::charge_output(std::fs::metadata(&path).map_or(0, |m| m.len()), &what)?;
     Ok(p)
 }
 
