@@ -5,7 +5,13 @@
 //! `omega_star`, `wp`, `mt`, `kd`, `tau`, `ts`, `limit`, `method`, `encoder`, `step` (the
 //! command line's options, same units and defaults). The result is design.json as a map
 //! (`()` for JSON `null`).
+//!
+//! `design_system(plant, controller[, opts])`: the same design's closed loop as a `System` — the
+//! description `torsion design` writes as system.json (`ref` → `ctrl` → `plant`, `enc` with
+//! `encoder`; recorded `w_ref`, `w_m`, `w_l`, `tau`, `w_meas`), to run, edit (e.g. set the plant to
+//! other parameters: the tuned controller on another machine) or save.
 
+use super::system::System;
 use super::{err, Res};
 use rhai::plugin::*;
 use rhai::{Array, Dynamic, Engine, Map};
@@ -104,7 +110,14 @@ fn options(controller: &str, m: &Map) -> Res<Options> {
     Ok(o)
 }
 
-/// `design(plant, controller[, opts])` (module doc).
+/// The design of `controller` for the plant map with the options map.
+fn commissioned(plant: Map, controller: &str, opts: &Map) -> Res<commission::Commissioned> {
+    let o = options(controller, opts)?;
+    let f = PlantFile::from_value(&to_json(&plant.into(), "")?).or_else(|e| err(format!("design(): {e}")))?;
+    commission::design(&f, &o).or_else(|e| err(format!("design(): {e}")))
+}
+
+/// `design(plant, controller[, opts])`, `design_system(...)` (module doc).
 #[export_module]
 pub mod commission_api {
     use super::*;
@@ -112,9 +125,7 @@ pub mod commission_api {
     /// The design of `controller` for `plant` with `opts` (module doc).
     #[rhai_fn(name = "design", return_raw)]
     pub fn design_with(plant: Map, controller: &str, opts: Map) -> Res<Map> {
-        let o = options(controller, &opts)?;
-        let f = PlantFile::from_value(&to_json(&plant.into(), "")?).or_else(|e| err(format!("design(): {e}")))?;
-        let c = commission::design(&f, &o).or_else(|e| err(format!("design(): {e}")))?;
+        let c = commissioned(plant, controller, &opts)?;
         let v = serde_json::to_value(&c).or_else(|e| err(format!("design(): {e}")))?;
         Ok(from_json(&v).try_cast::<Map>().unwrap_or_default())
     }
@@ -122,6 +133,17 @@ pub mod commission_api {
     #[rhai_fn(name = "design", return_raw)]
     pub fn design_default(plant: Map, controller: &str) -> Res<Map> {
         design_with(plant, controller, Map::new())
+    }
+    /// The closed loop of `design(plant, controller, opts)` as a `System` (module doc).
+    #[rhai_fn(name = "design_system", return_raw)]
+    pub fn design_system_with(plant: Map, controller: &str, opts: Map) -> Res<System> {
+        let c = commissioned(plant, controller, &opts)?;
+        System::from_desc(commission::system_desc(&c)).or_else(|e| err(format!("design_system(): {e}")))
+    }
+    /// `design_system(plant, controller)` with the default options.
+    #[rhai_fn(name = "design_system", return_raw)]
+    pub fn design_system_default(plant: Map, controller: &str) -> Res<System> {
+        design_system_with(plant, controller, Map::new())
     }
 }
 
@@ -157,6 +179,27 @@ mod tests {
         assert!(m["limit"].is_unit());
         let m = eval(r#"design(#{ params: #{ Jm: 0.00218693, Jl: 0.0057613, Ks: 0.6126 } }, "IP")"#).unwrap();
         assert!(m["stable"].as_bool().unwrap());
+    }
+
+    #[test]
+    fn design_system_is_the_system_json_of_the_same_design() {
+        // The script's System of design_system is commission::system_desc of the same design.
+        let mut e = crate::api::engine(&crate::api::EngineLimits::default());
+        let plant = r#"#{ params: #{ Jm: 0.00218693, Jl: 0.0057613, Ks: 0.6126, b: 0.0012 } }"#;
+        let sys =
+            e.eval::<System>(&format!(r#"design_system({plant}, "MIP", #{{ encoder: 8000, limit: 3.84 }})"#)).unwrap();
+        let f = PlantFile::from_value(
+            &serde_json::json!({"params": {"Jm": 0.00218693, "Jl": 0.0057613, "Ks": 0.6126, "b": 0.0012}}),
+        )
+        .unwrap();
+        let mut o = Options::new(Kind::Mip);
+        (o.encoder, o.limit) = (Some(8000), Some(3.84));
+        assert_eq!(sys.desc, commission::system_desc(&commission::design(&f, &o).unwrap()));
+        let kp = e.eval::<f64>(&format!(r#"design_system({plant}, "PI", #{{ wp: 1 }}).get("ctrl.Kp")"#)).unwrap();
+        let m = e.eval::<Map>(&format!(r#"design({plant}, "PI", #{{ wp: 1 }})"#)).unwrap();
+        assert_eq!(kp, m["gains"].clone().cast::<Map>()["kp"].as_float().unwrap());
+        let msg = e.eval::<System>(&format!(r#"design_system({plant}, "PI")"#)).unwrap_err().to_string();
+        assert!(msg.contains("PI needs a way to choose"), "{msg}");
     }
 
     #[test]
