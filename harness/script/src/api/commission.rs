@@ -184,7 +184,7 @@ mod tests {
     #[test]
     fn design_system_is_the_system_json_of_the_same_design() {
         // The script's System of design_system is commission::system_desc of the same design.
-        let mut e = crate::api::engine(&crate::api::EngineLimits::default());
+        let e = crate::api::engine(&crate::api::EngineLimits::default());
         let plant = r#"#{ params: #{ Jm: 0.00218693, Jl: 0.0057613, Ks: 0.6126, b: 0.0012 } }"#;
         let sys =
             e.eval::<System>(&format!(r#"design_system({plant}, "MIP", #{{ encoder: 8000, limit: 3.84 }})"#)).unwrap();
