@@ -372,7 +372,7 @@ impl Pair<'_> {
                 (a.map(|()| None), b.map(|()| None))
             }
             Op::Snapshot => {
-                self.snaps.push((self.nat.snapshot(), self.fmu.snapshot()));
+                self.snaps.push((self.nat.snapshot().unwrap(), self.fmu.snapshot().unwrap()));
                 (Ok(None), Ok(None))
             }
             Op::Restore(i) | Op::RestoreForeign(i) if !self.snaps.is_empty() => {
@@ -601,9 +601,9 @@ fn a_good_snapshot_restores_after_a_refused_one() {
     for v in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
         let k = kind(v, "IP");
         let mut f = k.fmu.instantiate("pinned").unwrap();
-        let early = f.snapshot();
+        let early = f.snapshot().unwrap();
         f.initialize(0.0).unwrap();
-        let good = f.snapshot();
+        let good = f.snapshot().unwrap();
         assert!(f.restore(&early).is_err(), "{v:?}: IP has no state before initialization");
         f.restore(&good).unwrap_or_else(|e| panic!("{v:?}: {e}"));
         f.step(1e-3).unwrap_or_else(|e| panic!("{v:?}: {e}"));

@@ -451,7 +451,7 @@ fn snapshots_restore_the_fmu_state_or_fail_clearly() {
         for _ in 0..10 {
             i.step(1e-3).unwrap();
         }
-        let snap = i.snapshot();
+        let snap = i.snapshot().unwrap();
         let run = |i: &mut Instance| {
             let mut w = Vec::new();
             for k in 0..20 {
@@ -469,7 +469,7 @@ fn snapshots_restore_the_fmu_state_or_fail_clearly() {
     let p = c_fmu("snap_none", &CFmu::default());
     let mut i = Fmu::open(&p).unwrap().instantiate("x").unwrap();
     i.initialize(0.0).unwrap();
-    let snap = i.snapshot();
+    let snap = i.snapshot().unwrap();
     let e = i.restore(&snap).unwrap_err().to_string();
     assert!(e.contains("canGetAndSetFMUstate") && e.contains("'x'"), "{e}");
 }

@@ -186,7 +186,7 @@ fn an_isolated_fmu_gives_the_bits_of_the_in_process_one_through_save_and_restore
     let run = |plant: Instance| {
         let mut sys = driven(plant);
         let mut t = trace(&mut sys, 300);
-        let snap = sys.snapshot();
+        let snap = sys.snapshot().unwrap();
         let ahead = trace(&mut sys, 200);
         sys.restore(&snap).unwrap();
         let again = trace(&mut sys, 200);

@@ -52,8 +52,12 @@ pub trait Block: Send {
 
     /// Write the direct-feedthrough outputs at the current time from the state
     /// and the current inputs in `v`. Must not change the state. The default
-    /// does nothing (blocks without feedthrough).
-    fn evaluate(&mut self, _t: f64, _v: &mut [f64]) {}
+    /// does nothing (blocks without feedthrough). An error (an imported FMU's
+    /// failed call, say) ends the step with that error; a native block's
+    /// evaluation does not fail.
+    fn evaluate(&mut self, _t: f64, _v: &mut [f64]) -> Result<(), BlockError> {
+        Ok(())
+    }
 
     /// Advance the state from `t` to `t + h` with inputs held, then write the
     /// outputs that depend on the state only.
@@ -73,8 +77,10 @@ pub trait Block: Send {
         false
     }
 
-    /// Append the internal state (not the value vector) to `out`.
-    fn state(&self, out: &mut Vec<f64>);
+    /// Append the internal state (not the value vector) to `out`. `&mut self`
+    /// and the `Result` let a block whose state lives elsewhere (an imported
+    /// FMU's `fmi2GetFMUstate`) fetch it and report a failure.
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError>;
 
     /// Restore the internal state from a slice written by [`Block::state`].
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError>;

@@ -114,6 +114,19 @@ impl Instance {
         (self.block.as_mut(), &mut self.values)
     }
 
+    /// Fast path of the feedthrough evaluation for masters: the block's
+    /// `evaluate(t)` on the value vector, without the phase and finite checks
+    /// (the master checks each value it transfers). If the block fails, its
+    /// phase is [`Phase::Failed`] and the error is [`Error::Block`] with the
+    /// instance, its kind and `t`.
+    #[inline]
+    pub fn evaluate_unchecked(&mut self, t: f64) -> Result<(), Error> {
+        match self.block.evaluate(t, &mut self.values) {
+            Ok(()) => Ok(()),
+            Err(e) => Err(self.failed_step(t, e)),
+        }
+    }
+
     /// Fast path of [`Instance::do_step`] for masters: the block's `do_step(t, h)`
     /// on the value vector, without the checks (phase, `t`, `h`, finite values)
     /// and without the lazy evaluation before and after it (a master copies
@@ -266,7 +279,10 @@ impl Instance {
             self.configure_and_initialize()?;
         }
         if self.stale && matches!(self.phase, Phase::Initialization | Phase::Stepping) {
-            self.block.evaluate(self.time, &mut self.values);
+            if let Err(e) = self.block.evaluate(self.time, &mut self.values) {
+                let t = self.time;
+                return Err(self.failed_step(t, e));
+            }
             self.stale = false;
             self.check_finite()?;
         }
@@ -451,11 +467,12 @@ impl Instance {
         self.stale = true;
     }
 
-    /// An owned snapshot of the complete instance state.
-    pub fn snapshot(&self) -> Snapshot {
+    /// An owned snapshot of the complete instance state; fails when the block
+    /// cannot hand out its internal state (an imported FMU's failed state call).
+    pub fn snapshot(&mut self) -> Result<Snapshot, Error> {
         let mut internal = Vec::new();
-        self.block.state(&mut internal);
-        Snapshot {
+        self.block.state(&mut internal).map_err(|e| self.block_err(e))?;
+        Ok(Snapshot {
             kind: self.kind().to_string(),
             values: self.values.clone(),
             internal,
@@ -463,7 +480,7 @@ impl Instance {
             t0: self.t0,
             time: self.time,
             configured: self.configured,
-        }
+        })
     }
 
     /// Restore a snapshot taken from an instance of the same kind.

@@ -42,19 +42,21 @@ impl Block for Integrator {
     fn initialize(&mut self, _t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
         self.x = 0.0;
         v[Y] = self.x;
-        self.evaluate(0.0, v);
+        self.evaluate(0.0, v)?;
         Ok(())
     }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         v[Z] = self.k * v[U];
+        Ok(())
     }
     fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
         self.x += h * self.k * v[U];
         v[Y] = self.x;
         Ok(())
     }
-    fn state(&self, out: &mut Vec<f64>) {
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         out.push(self.x);
+        Ok(())
     }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         let mut x = [0.0];
@@ -144,7 +146,7 @@ fn snapshot_restore_continues_identically() {
     a.set("u", 1.5).unwrap();
     a.initialize(0.0).unwrap();
     a.step(0.1).unwrap();
-    let snap = a.snapshot();
+    let snap = a.snapshot().unwrap();
     a.step(0.1).unwrap();
     let y_direct = a.get("y").unwrap();
     let mut b = inst();

@@ -390,7 +390,7 @@ pub unsafe fn store_state(owner: &Component, slot: *mut *mut c_void, s: SavedSta
 /// # Safety
 /// As [`store_state`].
 pub unsafe fn get_state(comp: &mut Component, slot: *mut *mut c_void) -> Result<Status, String> {
-    let s = comp.slave.save();
+    let s = comp.slave.save()?;
     store_state(comp, slot, s).map(|_| OK)
 }
 

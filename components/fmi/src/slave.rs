@@ -413,14 +413,14 @@ impl Slave {
     }
 
     /// `GetFMUstate`: an owned copy of the instance and the slave state.
-    pub fn save(&self) -> SavedState {
-        SavedState {
+    pub fn save(&mut self) -> R<SavedState> {
+        Ok(SavedState {
             api: self.api,
             guid: self.cfg.guid.clone(),
             state: self.state,
             t_start: self.t_start,
-            snapshot: self.inst.snapshot(),
-        }
+            snapshot: self.inst.snapshot().map_err(|e| format!("the block could not hand out its state: {e}"))?,
+        })
     }
 
     /// Check that `s` can be restored into this instance ([`crate::fmustate::check_against`]).
@@ -431,7 +431,7 @@ impl Slave {
     /// Restore `s` after [`Slave::check_state`]; if the block rejects it, the instance is left as it was.
     pub fn restore(&mut self, s: &SavedState) -> R<()> {
         self.check_state(s)?;
-        let before = self.inst.snapshot();
+        let before = self.inst.snapshot().map_err(|e| format!("the block could not hand out its state: {e}"))?;
         if let Err(e) = self.inst.restore(&s.snapshot) {
             let _ = self.inst.restore(&before);
             return Err(format!("the FMU state was rejected by the block: {e}"));

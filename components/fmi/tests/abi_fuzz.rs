@@ -605,7 +605,7 @@ impl<'a> Model<'a> {
                 Call::GetState { slot } => match self.slots[slot] {
                     Slot::Dangling => false,
                     _ => {
-                        self.slots[slot] = Slot::Saved(*st, inst.snapshot());
+                        self.slots[slot] = Slot::Saved(*st, inst.snapshot().unwrap());
                         true
                     }
                 },

@@ -270,10 +270,10 @@ impl Block for FmuBlock {
         Ok(())
     }
 
-    fn evaluate(&mut self, t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         let outs = if self.read_all { &self.all_out } else { &self.eval_out };
         if self.phase != Phase::Stepping || outs.is_empty() {
-            return;
+            return Ok(());
         }
         let g = guard(&self.fmu.call_lock);
         let raw = self.raw.get_mut();
@@ -293,6 +293,7 @@ impl Block for FmuBlock {
             self.pending.get_or_insert(e);
         }
         self.read_all = false;
+        Ok(())
     }
 
     fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
@@ -356,7 +357,7 @@ impl Block for FmuBlock {
     /// `[phase, tag, …]`: tag 1 = serialized FMU state (`len`, then 4 bytes per
     /// value), 2 = FMU state kept inside the instance (its index), 0 = the FMU
     /// cannot get and set its state, 3 = getting it failed (index of the message).
-    fn state(&self, out: &mut Vec<f64>) {
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         out.push(match self.phase {
             Phase::Instantiated => 0.0,
             Phase::Stepping => 1.0,
@@ -365,7 +366,7 @@ impl Block for FmuBlock {
         let cs = &self.fmu.description().cs;
         if !cs.can_get_and_set_state {
             out.push(0.0);
-            return;
+            return Ok(());
         }
         let _g = guard(&self.fmu.call_lock);
         let mut raw = self.raw.borrow_mut();
@@ -392,6 +393,7 @@ impl Block for FmuBlock {
             out.push(3.0);
             out.push((errs.len() - 1) as f64);
         }
+        Ok(())
     }
 
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {

@@ -47,8 +47,7 @@ impl Core {
                 Op::Copy { c, rate } => transfer(insts, info, &c, at, active(rate, k))?,
                 Op::Eval { inst, rate } => {
                     if active(rate, k) {
-                        let (b, v) = insts[inst as usize].parts();
-                        b.evaluate(t, v);
+                        insts[inst as usize].evaluate_unchecked(t)?;
                     }
                 }
             }
@@ -64,8 +63,7 @@ impl Core {
         let Core { insts, info, jconns, .. } = self;
         for (inst, inf) in insts.iter_mut().zip(info.iter()) {
             if inf.ft && active(inf.rate, k) {
-                let (b, v) = inst.parts();
-                b.evaluate(t, v);
+                inst.evaluate_unchecked(t)?;
             }
         }
         for j in jconns.iter() {
@@ -542,14 +540,15 @@ impl System {
         b.into_any().downcast::<T>().ok().map(|b| *b)
     }
 
-    /// Snapshot of every instance plus the step count and pending slow outputs.
-    pub fn snapshot(&self) -> SystemSnapshot {
-        SystemSnapshot {
+    /// Snapshot of every instance plus the step count and pending slow outputs;
+    /// fails when an instance cannot hand out its state (an imported FMU's failed call).
+    pub fn snapshot(&mut self) -> Result<SystemSnapshot, Error> {
+        Ok(SystemSnapshot {
             step: self.core.k,
             names: self.core.insts.iter().map(|i| i.name().to_string()).collect(),
-            instances: self.core.insts.iter().map(|i| i.snapshot()).collect(),
+            instances: self.core.insts.iter_mut().map(|i| i.snapshot()).collect::<Result<_, _>>()?,
             pending: self.core.pending.clone(),
-        }
+        })
     }
 
     /// Go back (or forward) to a snapshot of this system; clears a failure.

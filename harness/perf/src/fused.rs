@@ -199,15 +199,20 @@ pub fn blocks(e: &Experiment, steps: u64) -> Result<Final, Error> {
     let ((mut src, mut vr), (mut ctrl, mut vc), (mut enc, mut ve), (mut plant, mut vp)) = library_blocks(e)?;
     let h = e.h();
     #[inline(always)]
-    fn comm(t: f64, (ctrl, enc): (&mut Ipd, &mut Encoder), (vr, vc, ve, vp): Values<'_>) {
+    fn comm(
+        t: f64,
+        (ctrl, enc): (&mut Ipd, &mut Encoder),
+        (vr, vc, ve, vp): Values<'_>,
+    ) -> Result<(), torsion_core::BlockError> {
         ve[Encoder::PHI] = vp[TwoMass::PHI_M];
-        enc.evaluate(t, ve);
+        enc.evaluate(t, ve)?;
         vc[Ipd::R] = vr[Step::Y];
         vc[Ipd::Y] = ve[Encoder::W];
-        ctrl.evaluate(t, vc);
+        ctrl.evaluate(t, vc)?;
         vp[TwoMass::TAU_M] = vc[Ipd::U];
+        Ok(())
     }
-    comm(0.0, (&mut ctrl, &mut enc), (&vr, &mut vc, &mut ve, &mut vp));
+    comm(0.0, (&mut ctrl, &mut enc), (&vr, &mut vc, &mut ve, &mut vp))?;
     for k in 0..steps {
         let t = (k as f64) * h;
         src.do_step(t, h, &mut vr)?;
@@ -215,7 +220,7 @@ pub fn blocks(e: &Experiment, steps: u64) -> Result<Final, Error> {
         enc.do_step(t, h, &mut ve)?;
         plant.do_step(t, h, &mut vp)?;
         let t1 = ((k + 1) as f64) * h;
-        comm(t1, (&mut ctrl, &mut enc), (&vr, &mut vc, &mut ve, &mut vp));
+        comm(t1, (&mut ctrl, &mut enc), (&vr, &mut vc, &mut ve, &mut vp))?;
     }
     Ok([vp[TwoMass::W_M], vp[TwoMass::W_L], vp[TwoMass::PHI_M], vp[TwoMass::TAU_M]])
 }
@@ -266,7 +271,7 @@ pub fn dyn_loop(e: &Experiment, steps: u64, check: bool) -> Result<Final, Error>
                 insts[*i].parts().1[dv] = x;
             }
             let (b, v) = insts[*i].parts();
-            b.evaluate(t, v);
+            b.evaluate(t, v)?;
             if check && !finite(v, &chk_ev[*i]) {
                 return Err(nonfinite());
             }
@@ -321,7 +326,7 @@ impl Kind {
     }
 
     #[inline(always)]
-    fn evaluate(&mut self, t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, t: f64, v: &mut [f64]) -> Result<(), torsion_core::BlockError> {
         match self {
             Kind::Step(b) => b.evaluate(t, v),
             Kind::Ctrl(b) => b.evaluate(t, v),
@@ -353,19 +358,20 @@ pub fn enum_loop(e: &Experiment, steps: u64) -> Result<Final, Error> {
                 insts[*i].1[dv] = x;
             }
             let (b, v) = &mut insts[*i];
-            b.evaluate(t, v);
+            b.evaluate(t, v)?;
         }
         let x = insts[late.0].1[late.1];
         insts[late.2].1[late.3] = x;
+        Ok::<(), torsion_core::BlockError>(())
     };
-    comm(&mut insts, 0.0);
+    comm(&mut insts, 0.0)?;
     let h = e.h();
     for k in 0..steps {
         let t = (k as f64) * h;
         for (b, v) in insts.iter_mut() {
             b.do_step(t, h, v)?;
         }
-        comm(&mut insts, ((k + 1) as f64) * h);
+        comm(&mut insts, ((k + 1) as f64) * h)?;
     }
     let v = &insts[3].1;
     Ok([v[TwoMass::W_M], v[TwoMass::W_L], v[TwoMass::PHI_M], v[TwoMass::TAU_M]])
@@ -391,7 +397,7 @@ fn arena_blocks(e: &Experiment) -> Result<Arena, Error> {
         }
         b.configure(&v)?;
         b.initialize(0.0, &mut v)?;
-        b.evaluate(0.0, &mut v);
+        b.evaluate(0.0, &mut v)?;
         ranges.push((arena.len(), arena.len() + v.len()));
         arena.extend_from_slice(&v);
         blocks.push(b);
@@ -436,18 +442,19 @@ pub fn arena_loop(e: &Experiment, steps: u64) -> Result<Final, Error> {
             for &(s, d) in copies {
                 arena[d] = arena[s];
             }
-            blocks[*i].evaluate(t, &mut arena[*lo..*hi]);
+            blocks[*i].evaluate(t, &mut arena[*lo..*hi])?;
         }
         arena[late.1] = arena[late.0];
+        Ok::<(), torsion_core::BlockError>(())
     };
-    comm(&mut blocks, &mut arena, 0.0);
+    comm(&mut blocks, &mut arena, 0.0)?;
     let h = e.h();
     for k in 0..steps {
         let t = (k as f64) * h;
         for (b, &(lo, hi)) in blocks.iter_mut().zip(&ranges) {
             b.do_step(t, h, &mut arena[lo..hi])?;
         }
-        comm(&mut blocks, &mut arena, ((k + 1) as f64) * h);
+        comm(&mut blocks, &mut arena, ((k + 1) as f64) * h)?;
     }
     Ok(arena_final(&arena, &ranges))
 }

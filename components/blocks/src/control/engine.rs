@@ -379,13 +379,14 @@ impl<K: Law> Block for Controller<K> {
     fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
         let w = Self::w(v);
         self.eng.set_hat(K::initial_hat(&self.gains, v[K::U_MIN + slot::I0], w), w);
-        self.evaluate(t0, v);
+        self.evaluate(t0, v)?;
         Ok(())
     }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         let s = self.eng.sample(Self::w(v));
         let o = &mut v[K::U_MIN + slot::U..=K::U_MIN + slot::I_TERM];
         o.copy_from_slice(&[s.u, s.u_unsat, s.at_limit, s.i_term]);
+        Ok(())
     }
     /// Advance the state only; every output depends on `r`, `y` (see the module doc).
     fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
@@ -396,8 +397,9 @@ impl<K: Law> Block for Controller<K> {
     fn sample_time(&self) -> Option<f64> {
         Some(self.ts)
     }
-    fn state(&self, out: &mut Vec<f64>) {
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         out.extend_from_slice(&self.eng.x[..self.eng.m.n]);
+        Ok(())
     }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         let mut x = [0.0; NX];

@@ -515,7 +515,7 @@ mod tests {
                     b.do_step(k as f64 * H, H, &mut v).unwrap();
                 }
                 // do_step only advances the state: the outputs at t_40 come from evaluate.
-                b.evaluate(40.0 * H, &mut v);
+                b.evaluate(40.0 * H, &mut v).unwrap();
                 let u = v[Ipd::U];
                 v[Ipd::KP] *= 1.7;
                 v[Ipd::KI] *= 0.6;
@@ -526,7 +526,7 @@ mod tests {
                     v[Ipd::KD] = -0.01;
                 }
                 b.configure(&v).unwrap();
-                b.evaluate(40.0 * H, &mut v);
+                b.evaluate(40.0 * H, &mut v).unwrap();
                 assert!((v[Ipd::U] - u).abs() < 1e-13, "{kind:?} {m:?}: bump {}", v[Ipd::U] - u);
                 let mut fresh = Ipd::new(kind);
                 fresh.configure(&v).unwrap();
@@ -602,7 +602,7 @@ mod tests {
         for _ in 0..20 {
             a.step(H).unwrap();
         }
-        let snap = a.snapshot();
+        let snap = a.snapshot().unwrap();
         a.step(H).unwrap();
         let mut b = Instance::new("ctl2", Box::new(Ipd::new(Kind::Mipd)));
         b.restore(&snap).unwrap();

@@ -191,14 +191,14 @@ mod tests {
                     let t = n as f64 * h;
                     inst.do_step(t, h).unwrap();
                     b.do_step(t, h, &mut v).unwrap();
-                    b.evaluate(t + h, &mut v);
+                    b.evaluate(t + h, &mut v).unwrap();
                     for &o in &outs {
                         assert_eq!(inst.values()[o].to_bits(), v[o].to_bits(), "{k} {m:?} step {n}: held inputs");
                     }
                     let yn = 2.0 * (1.0 - (-(t + h) / 0.05).exp()) + 0.1 * (40.0 * t).sin();
                     inst.set("y", yn).unwrap();
                     v[y] = yn;
-                    b.evaluate(t + h, &mut v);
+                    b.evaluate(t + h, &mut v).unwrap();
                     for (i, &o) in outs.iter().enumerate() {
                         let got = inst.get(&spec.vars[o].name).unwrap();
                         assert_eq!(got.to_bits(), v[o].to_bits(), "{k} {m:?} step {n}: {}", spec.vars[o].name);

@@ -165,19 +165,22 @@ impl Block for Friction {
         Ok(())
     }
     fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        self.evaluate(t0, v);
+        self.evaluate(t0, v)?;
         Ok(())
     }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         let (tau, stuck) = self.law(v[Self::W], v[Self::TAU_DRIVE] + v[Self::TAU_DRIVE2]);
         v[Self::TAU] = tau;
         v[Self::STUCK] = if stuck { 1.0 } else { 0.0 };
-    }
-    fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        self.evaluate(t + h, v);
         Ok(())
     }
-    fn state(&self, _out: &mut Vec<f64>) {}
+    fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        self.evaluate(t + h, v)?;
+        Ok(())
+    }
+    fn state(&mut self, _out: &mut Vec<f64>) -> Result<(), BlockError> {
+        Ok(())
+    }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         torsion_core::restore_into(&mut [], s)
     }

@@ -137,11 +137,12 @@ impl Block for Inertia {
     fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
         self.s = kernel::State { x: [v[Self::PHI0], v[Self::W0]] };
         self.write_state(v);
-        self.evaluate(t0, v);
+        self.evaluate(t0, v)?;
         Ok(())
     }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         v[Self::A] = kernel::acceleration(&self.p, &self.s, Self::torque(v));
+        Ok(())
     }
     fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
         let tau = Self::torque(v);
@@ -157,8 +158,9 @@ impl Block for Inertia {
         self.write_state(v);
         Ok(())
     }
-    fn state(&self, out: &mut Vec<f64>) {
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         out.extend_from_slice(&self.s.x);
+        Ok(())
     }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         restore_into(&mut self.s.x, s)
@@ -303,7 +305,7 @@ mod tests {
         let mut i = body(1.0, 0.0, 0.0, 1.0);
         i.initialize(0.0).unwrap();
         i.step(0.5).unwrap();
-        let snap = i.snapshot();
+        let snap = i.snapshot().unwrap();
         assert_eq!(snap.internal, vec![0.5, 1.0]);
         let mut blk = Inertia::new();
         assert!(blk.set_state(&[1.0]).is_err());

@@ -91,20 +91,23 @@ impl Block for Shaft {
         Ok(())
     }
     fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        self.evaluate(t0, v);
+        self.evaluate(t0, v)?;
         Ok(())
     }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         let tau = kernel::torque(&self.p, v[Self::PHI_A], v[Self::W_A], v[Self::PHI_B], v[Self::W_B]);
         v[Self::TAU] = tau;
         v[Self::TAU_A] = -tau;
         v[Self::TAU_B] = tau;
-    }
-    fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        self.evaluate(t + h, v);
         Ok(())
     }
-    fn state(&self, _out: &mut Vec<f64>) {}
+    fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        self.evaluate(t + h, v)?;
+        Ok(())
+    }
+    fn state(&mut self, _out: &mut Vec<f64>) -> Result<(), BlockError> {
+        Ok(())
+    }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         torsion_core::restore_into(&mut [], s)
     }

@@ -380,8 +380,9 @@ impl Block for NMassChain {
         self.write_outputs(v);
         Ok(())
     }
-    fn state(&self, out: &mut Vec<f64>) {
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         out.extend_from_slice(&self.x);
+        Ok(())
     }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         restore_into(&mut self.x, s)
@@ -621,7 +622,7 @@ mod tests {
             let want = i as f64 * (pa - pb) + 1e-3 * (wa - wb);
             assert!((c.get(&format!("tau_s{i}")).unwrap() - want).abs() < 1e-12);
         }
-        let snap = c.snapshot();
+        let snap = c.snapshot().unwrap();
         assert_eq!(snap.internal.len(), 2 * n);
     }
 

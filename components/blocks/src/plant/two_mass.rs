@@ -205,8 +205,9 @@ impl Block for TwoMass {
         self.write_outputs(v);
         Ok(())
     }
-    fn state(&self, out: &mut Vec<f64>) {
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         out.extend_from_slice(&self.s.x);
+        Ok(())
     }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         restore_into(&mut self.s.x, s)
@@ -538,7 +539,7 @@ pub(crate) mod tests {
         for _ in 0..50 {
             a.step(1e-3).unwrap();
         }
-        let snap = a.snapshot();
+        let snap = a.snapshot().unwrap();
         assert_eq!(snap.internal.len(), 4);
         a.step(1e-3).unwrap();
         let mut b = plant(&[]);

@@ -234,8 +234,9 @@ impl Block for Encoder {
         self.write(v);
         Ok(())
     }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         self.write(v);
+        Ok(())
     }
     fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
         check_sample_step(h, self.p.ts)?;
@@ -255,13 +256,14 @@ impl Block for Encoder {
     fn tolerates_stale_input(&self) -> bool {
         true
     }
-    fn state(&self, out: &mut Vec<f64>) {
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         out.push(self.prev);
         out.push(self.prev2);
         if !self.latch {
             out.push(if self.stepped.is_some() { 1.0 } else { 0.0 });
             out.push(self.stepped.unwrap_or(0.0));
         }
+        Ok(())
     }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         if self.latch {
@@ -402,7 +404,7 @@ mod tests {
         a.initialize(0.0).unwrap();
         a.step(0.01).unwrap();
         a.set("phi", 0.05).unwrap();
-        let snap = a.snapshot();
+        let snap = a.snapshot().unwrap();
         a.step(0.01).unwrap();
         a.set("phi", 0.1).unwrap();
         let w_a = a.get("w").unwrap();
@@ -544,7 +546,7 @@ mod tests {
             a.set("phi", angle(k)).unwrap();
             a.step(1e-3).unwrap();
         }
-        let snap = a.snapshot();
+        let snap = a.snapshot().unwrap();
         let mut b = inst_latched();
         b.restore(&snap).unwrap();
         for k in 6..=9 {
@@ -560,7 +562,7 @@ mod tests {
         let mut f = inst();
         f.set("phi", 0.0).unwrap();
         f.initialize(0.0).unwrap();
-        assert!(b.restore(&f.snapshot()).is_err());
+        assert!(b.restore(&f.snapshot().unwrap()).is_err());
     }
 
     /// The count cache is invisible: driven with the angle changing before or after `evaluate`,
@@ -584,7 +586,7 @@ mod tests {
             for k in 1..600 {
                 let evals = k % 3;
                 for _ in 0..evals {
-                    b.evaluate(0.0, &mut v);
+                    b.evaluate(0.0, &mut v).unwrap();
                 }
                 // the angle moves after the evaluations in every other sample: do_step sees a new one
                 if k % 2 == 0 {
@@ -594,11 +596,11 @@ mod tests {
                 prev = Encoder::count(v[Encoder::PHI], ppr);
                 b.do_step(0.0, ts, &mut v).unwrap();
                 st.clear();
-                b.state(&mut st);
+                b.state(&mut st).unwrap();
                 assert_eq!(st[0], prev, "latched = {latched}, sample {k}: committed count");
                 v[Encoder::PHI] = angle(k);
                 for _ in 0..2 {
-                    b.evaluate(0.0, &mut v);
+                    b.evaluate(0.0, &mut v).unwrap();
                     let want = if latched { e(prev, prev2) } else { e(Encoder::count(angle(k), ppr), prev) };
                     let got = [v[Encoder::COUNTS], v[Encoder::PHI_MEAS], v[Encoder::W]];
                     assert_eq!(got, want, "latched = {latched}, sample {k}");

@@ -166,8 +166,9 @@ impl Block for Noise {
         v[Self::Y] = self.p.output(0);
         Ok(())
     }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         v[Self::Y] = self.p.output(self.k);
+        Ok(())
     }
     fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
         check_sample_step(h, self.ts)?;
@@ -181,8 +182,9 @@ impl Block for Noise {
     fn sample_time(&self) -> Option<f64> {
         Some(self.ts)
     }
-    fn state(&self, out: &mut Vec<f64>) {
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         out.push(self.k as f64);
+        Ok(())
     }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         let mut x = [0.0];
@@ -349,7 +351,7 @@ mod tests {
         assert_eq!(ya, yb, "same seed, same sequence");
         let (_, yc) = run(6.0, 300);
         assert!(ya.iter().zip(&yc).all(|(p, q)| p != q), "seeds 5 and 6 share no value");
-        let snap = a.snapshot();
+        let snap = a.snapshot().unwrap();
         let (mut b, _) = run(5.0, 1);
         b.restore(&snap).unwrap();
         for k in 0..50 {

@@ -267,8 +267,9 @@ impl Block for Prbs {
         v[Self::Y] = self.p.output(&self.s);
         Ok(())
     }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         v[Self::Y] = self.p.output(&self.s);
+        Ok(())
     }
     fn do_step(&mut self, _t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
         check_sample_step(h, self.ts)?;
@@ -279,9 +280,10 @@ impl Block for Prbs {
     fn sample_time(&self) -> Option<f64> {
         Some(self.ts)
     }
-    fn state(&self, out: &mut Vec<f64>) {
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         out.push(self.s.reg as f64);
         out.push(self.s.held as f64);
+        Ok(())
     }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         let mut x = [0.0; 2];
@@ -534,7 +536,7 @@ mod tests {
         for _ in 0..50 {
             a.step(1e-3).unwrap();
         }
-        let snap = a.snapshot();
+        let snap = a.snapshot().unwrap();
         let mut b = inst(7.0, 3.0, 77.0);
         b.restore(&snap).unwrap();
         for k in 0..400 {
@@ -548,7 +550,7 @@ mod tests {
         assert_eq!(a.get("y").unwrap(), if bit { 5.0 } else { -1.0 });
         // a state that does not fit the register is refused
         let mut st = Vec::new();
-        Prbs::new().state(&mut st);
+        Prbs::new().state(&mut st).unwrap();
         let mut c = Prbs::new();
         let v = SPEC.start_values();
         c.configure(&v).unwrap();

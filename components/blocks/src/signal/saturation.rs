@@ -96,18 +96,21 @@ impl Block for Saturation {
         Ok(())
     }
     fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        self.evaluate(t0, v);
+        self.evaluate(t0, v)?;
         Ok(())
     }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         let (y, flag) = self.apply(v[Self::U]);
         v[Self::Y] = y;
         v[Self::AT_LIMIT] = flag;
+        Ok(())
     }
     fn do_step(&mut self, _t: f64, _h: f64, _v: &mut [f64]) -> Result<(), BlockError> {
         Ok(())
     }
-    fn state(&self, _out: &mut Vec<f64>) {}
+    fn state(&mut self, _out: &mut Vec<f64>) -> Result<(), BlockError> {
+        Ok(())
+    }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         restore_into(&mut [], s)
     }

@@ -55,14 +55,17 @@ macro_rules! time_source {
                 v[Self::Y] = self.value(t0);
                 Ok(())
             }
-            fn evaluate(&mut self, t: f64, v: &mut [f64]) {
+            fn evaluate(&mut self, t: f64, v: &mut [f64]) -> Result<(), BlockError> {
                 v[Self::Y] = self.value(t);
+                Ok(())
             }
             fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
                 v[Self::Y] = self.value(t + h);
                 Ok(())
             }
-            fn state(&self, _out: &mut Vec<f64>) {}
+            fn state(&mut self, _out: &mut Vec<f64>) -> Result<(), BlockError> {
+                Ok(())
+            }
             fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
                 restore_into(&mut [], s)
             }
@@ -286,7 +289,7 @@ mod tests {
         v[Step::AMPLITUDE] = 3.0;
         b.configure(&v).unwrap();
         for (t, y) in [(0.0, 2.0), (0.4999, 2.0), (0.5 - 1e-9, 2.0), (0.5, 5.0), (0.5001, 5.0), (10.0, 5.0)] {
-            b.evaluate(t, &mut v);
+            b.evaluate(t, &mut v).unwrap();
             assert_eq!(v[Step::Y], y, "evaluate at t = {t}");
         }
         // do_step writes the value at t + h

@@ -239,14 +239,17 @@ impl Block for Table {
         v[Self::Y] = self.value(t0);
         Ok(())
     }
-    fn evaluate(&mut self, t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         v[Self::Y] = self.value(t);
+        Ok(())
     }
     fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
         v[Self::Y] = self.value(t + h);
         Ok(())
     }
-    fn state(&self, _out: &mut Vec<f64>) {}
+    fn state(&mut self, _out: &mut Vec<f64>) -> Result<(), BlockError> {
+        Ok(())
+    }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         restore_into(&mut [], s)
     }

@@ -115,8 +115,7 @@ pub fn run() -> i32 {
             }
             (Some(Op::State), Some(b)) => {
                 let mut out = Vec::new();
-                b.state(&mut out);
-                link::put_f64s(a, &out).map_err(BlockError::Other)
+                b.state(&mut out).and_then(|()| link::put_f64s(a, &out).map_err(BlockError::Other))
             }
             (Some(Op::SetState), Some(b)) => {
                 let mut s = vec![0.0; link::n(a)];
@@ -129,10 +128,7 @@ pub fn run() -> i32 {
                 let r = match op {
                     Op::Configure => b.configure(&v),
                     Op::Initialize => b.initialize(t[0], &mut v),
-                    Op::Evaluate => {
-                        b.evaluate(t[0], &mut v);
-                        Ok(())
-                    }
+                    Op::Evaluate => b.evaluate(t[0], &mut v),
                     Op::DoStep => b.do_step(t[0], t[1], &mut v),
                     _ => Err(BlockError::Other(format!("host: request {op:?} out of order"))),
                 };

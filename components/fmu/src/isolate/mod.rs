@@ -622,9 +622,9 @@ impl Block for IsolatedBlock {
     /// feedthrough outputs and the locals that are not fixed, and after a retune or a restore
     /// every output; an FMU with neither and no retune or restore since the last evaluation
     /// costs no exchange (one fewer round trip per step for a source or a plant).
-    fn evaluate(&mut self, t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         if !self.evaluates && !self.dirty {
-            return;
+            return Ok(());
         }
         self.dirty = false;
         if let Err(e) = self.exchange(Op::Evaluate, t, 0.0, v, true) {
@@ -643,6 +643,7 @@ impl Block for IsolatedBlock {
             });
             self.pending.get_or_insert(e);
         }
+        Ok(())
     }
 
     fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
@@ -658,7 +659,7 @@ impl Block for IsolatedBlock {
 
     /// The snapshot of the instance in the host ([`crate::FmuBlock::state`]), or
     /// `[2, 4, i]` when the host is gone (`i`: index of the message).
-    fn state(&self, out: &mut Vec<f64>) {
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         let r = if self.dead.borrow().is_some() {
             Err(BlockError::Other(self.dead.borrow().clone().unwrap_or_default()))
         } else {
@@ -676,6 +677,7 @@ impl Block for IsolatedBlock {
             errs.push(e.to_string());
             out.extend([2.0, 4.0, (errs.len() - 1) as f64]);
         }
+        Ok(())
     }
 
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {

@@ -48,7 +48,7 @@ fn blocks(kind: Controller, aw: f64, steps: u64) -> ([f64; 4], Bench) {
     let (mut enc, mut ve) = configured(Encoder::new(), &[]);
     let (mut plant, mut vp) = configured(TwoMass::new(), &[]);
     let mut x0 = Vec::new();
-    ctrl.state(&mut x0);
+    ctrl.state(&mut x0).unwrap();
     let d = TwoMass::state_space(vp[TwoMass::JM], vp[TwoMass::JL], vp[TwoMass::KS], 0.0, 0.0, 0.0)
         .discretize(H, Method::Zoh)
         .unwrap();
@@ -76,10 +76,10 @@ fn blocks(kind: Controller, aw: f64, steps: u64) -> ([f64; 4], Bench) {
     let comm =
         |t: f64, ctrl: &mut Ipd, enc: &mut Encoder, vr: &[f64], vc: &mut [f64], ve: &mut [f64], vp: &mut [f64]| {
             ve[Encoder::PHI] = vp[TwoMass::PHI_M];
-            enc.evaluate(t, ve);
+            enc.evaluate(t, ve).unwrap();
             vc[Ipd::R] = vr[Step::Y];
             vc[Ipd::Y] = ve[Encoder::W];
-            ctrl.evaluate(t, vc);
+            ctrl.evaluate(t, vc).unwrap();
             vp[TwoMass::TAU_M] = vc[Ipd::U];
         };
     comm(0.0, &mut ctrl, &mut enc, &vr, &mut vc, &mut ve, &mut vp);

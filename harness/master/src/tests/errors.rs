@@ -97,7 +97,7 @@ fn nan_from_do_step_stops_the_run_where_it_leaves_its_instance() {
     let mut b = builder(vec![integ("x"), bad("bad", 7.0)], &[("bad.y", "x.u")]);
     let rec = b.observe(Recorder::new().record("bad.y", "y"));
     let mut sys = b.build(h, t0).unwrap();
-    let snap = sys.snapshot();
+    let snap = sys.snapshot().unwrap();
     let e = sys.run_until(10.0).unwrap_err();
     match &e {
         Error::NonFinite { instance, var, value, time, step, during, .. } => {

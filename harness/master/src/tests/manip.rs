@@ -54,7 +54,7 @@ fn events_fire_again_after_a_restore_to_an_earlier_step() {
     b.manipulate(ScheduledSet::new().at_step(3, "g.k", 5.0));
     let mut sys = b.build(0.25, 0.0).unwrap();
     sys.run_steps(1).unwrap();
-    let snap = sys.snapshot();
+    let snap = sys.snapshot().unwrap();
     sys.run_steps(4).unwrap();
     assert_eq!(sys.get("g.y").unwrap(), 5.0);
     sys.restore(&snap).unwrap();

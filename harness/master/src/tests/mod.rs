@@ -47,14 +47,17 @@ impl Block for Pure {
         (self.step)(v);
         Ok(())
     }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
-        (self.eval)(v)
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        (self.eval)(v);
+        Ok(())
     }
     fn do_step(&mut self, _t: f64, _h: f64, v: &mut [f64]) -> Result<(), BlockError> {
         (self.step)(v);
         Ok(())
     }
-    fn state(&self, _out: &mut Vec<f64>) {}
+    fn state(&mut self, _out: &mut Vec<f64>) -> Result<(), BlockError> {
+        Ok(())
+    }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         restore_into(&mut [], s)
     }
@@ -106,8 +109,9 @@ impl Block for Integ {
         v[2] = self.x;
         Ok(())
     }
-    fn state(&self, out: &mut Vec<f64>) {
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         out.push(self.x);
+        Ok(())
     }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         let mut x = [0.0];
@@ -144,7 +148,9 @@ impl Block for Ramp {
         v[2] = v[1] + v[0] * (t + h);
         Ok(())
     }
-    fn state(&self, _out: &mut Vec<f64>) {}
+    fn state(&mut self, _out: &mut Vec<f64>) -> Result<(), BlockError> {
+        Ok(())
+    }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         restore_into(&mut [], s)
     }
@@ -212,11 +218,12 @@ impl Block for Probe {
         self.n = 0.0;
         v[3] = 0.0;
         v[4] = 0.0;
-        self.evaluate(t0, v);
+        self.evaluate(t0, v)?;
         Ok(())
     }
-    fn evaluate(&mut self, _t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, _t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         v[2] = v[1];
+        Ok(())
     }
     fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
         check_sample_step(h, self.ts)?;
@@ -230,8 +237,9 @@ impl Block for Probe {
     fn sample_time(&self) -> Option<f64> {
         Some(self.ts)
     }
-    fn state(&self, out: &mut Vec<f64>) {
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         out.extend([self.z, self.n]);
+        Ok(())
     }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         let mut x = [0.0; 2];
@@ -282,8 +290,9 @@ impl Block for Bad {
         v[1] = if self.n >= v[0] { f64::NAN } else { self.n };
         Ok(())
     }
-    fn state(&self, out: &mut Vec<f64>) {
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         out.push(self.n);
+        Ok(())
     }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         let mut x = [0.0];

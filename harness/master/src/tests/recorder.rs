@@ -114,7 +114,7 @@ fn recorder_specification_errors() {
 fn recorder_drops_rows_after_a_restored_step() {
     let (mut sys, rec) = sys_with(Recorder::new().record("g.y", "y"));
     sys.run_steps(5).unwrap();
-    let snap = sys.snapshot();
+    let snap = sys.snapshot().unwrap();
     sys.run_steps(5).unwrap();
     let straight = sys.observer(rec).unwrap().series("y").unwrap().to_vec();
     sys.restore(&snap).unwrap();

@@ -16,7 +16,7 @@ fn system() -> (System, Handle<Recorder>) {
 fn restore_mid_macro_step_continues_bit_identically() {
     let (mut a, rec) = system();
     a.run_steps(15).unwrap(); // p (rate 10) is in the middle of its macro step, with pending outputs
-    let snap = a.snapshot();
+    let snap = a.snapshot().unwrap();
     a.run_steps(40).unwrap();
     let want = a.observer(rec).unwrap().clone();
 
@@ -43,9 +43,9 @@ fn restore_mid_macro_step_continues_bit_identically() {
 
 #[test]
 fn a_snapshot_of_another_system_is_rejected() {
-    let (a, _) = system();
+    let (mut a, _) = system();
     let mut other = builder(vec![gain("g", 1.0)], &[]).build(0.1, 0.0).unwrap();
-    let e = other.restore(&a.snapshot()).unwrap_err();
+    let e = other.restore(&a.snapshot().unwrap()).unwrap_err();
     assert!(matches!(e, Error::SnapshotMismatch { .. }), "{e}");
     assert!(e.to_string().contains("src, p, g, x, y"), "{e}");
 }

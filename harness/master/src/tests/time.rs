@@ -73,14 +73,14 @@ fn instances_and_their_snapshots_keep_the_master_s_time() {
         let slow_end = t0 + (k.div_ceil(3) * 3) as f64 * h;
         assert_eq!(sys.instance("x").unwrap().time(), sys.time(), "x at k = {k}");
         assert_eq!(sys.instance("p").unwrap().time(), slow_end, "p at k = {k}");
-        let snap = sys.snapshot();
+        let snap = sys.snapshot().unwrap();
         assert_eq!((snap.instances[0].time, snap.instances[1].time), (sys.time(), slow_end), "snapshot at k = {k}");
     }
     // a restored snapshot brings the instances' time back with the step count
     let at_4 = {
         let mut s = builder(vec![integ("x"), probe("p", 3.0 * h).0], &[]).build(h, t0).unwrap();
         s.run_steps(4).unwrap();
-        s.snapshot()
+        s.snapshot().unwrap()
     };
     sys.restore(&at_4).unwrap();
     assert_eq!((sys.instance("x").unwrap().time(), sys.instance("p").unwrap().time()), (sys.time(), t0 + 6.0 * h));
