@@ -138,11 +138,9 @@ pub struct Sweep {
     pub steps: u64,
 }
 
-/// The study whose metrics every run measures (its plan is only a placeholder: the rows are
-/// designed per `q` by [`run`]).
-fn template(cfg: &Config) -> Result<Study, String> {
-    let e = experiment(cfg.ctrls[0], cfg.q_min)?;
-    let d = e.desc().map_err(|e| e.to_string())?;
+/// The figures of `torsion sweep` for a bench experiment: `w_l` overshoot, settling time and
+/// `ss_error` against the step, `tau` max and fraction at the limit (tolerance `1e-9 limit`).
+pub fn metrics(e: &Experiment) -> (Vec<MetricSpec>, MetricOptions) {
     let spec = |alias: &str, metric| MetricSpec { alias: alias.into(), metric };
     let metrics = vec![
         spec("w_l", Metric::Step(StepField::Overshoot)),
@@ -157,6 +155,15 @@ fn template(cfg: &Config) -> Result<Study, String> {
         tol: 1e-9 * e.limit,
         ..MetricOptions::default()
     };
+    (metrics, options)
+}
+
+/// The study whose metrics every run measures (its plan is only a placeholder: the rows are
+/// designed per `q` by [`run`]).
+fn template(cfg: &Config) -> Result<Study, String> {
+    let e = experiment(cfg.ctrls[0], cfg.q_min)?;
+    let d = e.desc().map_err(|e| e.to_string())?;
+    let (metrics, options) = metrics(&e);
     let plan = Plan::Grid { paths: vec!["ref.amplitude".into()], values: vec![vec![e.step]], zip: false };
     Study::new(d, cfg.t_end, plan, metrics, options).map_err(|e| e.to_string())
 }

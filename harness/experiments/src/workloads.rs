@@ -41,7 +41,7 @@ use crate::design;
 use crate::error::Error;
 use crate::experiment::Experiment;
 use torsion_design::Controller;
-use torsion_master::study::{Dist, Metric, MetricOptions, MetricSpec, Plan, StepField, Study};
+use torsion_master::study::{Dist, Plan, Study};
 use torsion_master::SystemDesc;
 
 /// Horizon of the benchmark experiments (s).
@@ -99,20 +99,7 @@ pub fn backlash_bench(alpha: f64) -> Result<Experiment, Error> {
 /// against the step; `tau` max and fraction at the limit), seed 1.
 pub fn monte_carlo_study(n: usize) -> Result<Study, Error> {
     let e = paper_ip()?;
-    let spec = |alias: &str, metric| MetricSpec { alias: alias.into(), metric };
-    let metrics = vec![
-        spec("w_l", Metric::Step(StepField::Overshoot)),
-        spec("w_l", Metric::Step(StepField::SettlingTime)),
-        spec("tau", Metric::MaxAbs),
-        spec("tau", Metric::FracAtLimit),
-        spec("w_l", Metric::Step(StepField::SsError)),
-    ];
-    let options = MetricOptions {
-        step: torsion_master::metrics::StepOptions { y_final: Some(e.step), ..Default::default() },
-        limit: Some(e.limit),
-        tol: 1e-9 * e.limit,
-        ..MetricOptions::default()
-    };
+    let (metrics, options) = crate::qsweep::metrics(&e);
     let jl = e.params.jl;
     let plan = Plan::MonteCarlo {
         paths: vec!["plant.Jl".into()],
