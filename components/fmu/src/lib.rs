@@ -15,8 +15,8 @@
 //!   instances of the FMU.
 //! - [`FmuBlock`] ([`block`]): one FMU instance behind [`torsion_core::Block`];
 //!   [`Fmu::instantiate`] wraps it in a [`torsion_core::Instance`] for the master.
-//! - [`isolate`]: an instance in a host process of its own ([`isolate::IsolatedBlock`]),
-//!   so that a crash or a hang of the FMU is an error of that instance.
+//! - [`isolate`]: instances in a host process ([`isolate::IsolatedBlock`], one host per
+//!   [`isolate::Group`]), so that a crash or a hang of the FMU is an error of that instance.
 //! - log messages of the FMU go to a [`torsion_core::log::LogSink`] (instance
 //!   name, category, level), by default [`torsion_core::log::global`].
 //!

@@ -128,8 +128,9 @@ pub struct InstanceDesc {
     /// `rate`: step multiple `m` (`h_i = m·h`), ≥ 1; default 1, or derived from the
     /// sample time of a sampled block.
     pub rate: Option<u32>,
-    /// `isolate` (kind `fmu` only): run the FMU in a host process of its own
-    /// (`torsion_fmu::isolate`: a crash or a hang is an error of this instance);
+    /// `isolate` (kind `fmu` only): run the FMU in a host process, one for the isolated
+    /// FMUs of the system (`torsion_fmu::isolate`: a crash or a hang is an error of this
+    /// instance, and ends the other isolated FMUs of the system with it);
     /// default false, not written when false. [`set_isolate_all_fmus`] isolates every FMU.
     pub isolate: bool,
     /// `call_timeout` (kind `fmu` only): when isolated, the longest one call into the
@@ -409,8 +410,15 @@ impl SystemDesc {
         })
     }
 
-    /// A fresh [`Instance`] of instance `i` with its parameters set.
+    /// A fresh [`Instance`] of instance `i` with its parameters set (an isolated FMU in a
+    /// host of its own).
     pub fn instantiate(&self, i: usize) -> Result<Instance, Error> {
+        self.instantiate_in(i, &torsion_fmu::isolate::Group::new(&Default::default()))
+    }
+
+    /// [`SystemDesc::instantiate`] with an isolated FMU in the host of `hosts` (the
+    /// isolated FMUs of one system share one host: [`SystemDesc::builder_in`]).
+    pub fn instantiate_in(&self, i: usize, hosts: &torsion_fmu::isolate::Group) -> Result<Instance, Error> {
         let d = &self.instances[i];
         match &d.kind {
             Kind::Block(kind) => {
@@ -428,12 +436,10 @@ impl SystemDesc {
                 let full = self.resolve_file(path);
                 let fmu_err = |e| Error::Fmu(Box::new(e));
                 let mut inst = if d.isolate || isolate_all_fmus() {
-                    use torsion_fmu::isolate::{self, IsolateOptions};
-                    let mut opt = IsolateOptions::default();
-                    if let Some(s) = d.call_timeout {
-                        opt.call_timeout = std::time::Duration::from_secs_f64(s);
-                    }
-                    isolate::instantiate(&full, &d.name, &Default::default(), &opt).map_err(fmu_err)?
+                    let timeout = d
+                        .call_timeout
+                        .map_or(torsion_fmu::isolate::DEFAULT_CALL_TIMEOUT, |s| std::time::Duration::from_secs_f64(s));
+                    hosts.instantiate(&full, &d.name, &Default::default(), timeout).map_err(fmu_err)?
                 } else {
                     torsion_fmu::Fmu::open(&full).map_err(fmu_err)?.instantiate(&d.name).map_err(fmu_err)?
                 };
@@ -541,6 +547,12 @@ impl SystemDesc {
     /// JSON path of the element. The recording is checked here too (paths and
     /// aliases) but not attached: see [`SystemDesc::recorder`].
     pub fn builder(&self) -> Result<SystemBuilder, Error> {
+        self.builder_in(&torsion_fmu::isolate::Group::new(&Default::default()))
+    }
+
+    /// [`SystemDesc::builder`] with the isolated FMUs in the host of `hosts` (one host per
+    /// system; a caller that keeps `hosts` keeps the host and its loaded FMUs between builds).
+    pub fn builder_in(&self, hosts: &torsion_fmu::isolate::Group) -> Result<SystemBuilder, Error> {
         if self.format != FORMAT {
             return Err(Error::DescFormat { found: self.format.clone() });
         }
@@ -550,7 +562,7 @@ impl SystemDesc {
         let mut b = SystemBuilder::new();
         b.coupling(self.coupling);
         for i in 0..self.instances.len() {
-            let inst = self.instantiate(i).map_err(at(format!("instances[{i}]")))?;
+            let inst = self.instantiate_in(i, hosts).map_err(at(format!("instances[{i}]")))?;
             b.add(inst).map_err(at(format!("instances[{i}]")))?;
         }
         for (j, c) in self.connections.iter().enumerate() {

@@ -1,13 +1,18 @@
-//! The host side: a process that opens one FMU with the in-process importer
+//! The host side: a process that opens FMUs with the in-process importer
 //! ([`crate::Fmu`], [`crate::FmuBlock`]) and serves the [`Block`] calls of its
-//! parent's proxy over the exchange area, until told to quit (or killed).
+//! parent's proxies over the exchange area, one call at a time, until told to
+//! exit (or killed). One host serves every isolated instance of a [`super::Group`]
+//! (instance `i` of the request word [`w::INST`]); an FMU file opened once is
+//! shared by its instances (unpacked and loaded once per host).
 #![forbid(unsafe_code)]
 
 use super::link::{self, w};
 use super::os::Shared;
 use super::{Op, OpenReply, OpenRequest};
 use crate::fmu::{Fmu, InstanceOptions};
-use crate::FmuBlock;
+use crate::{FmuBlock, FmuError};
+use std::collections::HashMap;
+use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::sync::{Arc, OnceLock};
 use torsion_core::log::{Level, LogRecord, LogSink};
@@ -38,46 +43,137 @@ fn note_call(function: &'static str) {
     }
 }
 
+/// Status word of an answer (see [`w::STATUS`]).
 fn answer(a: &Shared, seq: u32, r: Result<(), BlockError>) {
     let status = match r {
-        Ok(()) => 0,
+        Ok(()) => link::status::OK,
         Err(BlockError::BadState { expected, got }) => {
             a.word(w::EXPECTED).store(expected as u32, Ordering::Relaxed);
             a.word(w::GOT).store(got as u32, Ordering::Relaxed);
-            2
+            link::status::BAD_STATE
         }
         Err(e) => {
             link::put_text(a, &e.to_string());
-            1
+            link::status::ERROR
         }
     };
     a.word(w::STATUS).store(status, Ordering::Relaxed);
     link::publish(a, w::RESP, w::RESP_SLEEP, seq);
 }
 
-fn open(a: &Shared) -> Result<(FmuBlock, Vec<f64>), String> {
-    let req: OpenRequest = ciborium::from_reader(&link::bytes(a)[..]).map_err(|e| format!("bad request: {e}"))?;
-    link::set_call_name(a, "opening the FMU");
-    let fmu = Fmu::open_with(&req.path, &crate::OpenOptions { temp_root: Some(req.temp_root.clone()) })
-        .map_err(|e| e.to_string())?;
-    let inst = match fmu.version() {
-        crate::FmiVersion::Fmi2 => "fmi2Instantiate",
-        crate::FmiVersion::Fmi3 => "fmi3InstantiateCoSimulation",
-    };
-    link::set_call_name(a, inst);
-    let opt = InstanceOptions { log: Some(Arc::new(AreaLog)), debug_log: req.debug_log };
-    let block = fmu.block(&req.name, &opt).map_err(|e| e.to_string())?;
-    let reply = OpenReply {
-        spec: fmu.spec().clone(),
-        sample_time: fmu.sample_time(),
-        model: fmu.model_name().to_string(),
-        v3: fmu.version() == crate::FmiVersion::Fmi3,
-    };
-    let mut buf = Vec::new();
-    ciborium::into_writer(&reply, &mut buf).map_err(|e| e.to_string())?;
-    link::put_bytes(a, &buf)?;
-    let v = fmu.spec().start_values();
-    Ok((block, v))
+/// One instance: its block and its value vector.
+struct Slot {
+    block: FmuBlock,
+    v: Vec<f64>,
+}
+
+/// The file of an opened FMU: path, modification time, size (a file changed since is opened anew).
+type FileKey = (PathBuf, Option<std::time::SystemTime>, u64);
+
+/// What the host holds: the FMUs it opened and the live instances.
+#[derive(Default)]
+struct State {
+    fmus: HashMap<FileKey, Arc<Fmu>>,
+    slots: Vec<Option<Slot>>,
+}
+
+impl State {
+    /// Open (or reuse) the FMU of the request and instantiate it; the reply is in the
+    /// data area. `Err(Ok(text))`: an error; `Err(Err(text))`: the FMU may be instantiated
+    /// only once per process and an instance of it is alive here.
+    fn open(&mut self, a: &Shared) -> Result<(), Result<String, String>> {
+        let req: OpenRequest =
+            ciborium::from_reader(&link::bytes(a)[..]).map_err(|e| Ok(format!("bad request: {e}")))?;
+        link::set_call_name(a, "opening the FMU");
+        let key = std::fs::metadata(&req.path).map(|m| (req.path.clone(), m.modified().ok(), m.len()));
+        let fmu = match key.as_ref().ok().and_then(|k| self.fmus.get(k)) {
+            Some(f) => f.clone(),
+            None => {
+                let f = Fmu::open_with(&req.path, &crate::OpenOptions { temp_root: Some(req.temp_root.clone()) })
+                    .map_err(|e| Ok(e.to_string()))?;
+                if let Ok(k) = key {
+                    self.fmus.insert(k, f.clone());
+                }
+                f
+            }
+        };
+        let inst = match fmu.version() {
+            crate::FmiVersion::Fmi2 => "fmi2Instantiate",
+            crate::FmiVersion::Fmi3 => "fmi3InstantiateCoSimulation",
+        };
+        link::set_call_name(a, inst);
+        let opt = InstanceOptions { log: Some(Arc::new(AreaLog)), debug_log: req.debug_log };
+        let block = fmu.block(&req.name, &opt).map_err(|e| match e {
+            FmuError::OnlyOnce { .. } => Err(e.to_string()),
+            e => Ok(e.to_string()),
+        })?;
+        let index = self.slots.iter().position(Option::is_none).unwrap_or(self.slots.len());
+        let reply = OpenReply {
+            index: index as u32,
+            spec: fmu.spec().clone(),
+            sample_time: fmu.sample_time(),
+            model: fmu.model_name().to_string(),
+            v3: fmu.version() == crate::FmiVersion::Fmi3,
+        };
+        let mut buf = Vec::new();
+        ciborium::into_writer(&reply, &mut buf).map_err(|e| Ok(e.to_string()))?;
+        link::put_bytes(a, &buf).map_err(Ok)?;
+        let slot = Slot { block, v: fmu.spec().start_values() };
+        if index == self.slots.len() {
+            self.slots.push(Some(slot));
+        } else {
+            self.slots[index] = Some(slot);
+        }
+        Ok(())
+    }
+
+    /// A call of instance `i` with the operands in the area.
+    fn call(&mut self, a: &Shared, op: Op, i: usize) -> Result<(), BlockError> {
+        let t = {
+            let mut x = [0.0; 2];
+            a.read_f64s(link::T, &mut x);
+            x
+        };
+        let Some(Some(Slot { block: b, v })) = self.slots.get_mut(i) else {
+            return Err(BlockError::Other(format!("host: no instance {i} for request {op:?}")));
+        };
+        match op {
+            Op::Free => {
+                link::set_call_name(a, "freeing the instance");
+                self.slots[i] = None;
+                if self.slots.iter().all(Option::is_none) {
+                    self.slots.clear();
+                }
+                Ok(())
+            }
+            Op::State => {
+                let mut out = Vec::new();
+                b.state(&mut out);
+                link::put_f64s(a, &out).map_err(BlockError::Other)
+            }
+            Op::SetState => {
+                let mut s = vec![0.0; link::n(a)];
+                a.read_f64s(link::DATA, &mut s);
+                b.set_state(&s)
+            }
+            Op::Configure | Op::Initialize | Op::Evaluate | Op::DoStep => {
+                v.resize(link::n(a), 0.0);
+                a.read_f64s(link::DATA, v);
+                let r = match op {
+                    Op::Configure => b.configure(v),
+                    Op::Initialize => b.initialize(t[0], v),
+                    Op::Evaluate => {
+                        b.evaluate(t[0], v);
+                        Ok(())
+                    }
+                    _ => b.do_step(t[0], t[1], v),
+                };
+                a.write_f64s(link::DATA, v);
+                r
+            }
+            Op::Open | Op::Exit => Err(BlockError::Other(format!("host: request {op:?} out of order"))),
+        }
+    }
 }
 
 /// Serve the parent on the inherited exchange area; returns the exit status.
@@ -85,61 +181,35 @@ pub fn run() -> i32 {
     let Ok(area) = Shared::inherited() else { return 70 };
     let a = AREA.get_or_init(|| area);
     crate::abi::set_call_observer(note_call);
-    let mut block: Option<FmuBlock> = None;
-    let mut v: Vec<f64> = Vec::new();
+    let mut st = State::default();
     let mut seq = a.word(w::RESP).load(Ordering::Acquire);
+    let mut spin = link::Spin::host();
     loop {
         let next = seq.wrapping_add(1);
-        let _ = link::wait_for(a, w::REQ, w::REQ_SLEEP, next, None, || Ok::<(), ()>(()));
+        let _ = link::wait_for(a, w::REQ, w::REQ_SLEEP, next, &mut spin, None, || Ok::<(), ()>(()));
         seq = next;
         let op = Op::from_u32(a.word(w::OP).load(Ordering::Relaxed));
-        let t = {
-            let mut x = [0.0; 2];
-            a.read_f64s(link::T, &mut x);
-            x
-        };
-        let r = match (op, block.as_mut()) {
-            (Some(Op::Open), None) => match open(a) {
-                Ok((b, v0)) => {
-                    block = Some(b);
-                    v = v0;
-                    Ok(())
+        let i = a.word(w::INST).load(Ordering::Relaxed) as usize;
+        let r = match op {
+            Some(Op::Open) => match st.open(a) {
+                Ok(()) => Ok(()),
+                Err(Ok(e)) => Err(BlockError::Other(e)),
+                Err(Err(e)) => {
+                    link::put_text(a, &e);
+                    link::set_call_name(a, "");
+                    a.word(w::STATUS).store(link::status::ONLY_ONCE, Ordering::Relaxed);
+                    link::publish(a, w::RESP, w::RESP_SLEEP, seq);
+                    continue;
                 }
-                Err(e) => Err(BlockError::Other(e)),
             },
-            (Some(Op::Quit), _) => {
-                link::set_call_name(a, "freeing the instance");
-                drop(block.take());
+            Some(Op::Exit) => {
+                link::set_call_name(a, "freeing the instances");
+                drop(st);
                 answer(a, seq, Ok(()));
                 return 0;
             }
-            (Some(Op::State), Some(b)) => {
-                let mut out = Vec::new();
-                b.state(&mut out);
-                link::put_f64s(a, &out).map_err(BlockError::Other)
-            }
-            (Some(Op::SetState), Some(b)) => {
-                let mut s = vec![0.0; link::n(a)];
-                a.read_f64s(link::DATA, &mut s);
-                b.set_state(&s)
-            }
-            (Some(op), Some(b)) => {
-                v.resize(link::n(a), 0.0);
-                a.read_f64s(link::DATA, &mut v);
-                let r = match op {
-                    Op::Configure => b.configure(&v),
-                    Op::Initialize => b.initialize(t[0], &mut v),
-                    Op::Evaluate => {
-                        b.evaluate(t[0], &mut v);
-                        Ok(())
-                    }
-                    Op::DoStep => b.do_step(t[0], t[1], &mut v),
-                    _ => Err(BlockError::Other(format!("host: request {op:?} out of order"))),
-                };
-                a.write_f64s(link::DATA, &v);
-                r
-            }
-            (op, _) => Err(BlockError::Other(format!("host: request {op:?} out of order"))),
+            Some(op) => st.call(a, op, i),
+            None => Err(BlockError::Other("host: unknown request".into())),
         };
         link::set_call_name(a, "");
         answer(a, seq, r);

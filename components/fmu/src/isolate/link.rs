@@ -3,13 +3,14 @@
 //! One request at a time: the parent writes the operands, then increments the
 //! request word `REQ` (release) and wakes the host if it sleeps; the host
 //! answers, stores the sequence number into `RESP` (release) and wakes the
-//! parent if it sleeps. A waiter spins for [`SPIN`] (zero: see there), then
-//! sets its sleep flag, re-reads the word and
-//! sleeps on it with `futex`; the waker wakes only when it finds the flag set
-//! (`SeqCst` on both: either the waiter sees the new word or the waker sees the
-//! flag), so a busy exchange makes no system call. The parent sleeps in slices
-//! of [`SLICE`] and looks at the host between them (`waitpid`), so a dead host
-//! is seen within one slice and a call longer than the timeout is stopped.
+//! parent if it sleeps. A waiter first spins for the budget of its [`Spin`]
+//! (bounded, adapted to how long the waits turn out to be), then sets its sleep
+//! flag, re-reads the word and sleeps on it with `futex`; the waker wakes only
+//! when it finds the flag set (`SeqCst` on both: either the waiter sees the new
+//! word or the waker sees the flag), so an exchange between two running sides
+//! makes no system call. The parent sleeps in slices of [`SLICE`] and looks at
+//! the host between them (`waitpid`), so a dead host is seen within one slice
+//! and a call longer than the timeout is stopped.
 #![forbid(unsafe_code)]
 
 use super::os::Shared;
@@ -45,6 +46,21 @@ pub mod w {
     pub const EXPECTED: usize = 11;
     /// See [`EXPECTED`].
     pub const GOT: usize = 12;
+    /// The instance of the host a request is for (the index its open returned).
+    pub const INST: usize = 13;
+}
+
+/// Values of [`w::STATUS`].
+pub mod status {
+    /// Done.
+    pub const OK: u32 = 0;
+    /// An error; its message is the text.
+    pub const ERROR: u32 = 1;
+    /// A snapshot of the wrong length ([`super::w::EXPECTED`], [`super::w::GOT`]).
+    pub const BAD_STATE: u32 = 2;
+    /// Open refused: the FMU may be instantiated only once per process and an
+    /// instance of it lives in this host (the text says which).
+    pub const ONLY_ONCE: u32 = 3;
 }
 
 /// Byte offset of the time `t` (f64).
@@ -71,12 +87,83 @@ pub const AREA: usize = DATA + DATA_CAP;
 /// How long the parent sleeps at most before it looks at the host again.
 pub const SLICE: Duration = Duration::from_millis(20);
 
-/// Spin this long for an answer before sleeping. Zero: on the shared 2-core machine every
-/// spin measured slower than sleeping at once (a spinning side keeps the CPU the other side
-/// needs to answer; `sched_yield` hands it to another process for a whole time slice): 50 µs
-/// with yields 380–650 µs per step of the bench, 10 µs without 1000 µs, none 115–510 µs
-/// (docs/performance.md, "Isolated FMUs"). Kept as a knob for machines with idle cores.
-const SPIN: Duration = Duration::ZERO;
+/// Longest spin of the parent waiting for an answer (an FMI call of a small FMU
+/// takes about a microsecond; a host that has not answered by then is busy or not
+/// running, and the parent sleeps).
+pub const PARENT_SPIN: Duration = Duration::from_micros(20);
+/// Longest spin of a host waiting for the next request after an answer (the
+/// parent's work between two calls of a step is the master's few copies and the
+/// native blocks).
+pub const HOST_SPIN: Duration = Duration::from_micros(50);
+/// A side whose budget has fallen to zero tries a full spin again after this many waits.
+const PROBE_EVERY: u32 = 64;
+
+/// The spin budget of one waiting side: a wait that ended within the longest spin
+/// sets it to that spin, a longer one halves it (a partner that is descheduled or
+/// busy is waited for asleep, not with a spinning CPU, on a shared machine); at
+/// zero, one wait in [`PROBE_EVERY`] spins again. With one CPU it stays zero.
+pub struct Spin {
+    max_ns: u64,
+    budget_ns: u64,
+    idle_waits: u32,
+}
+
+impl Spin {
+    fn new(max: Duration) -> Spin {
+        let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let max_ns = if cpus > 1 { max.as_nanos() as u64 } else { 0 };
+        Spin { max_ns, budget_ns: max_ns, idle_waits: 0 }
+    }
+
+    /// The parent's spin ([`PARENT_SPIN`]).
+    pub fn parent() -> Spin {
+        Spin::new(PARENT_SPIN)
+    }
+
+    /// A host's spin ([`HOST_SPIN`]).
+    pub fn host() -> Spin {
+        Spin::new(HOST_SPIN)
+    }
+
+    /// Spin until `wd == value` or the budget is spent; `true` if it came.
+    fn spin(&mut self, wd: &AtomicU32, value: u32, start: Instant) -> bool {
+        let mut budget = self.budget_ns;
+        if budget == 0 && self.max_ns > 0 {
+            self.idle_waits += 1;
+            if self.idle_waits >= PROBE_EVERY {
+                self.idle_waits = 0;
+                budget = self.max_ns;
+            }
+        }
+        if budget == 0 {
+            return false;
+        }
+        loop {
+            for _ in 0..32 {
+                if wd.load(Ordering::Acquire) == value {
+                    self.budget_ns = self.max_ns;
+                    return true;
+                }
+                std::hint::spin_loop();
+            }
+            if start.elapsed().as_nanos() as u64 > budget {
+                return false;
+            }
+        }
+    }
+
+    /// After a wait that slept: keep spinning if the wait was short, else spin less.
+    fn slept(&mut self, waited: Duration) {
+        if (waited.as_nanos() as u64) <= self.max_ns {
+            self.budget_ns = self.max_ns;
+        } else {
+            self.budget_ns /= 2;
+            if self.budget_ns < 500 {
+                self.budget_ns = 0;
+            }
+        }
+    }
+}
 
 /// Publish a new value of word `word` and wake the other side if it sleeps on it.
 pub fn publish(a: &Shared, word: usize, sleep: usize, value: u32) {
@@ -86,25 +173,22 @@ pub fn publish(a: &Shared, word: usize, sleep: usize, value: u32) {
     }
 }
 
-/// Wait until word `word` equals `value`: spin for [`SPIN`], then sleep on it for at
-/// most `slice` at a time, calling `between` after each sleep (`Err` ends the wait).
+/// Wait until word `word` equals `value`: spin for the budget of `spin`, then sleep
+/// on it for at most `slice` at a time, calling `between` after each sleep (`Err`
+/// ends the wait).
 pub fn wait_for<E>(
     a: &Shared,
     word: usize,
     sleep: usize,
     value: u32,
+    spin: &mut Spin,
     slice: Option<Duration>,
     mut between: impl FnMut() -> Result<(), E>,
 ) -> Result<(), E> {
     let wd: &AtomicU32 = a.word(word);
     let start = Instant::now();
-    while start.elapsed() <= SPIN {
-        for _ in 0..16 {
-            if wd.load(Ordering::Acquire) == value {
-                return Ok(());
-            }
-            std::hint::spin_loop();
-        }
+    if spin.spin(wd, value, start) {
+        return Ok(());
     }
     let ts = slice.map(|s| futex::Timespec { tv_sec: s.as_secs() as _, tv_nsec: s.subsec_nanos() as _ });
     loop {
@@ -112,10 +196,12 @@ pub fn wait_for<E>(
         let cur = wd.load(Ordering::SeqCst);
         if cur == value {
             a.word(sleep).store(0, Ordering::SeqCst);
+            spin.slept(start.elapsed());
             return Ok(());
         }
         let _ = futex::wait(wd, futex::Flags::empty(), cur, ts.as_ref());
         if wd.load(Ordering::Acquire) == value {
+            spin.slept(start.elapsed());
             return Ok(());
         }
         between()?;

@@ -14,22 +14,27 @@
 //!
 //! - **Host**: a binary that calls [`serve_if_host`] first in `main` (the
 //!   `torsion` binary, the perf `compare` binary, `torsion-fmu-host` of this
-//!   crate). Started as `<host> __torsion-fmu-host`, it opens the FMU with the
+//!   crate). Started as `<host> __torsion-fmu-host`, it opens the FMUs with the
 //!   in-process importer ([`crate::Fmu`], [`crate::FmuBlock`]) and runs each
 //!   [`Block`] call there on a copy of the value vector: the numbers are those of
 //!   the in-process importer by construction (the same code on the same bits),
 //!   snapshots included.
-//! - **Exchange**: one `memfd` area mapped by both (`os`), with a futex
-//!   handshake per [`Block`] call (`link`; an optional spin first): one call
-//!   carries the whole value vector in and out (inputs set, step, outputs read in
-//!   one go); no socket, no serialization on the step path.
+//! - **One host per system**: the instances of a [`Group`] share one host (a
+//!   system description makes one group for its isolated FMUs; [`block`] makes a
+//!   group of one). A fault ends the host and the calls of every instance of the
+//!   group; the message names the instance whose call was in flight.
+//! - **Exchange**: one `memfd` area mapped by both (`os`), one request per
+//!   [`Block`] call (`link`): the whole value vector in and out (inputs set, step,
+//!   outputs read in one go); no socket, no serialization on the step path. Each
+//!   side spins briefly for the other (a bounded, adaptive budget), then sleeps on
+//!   a `futex`.
 //! - **Faults**: the parent looks at the host between sleeps (`waitpid`); death
 //!   by a signal or an exit becomes [`IsolatedBlock`]'s error (and that of every
 //!   later call), a call longer than [`IsolateOptions::call_timeout`] kills the
 //!   host; the host's address space is bounded (`RLIMIT_AS` =
 //!   [`IsolateOptions::memory_limit`]); the bound is in every crash message. The
 //!   host is killed when its parent dies (`PR_SET_PDEATHSIG`) and reaped when the
-//!   proxy is dropped; its stdout and stderr go to a pipe whose last
+//!   last proxy of its group is dropped; its stdout and stderr go to a pipe whose last
 //!   [`OUTPUT_TAIL`] bytes are kept for the crash message, never to the caller's
 //!   output. The FMU's log records reach the instance's log sink after each call.
 //!
@@ -45,7 +50,6 @@ use crate::fmu::InstanceOptions;
 use link::w;
 use os::Shared;
 use serde::{Deserialize, Serialize};
-use std::cell::RefCell;
 use std::io::Read;
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
@@ -96,12 +100,15 @@ enum Op {
     DoStep,
     State,
     SetState,
-    Quit,
+    /// Free one instance.
+    Free,
+    /// End the host.
+    Exit,
 }
 
 impl Op {
     fn from_u32(x: u32) -> Option<Op> {
-        [Op::Open, Op::Configure, Op::Initialize, Op::Evaluate, Op::DoStep, Op::State, Op::SetState, Op::Quit]
+        [Op::Open, Op::Configure, Op::Initialize, Op::Evaluate, Op::DoStep, Op::State, Op::SetState, Op::Free, Op::Exit]
             .into_iter()
             .find(|o| *o as u32 == x)
     }
@@ -115,7 +122,8 @@ impl Op {
             Op::DoStep => "do_step",
             Op::State => "saving the state",
             Op::SetState => "restoring the state",
-            Op::Quit => "freeing the instance",
+            Op::Free => "freeing the instance",
+            Op::Exit => "freeing the instances",
         }
     }
 }
@@ -132,6 +140,8 @@ struct OpenRequest {
 
 #[derive(Serialize, Deserialize)]
 struct OpenReply {
+    /// The instance's index in the host.
+    index: u32,
     spec: BlockSpec,
     sample_time: Option<f64>,
     model: String,
@@ -224,11 +234,13 @@ struct Host {
     area: Shared,
     child: Child,
     seq: u32,
+    spin: link::Spin,
     tail: Arc<Mutex<Vec<u8>>>,
     drain: Option<std::thread::JoinHandle<()>>,
 }
 
 /// Why a host is gone.
+#[derive(Clone)]
 enum Death {
     /// It ended (a signal, an exit, a failure to watch it): what happened, e.g. `crashed (SIGSEGV)`.
     Ended(String),
@@ -242,19 +254,20 @@ enum Fault {
     Dead(Death),
     /// The call returned a block error.
     Block(BlockError),
+    /// Open only: the FMU may be instantiated once per process and is, in this host.
+    OnlyOnce(String),
 }
 
 impl Host {
-    fn start(program: &Path, opt: &IsolateOptions) -> Result<Host, String> {
+    fn start(program: &Path, memory_limit: u64) -> Result<Host, String> {
         let area = Shared::create(link::AREA).map_err(|e| format!("cannot make the exchange area: {e}"))?;
         let (r, wr) = rustix::pipe::pipe_with(rustix::pipe::PipeFlags::CLOEXEC)
             .map_err(|e| format!("cannot make a pipe for the host's output: {e}"))?;
         let wr2 = wr.try_clone().map_err(|e| e.to_string())?;
         let mut cmd = Command::new(program);
         cmd.arg(HOST_ARG).stdin(Stdio::null()).stdout(Stdio::from(wr)).stderr(Stdio::from(wr2));
-        let limit = opt.memory_limit;
         let dup = area.try_clone_fd().map_err(|e| e.to_string())?;
-        let child = spawn_on_spawner(Box::new(move || os::spawn(&mut cmd, dup, limit)))
+        let child = spawn_on_spawner(Box::new(move || os::spawn(&mut cmd, dup, memory_limit)))
             .map_err(|e| format!("cannot start the FMU host {}: {e}", program.display()))?;
         let tail = Arc::new(Mutex::new(Vec::new()));
         let t2 = tail.clone();
@@ -274,20 +287,21 @@ impl Host {
                 }
             })
             .ok();
-        Ok(Host { area, child, seq: 0, tail, drain })
+        Ok(Host { area, child, seq: 0, spin: link::Spin::parent(), tail, drain })
     }
 
-    /// Run one call: `op` with the operands already in the area. `Err(Fault::Dead)` when
-    /// the host died, exited or was killed after `timeout`.
-    fn call(&mut self, op: Op, timeout: Duration) -> Result<(), Fault> {
+    /// Run one call: `op` for instance `inst` with the operands already in the area.
+    /// `Err(Fault::Dead)` when the host died, exited or was killed after `timeout`.
+    fn call(&mut self, op: Op, inst: u32, timeout: Duration) -> Result<(), Fault> {
         let a = &self.area;
         a.word(w::OP).store(op as u32, Ordering::Relaxed);
+        a.word(w::INST).store(inst, Ordering::Relaxed);
         self.seq = self.seq.wrapping_add(1);
         let seq = self.seq;
         link::publish(a, w::REQ, w::REQ_SLEEP, seq);
         let start = Instant::now();
         let child = &mut self.child;
-        let r = link::wait_for(a, w::RESP, w::RESP_SLEEP, seq, Some(link::SLICE), || {
+        let r = link::wait_for(a, w::RESP, w::RESP_SLEEP, seq, &mut self.spin, Some(link::SLICE), || {
             match child.try_wait() {
                 Ok(Some(st)) => return Err(Death::Ended(Self::death(st))),
                 Ok(None) => {}
@@ -302,11 +316,12 @@ impl Host {
         });
         r.map_err(Fault::Dead)?;
         match a.word(w::STATUS).load(Ordering::Relaxed) {
-            0 => Ok(()),
-            2 => Err(Fault::Block(BlockError::BadState {
+            link::status::OK => Ok(()),
+            link::status::BAD_STATE => Err(Fault::Block(BlockError::BadState {
                 expected: a.word(w::EXPECTED).load(Ordering::Relaxed) as usize,
                 got: a.word(w::GOT).load(Ordering::Relaxed) as usize,
             })),
+            link::status::ONLY_ONCE => Err(Fault::OnlyOnce(link::text(a))),
             _ => Err(Fault::Block(BlockError::Other(link::text(a)))),
         }
     }
@@ -328,10 +343,10 @@ impl Host {
         lines.join(" | ")
     }
 
-    /// Stop the host (a quit request, then a kill) and reap it.
+    /// Stop the host (an exit request, then a kill) and reap it.
     fn stop(&mut self, timeout: Duration) {
         if matches!(self.child.try_wait(), Ok(None)) {
-            let _ = self.call(Op::Quit, timeout.min(Duration::from_secs(5)));
+            let _ = self.call(Op::Exit, 0, timeout.min(Duration::from_secs(5)));
             let until = Instant::now() + Duration::from_secs(1);
             while matches!(self.child.try_wait(), Ok(None)) && Instant::now() < until {
                 std::thread::sleep(Duration::from_millis(1));
@@ -355,6 +370,230 @@ impl Host {
     }
 }
 
+/// Why a group's host is gone: the message of the instance whose call was in flight.
+#[derive(Clone)]
+struct Gone {
+    /// That instance.
+    culprit: String,
+    /// Its error message.
+    message: String,
+}
+
+/// One host process and what its proxies share: the area, the unpack folder, why it died.
+struct Link {
+    host: Host,
+    memory_limit: u64,
+    dead: Option<Gone>,
+    /// The host's unpack folder, removed after the host (declared last: dropped after `host`).
+    unpack: tempfile::TempDir,
+}
+
+impl Link {
+    fn start(opt: &GroupOptions) -> Result<Link, String> {
+        let program = match &opt.host {
+            Some(p) => p.clone(),
+            None => host_program()?,
+        };
+        let unpack = tempfile::Builder::new()
+            .prefix("torsion-fmu-host-")
+            .tempdir()
+            .map_err(|e| format!("cannot create a temporary folder: {e}"))?;
+        let host = Host::start(&program, opt.memory_limit)?;
+        Ok(Link { host, memory_limit: opt.memory_limit, dead: None, unpack })
+    }
+}
+
+impl Drop for Link {
+    fn drop(&mut self) {
+        if self.dead.is_none() {
+            self.host.stop(DEFAULT_CALL_TIMEOUT);
+        } else {
+            self.host.stop(Duration::ZERO);
+        }
+        let _ = &self.unpack;
+    }
+}
+
+type SharedLink = Arc<Mutex<Link>>;
+
+fn lock(l: &SharedLink) -> std::sync::MutexGuard<'_, Link> {
+    l.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// What a [`Group`]'s host is started with.
+#[derive(Debug, Clone, PartialEq)]
+struct GroupOptions {
+    memory_limit: u64,
+    host: Option<PathBuf>,
+}
+
+/// The isolated instances that share one host process: the FMUs of one system (a
+/// crash of one ends the host and with it the others of the group, whose calls then
+/// fail with the crash message; the system stops at the first error anyway). A host
+/// is started at the first [`Group::block`] and ends when the group and all its
+/// blocks are dropped; a group whose host died starts a new one for its next block.
+/// One host per system means one process to hand over to on every call, which the
+/// handshake can do spinning (see docs/performance.md, "Isolated FMUs"). An FMU that
+/// may be instantiated only once per process gets a host of its own for each further
+/// instance. Cheap to clone (a handle).
+#[derive(Clone)]
+pub struct Group {
+    opt: GroupOptions,
+    cur: Arc<Mutex<Option<SharedLink>>>,
+}
+
+impl std::fmt::Debug for Group {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let pid = self.host_pid();
+        f.debug_struct("Group").field("memory_limit", &self.opt.memory_limit).field("host_pid", &pid).finish()
+    }
+}
+
+impl Group {
+    /// A group whose host gets `opt.memory_limit` and runs `opt.host` (the call timeout is
+    /// per block: [`Group::block`]). No process is started until the first block.
+    pub fn new(opt: &IsolateOptions) -> Group {
+        Group {
+            opt: GroupOptions { memory_limit: opt.memory_limit, host: opt.host.clone() },
+            cur: Arc::new(Mutex::new(None)),
+        }
+    }
+
+    /// The process id of the group's host, if one runs.
+    pub fn host_pid(&self) -> Option<u32> {
+        let cur = self.cur.lock().unwrap_or_else(|p| p.into_inner());
+        cur.as_ref().map(lock).filter(|l| l.dead.is_none()).map(|l| l.host.child.id())
+    }
+
+    /// The group's running host, started if there is none (or it died).
+    fn link(&self) -> Result<SharedLink, String> {
+        let mut cur = self.cur.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(l) = cur.as_ref().filter(|l| lock(l).dead.is_none()) {
+            return Ok(l.clone());
+        }
+        let l = Arc::new(Mutex::new(Link::start(&self.opt)?));
+        *cur = Some(l.clone());
+        Ok(l)
+    }
+
+    /// Instantiate the FMU at `path` as `name` in the group's host; each call into it
+    /// may take `call_timeout` ([`IsolateOptions::call_timeout`]).
+    pub fn block(
+        &self,
+        path: impl AsRef<Path>,
+        name: &str,
+        inst: &InstanceOptions,
+        call_timeout: Duration,
+    ) -> Result<IsolatedBlock, FmuError> {
+        let path = std::fs::canonicalize(path.as_ref())
+            .map_err(|e| FmuError::Read { path: path.as_ref().to_path_buf(), why: e.to_string() })?;
+        let err = |why: String| FmuError::Host { path: path.clone(), why };
+        let link = self.link().map_err(err)?;
+        match open_in(&link, &path, name, inst, call_timeout) {
+            Err(OpenFault::OnlyOnce(_)) => {
+                let own = Arc::new(Mutex::new(Link::start(&self.opt).map_err(err)?));
+                open_in(&own, &path, name, inst, call_timeout).map_err(|e| err(e.text()))
+            }
+            r => r.map_err(|e| err(e.text())),
+        }
+    }
+
+    /// [`Group::block`] wrapped in a [`torsion_core::Instance`] named `name`.
+    pub fn instantiate(
+        &self,
+        path: impl AsRef<Path>,
+        name: &str,
+        inst: &InstanceOptions,
+        call_timeout: Duration,
+    ) -> Result<Instance, FmuError> {
+        Ok(Instance::new(name, Box::new(self.block(path, name, inst, call_timeout)?)))
+    }
+}
+
+enum OpenFault {
+    Failed(String),
+    OnlyOnce(String),
+}
+
+impl OpenFault {
+    fn text(self) -> String {
+        match self {
+            OpenFault::Failed(s) | OpenFault::OnlyOnce(s) => s,
+        }
+    }
+}
+
+/// Open `path` as instance `name` in the host of `link`.
+fn open_in(
+    link: &SharedLink,
+    path: &Path,
+    name: &str,
+    inst: &InstanceOptions,
+    call_timeout: Duration,
+) -> Result<IsolatedBlock, OpenFault> {
+    let log = inst.log.clone().unwrap_or_else(|| Arc::new(torsion_core::log::global().clone()));
+    let mut l = lock(link);
+    let req = OpenRequest {
+        path: path.to_path_buf(),
+        temp_root: l.unpack.path().to_path_buf(),
+        name: name.to_string(),
+        debug_log: inst.debug_log,
+    };
+    let mut buf = Vec::new();
+    ciborium::into_writer(&req, &mut buf).map_err(|e| OpenFault::Failed(e.to_string()))?;
+    link::put_bytes(&l.host.area, &buf).map_err(OpenFault::Failed)?;
+    let r = l.host.call(Op::Open, 0, call_timeout);
+    let records = forward_log(&l.host.area, &*log, name);
+    let reply = match r {
+        Ok(()) => ciborium::from_reader::<OpenReply, _>(&link::bytes(&l.host.area)[..])
+            .map_err(|e| OpenFault::Failed(e.to_string()))?,
+        Err(Fault::Block(e)) => return Err(OpenFault::Failed(e.to_string())),
+        Err(Fault::OnlyOnce(why)) => return Err(OpenFault::OnlyOnce(why)),
+        Err(Fault::Dead(death)) => {
+            l.host.stop(Duration::ZERO);
+            let at = link::call_name(&l.host.area);
+            let at = if at.is_empty() { "opening the FMU" } else { &at };
+            let out = l.host.output_tail();
+            let msg = format!(
+                "{}{}{}",
+                match death {
+                    Death::Ended(why) => format!("the FMU {why} in {at}"),
+                    Death::Timeout(s) =>
+                        format!("{at} did not return within {s} s (call_timeout); the host was killed"),
+                },
+                if records.is_empty() { String::new() } else { format!("; last log message: {records}") },
+                if out.is_empty() { String::new() } else { format!("; its output: {out}") }
+            );
+            l.dead = Some(Gone { culprit: name.to_string(), message: msg.clone() });
+            return Err(OpenFault::Failed(msg));
+        }
+    };
+    let memory_limit = l.memory_limit;
+    drop(l);
+    Ok(IsolatedBlock {
+        evaluates: reply.spec.vars.iter().any(|v| {
+            !v.depends_on.is_empty()
+                || (v.causality == Causality::Local && v.variability != torsion_core::Variability::Fixed)
+        }),
+        dirty: false,
+        spec: reply.spec,
+        sample_time: reply.sample_time,
+        model: reply.model,
+        name: name.to_string(),
+        path: path.to_path_buf(),
+        v3: reply.v3,
+        call_timeout,
+        memory_limit,
+        index: reply.index,
+        link: link.clone(),
+        pending: None,
+        t: 0.0,
+        log,
+        last_log: records,
+        snap_errors: Mutex::new(Vec::new()),
+    })
+}
+
 /// An FMU instance in a host process, behind [`Block`] (see the module doc).
 /// `Send`, not `Sync`, like [`crate::FmuBlock`].
 pub struct IsolatedBlock {
@@ -364,107 +603,36 @@ pub struct IsolatedBlock {
     name: String,
     path: PathBuf,
     v3: bool,
-    opt: IsolateOptions,
-    host: RefCell<Host>,
-    /// Why the host is gone (every later call returns it).
-    dead: RefCell<Option<String>>,
+    call_timeout: Duration,
+    memory_limit: u64,
+    /// The instance's index in its host.
+    index: u32,
+    link: SharedLink,
     /// An error of `evaluate`, returned by the next `do_step`.
     pending: Option<BlockError>,
     /// Time of the last call that had one, for the messages of calls without one.
-    t: std::cell::Cell<f64>,
+    t: f64,
     log: Arc<dyn LogSink>,
-    last_log: RefCell<String>,
+    last_log: String,
     /// Messages of snapshots that could not be taken because the host was gone.
-    snap_errors: RefCell<Vec<String>>,
+    snap_errors: Mutex<Vec<String>>,
     /// The FMU has outputs that depend on inputs or locals that are not fixed: its
     /// `evaluate` reads something (see [`IsolatedBlock::evaluate`]).
     evaluates: bool,
     /// A `configure` or `set_state` since the last forwarded `evaluate` (after which the
     /// in-process importer's `evaluate` reads every output).
     dirty: bool,
-    /// The host's unpack folder, removed after the host (declared last: dropped after `host`).
-    _unpack: tempfile::TempDir,
 }
 
-/// Start a host for the FMU at `path` and instantiate it there as `name`.
+/// Start a host of its own for the FMU at `path` and instantiate it there as `name`
+/// (a [`Group`] of one; [`Group::block`] shares a host).
 pub fn block(
     path: impl AsRef<Path>,
     name: &str,
     inst: &InstanceOptions,
     opt: &IsolateOptions,
 ) -> Result<IsolatedBlock, FmuError> {
-    let path = std::fs::canonicalize(path.as_ref())
-        .map_err(|e| FmuError::Read { path: path.as_ref().to_path_buf(), why: e.to_string() })?;
-    let err = |why: String| FmuError::Host { path: path.clone(), why };
-    let program = match &opt.host {
-        Some(p) => p.clone(),
-        None => host_program().map_err(err)?,
-    };
-    let unpack = tempfile::Builder::new()
-        .prefix("torsion-fmu-host-")
-        .tempdir()
-        .map_err(|e| err(format!("cannot create a temporary folder: {e}")))?;
-    let mut host = Host::start(&program, opt).map_err(err)?;
-    let log = inst.log.clone().unwrap_or_else(|| Arc::new(torsion_core::log::global().clone()));
-    let req = OpenRequest {
-        path: path.clone(),
-        temp_root: unpack.path().to_path_buf(),
-        name: name.to_string(),
-        debug_log: inst.debug_log,
-    };
-    let mut buf = Vec::new();
-    ciborium::into_writer(&req, &mut buf).map_err(|e| err(e.to_string()))?;
-    link::put_bytes(&host.area, &buf).map_err(err)?;
-    let r = host.call(Op::Open, opt.call_timeout);
-    let records = forward_log(&host.area, &*log, name);
-    let reply = match r {
-        Ok(()) => ciborium::from_reader::<OpenReply, _>(&link::bytes(&host.area)[..]).map_err(|e| e.to_string()),
-        Err(Fault::Block(e)) => Err(e.to_string()),
-        Err(Fault::Dead(death)) => {
-            host.stop(Duration::ZERO);
-            let at = link::call_name(&host.area);
-            let at = if at.is_empty() { "opening the FMU" } else { &at };
-            let out = host.output_tail();
-            Err(format!(
-                "{}{}{}",
-                match death {
-                    Death::Ended(why) => format!("the FMU {why} in {at}"),
-                    Death::Timeout(s) =>
-                        format!("{at} did not return within {s} s (call_timeout); the host was killed"),
-                },
-                if records.is_empty() { String::new() } else { format!("; last log message: {records}") },
-                if out.is_empty() { String::new() } else { format!("; its output: {out}") }
-            ))
-        }
-    };
-    match reply {
-        Ok(reply) => Ok(IsolatedBlock {
-            evaluates: reply.spec.vars.iter().any(|v| {
-                !v.depends_on.is_empty()
-                    || (v.causality == Causality::Local && v.variability != torsion_core::Variability::Fixed)
-            }),
-            dirty: false,
-            spec: reply.spec,
-            sample_time: reply.sample_time,
-            model: reply.model,
-            name: name.to_string(),
-            path,
-            v3: reply.v3,
-            opt: opt.clone(),
-            host: RefCell::new(host),
-            dead: RefCell::new(None),
-            pending: None,
-            t: std::cell::Cell::new(0.0),
-            log,
-            last_log: RefCell::new(records),
-            snap_errors: RefCell::new(Vec::new()),
-            _unpack: unpack,
-        }),
-        Err(why) => {
-            host.stop(opt.call_timeout);
-            Err(err(why))
-        }
-    }
+    Group::new(opt).block(path, name, inst, opt.call_timeout)
 }
 
 /// [`block`] wrapped in a [`torsion_core::Instance`] named `name`.
@@ -505,9 +673,9 @@ fn forward_log(a: &Shared, sink: &dyn LogSink, instance: &str) -> String {
 }
 
 impl IsolatedBlock {
-    /// The process id of the host (while it runs).
+    /// The process id of the host (while it runs; it may serve other instances of its [`Group`]).
     pub fn host_pid(&self) -> u32 {
-        self.host.borrow().child.id()
+        lock(&self.link).host.child.id()
     }
 
     /// The FMU file.
@@ -522,11 +690,10 @@ impl IsolatedBlock {
 
     /// The last message the FMU logged for this instance (`(none)` if none).
     pub fn last_log(&self) -> String {
-        let l = self.last_log.borrow();
-        if l.is_empty() {
+        if self.last_log.is_empty() {
             "(none)".into()
         } else {
-            l.clone()
+            self.last_log.clone()
         }
     }
 
@@ -542,8 +709,7 @@ impl IsolatedBlock {
     }
 
     /// The error of a dead host: FMU, model, what happened, where and when.
-    fn dead_error(&self, death: &Death, op: Op, t: f64) -> String {
-        let host = self.host.borrow();
+    fn dead_error(&self, host: &Host, death: &Death, op: Op, t: f64) -> String {
         let at = self.function_name(&link::call_name(&host.area), op);
         let time = if t.is_finite() { format!(" at t = {t} s") } else { String::new() };
         let out = host.output_tail();
@@ -556,50 +722,82 @@ impl IsolatedBlock {
         };
         format!(
             "{what} (isolated: the host's address space is bounded to {} MiB); last log message: {}{}",
-            self.opt.memory_limit >> 20,
+            self.memory_limit >> 20,
             self.last_log(),
             if out.is_empty() { String::new() } else { format!("; the host's last output: {out}") }
         )
     }
 
-    /// One call with the value vector `v` in and (for `write_back`) out.
-    fn exchange(&self, op: Op, t: f64, h: f64, v: &mut [f64], write_back: bool) -> Result<(), BlockError> {
-        if let Some(e) = self.dead.borrow().as_ref() {
-            return Err(BlockError::Other(e.clone()));
+    /// The error of every call after the host is gone.
+    fn gone_error(&self, g: &Gone) -> BlockError {
+        if g.culprit == self.name {
+            BlockError::Other(g.message.clone())
+        } else {
+            BlockError::Other(format!(
+                "FMU '{}' ({}): its host process, shared with the isolated FMUs of this system, is gone: {}",
+                self.name, self.model, g.message
+            ))
         }
-        if t.is_finite() {
-            self.t.set(t);
-        }
-        let r = {
-            let mut host = self.host.borrow_mut();
-            host.area.write_f64s(link::T, &[t, h]);
-            link::put_f64s(&host.area, v).map_err(BlockError::Other)?;
-            let r = host.call(op, self.opt.call_timeout);
-            if !matches!(r, Err(Fault::Dead(_))) && write_back {
-                host.area.read_f64s(link::DATA, v);
-            }
-            r
-        };
-        self.after(r, op, self.t.get())
     }
 
-    /// Forward the log; turn a fault into the instance's error.
-    fn after(&self, r: Result<(), Fault>, op: Op, t: f64) -> Result<(), BlockError> {
-        let last = forward_log(&self.host.borrow().area, &*self.log, &self.name);
+    /// One call with its operands and results (`io`); the log is forwarded and a fault
+    /// becomes the instance's error.
+    fn exchange(&mut self, op: Op, t: f64, io: Io<'_>) -> Result<(), BlockError> {
+        if t.is_finite() {
+            self.t = t;
+        }
+        let link = self.link.clone();
+        let mut l = lock(&link);
+        if let Some(g) = &l.dead {
+            return Err(self.gone_error(g));
+        }
+        let a = &l.host.area;
+        match &io {
+            Io::Values { h, v, .. } => {
+                a.write_f64s(link::T, &[t, *h]);
+                link::put_f64s(a, v).map_err(BlockError::Other)?;
+            }
+            Io::Put(s) => link::put_f64s(a, s).map_err(BlockError::Other)?,
+            Io::Nothing => {}
+        }
+        let r = l.host.call(op, self.index, self.call_timeout);
+        let a = &l.host.area;
+        if matches!(r, Ok(()) | Err(Fault::Block(_))) {
+            if let Io::Values { v, back: true, .. } = io {
+                a.read_f64s(link::DATA, v);
+            }
+        }
+        let last = forward_log(a, &*self.log, &self.name);
         if !last.is_empty() {
-            *self.last_log.borrow_mut() = last;
+            self.last_log = last;
         }
         match r {
             Ok(()) => Ok(()),
             Err(Fault::Block(e)) => Err(e),
+            Err(Fault::OnlyOnce(why)) => Err(BlockError::Other(why)),
             Err(Fault::Dead(death)) => {
-                self.host.borrow_mut().stop(Duration::ZERO);
-                let msg = self.dead_error(&death, op, t);
-                *self.dead.borrow_mut() = Some(msg.clone());
-                Err(BlockError::Other(msg))
+                l.host.stop(Duration::ZERO);
+                let message = self.dead_error(&l.host, &death, op, self.t);
+                l.dead = Some(Gone { culprit: self.name.clone(), message: message.clone() });
+                Err(BlockError::Other(message))
             }
         }
     }
+
+    /// Whether the host is gone.
+    fn is_dead(&self) -> bool {
+        lock(&self.link).dead.is_some()
+    }
+}
+
+/// The operands and results of one [`IsolatedBlock::exchange`].
+enum Io<'a> {
+    /// The value vector in (with `t` and the step `h`), and out if `back`.
+    Values { h: f64, v: &'a mut [f64], back: bool },
+    /// A snapshot in.
+    Put(&'a [f64]),
+    /// Nothing.
+    Nothing,
 }
 
 impl Block for IsolatedBlock {
@@ -610,12 +808,12 @@ impl Block for IsolatedBlock {
     fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
         self.dirty = true;
         let mut copy = v.to_vec();
-        self.exchange(Op::Configure, f64::NAN, 0.0, &mut copy, false)
+        self.exchange(Op::Configure, f64::NAN, Io::Values { h: 0.0, v: &mut copy, back: false })
     }
 
     fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
         self.pending = None;
-        self.exchange(Op::Initialize, t0, 0.0, v, true)
+        self.exchange(Op::Initialize, t0, Io::Values { h: 0.0, v, back: true })
     }
 
     /// Forwarded unless it would do nothing in the host: [`crate::FmuBlock::evaluate`] reads the
@@ -627,8 +825,8 @@ impl Block for IsolatedBlock {
             return;
         }
         self.dirty = false;
-        if let Err(e) = self.exchange(Op::Evaluate, t, 0.0, v, true) {
-            if self.dead.borrow().is_some() {
+        if let Err(e) = self.exchange(Op::Evaluate, t, Io::Values { h: 0.0, v, back: true }) {
+            if self.is_dead() {
                 for (x, s) in v.iter_mut().zip(&self.spec.vars) {
                     if matches!(s.causality, Causality::Output | Causality::Local) {
                         *x = f64::NAN;
@@ -649,7 +847,7 @@ impl Block for IsolatedBlock {
         if let Some(e) = self.pending.take() {
             return Err(e);
         }
-        self.exchange(Op::DoStep, t, h, v, true)
+        self.exchange(Op::DoStep, t, Io::Values { h, v, back: true })
     }
 
     fn sample_time(&self) -> Option<f64> {
@@ -659,20 +857,32 @@ impl Block for IsolatedBlock {
     /// The snapshot of the instance in the host ([`crate::FmuBlock::state`]), or
     /// `[2, 4, i]` when the host is gone (`i`: index of the message).
     fn state(&self, out: &mut Vec<f64>) {
-        let r = if self.dead.borrow().is_some() {
-            Err(BlockError::Other(self.dead.borrow().clone().unwrap_or_default()))
-        } else {
-            let r = self.host.borrow_mut().call(Op::State, self.opt.call_timeout);
-            if r.is_ok() {
-                let host = self.host.borrow();
-                let start = out.len();
-                out.resize(start + link::n(&host.area), 0.0);
-                host.area.read_f64s(link::DATA, &mut out[start..]);
+        let r = {
+            let link = self.link.clone();
+            let mut l = lock(&link);
+            match &l.dead {
+                Some(g) => Err(self.gone_error(g)),
+                None => match l.host.call(Op::State, self.index, self.call_timeout) {
+                    Ok(()) => {
+                        let a = &l.host.area;
+                        let start = out.len();
+                        out.resize(start + link::n(a), 0.0);
+                        a.read_f64s(link::DATA, &mut out[start..]);
+                        Ok(())
+                    }
+                    Err(Fault::Block(e)) => Err(e),
+                    Err(Fault::OnlyOnce(why)) => Err(BlockError::Other(why)),
+                    Err(Fault::Dead(death)) => {
+                        l.host.stop(Duration::ZERO);
+                        let message = self.dead_error(&l.host, &death, Op::State, self.t);
+                        l.dead = Some(Gone { culprit: self.name.clone(), message: message.clone() });
+                        Err(BlockError::Other(message))
+                    }
+                },
             }
-            self.after(r, Op::State, self.t.get())
         };
         if let Err(e) = r {
-            let mut errs = self.snap_errors.borrow_mut();
+            let mut errs = self.snap_errors.lock().unwrap_or_else(|p| p.into_inner());
             errs.push(e.to_string());
             out.extend([2.0, 4.0, (errs.len() - 1) as f64]);
         }
@@ -680,29 +890,18 @@ impl Block for IsolatedBlock {
 
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         if let (Some(&4.0), Some(&i)) = (s.get(1), s.get(2)) {
-            let msg = self.snap_errors.borrow().get(i as usize).cloned().unwrap_or_default();
-            return Err(BlockError::Other(format!("the snapshot could not be taken: {msg}")));
+            let msg = self.snap_errors.lock().unwrap_or_else(|p| p.into_inner()).get(i as usize).cloned();
+            return Err(BlockError::Other(format!("the snapshot could not be taken: {}", msg.unwrap_or_default())));
         }
-        if let Some(e) = self.dead.borrow().as_ref() {
-            return Err(BlockError::Other(e.clone()));
-        }
-        let r = {
-            let mut host = self.host.borrow_mut();
-            link::put_f64s(&host.area, s).map_err(BlockError::Other)?;
-            host.call(Op::SetState, self.opt.call_timeout)
-        };
         self.pending = None;
         self.dirty = true;
-        self.after(r, Op::SetState, self.t.get())
+        self.exchange(Op::SetState, f64::NAN, Io::Put(s))
     }
 }
 
 impl Drop for IsolatedBlock {
+    /// Free the instance in its host (the host itself ends with the last block of its group).
     fn drop(&mut self) {
-        let timeout = self.opt.call_timeout;
-        let host = self.host.get_mut();
-        host.stop(timeout);
-        let last = forward_log(&host.area, &*self.log, &self.name);
-        let _ = last;
+        let _ = self.exchange(Op::Free, f64::NAN, Io::Nothing);
     }
 }

@@ -114,8 +114,8 @@ fn master_fmu(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::Erro
     master_over_fmus(e, steps, false)
 }
 
-/// (2e): (2d) with every FMU in a host process of its own (`torsion_fmu::isolate`; this
-/// binary is the host), the hosts started anew for each run.
+/// (2e): (2d) with the FMUs in a host process (`torsion_fmu::isolate`, one host for the
+/// system as a description makes it; this binary is the host), started anew for each run.
 fn master_fmu_isolated(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
     master_over_fmus(e, steps, true)
 }
@@ -124,11 +124,11 @@ fn master_over_fmus(e: &Experiment, steps: u64, isolated: bool) -> Result<[f64; 
     let d = e.desc()?;
     let f = bench_fmus(&d)?;
     let mut b = torsion_master::SystemBuilder::new();
+    let hosts = torsion_fmu::isolate::Group::new(&Default::default());
     for i in &d.instances {
         let fmu = f.iter().find(|(k, _)| k == i.kind.name()).map(|(_, f)| f).ok_or_else(|| other("FMU missing"))?;
         let inst = if isolated {
-            let opt = torsion_fmu::isolate::IsolateOptions::default();
-            torsion_fmu::isolate::instantiate(fmu.path(), &i.name, &Default::default(), &opt)
+            hosts.instantiate(fmu.path(), &i.name, &Default::default(), torsion_fmu::isolate::DEFAULT_CALL_TIMEOUT)
         } else {
             fmu.instantiate(&i.name)
         };
@@ -163,7 +163,7 @@ const RUST_ROWS: [(&str, &str, RunFn); 12] = [
     ("master-fmu", "(2d) torsion master over the 4 exported FMI 2.0 FMUs (torsion-fmu import)", master_fmu),
     (
         "master-fmu-isolated",
-        "(2e) (2d) with each FMU in a host process of its own (isolate; CPU columns: this process only)",
+        "(2e) (2d) with the FMUs in one host process (isolate; CPU columns: this process only)",
         master_fmu_isolated,
     ),
     ("master-linear", "(5r) torsion master, linear loop (no encoder/limit)", master_linear),
