@@ -20,6 +20,27 @@ use torsion_master::{Change, Connection, Coupling, Error, InstanceDesc, Kind, Pa
 pub struct System {
     /// The description, checked after every edit.
     pub desc: SystemDesc,
+    /// The host process of the description's isolated FMUs while it is edited.
+    pub hosts: Hosts,
+}
+
+/// The host of a script `System`'s isolated FMUs for the checks of its edits: one process,
+/// with the FMUs loaded once, for all the edits of the system and its copies (not one per
+/// edit); a run or a study builds its systems with hosts of their own. Not part of the
+/// value (every two compare equal).
+#[derive(Debug, Clone)]
+pub struct Hosts(pub torsion_fmu::isolate::Group);
+
+impl Default for Hosts {
+    fn default() -> Self {
+        Hosts(torsion_fmu::isolate::Group::new(&Default::default()))
+    }
+}
+
+impl PartialEq for Hosts {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// The message of a description error without the JSON path of [`Error::At`] (a script
@@ -52,20 +73,21 @@ impl System {
         if !(h.is_finite() && h > 0.0) {
             return err(format!("system(h): base step h = {h} must be finite and > 0 (s)"));
         }
-        Ok(System { desc: SystemDesc::new(h) })
+        Ok(System { desc: SystemDesc::new(h), hosts: Hosts::default() })
     }
 
     /// A handle on `desc` after checking it.
     pub fn from_desc(desc: SystemDesc) -> Res<Self> {
-        desc.builder().or_else(|e| err(plain(e)))?;
-        Ok(System { desc })
+        let hosts = Hosts::default();
+        desc.builder_in(&hosts.0).or_else(|e| err(plain(e)))?;
+        Ok(System { desc, hosts })
     }
 
     /// Apply `edit` to a copy of the description; keep it only if the copy checks.
     fn edit(&mut self, what: &str, edit: impl FnOnce(&mut SystemDesc) -> Res<()>) -> Res<()> {
         let mut d = self.desc.clone();
         edit(&mut d)?;
-        d.builder().or_else(|e| err(format!("{what}: {}", plain(e))))?;
+        d.builder_in(&self.hosts.0).or_else(|e| err(format!("{what}: {}", plain(e))))?;
         self.desc = d;
         Ok(())
     }
@@ -182,7 +204,7 @@ impl System {
     /// The value a parameter has in the description (set, or the block's start value).
     pub fn get(&self, path: &str) -> Res<f64> {
         let (i, v) = split(path)?;
-        let mut inst = self.desc.instantiate(self.index(i)?).or_else(|e| err(plain(e)))?;
+        let mut inst = self.desc.instantiate_in(self.index(i)?, &self.hosts.0).or_else(|e| err(plain(e)))?;
         inst.get(v).or_else(err)
     }
 
@@ -288,7 +310,7 @@ impl System {
         let full = context::readable(path, "load_system")?;
         if path.ends_with(".ssp") {
             let desc = torsion_ssp::import(&full).or_else(|e| err(format!("load_system('{path}'): {e}")))?;
-            return Ok(System { desc });
+            return Ok(System { desc, hosts: Hosts::default() });
         }
         // Every file the description references obeys the script's read sandbox, like
         // `add_fmu` and `Table` (one resolver: relative to the description's folder), before
@@ -297,7 +319,7 @@ impl System {
             context::resolve_read(&p.to_string_lossy(), at).map_err(|e| e.to_string())
         })
         .or_else(|e| err(format!("load_system('{path}'): {}", plain(e))))?;
-        Ok(System { desc })
+        Ok(System { desc, hosts: Hosts::default() })
     }
 
     /// Build, run `0 → t_end`, write `<name>.csv` into the script's output folder.
