@@ -1,16 +1,22 @@
 //! Out-of-process FMUs (issue 23, `torsion_fmu::isolate`).
 //!
-//! C FMUs built at test time from tests/fmu/twomass.c (`-DFAULT=…`, `-DCHATTY`) that
-//! segfault, abort, exit, spin, allocate without bound or write to stdout and stderr:
+//! C FMUs built at test time from tests/fmu/twomass.c, as FMI 2.0 and FMI 3.0 (`-DFAULT=…`,
+//! `-DCHATTY`), that segfault, abort, exit, spin, allocate without bound, touch a page past the
+//! end of a mapped file (SIGBUS) or write to stdout and stderr:
 //! - alone, each fault is one error of that instance naming the FMU, the model, the
 //!   signal or exit status (or the timeout), the FMI function and the time; the master
 //!   stops at the faulting step; the host process is gone afterwards (reaped);
+//! - the isolated FMUs of one system share one host: two instances there give the bits of
+//!   two in-process ones, and a crash of one is the error of the other too (naming the one
+//!   that crashed);
 //! - an isolated FMU gives the bits of the in-process one, through a snapshot, a run
-//!   on, a restore and a rerun;
-//! - in a Monte Carlo (`torsion run --isolate-fmus`) the rows whose `fail_at` falls
-//!   inside the run crash and record the error, the other rows are byte-identical to
-//!   the in-process study of the same FMU built without the fault (where those rows
-//!   end with an `fmi2Error` instead), and `torsion run` ends normally;
+//!   on, a restore and a rerun (FMI 2 and 3);
+//! - in a Monte Carlo (`torsion run --isolate-fmus`, or `isolate: true`) the rows whose
+//!   `fail_at` falls inside the run crash (FMI 2, SIGSEGV, the FMU writing to stdout on every
+//!   step) or time out (FMI 3, spinning) and record the error, the other rows are
+//!   byte-identical to the in-process study of the same FMU built without the fault (where
+//!   those rows end with an error status instead), no FMU output reaches torsion's, no host
+//!   outlives the run, and `torsion run` ends normally;
 //! - the host's stdout and stderr never reach torsion's (`torsion simulate --isolate-fmus`);
 //! - rhai `add_fmu` options are checked by name and range.
 
@@ -41,8 +47,39 @@ fn fmi_headers() -> &'static Path {
     })
 }
 
-/// The FMI 2.0 description of the C plant: the parameters, the input `tau`, four outputs.
-fn model_description() -> String {
+/// The FMI 2.0 or 3.0 description of the C plant: the parameters, the input `tau`, four outputs.
+fn model_description(v3: bool) -> String {
+    if v3 {
+        let f = |n: &str, vr: u32, rest: &str| format!(r#"<Float64 name="{n}" valueReference="{vr}" {rest}/>"#);
+        let p = r#"causality="parameter" variability="fixed""#;
+        let vars = [
+            f("time", 99, r#"causality="independent" variability="continuous""#),
+            f("Jm", 0, &format!(r#"{p} start="0.004""#)),
+            f("Jl", 1, &format!(r#"{p} start="0.006""#)),
+            f("Ks", 2, &format!(r#"{p} start="2.45""#)),
+            f("fail_at", 5, &format!(r#"{p} start="1e9""#)),
+            f("tau", 6, r#"causality="input" start="0""#),
+            f("w_m", 7, r#"causality="output""#),
+            f("phi_m", 8, r#"causality="output""#),
+            f("w_l", 9, r#"causality="output""#),
+            f("phi_l", 10, r#"causality="output""#),
+        ];
+        return format!(
+            r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="twomass_c" instantiationToken="{TOKEN}">
+  <CoSimulation modelIdentifier="twomass_c" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUState="true"/>
+  <ModelVariables>
+    {}
+  </ModelVariables>
+  <ModelStructure>
+    <Output valueReference="7" dependencies=""/><Output valueReference="8" dependencies=""/>
+    <Output valueReference="9" dependencies=""/><Output valueReference="10" dependencies=""/>
+  </ModelStructure>
+</fmiModelDescription>
+"#,
+            vars.join("\n    ")
+        );
+    }
     let real = |n: &str, vr: u32, a: &str, s: &str| {
         format!(r#"<ScalarVariable name="{n}" valueReference="{vr}" {a}><Real {s}/></ScalarVariable>"#)
     };
@@ -75,19 +112,21 @@ fn model_description() -> String {
     )
 }
 
-/// tests/fmu/twomass.c compiled with `defines`, packed as `<tag>.fmu`.
-fn c_fmu(tag: &str, defines: &[&str]) -> PathBuf {
+/// tests/fmu/twomass.c compiled as FMI 2.0 (`v3` false) or 3.0 with `defines`, packed as `<tag>.fmu`.
+fn c_fmu_v(tag: &str, v3: bool, defines: &[&str]) -> PathBuf {
     let dir = work().join(format!("iso_{tag}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let so = dir.join("twomass_c.so");
     let st = Command::new("cc")
-        .args(["-shared", "-fPIC", "-O1", "-std=c99", "-Wall", "-DFMI_VERSION=2"])
+        .args(["-shared", "-fPIC", "-O1", "-std=c99", "-Wall"])
+        .arg(format!("-DFMI_VERSION={}", if v3 { 3 } else { 2 }))
         .arg(format!("-DTOKEN=\"{TOKEN}\""))
         .args(defines.iter().map(|d| format!("-D{d}")))
         .arg("-I")
         .arg(fmi_headers())
         .arg(root().join("tests/fmu/twomass.c"))
+        .args(v3.then(|| root().join("tests/fmu/fmi3_stubs.c")))
         .arg("-o")
         .arg(&so)
         .arg("-lm")
@@ -99,11 +138,17 @@ fn c_fmu(tag: &str, defines: &[&str]) -> PathBuf {
     let mut z = zip::ZipWriter::new(f);
     let opt = zip::write::SimpleFileOptions::default();
     z.start_file("modelDescription.xml", opt).unwrap();
-    std::io::Write::write_all(&mut z, model_description().as_bytes()).unwrap();
-    z.start_file(format!("binaries/{}/twomass_c.so", torsion_fmu::fmu::platform2()), opt).unwrap();
+    std::io::Write::write_all(&mut z, model_description(v3).as_bytes()).unwrap();
+    let platform = if v3 { torsion_fmu::fmu::platform3() } else { torsion_fmu::fmu::platform2().to_string() };
+    z.start_file(format!("binaries/{platform}/twomass_c.so"), opt).unwrap();
     std::io::Write::write_all(&mut z, &std::fs::read(&so).unwrap()).unwrap();
     z.finish().unwrap();
     path
+}
+
+/// [`c_fmu_v`] as FMI 2.0.
+fn c_fmu(tag: &str, defines: &[&str]) -> PathBuf {
+    c_fmu_v(tag, false, defines)
 }
 
 /// Isolation options with the `torsion` binary as host.
@@ -137,36 +182,116 @@ fn driven(plant: Instance) -> torsion_master::System {
 
 #[test]
 fn each_fault_of_an_isolated_fmu_is_one_named_error_of_that_instance() {
-    let cases: [(&str, f64, u64, &[&str]); 5] = [
-        ("SEGV", 60.0, 2048, &["crashed (SIGSEGV) in fmi2DoStep at t = 0.011 s", "bounded to 2048 MiB"]),
-        ("ABORT", 60.0, 2048, &["crashed (SIGABRT) in fmi2DoStep at t = 0.011 s"]),
-        ("EXIT", 60.0, 2048, &["ended the host process (exit status 3) in fmi2DoStep at t = 0.011 s"]),
+    let cases: [(bool, &str, f64, u64, &[&str]); 9] = [
+        (false, "SEGV", 60.0, 2048, &["crashed (SIGSEGV) in fmi2DoStep at t = 0.011 s", "bounded to 2048 MiB"]),
+        (false, "ABORT", 60.0, 2048, &["crashed (SIGABRT) in fmi2DoStep at t = 0.011 s"]),
+        (false, "EXIT", 60.0, 2048, &["ended the host process (exit status 3) in fmi2DoStep at t = 0.011 s"]),
+        (false, "BUS", 60.0, 2048, &["crashed (SIGBUS) in fmi2DoStep at t = 0.011 s"]),
         (
+            false,
             "SPIN",
             0.5,
             2048,
             &["): fmi2DoStep at t = 0.011 s did not return within 0.5 s (call_timeout); the host was killed"],
         ),
-        ("ALLOC", 60.0, 512, &["crashed (SIGSEGV) in fmi2DoStep at t = 0.011 s", "bounded to 512 MiB"]),
+        (false, "ALLOC", 60.0, 512, &["crashed (SIGSEGV) in fmi2DoStep at t = 0.011 s", "bounded to 512 MiB"]),
+        (true, "SEGV", 60.0, 2048, &["crashed (SIGSEGV) in fmi3DoStep at t = 0.011 s", "bounded to 2048 MiB"]),
+        (true, "BUS", 60.0, 2048, &["crashed (SIGBUS) in fmi3DoStep at t = 0.011 s"]),
+        (
+            true,
+            "SPIN",
+            0.5,
+            2048,
+            &["): fmi3DoStep at t = 0.011 s did not return within 0.5 s (call_timeout); the host was killed"],
+        ),
     ];
-    for (fault, timeout, mib, parts) in cases {
-        let path = c_fmu(&fault.to_lowercase(), &[&format!("FAULT={fault}")]);
+    for (v3, fault, timeout, mib, parts) in cases {
+        let tag = format!("{}{}", fault.to_lowercase(), if v3 { "3" } else { "" });
+        let path = c_fmu_v(&tag, v3, &[&format!("FAULT={fault}")]);
         let block = isolate::block(&path, "crash", &Default::default(), &iso(timeout, mib)).unwrap();
         let pid = block.host_pid();
-        assert!(alive(pid), "{fault}: the host runs");
+        assert!(alive(pid), "{tag}: the host runs");
         let mut plant = Instance::new("crash", Box::new(block));
         plant.set("fail_at", 0.0105).unwrap();
         let mut sys = driven(plant);
         let e = sys.run_steps(100).unwrap_err().to_string();
-        eprintln!("{fault}: {e}");
+        eprintln!("{tag}: {e}");
         has(&e, &["FMU 'crash' (twomass_c)"]);
         has(&e, parts);
-        assert_eq!(sys.step_count(), 11, "{fault}: the run stops at the faulting step: {e}");
+        assert_eq!(sys.step_count(), 11, "{tag}: the run stops at the faulting step: {e}");
         let again = sys.step().unwrap_err().to_string();
-        assert!(again.contains("FMU 'crash'"), "{fault}: the instance stays failed: {again}");
-        assert!(!alive(pid), "{fault}: the host {pid} is gone and reaped");
+        assert!(again.contains("FMU 'crash'"), "{tag}: the instance stays failed: {again}");
+        assert!(!alive(pid), "{tag}: the host {pid} is gone and reaped");
         drop(sys);
     }
+}
+
+/// Two plants `a` and `b` driven by one source; system at h = 1 ms.
+fn driven2(a: Instance, b: Instance) -> torsion_master::System {
+    let mut s = SystemBuilder::new();
+    let args = torsion_blocks::Args::new();
+    s.add(torsion_blocks::instantiate("src", "Sine", &args, &[("amplitude", 0.3), ("freq", 7.0)]).unwrap()).unwrap();
+    s.add(a).unwrap();
+    s.add(b).unwrap();
+    s.connect("src.y", "a.tau").unwrap();
+    s.connect("src.y", "b.tau").unwrap();
+    s.build(1e-3, 0.0).unwrap()
+}
+
+#[test]
+fn the_isolated_fmus_of_a_group_share_one_host_and_its_fate() {
+    let plain = c_fmu("group_plain", &[]);
+    let segv = c_fmu("group_segv", &["FAULT=SEGV"]);
+    let names = ["a.w_m", "a.phi_l", "b.w_m", "b.phi_l"];
+    let bits = |sys: &mut torsion_master::System| {
+        let mut out = Vec::new();
+        for _ in 0..200 {
+            sys.step().unwrap();
+            out.extend(names.iter().map(|n| sys.get(n).unwrap().to_bits()));
+        }
+        out
+    };
+    let fmu = Fmu::open(&plain).unwrap();
+    let (mut a, mut b) = (fmu.instantiate("a").unwrap(), fmu.instantiate("b").unwrap());
+    b.set("Jl", 9e-3).unwrap();
+    let native = bits(&mut driven2(a, b));
+
+    let group = isolate::Group::new(&iso(60.0, 2048));
+    let t = Duration::from_secs(60);
+    let (ba, bb) = (
+        group.block(&plain, "a", &Default::default(), t).unwrap(),
+        group.block(&plain, "b", &Default::default(), t).unwrap(),
+    );
+    let pid = ba.host_pid();
+    assert_eq!(pid, bb.host_pid(), "one host for the group");
+    assert_eq!(group.host_pid(), Some(pid));
+    (a, b) = (Instance::new("a", Box::new(ba)), Instance::new("b", Box::new(bb)));
+    b.set("Jl", 9e-3).unwrap();
+    let mut sys = driven2(a, b);
+    assert!(bits(&mut sys) == native, "two instances in one host give the bits of two in-process ones");
+    drop(sys);
+    assert!(alive(pid), "the group keeps its host while it lives");
+    drop(group);
+    assert!(!alive(pid), "the host ends with the group and its blocks");
+
+    let group = isolate::Group::new(&iso(60.0, 2048));
+    a = group.instantiate(&segv, "a", &Default::default(), t).unwrap();
+    b = group.instantiate(&plain, "b", &Default::default(), t).unwrap();
+    a.set("fail_at", 0.0105).unwrap();
+    let pid = group.host_pid().unwrap();
+    let mut sys = driven2(a, b);
+    let e = sys.run_steps(100).unwrap_err().to_string();
+    has(&e, &["FMU 'a' (twomass_c) crashed (SIGSEGV) in fmi2DoStep at t = 0.011 s"]);
+    assert!(!alive(pid), "the host is gone");
+    assert_eq!(group.host_pid(), None, "no host runs for the group");
+    let e = sys.step().unwrap_err().to_string();
+    has(&e, &["FMU 'a' (twomass_c) crashed (SIGSEGV)"]);
+    let mut c = group.instantiate(&plain, "c", &Default::default(), t).unwrap();
+    let fresh = group.host_pid().unwrap();
+    assert_ne!(fresh, pid, "a group whose host died starts a new one");
+    c.set("Jl", 9e-3).unwrap();
+    drop((sys, c, group));
+    assert!(!alive(fresh));
 }
 
 /// Every value of every step, as bits.
@@ -182,25 +307,27 @@ fn trace(sys: &mut torsion_master::System, steps: u64) -> Vec<u64> {
 
 #[test]
 fn an_isolated_fmu_gives_the_bits_of_the_in_process_one_through_save_and_restore() {
-    let path = c_fmu("plain", &[]);
-    let run = |plant: Instance| {
-        let mut sys = driven(plant);
-        let mut t = trace(&mut sys, 300);
-        let snap = sys.snapshot();
-        let ahead = trace(&mut sys, 200);
-        sys.restore(&snap).unwrap();
-        let again = trace(&mut sys, 200);
-        assert_eq!(ahead, again, "a restore replays the same bits");
-        t.extend(ahead);
-        t
-    };
-    let mut native = Fmu::open(&path).unwrap().instantiate("crash").unwrap();
-    native.set("Jl", 7.5e-3).unwrap();
-    let mut isolated = isolate::instantiate(&path, "crash", &Default::default(), &iso(60.0, 2048)).unwrap();
-    isolated.set("Jl", 7.5e-3).unwrap();
-    let (a, b) = (run(native), run(isolated));
-    assert_eq!(a.len(), 500 * 5);
-    assert!(a == b, "isolated and in-process FMU differ");
+    for v3 in [false, true] {
+        let path = c_fmu_v(if v3 { "plain3" } else { "plain" }, v3, &[]);
+        let run = |plant: Instance| {
+            let mut sys = driven(plant);
+            let mut t = trace(&mut sys, 300);
+            let snap = sys.snapshot();
+            let ahead = trace(&mut sys, 200);
+            sys.restore(&snap).unwrap();
+            let again = trace(&mut sys, 200);
+            assert_eq!(ahead, again, "a restore replays the same bits");
+            t.extend(ahead);
+            t
+        };
+        let mut native = Fmu::open(&path).unwrap().instantiate("crash").unwrap();
+        native.set("Jl", 7.5e-3).unwrap();
+        let mut isolated = isolate::instantiate(&path, "crash", &Default::default(), &iso(60.0, 2048)).unwrap();
+        isolated.set("Jl", 7.5e-3).unwrap();
+        let (a, b) = (run(native), run(isolated));
+        assert_eq!(a.len(), 500 * 5);
+        assert!(a == b, "FMI {}: isolated and in-process FMU differ", if v3 { 3 } else { 2 });
+    }
 }
 
 /// `torsion <args>` in `dir`: (success, stdout, stderr).
@@ -210,7 +337,14 @@ fn torsion(dir: &Path, args: &[&str]) -> (bool, String, String) {
     (out.status.success(), s(&out.stdout), s(&out.stderr))
 }
 
-/// Hosts (`… __torsion-fmu-host`) whose parent is not this test process: orphans of a CLI run.
+/// The parent process id of `pid` ("" if it is gone).
+fn ppid(pid: &str) -> String {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+    stat.rsplit_once(')').and_then(|(_, r)| r.split_whitespace().nth(1)).unwrap_or("").to_string()
+}
+
+/// Hosts (`… __torsion-fmu-host`) that are neither this test process's nor those of a
+/// program it runs (a `torsion run` of a test running alongside): orphans of a CLI run.
 fn stray_hosts() -> Vec<String> {
     let me = std::process::id().to_string();
     let mut out = Vec::new();
@@ -219,10 +353,9 @@ fn stray_hosts() -> Vec<String> {
         if !String::from_utf8_lossy(&cmd).contains(isolate::HOST_ARG) {
             continue;
         }
-        let stat = std::fs::read_to_string(e.path().join("stat")).unwrap_or_default();
-        let ppid = stat.rsplit_once(')').and_then(|(_, r)| r.split_whitespace().nth(1)).unwrap_or("");
-        if ppid != me {
-            out.push(format!("{} (parent {ppid})", e.file_name().to_string_lossy()));
+        let parent = ppid(&e.file_name().to_string_lossy());
+        if parent != me && ppid(&parent) != me {
+            out.push(format!("{} (parent {parent})", e.file_name().to_string_lossy()));
         }
     }
     out
@@ -256,32 +389,52 @@ fn mc(tag: &str, fmu: &Path, options: &str, flags: &[&str]) -> Vec<String> {
     csv.lines().map(str::to_string).collect()
 }
 
-#[test]
-fn a_monte_carlo_over_a_crashing_fmu_keeps_its_good_rows_bit_for_bit() {
-    let plain = c_fmu("mc_plain", &[]);
-    let segv = c_fmu("mc_segv", &["FAULT=SEGV"]);
-    let native = mc("native", &plain, "#{}", &[]);
-    let by_flag = mc("flag", &segv, "#{}", &["--isolate-fmus"]);
-    let by_option = mc("option", &segv, "#{ isolate: true, call_timeout: 5.0 }", &[]);
+/// The rows of `native` (in process, the FMU without its fault) against the isolated
+/// studies `isolated` of the FMU with the fault: a row that fails in process (`fail_at`
+/// reached) carries `error` in each isolated study with the same run and parameter; every
+/// other row is byte-identical.
+fn check_rows(native: &[String], isolated: &[&Vec<String>], error: &str) {
     assert_eq!(native.len(), 17, "header and 16 rows: {native:?}");
-    assert_eq!(native[0], by_flag[0]);
     let (mut good, mut bad) = (0, 0);
+    for iso in isolated {
+        assert_eq!(native[0], iso[0]);
+    }
     for (i, row) in native.iter().enumerate().skip(1) {
         if row.contains("returned Error") {
             bad += 1;
-            for iso in [&by_flag[i], &by_option[i]] {
-                has(iso, &["FMU 'crash' (twomass_c) crashed (SIGSEGV) in fmi2DoStep at t = "]);
+            for iso in isolated {
+                has(&iso[i], &[error]);
                 let p = |r: &str| r.split(',').take(2).collect::<Vec<_>>().join(",");
-                assert_eq!(p(iso), p(row), "row {i}: the same run and parameter value");
+                assert_eq!(p(&iso[i]), p(row), "row {i}: the same run and parameter value");
             }
         } else {
             good += 1;
-            assert_eq!(&by_flag[i], row, "row {i}: a good row is the in-process row");
-            assert_eq!(&by_option[i], row, "row {i}: a good row is the in-process row");
+            for iso in isolated {
+                assert_eq!(&iso[i], row, "row {i}: a good row is the in-process row");
+            }
         }
     }
-    assert!(good >= 4 && bad >= 4, "the draw has good and crashing rows: {good} good, {bad} bad");
+    assert!(good >= 4 && bad >= 4, "the draw has good and failing rows: {good} good, {bad} bad");
     assert_eq!(stray_hosts(), Vec::<String>::new(), "no host outlives torsion run");
+}
+
+#[test]
+fn a_monte_carlo_over_a_crashing_fmu_keeps_its_good_rows_bit_for_bit() {
+    let plain = c_fmu("mc_plain", &[]);
+    let segv = c_fmu("mc_segv", &["FAULT=SEGV", "CHATTY"]);
+    let native = mc("native", &plain, "#{}", &[]);
+    let by_flag = mc("flag", &segv, "#{}", &["--isolate-fmus"]);
+    let by_option = mc("option", &segv, "#{ isolate: true, call_timeout: 5.0 }", &[]);
+    check_rows(&native, &[&by_flag, &by_option], "FMU 'crash' (twomass_c) crashed (SIGSEGV) in fmi2DoStep at t = ");
+}
+
+#[test]
+fn a_monte_carlo_over_a_hanging_fmi3_fmu_times_out_its_bad_rows_only() {
+    let plain = c_fmu_v("mc_plain3", true, &[]);
+    let spin = c_fmu_v("mc_spin3", true, &["FAULT=SPIN"]);
+    let native = mc("native3", &plain, "#{}", &[]);
+    let timed = mc("spin3", &spin, "#{ isolate: true, call_timeout: 0.3 }", &[]);
+    check_rows(&native, &[&timed], "did not return within 0.3 s (call_timeout); the host was killed");
 }
 
 #[test]
@@ -329,4 +482,45 @@ fn add_fmu_options_are_checked_by_name() {
             "{opts}: {summary}\n{out}\n{err}"
         );
     }
+}
+
+#[test]
+fn the_edits_of_a_script_system_share_one_host() {
+    let fmu = c_fmu("edits", &[]);
+    let dir = work().join("edits");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("s")).unwrap();
+    std::fs::copy(&fmu, dir.join("s/crash.fmu")).unwrap();
+    // The host program as a wrapper that counts its starts (PR_SET_PDEATHSIG, the exchange
+    // area's descriptor and the memory bound survive the `exec`).
+    let count = dir.join("starts");
+    let wrapper = dir.join("host.sh");
+    std::fs::write(
+        &wrapper,
+        format!("#!/bin/sh\necho start >> '{}'\nexec '{}' \"$@\"\n", count.display(), env!("CARGO_BIN_EXE_torsion")),
+    )
+    .unwrap();
+    let mode = std::os::unix::fs::PermissionsExt::from_mode(0o755);
+    std::fs::set_permissions(&wrapper, mode).unwrap();
+    let script = r#"
+let sys = system(1e-3);
+sys.add("src", "Sine", #{ amplitude: 0.3, freq: 7.0 });
+sys.add_fmu("crash", "crash.fmu", #{}, #{ isolate: true });
+sys.connect("src.y", "crash.tau");
+for i in 0..5 { sys.set("crash.Jl", 6e-3 + i * 1e-4); }
+sys.record("crash.w_l", "w_l");
+assert_true("the parameter as set", sys.get("crash.Jl") == 6.4e-3);
+sys.run(0.01, "edits");
+"#;
+    std::fs::write(dir.join("s/edits.rhai"), script).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_torsion"))
+        .current_dir(&dir)
+        .env(isolate::HOST_ENV, &wrapper)
+        .args(["run", "s", "--out", "out"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let starts = std::fs::read_to_string(&count).unwrap().lines().count();
+    assert_eq!(starts, 2, "one host for the 8 checked edits and the get, one for the run");
+    assert_eq!(stray_hosts(), Vec::<String>::new(), "no host outlives torsion run");
 }

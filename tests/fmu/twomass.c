@@ -8,14 +8,19 @@
  *   -DFAULT_NULL   instantiate logs a message and returns NULL;
  *   -DOMIT_DOSTEP  the doStep function is not compiled in;
  *   parameter fail_at: doStep returns Error (with a log message) once t >= fail_at;
- *   -DFAULT=SEGV|ABORT|EXIT|SPIN|ALLOC  (tests/fmu_isolate.rs) instead, once t >= fail_at, doStep
- *   dereferences NULL, calls abort(), calls exit(3), spins forever, or allocates and touches
- *   memory without bound (writing through the NULL that malloc finally returns);
+ *   -DFAULT=SEGV|ABORT|EXIT|SPIN|ALLOC|BUS  (tests/fmu_isolate.rs) instead, once t >= fail_at, doStep
+ *   dereferences NULL, calls abort(), calls exit(3), spins forever, allocates and touches
+ *   memory without bound (writing through the NULL that malloc finally returns), or reads a
+ *   page of an empty file mapped into memory (SIGBUS; the file is tmpfile()'s, never named);
  *   -DCHATTY  every doStep writes a line to stdout and to stderr.
  *
  * Value references: 0 Jm, 1 Jl, 2 Ks, 3 bs, 4 n_sub (Integer), 5 fail_at,
  * 6 tau (input), 7 w_m, 8 phi_m, 9 w_l, 10 phi_l, 11 tau_s, 12 p = tau*w_m
  * (feedthrough from tau), 13 moving (Boolean local), 14 label (String parameter). */
+#ifdef FAULT
+#define _POSIX_C_SOURCE 200809L /* fileno */
+#include <sys/mman.h>
+#endif
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -26,6 +31,7 @@
 #define FAULT_EXIT 3
 #define FAULT_SPIN 4
 #define FAULT_ALLOC 5
+#define FAULT_BUS 6
 #define FAULT_CAT(x) FAULT_##x
 #define FAULT_KIND(x) FAULT_CAT(x)
 
@@ -43,6 +49,12 @@ static void fault(void) {
             volatile char *volatile p = (volatile char *)malloc(64u << 20);
             for (size_t i = 0; i < (64u << 20); i += 4096) p[i] = 1; /* p == NULL at the bound: SIGSEGV */
         }
+    case FAULT_BUS: {
+        FILE *f = tmpfile();
+        void *m = f ? mmap(NULL, 4096, PROT_READ, MAP_SHARED, fileno(f), 0) : MAP_FAILED;
+        if (m != MAP_FAILED) (void)*(volatile char *)m; /* beyond the end of the file: SIGBUS */
+        break;
+    }
     }
 }
 #endif
