@@ -95,24 +95,53 @@ pub const PARENT_SPIN: Duration = Duration::from_micros(20);
 /// parent's work between two calls of a step is the master's few copies and the
 /// native blocks).
 pub const HOST_SPIN: Duration = Duration::from_micros(50);
+/// Environment variable: the longest spin of either side in µs instead of [`PARENT_SPIN`]
+/// and [`HOST_SPIN`], whatever the run queue (`0`: sleep at once), read when a host starts
+/// (by both processes).
+pub const SPIN_ENV: &str = "TORSION_FMU_SPIN_US";
 /// A side whose budget has fallen to zero tries a full spin again after this many waits.
 const PROBE_EVERY: u32 = 64;
+
+/// Waits between two looks at the machine's run queue ([`room_to_spin`]).
+const LOOK_EVERY: u32 = 1024;
 
 /// The spin budget of one waiting side: a wait that ended within the longest spin
 /// sets it to that spin, a longer one halves it (a partner that is descheduled or
 /// busy is waited for asleep, not with a spinning CPU, on a shared machine); at
-/// zero, one wait in [`PROBE_EVERY`] spins again. With one CPU it stays zero.
+/// zero, one wait in [`PROBE_EVERY`] spins again. There is no spinning while the
+/// machine has more runnable threads than CPUs ([`room_to_spin`], looked at every
+/// [`LOOK_EVERY`] waits): a spinning side then takes the CPU its partner needs.
+/// With one CPU it stays zero.
 pub struct Spin {
     max_ns: u64,
     budget_ns: u64,
     idle_waits: u32,
+    cpus: usize,
+    /// Set by [`SPIN_ENV`]: spin whatever the run queue.
+    forced: bool,
+    room: bool,
+    waits: u32,
+}
+
+/// Whether the machine has a CPU for each runnable thread (the count of runnable threads
+/// of `/proc/loadavg`, which includes the one reading it, at most `cpus`).
+fn room_to_spin(cpus: usize) -> bool {
+    let Ok(s) = std::fs::read_to_string("/proc/loadavg") else { return true };
+    let running = s.split_whitespace().nth(3).and_then(|f| f.split_once('/')).and_then(|(r, _)| r.parse().ok());
+    running.is_none_or(|r: usize| r <= cpus)
 }
 
 impl Spin {
     fn new(max: Duration) -> Spin {
         let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let max_ns = if cpus > 1 { max.as_nanos() as u64 } else { 0 };
-        Spin { max_ns, budget_ns: max_ns, idle_waits: 0 }
+        let forced = std::env::var(SPIN_ENV).ok().and_then(|s| s.parse::<f64>().ok()).filter(|f| *f >= 0.0);
+        let max_ns = match forced {
+            Some(f) => (f.min(1e6) * 1e3) as u64,
+            None if cpus > 1 => max.as_nanos() as u64,
+            None => 0,
+        };
+        let room = max_ns > 0 && (forced.is_some() || room_to_spin(cpus));
+        Spin { max_ns, budget_ns: max_ns, idle_waits: 0, cpus, forced: forced.is_some(), room, waits: 0 }
     }
 
     /// The parent's spin ([`PARENT_SPIN`]).
@@ -127,8 +156,19 @@ impl Spin {
 
     /// Spin until `wd == value` or the budget is spent; `true` if it came.
     fn spin(&mut self, wd: &AtomicU32, value: u32, start: Instant) -> bool {
+        if self.max_ns == 0 {
+            return false;
+        }
+        self.waits += 1;
+        if self.waits >= LOOK_EVERY && !self.forced {
+            self.waits = 0;
+            self.room = room_to_spin(self.cpus);
+        }
+        if !self.room {
+            return false;
+        }
         let mut budget = self.budget_ns;
-        if budget == 0 && self.max_ns > 0 {
+        if budget == 0 {
             self.idle_waits += 1;
             if self.idle_waits >= PROBE_EVERY {
                 self.idle_waits = 0;
