@@ -438,7 +438,7 @@ impl SystemDesc {
                 let mut inst = if d.isolate || isolate_all_fmus() {
                     let timeout = d
                         .call_timeout
-                        .map_or(torsion_fmu::isolate::DEFAULT_CALL_TIMEOUT, |s| std::time::Duration::from_secs_f64(s));
+                        .map_or(torsion_fmu::isolate::DEFAULT_CALL_TIMEOUT, std::time::Duration::from_secs_f64);
                     hosts.instantiate(&full, &d.name, &Default::default(), timeout).map_err(fmu_err)?
                 } else {
                     torsion_fmu::Fmu::open(&full).map_err(fmu_err)?.instantiate(&d.name).map_err(fmu_err)?
