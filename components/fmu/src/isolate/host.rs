@@ -148,8 +148,7 @@ impl State {
             }
             Op::State => {
                 let mut out = Vec::new();
-                b.state(&mut out);
-                link::put_f64s(a, &out).map_err(BlockError::Other)
+                b.state(&mut out).and_then(|()| link::put_f64s(a, &out).map_err(BlockError::Other))
             }
             Op::SetState => {
                 let mut s = vec![0.0; link::n(a)];
@@ -162,10 +161,7 @@ impl State {
                 let r = match op {
                     Op::Configure => b.configure(v),
                     Op::Initialize => b.initialize(t[0], v),
-                    Op::Evaluate => {
-                        b.evaluate(t[0], v);
-                        Ok(())
-                    }
+                    Op::Evaluate => b.evaluate(t[0], v),
                     _ => b.do_step(t[0], t[1], v),
                 };
                 a.write_f64s(link::DATA, v);

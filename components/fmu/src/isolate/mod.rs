@@ -586,11 +586,9 @@ fn open_in(
         memory_limit,
         index: reply.index,
         link: link.clone(),
-        pending: None,
         t: 0.0,
         log,
         last_log: records,
-        snap_errors: Mutex::new(Vec::new()),
     })
 }
 
@@ -608,14 +606,10 @@ pub struct IsolatedBlock {
     /// The instance's index in its host.
     index: u32,
     link: SharedLink,
-    /// An error of `evaluate`, returned by the next `do_step`.
-    pending: Option<BlockError>,
     /// Time of the last call that had one, for the messages of calls without one.
     t: f64,
     log: Arc<dyn LogSink>,
     last_log: String,
-    /// Messages of snapshots that could not be taken because the host was gone.
-    snap_errors: Mutex<Vec<String>>,
     /// The FMU has outputs that depend on inputs or locals that are not fixed: its
     /// `evaluate` reads something (see [`IsolatedBlock::evaluate`]).
     evaluates: bool,
@@ -758,13 +752,19 @@ impl IsolatedBlock {
                 link::put_f64s(a, v).map_err(BlockError::Other)?;
             }
             Io::Put(s) => link::put_f64s(a, s).map_err(BlockError::Other)?,
-            Io::Nothing => {}
+            Io::Get(_) | Io::Nothing => {}
         }
         let r = l.host.call(op, self.index, self.call_timeout);
         let a = &l.host.area;
         if matches!(r, Ok(()) | Err(Fault::Block(_))) {
-            if let Io::Values { v, back: true, .. } = io {
-                a.read_f64s(link::DATA, v);
+            match io {
+                Io::Values { v, back: true, .. } => a.read_f64s(link::DATA, v),
+                Io::Get(out) if r.is_ok() => {
+                    let start = out.len();
+                    out.resize(start + link::n(a), 0.0);
+                    a.read_f64s(link::DATA, &mut out[start..]);
+                }
+                _ => {}
             }
         }
         let last = forward_log(a, &*self.log, &self.name);
@@ -783,11 +783,6 @@ impl IsolatedBlock {
             }
         }
     }
-
-    /// Whether the host is gone.
-    fn is_dead(&self) -> bool {
-        lock(&self.link).dead.is_some()
-    }
 }
 
 /// The operands and results of one [`IsolatedBlock::exchange`].
@@ -796,6 +791,8 @@ enum Io<'a> {
     Values { h: f64, v: &'a mut [f64], back: bool },
     /// A snapshot in.
     Put(&'a [f64]),
+    /// A snapshot out (appended).
+    Get(&'a mut Vec<f64>),
     /// Nothing.
     Nothing,
 }
@@ -812,7 +809,6 @@ impl Block for IsolatedBlock {
     }
 
     fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        self.pending = None;
         self.exchange(Op::Initialize, t0, Io::Values { h: 0.0, v, back: true })
     }
 
@@ -820,33 +816,15 @@ impl Block for IsolatedBlock {
     /// feedthrough outputs and the locals that are not fixed, and after a retune or a restore
     /// every output; an FMU with neither and no retune or restore since the last evaluation
     /// costs no exchange (one fewer round trip per step for a source or a plant).
-    fn evaluate(&mut self, t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         if !self.evaluates && !self.dirty {
-            return;
+            return Ok(());
         }
         self.dirty = false;
-        if let Err(e) = self.exchange(Op::Evaluate, t, Io::Values { h: 0.0, v, back: true }) {
-            if self.is_dead() {
-                for (x, s) in v.iter_mut().zip(&self.spec.vars) {
-                    if matches!(s.causality, Causality::Output | Causality::Local) {
-                        *x = f64::NAN;
-                    }
-                }
-            }
-            self.log.record(LogRecord {
-                instance: self.name.clone(),
-                category: "torsion".into(),
-                level: Level::Error,
-                message: e.to_string(),
-            });
-            self.pending.get_or_insert(e);
-        }
+        self.exchange(Op::Evaluate, t, Io::Values { h: 0.0, v, back: true })
     }
 
     fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        if let Some(e) = self.pending.take() {
-            return Err(e);
-        }
         self.exchange(Op::DoStep, t, Io::Values { h, v, back: true })
     }
 
@@ -854,46 +832,12 @@ impl Block for IsolatedBlock {
         self.sample_time
     }
 
-    /// The snapshot of the instance in the host ([`crate::FmuBlock::state`]), or
-    /// `[2, 4, i]` when the host is gone (`i`: index of the message).
-    fn state(&self, out: &mut Vec<f64>) {
-        let r = {
-            let link = self.link.clone();
-            let mut l = lock(&link);
-            match &l.dead {
-                Some(g) => Err(self.gone_error(g)),
-                None => match l.host.call(Op::State, self.index, self.call_timeout) {
-                    Ok(()) => {
-                        let a = &l.host.area;
-                        let start = out.len();
-                        out.resize(start + link::n(a), 0.0);
-                        a.read_f64s(link::DATA, &mut out[start..]);
-                        Ok(())
-                    }
-                    Err(Fault::Block(e)) => Err(e),
-                    Err(Fault::OnlyOnce(why)) => Err(BlockError::Other(why)),
-                    Err(Fault::Dead(death)) => {
-                        l.host.stop(Duration::ZERO);
-                        let message = self.dead_error(&l.host, &death, Op::State, self.t);
-                        l.dead = Some(Gone { culprit: self.name.clone(), message: message.clone() });
-                        Err(BlockError::Other(message))
-                    }
-                },
-            }
-        };
-        if let Err(e) = r {
-            let mut errs = self.snap_errors.lock().unwrap_or_else(|p| p.into_inner());
-            errs.push(e.to_string());
-            out.extend([2.0, 4.0, (errs.len() - 1) as f64]);
-        }
+    /// The snapshot of the instance in the host ([`crate::FmuBlock::state`]).
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
+        self.exchange(Op::State, f64::NAN, Io::Get(out))
     }
 
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
-        if let (Some(&4.0), Some(&i)) = (s.get(1), s.get(2)) {
-            let msg = self.snap_errors.lock().unwrap_or_else(|p| p.into_inner()).get(i as usize).cloned();
-            return Err(BlockError::Other(format!("the snapshot could not be taken: {}", msg.unwrap_or_default())));
-        }
-        self.pending = None;
         self.dirty = true;
         self.exchange(Op::SetState, f64::NAN, Io::Put(s))
     }
