@@ -118,6 +118,22 @@ pub enum Error {
         /// Comma-separated names of the table.
         known: String,
     },
+    /// A name `a[i]` of an element the array `a` does not have (index out of range).
+    #[error(
+        "instance '{instance}' ({kind}): no variable named '{name}': the index is out of range; '{array}' has {range}"
+    )]
+    NoElement {
+        /// Instance name.
+        instance: String,
+        /// Block kind.
+        kind: String,
+        /// The name given.
+        name: String,
+        /// The array's name.
+        array: String,
+        /// Its elements, e.g. `3 elements, a[1] … a[3]`.
+        range: String,
+    },
     /// A set or get that the variable's causality, type or the lifecycle phase forbids.
     #[error("instance '{instance}' ({kind}): cannot {action} '{var}' in phase {phase:?}: {why}")]
     Forbidden {

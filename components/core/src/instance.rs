@@ -144,11 +144,20 @@ impl Instance {
 
     /// Value reference of `name`, or an error listing the known names.
     pub fn vr(&self, name: &str) -> Result<ValueRef, Error> {
-        self.spec().vr(name).ok_or_else(|| Error::UnknownVariable {
-            instance: self.name.clone(),
-            kind: self.kind().to_string(),
-            name: name.to_string(),
-            known: self.spec().names(),
+        self.spec().vr(name).ok_or_else(|| match self.spec().array_range(name) {
+            Some((array, range)) => Error::NoElement {
+                instance: self.name.clone(),
+                kind: self.kind().to_string(),
+                name: name.to_string(),
+                array,
+                range,
+            },
+            None => Error::UnknownVariable {
+                instance: self.name.clone(),
+                kind: self.kind().to_string(),
+                name: name.to_string(),
+                known: self.spec().names(),
+            },
         })
     }
 

@@ -61,6 +61,42 @@ impl BlockSpec {
         Ok(())
     }
 
+    /// For `name` = `a[i]` or `a[i,j,…]` that is not in the table while elements of the array `a`
+    /// are (an FMU's FMI 3 array, elements named 1-based as in Modelica and SSP): the array and
+    /// its elements' range, e.g. `("a", "3 elements, a[1] … a[3]")`; `None` otherwise.
+    /// Linear in the table (for error messages only).
+    pub fn array_range(&self, name: &str) -> Option<(String, String)> {
+        fn index(n: &str) -> Option<(&str, Vec<u64>)> {
+            let (base, rest) = n.split_once('[')?;
+            let idx = rest.strip_suffix(']')?;
+            let idx: Option<Vec<u64>> = idx.split(',').map(|k| k.trim().parse().ok()).collect();
+            Some((base, idx?))
+        }
+        let base = name.split_once('[')?.0;
+        let (mut count, mut last) = (0usize, Vec::new());
+        for (b, ix) in self.vars.iter().filter_map(|v| index(&v.name)) {
+            if b == base && !ix.is_empty() && (last.is_empty() || ix.len() == last.len()) {
+                if last.is_empty() {
+                    last = ix;
+                } else {
+                    last.iter_mut().zip(&ix).for_each(|(m, k)| *m = (*m).max(*k));
+                }
+                count += 1;
+            }
+        }
+        if count == 0 {
+            return None;
+        }
+        let join = |ix: &[u64]| ix.iter().map(u64::to_string).collect::<Vec<_>>().join(",");
+        let first = join(&vec![1; last.len()]);
+        let shape = if last.len() == 1 {
+            format!("{count} elements")
+        } else {
+            format!("{} elements ({})", count, last.iter().map(u64::to_string).collect::<Vec<_>>().join("×"))
+        };
+        Some((base.to_string(), format!("{shape}, {base}[{first}] … {base}[{}]", join(&last))))
+    }
+
     /// Value reference of the variable called `name`.
     pub fn vr(&self, name: &str) -> Option<ValueRef> {
         self.vars.iter().position(|v| v.name == name).map(|i| i as ValueRef)

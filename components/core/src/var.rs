@@ -217,6 +217,9 @@ impl VarSpec {
                 "inf".to_string()
             } else if x == f64::NEG_INFINITY {
                 "-inf".to_string()
+            } else if self.ty == VarType::Integer && x.fract() == 0.0 {
+                // exact, also beyond 2^53 (a UInt64's bound 2^64 is 18446744073709551616, not 1.8e19)
+                format!("{}", x as i128)
             } else {
                 format!("{x}")
             }

@@ -9,6 +9,7 @@
 //! - [`read()`]: the one `modelDescription.xml` reader (bounded, linear, values checked, errors with
 //!   line and column); [`write()`]: the one writer;
 //! - [`FmiVersion`] and [`Status`];
+//! - [`arrays`]: FMI 3 array extents and 1-based element names (`x[1]`, `A[1,2]`);
 //! - [`platform`]: the one platform table (`binaries/<folder>/`);
 //! - [`c`]: the C types and the function types of `fmi2FunctionTypes.h` and `fmi3FunctionTypes.h`,
 //!   checked against the official headers by `tests/c_headers.rs`.
@@ -27,6 +28,7 @@
 //! See docs/fmi.md, "The FMI vocabulary".
 #![forbid(unsafe_code)]
 
+pub mod arrays;
 pub mod c;
 pub mod model;
 pub mod platform;

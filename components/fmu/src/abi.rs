@@ -62,6 +62,32 @@ fn with_buf<T: Default + Copy, R>(n: usize, f: impl FnOnce(&mut [T]) -> R) -> R 
     }
 }
 
+/// Refuse integer values that are not whole or outside the C type of `kind` (module `crate::exact`).
+fn check_ints(kind: ValueKind, vrs: &[Vr], vals: &[f64]) -> Result<(), Failure> {
+    let Some((lo, hi)) = crate::exact::kind_range(kind) else {
+        return Ok(());
+    };
+    for (k, &x) in vals.iter().enumerate() {
+        let i = x as i128;
+        if !(i as f64 == x && (lo..=hi).contains(&i)) {
+            let at = if vrs.len() == vals.len() {
+                format!("valueReference {}", vrs[k])
+            } else {
+                format!("value {k} of valueReferences {vrs:?}")
+            };
+            return Err(Failure {
+                function: "set",
+                outcome: format!(
+                    "not called: {x} for {at} is not an {} value (a whole number in [{lo}, {hi}])",
+                    crate::exact::type_name(kind)
+                ),
+                fatal: false,
+            });
+        }
+    }
+    Ok(())
+}
+
 fn check(function: &'static str, s: c_int) -> Result<(), Failure> {
     match Status::from_c(s) {
         Status::Ok | Status::Warning => Ok(()),
@@ -669,17 +695,21 @@ impl RawInstance {
         }
     }
 
-    /// Set values of one kind (`vrs.len() == vals.len()`), converted from `f64`.
+    /// Set values of one kind, converted from `f64`: one value per value reference, except that
+    /// an FMI 3 array variable takes all its elements (`vals.len()` = the number of elements of
+    /// the `vrs`, `nValues`). An integer value outside its C type or not whole is refused (never
+    /// saturated or truncated), naming the value reference and the range.
     pub fn set(&mut self, kind: ValueKind, vrs: &[Vr], vals: &[f64]) -> Result<(), Failure> {
-        if vrs.len() != vals.len() {
+        if vrs.len() != vals.len() && !(matches!(self.lib.fns, Fns::V3(_)) && vrs.len() < vals.len()) {
             return Err(Failure { function: "set", outcome: "not called: length mismatch".into(), fatal: false });
         }
         if vrs.is_empty() {
             return Ok(());
         }
         self.dead("set")?;
-        // `c` is the live instance handle and `p` points to the `n` value references in every call below.
-        let (c, n, p) = (self.c(), vrs.len(), vrs.as_ptr());
+        check_ints(kind, vrs, vals)?;
+        // `c` is the live instance handle and `p` points to the `n` value references, `nv` values, in every call below.
+        let (c, n, p, nv) = (self.c(), vrs.len(), vrs.as_ptr(), vals.len());
         let (name, s) = match self.lib.fns {
             Fns::V2(f) => match kind {
                 // SAFETY: `c` live, `p` and `vals` hold `n` elements (lengths checked equal above).
@@ -702,19 +732,19 @@ impl RawInstance {
             Fns::V3(f) => {
                 macro_rules! put {
                     ($name:literal, $pair:expr, $t:ty) => {{
-                        with_buf(n, |b: &mut [$t]| {
+                        with_buf(nv, |b: &mut [$t]| {
                             for (o, &x) in b.iter_mut().zip(vals) {
                                 *o = x as $t;
                             }
-                            // SAFETY: `c` live; `p` holds `n` value references, `b` the `n` values
-                            // (nValues = n: scalars only) of the setter's C type `$t`.
-                            ($name, unsafe { ($pair.1)(c, p, n, b.as_ptr(), n) })
+                            // SAFETY: `c` live; `p` holds `n` value references, `b` the `nv` values
+                            // (nValues = nv, the elements of the `n` variables) of the setter's C type `$t`.
+                            ($name, unsafe { ($pair.1)(c, p, n, b.as_ptr(), nv) })
                         })
                     }};
                 }
                 match kind {
-                    // SAFETY: `c` live; `p` and `vals` hold `n` elements (nValues = n: scalars only).
-                    ValueKind::F64 => ("fmi3SetFloat64", unsafe { (f.f64.1)(c, p, n, vals.as_ptr(), n) }),
+                    // SAFETY: `c` live; `p` holds `n` value references, `vals` the `nv` values (nValues = nv).
+                    ValueKind::F64 => ("fmi3SetFloat64", unsafe { (f.f64.1)(c, p, n, vals.as_ptr(), nv) }),
                     ValueKind::F32 => put!("fmi3SetFloat32", f.f32, f32),
                     ValueKind::I8 => put!("fmi3SetInt8", f.i8, i8),
                     ValueKind::U8 => put!("fmi3SetUInt8", f.u8, u8),
@@ -724,12 +754,12 @@ impl RawInstance {
                     ValueKind::U32 => put!("fmi3SetUInt32", f.u32, u32),
                     ValueKind::I64 => put!("fmi3SetInt64", f.i64, i64),
                     ValueKind::U64 => put!("fmi3SetUInt64", f.u64, u64),
-                    ValueKind::Bool => with_buf(n, |b: &mut [u8]| {
+                    ValueKind::Bool => with_buf(nv, |b: &mut [u8]| {
                         for (o, &x) in b.iter_mut().zip(vals) {
                             *o = (x != 0.0) as u8;
                         }
-                        // SAFETY: `c` live; `p` and the `fmi3Boolean` byte buffer `b` hold `n` elements.
-                        ("fmi3SetBoolean", unsafe { (f.boolean.1)(c, p, n, b.as_ptr(), n) })
+                        // SAFETY: `c` live; `p` holds `n` value references, the `fmi3Boolean` byte buffer `b` `nv` values.
+                        ("fmi3SetBoolean", unsafe { (f.boolean.1)(c, p, n, b.as_ptr(), nv) })
                     }),
                 }
             }
@@ -738,17 +768,21 @@ impl RawInstance {
         self.guard(name, r)
     }
 
-    /// Get values of one kind into `out` (`vrs.len() == out.len()`), converted to `f64`.
+    /// Get values of one kind into `out`, converted to `f64` (`out.len()` as for [`RawInstance::set`]).
+    /// An Int64 / UInt64 value that `f64` cannot hold exactly is refused, naming the value
+    /// reference and the value ([`crate::exact`]).
     pub fn get(&mut self, kind: ValueKind, vrs: &[Vr], out: &mut [f64]) -> Result<(), Failure> {
-        if vrs.len() != out.len() {
+        if vrs.len() != out.len() && !(matches!(self.lib.fns, Fns::V3(_)) && vrs.len() < out.len()) {
             return Err(Failure { function: "get", outcome: "not called: length mismatch".into(), fatal: false });
         }
         if vrs.is_empty() {
             return Ok(());
         }
         self.dead("get")?;
-        // `c` is the live instance handle and `p` points to the `n` value references in every call below.
-        let (c, n, p) = (self.c(), vrs.len(), vrs.as_ptr());
+        // `c` is the live instance handle and `p` points to the `n` value references, room for `nv` values, below.
+        let (c, n, p, nv) = (self.c(), vrs.len(), vrs.as_ptr(), out.len());
+        let mut inexact: Option<(usize, i128)> = None;
+        let wide = matches!(kind, ValueKind::I64 | ValueKind::U64);
         let (name, s) = match self.lib.fns {
             Fns::V2(f) => match kind {
                 // SAFETY: `c` live; `p` holds `n` value references, `out` room for `n` doubles.
@@ -770,20 +804,24 @@ impl RawInstance {
             Fns::V3(f) => {
                 macro_rules! take {
                     ($name:literal, $pair:expr, $t:ty) => {{
-                        with_buf(n, |b: &mut [$t]| {
-                            // SAFETY: `c` live; `p` holds `n` value references, `b` room for the `n` values
-                            // (nValues = n: scalars only) of the getter's C type `$t`.
-                            let s = unsafe { ($pair.0)(c, p, n, b.as_mut_ptr(), n) };
-                            for (o, &x) in out.iter_mut().zip(b.iter()) {
+                        with_buf(nv, |b: &mut [$t]| {
+                            // SAFETY: `c` live; `p` holds `n` value references, `b` room for the `nv` values
+                            // (nValues = nv, the elements of the `n` variables) of the getter's C type `$t`.
+                            let s = unsafe { ($pair.0)(c, p, n, b.as_mut_ptr(), nv) };
+                            for (k, (o, &x)) in out.iter_mut().zip(b.iter()).enumerate() {
                                 *o = x as f64;
+                                #[allow(clippy::unnecessary_cast)]
+                                if wide && inexact.is_none() && !crate::exact::int_is_f64(x as i128) {
+                                    inexact = Some((k, x as i128));
+                                }
                             }
                             ($name, s)
                         })
                     }};
                 }
                 match kind {
-                    // SAFETY: `c` live; `p` holds `n` value references, `out` room for `n` doubles.
-                    ValueKind::F64 => ("fmi3GetFloat64", unsafe { (f.f64.0)(c, p, n, out.as_mut_ptr(), n) }),
+                    // SAFETY: `c` live; `p` holds `n` value references, `out` room for `nv` doubles.
+                    ValueKind::F64 => ("fmi3GetFloat64", unsafe { (f.f64.0)(c, p, n, out.as_mut_ptr(), nv) }),
                     ValueKind::F32 => take!("fmi3GetFloat32", f.f32, f32),
                     ValueKind::I8 => take!("fmi3GetInt8", f.i8, i8),
                     ValueKind::U8 => take!("fmi3GetUInt8", f.u8, u8),
@@ -793,10 +831,10 @@ impl RawInstance {
                     ValueKind::U32 => take!("fmi3GetUInt32", f.u32, u32),
                     ValueKind::I64 => take!("fmi3GetInt64", f.i64, i64),
                     ValueKind::U64 => take!("fmi3GetUInt64", f.u64, u64),
-                    ValueKind::Bool => with_buf(n, |b: &mut [u8]| {
-                        // SAFETY: `c` live; `p` holds `n` value references, `b` room for `n` bytes: the FMU
+                    ValueKind::Bool => with_buf(nv, |b: &mut [u8]| {
+                        // SAFETY: `c` live; `p` holds `n` value references, `b` room for `nv` bytes: the FMU
                         // writes `fmi3Boolean`s into bytes, so a value other than 0 or 1 is never a Rust `bool`.
-                        let s = unsafe { (f.boolean.0)(c, p, n, b.as_mut_ptr(), n) };
+                        let s = unsafe { (f.boolean.0)(c, p, n, b.as_mut_ptr(), nv) };
                         for (o, &x) in out.iter_mut().zip(b.iter()) {
                             *o = (x != 0) as i32 as f64;
                         }
@@ -805,7 +843,19 @@ impl RawInstance {
                 }
             }
         };
-        let r = check(name, s);
+        let mut r = check(name, s);
+        if let (Ok(()), Some((k, x))) = (&r, inexact) {
+            let at = if n == nv {
+                format!("valueReference {}", vrs[k])
+            } else {
+                format!("value {k} of valueReferences {vrs:?}")
+            };
+            r = Err(Failure {
+                function: name,
+                outcome: format!("returned for {at}: {}", crate::exact::inexact_text(x)),
+                fatal: false,
+            });
+        }
         self.guard(name, r)
     }
 

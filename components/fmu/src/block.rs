@@ -32,17 +32,24 @@ struct Group {
     idx: Vec<usize>,
 }
 
-/// Split rows `rows` of the table into groups by C type.
+/// Split rows `rows` of the table into groups by C type. A row of an FMI 3 array brings the
+/// whole array (FMI 3 gets and sets whole arrays): its value reference once, all its rows.
 fn groups(fmu: &Fmu, rows: impl Iterator<Item = usize>) -> Vec<Group> {
     let mut out: Vec<Group> = Vec::new();
+    let mut arrays = std::collections::HashSet::new();
     for i in rows {
         let m = fmu.var_map()[i];
+        let first = i - m.element as usize;
+        if m.elements > 1 && !arrays.insert(first) {
+            continue;
+        }
+        let rows = first..first + m.elements as usize;
         match out.iter_mut().find(|g| g.kind == Some(m.kind)) {
             Some(g) => {
                 g.fmi.push(m.fmi_vr);
-                g.idx.push(i);
+                g.idx.extend(rows);
             }
-            None => out.push(Group { kind: Some(m.kind), fmi: vec![m.fmi_vr], idx: vec![i] }),
+            None => out.push(Group { kind: Some(m.kind), fmi: vec![m.fmi_vr], idx: rows.collect() }),
         }
     }
     out
@@ -154,7 +161,7 @@ impl FmuBlock {
             "FMU {}: {} {} at t = {t} s; last log message: {}",
             self.fmu.model_name(),
             f.function,
-            f.outcome,
+            crate::exact::name_refs(self.fmu.description(), &f.outcome),
             self.last_log()
         ))
     }
@@ -249,7 +256,12 @@ impl Block for FmuBlock {
             let spec = self.fmu.spec();
             let map = self.fmu.var_map();
             // Parameters and inputs with a start value in the description, or changed from it.
-            let rows = self.settable.iter().copied().filter(|&i| map[i].has_start || v[i] != spec.vars[i].start);
+            // (An inexact Int64 / UInt64 start is left to the FMU: crate::exact.)
+            let rows = self
+                .settable
+                .iter()
+                .copied()
+                .filter(|&i| (map[i].has_start && map[i].start_exact) || v[i] != spec.vars[i].start);
             Self::send(raw, &groups(&self.fmu, rows), v, &mut self.scratch)?;
             raw.enter_init(t0, None)?;
             raw.exit_init()?;

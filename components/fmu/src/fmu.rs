@@ -26,6 +26,14 @@ pub struct VarMap {
     pub kind: ValueKind,
     /// The model description gives a start value.
     pub has_start: bool,
+    /// The start value is what the table holds (false for an Int64 / UInt64 start beyond ±2^53:
+    /// the FMU keeps its own start value unless the variable is set).
+    pub start_exact: bool,
+    /// Row-major index of this element in its FMI 3 array (0 for a scalar).
+    pub element: u32,
+    /// Number of elements of the array (1 for a scalar); the array's rows are
+    /// `row - element .. row - element + elements`, exchanged in one call with one value reference.
+    pub elements: u32,
 }
 
 /// Options of [`Fmu::open_with`].
@@ -481,11 +489,6 @@ fn build_spec(d: &ModelDesc) -> Result<(BlockSpec, Vec<VarMap>), String> {
             ValueKind::Bool => VarType::Boolean,
             _ => VarType::Integer,
         };
-        let (lo, hi) = match (ty, v.kind.int_range()) {
-            (VarType::Boolean, _) => (0.0, 1.0),
-            (_, Some(r)) => r,
-            _ => (f64::NEG_INFINITY, f64::INFINITY),
-        };
         let start = v.start.unwrap_or(0.0);
         let mut s = VarSpec::local(Cow::Owned(v.name.clone()), "");
         s.causality = causality;
@@ -493,24 +496,36 @@ fn build_spec(d: &ModelDesc) -> Result<(BlockSpec, Vec<VarMap>), String> {
         s.ty = ty;
         s.unit = Cow::Owned(v.unit.clone());
         s.start = if start.is_finite() { start } else { 0.0 };
-        s.min = v.min.unwrap_or(lo).max(lo);
-        s.max = v.max.unwrap_or(hi).min(hi);
+        match (ty, crate::exact::int_bounds(v)) {
+            (VarType::Boolean, _) => (s.min, s.max) = (0.0, 1.0),
+            (_, Some(b)) => (s.min, s.min_open, s.max, s.max_open) = b,
+            _ => {
+                s.min = v.min.unwrap_or(f64::NEG_INFINITY);
+                s.max = v.max.unwrap_or(f64::INFINITY);
+            }
+        }
         s.description = Cow::Owned(v.description.clone());
         s.has_start = causality != Causality::Input || v.start.is_some();
         vars.push(s);
-        map.push(VarMap { fmi_vr: v.vr, kind: v.kind, has_start: v.start.is_some() });
+        let (element, elements) = v.element.map_or((0, 1), |e| (e.index, e.count));
+        let start_exact = v.start_value.as_ref().is_none_or(crate::exact::travels_exactly);
+        map.push(VarMap { fmi_vr: v.vr, kind: v.kind, has_start: v.start.is_some(), start_exact, element, elements });
         fmi_of.push(v.vr);
     }
     let inputs: Vec<usize> = (0..vars.len()).filter(|&i| vars[i].causality == Causality::Input).collect();
-    // FMU value reference of each input → its row (linear in the number of variables and dependencies).
-    let input_row: HashMap<u32, u32> = inputs.iter().map(|&j| (fmi_of[j], j as u32)).collect();
+    // FMU value reference of each input → its rows (an array input: every element; linear in the
+    // number of variables and dependencies).
+    let mut input_row: HashMap<u32, Vec<u32>> = HashMap::new();
+    for &j in &inputs {
+        input_row.entry(fmi_of[j]).or_default().push(j as u32);
+    }
     for i in 0..vars.len() {
         if vars[i].causality != Causality::Output {
             continue;
         }
         let deps: Vec<u32> = match d.output_deps.get(&fmi_of[i]) {
             Some(Some(list)) => {
-                let mut rows: Vec<u32> = list.iter().filter_map(|vr| input_row.get(vr).copied()).collect();
+                let mut rows: Vec<u32> = list.iter().filter_map(|vr| input_row.get(vr)).flatten().copied().collect();
                 rows.sort_unstable();
                 rows.dedup();
                 rows

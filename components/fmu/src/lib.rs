@@ -26,6 +26,7 @@
 pub mod abi;
 pub mod block;
 pub mod error;
+pub mod exact;
 pub mod fmu;
 pub mod isolate;
 pub mod model;

@@ -2,10 +2,14 @@
 //! the one reader's [`torsion_fmi_schema::ModelDescription`] (this crate parses no XML).
 //!
 //! Kept: the version, model name, GUID / instantiation token, the `<CoSimulation>`
-//! capabilities, `DefaultExperiment`, the scalar variables of the supported types (with
+//! capabilities, `DefaultExperiment`, the variables of the supported types (with
 //! `declaredType` units and ranges from `TypeDefinitions`), and the output dependencies of
-//! `ModelStructure`. Variables of other types (String, Binary, Clock, FMI 3 arrays) are kept
-//! aside in [`ModelDesc::unsupported`] with the reason.
+//! `ModelStructure`. An FMI 3 array becomes one [`ModelVar`] per element, named 1-based as in
+//! Modelica and SSP (`x[1]`, `x[2]`; `A[1,1]`, `A[1,2]`, … row-major), its extents from
+//! `<Dimension start>` or from the start value of the structural parameter a
+//! `<Dimension valueReference>` names; arrays of more than [`MAX_ARRAY_ELEMENTS`] elements are
+//! refused. Variables of other types (String, Binary, Clock) are kept aside in
+//! [`ModelDesc::unsupported`] with the reason.
 #![forbid(unsafe_code)]
 
 use std::collections::HashMap;
@@ -63,7 +67,18 @@ impl ValueKind {
     }
 }
 
-/// One scalar variable of a supported type.
+pub use torsion_fmi_schema::arrays::MAX_ARRAY_ELEMENTS;
+
+/// Where an element of an FMI 3 array variable is in the array.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Element {
+    /// Row-major index of the element, 0-based.
+    pub index: u32,
+    /// Number of elements of the array.
+    pub count: u32,
+}
+
+/// One scalar variable of a supported type, or one element of an FMI 3 array.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelVar {
     /// `name`.
@@ -78,8 +93,16 @@ pub struct ModelVar {
     pub variability: FmiVariability,
     /// `initial` attribute, if given.
     pub initial: Option<schema::Initial>,
-    /// `start` (booleans as 0 / 1).
+    /// `start` (booleans as 0 / 1; an array: this element's).
     pub start: Option<f64>,
+    /// The `start` value as written, exact (an Int64 / UInt64 beyond ±2^53 differs from `start`).
+    pub start_value: Option<schema::Value>,
+    /// The array element this is (`None`: a scalar variable).
+    pub element: Option<Element>,
+    /// `min` as written (or its `declaredType`'s), exact.
+    pub min_value: Option<schema::Value>,
+    /// `max` as written (or its `declaredType`'s), exact.
+    pub max_value: Option<schema::Value>,
     /// `min`, else that of its `declaredType`.
     pub min: Option<f64>,
     /// `max`, else that of its `declaredType`.
@@ -197,10 +220,12 @@ pub fn from_schema(md: &schema::ModelDescription) -> Result<ModelDesc, ParseErro
         needs_execution_tool: csi.needs_execution_tool,
     };
     let types: HashMap<&str, &schema::TypeDef> = md.types.iter().map(|t| (t.name.as_str(), t)).collect();
+    let by_vr = schema::arrays::by_value_reference(&md.variables);
     let mut vars = Vec::new();
     let mut unsupported = Vec::new();
     for v in &md.variables {
-        let why = match (value_kind(version, v.ty), v.is_array()) {
+        let shape = schema::arrays::shape(v, &by_vr);
+        let why = match (value_kind(version, v.ty), shape.as_ref().err()) {
             (None, _) => Some(match version {
                 FmiVersion::Fmi2 => {
                     format!("type {} is not supported (Real, Integer, Enumeration and Boolean are)", v.ty.element(version).unwrap_or("?"))
@@ -210,30 +235,37 @@ pub fn from_schema(md: &schema::ModelDescription) -> Result<ModelDesc, ParseErro
                     v.ty.name()
                 ),
             }),
-            (Some(_), true) => Some(format!(
-                "it is an array ({} with <Dimension>); only scalar variables are supported",
-                v.ty.name()
-            )),
-            (Some(_), false) => None,
+            (Some(_), Some(why)) => Some(why.clone()),
+            (Some(_), None) => None,
         };
         let Some(kind) = value_kind(version, v.ty).filter(|_| why.is_none()) else {
             unsupported.push((v.name.clone(), v.causality.text().to_string(), why.unwrap_or_default()));
             continue;
         };
         let td = v.declared_type.as_deref().and_then(|t| types.get(t)).map(|t| &t.attrs);
-        vars.push(ModelVar {
-            name: v.name.clone(),
-            vr: v.value_reference,
-            kind,
-            causality: v.causality,
-            variability: v.variability(),
-            initial: v.initial,
-            start: v.start.first().and_then(schema::Value::as_f64),
-            min: num(&v.attrs.min).or_else(|| td.and_then(|t| num(&t.min))),
-            max: num(&v.attrs.max).or_else(|| td.and_then(|t| num(&t.max))),
-            unit: v.attrs.unit.clone().or_else(|| td.and_then(|t| t.unit.clone())).unwrap_or_default(),
-            description: v.description.clone().unwrap_or_default(),
-        });
+        let (ext, n) = shape.unwrap_or_else(|_| (Vec::new(), 1));
+        let min_value = v.attrs.min.clone().or_else(|| td.and_then(|t| t.min.clone()));
+        let max_value = v.attrs.max.clone().or_else(|| td.and_then(|t| t.max.clone()));
+        for k in 0..n {
+            let start_value = v.start.get(k as usize).or(v.start.first()).cloned();
+            vars.push(ModelVar {
+                name: if v.is_array() { schema::arrays::element_name(&v.name, &ext, k) } else { v.name.clone() },
+                vr: v.value_reference,
+                kind,
+                causality: v.causality,
+                variability: v.variability(),
+                initial: v.initial,
+                start: start_value.as_ref().and_then(schema::Value::as_f64),
+                start_value,
+                element: v.is_array().then_some(Element { index: k as u32, count: n as u32 }),
+                min: num(&min_value),
+                max: num(&max_value),
+                min_value: min_value.clone(),
+                max_value: max_value.clone(),
+                unit: v.attrs.unit.clone().or_else(|| td.and_then(|t| t.unit.clone())).unwrap_or_default(),
+                description: v.description.clone().unwrap_or_default(),
+            });
+        }
     }
     let output_deps = md.model_structure.outputs.iter().map(|u| (u.value_reference, u.dependencies.clone())).collect();
     let de = md.default_experiment.unwrap_or_default();

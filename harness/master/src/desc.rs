@@ -300,13 +300,50 @@ impl<'de> Deserialize<'de> for Params {
                     if v.iter().any(|(n, _)| *n == k) {
                         return Err(de::Error::custom(format!("'{k}' is given twice")));
                     }
-                    let x: f64 = a.next_value()?;
+                    let x = a.next_value::<ExactNum>()?.0;
                     v.push((k, x));
                 }
                 Ok(Params(v))
             }
         }
         d.deserialize_map(V)
+    }
+}
+
+/// A JSON number as `f64`; an integer that `f64` cannot hold exactly (beyond ±2^53, e.g. an Int64
+/// parameter of 2^53 + 1) is refused, never rounded.
+struct ExactNum(f64);
+
+impl<'de> Deserialize<'de> for ExactNum {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        fn int<E: de::Error>(i: i128) -> Result<ExactNum, E> {
+            if (i as f64) as i128 == i {
+                Ok(ExactNum(i as f64))
+            } else {
+                Err(E::custom(format!(
+                    "{i} cannot be given exactly: values travel as f64, which holds every integer in \
+                     [-9007199254740992, 9007199254740992] (±2^53) but not this one (it would become {})",
+                    (i as f64) as i128
+                )))
+            }
+        }
+        impl<'de> Visitor<'de> for V {
+            type Value = ExactNum;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("f64")
+            }
+            fn visit_f64<E: de::Error>(self, x: f64) -> Result<ExactNum, E> {
+                Ok(ExactNum(x))
+            }
+            fn visit_i64<E: de::Error>(self, i: i64) -> Result<ExactNum, E> {
+                int(i.into())
+            }
+            fn visit_u64<E: de::Error>(self, u: u64) -> Result<ExactNum, E> {
+                int(u.into())
+            }
+        }
+        d.deserialize_any(V)
     }
 }
 

@@ -55,6 +55,22 @@ pub enum Error {
         /// The instance's variable names, comma-separated.
         known: String,
     },
+    /// A name `a[i]` of an element the array `a` does not have (index out of range).
+    #[error(
+        "instance '{instance}' ({kind}) has no variable '{name}': the index is out of range; '{array}' has {range}"
+    )]
+    NoElement {
+        /// Name of the instance.
+        instance: String,
+        /// Its block kind.
+        kind: String,
+        /// The name asked for.
+        name: String,
+        /// The array's name.
+        array: String,
+        /// Its elements, e.g. `3 elements, a[1] … a[3]`.
+        range: String,
+    },
     /// The source of a connection is not an output.
     #[error("cannot connect from '{path}': it has causality {causality:?}; a connection starts at an output")]
     NotAnOutput {

@@ -49,11 +49,20 @@ pub(crate) fn find_instance(insts: &[Instance], name: &str) -> Result<usize, Err
 pub(crate) fn resolve_in(insts: &[Instance], inst: &str, var: &str) -> Result<VarId, Error> {
     let i = find_instance(insts, inst)?;
     let spec = insts[i].spec();
-    let vr = spec.vr(var).ok_or_else(|| Error::UnknownVariable {
-        instance: inst.to_string(),
-        kind: spec.kind.to_string(),
-        name: var.to_string(),
-        known: spec.names(),
+    let vr = spec.vr(var).ok_or_else(|| match spec.array_range(var) {
+        Some((array, range)) => Error::NoElement {
+            instance: inst.to_string(),
+            kind: spec.kind.to_string(),
+            name: var.to_string(),
+            array,
+            range,
+        },
+        None => Error::UnknownVariable {
+            instance: inst.to_string(),
+            kind: spec.kind.to_string(),
+            name: var.to_string(),
+            known: spec.names(),
+        },
     })?;
     Ok(VarId { inst: i as u32, vr })
 }

@@ -91,9 +91,11 @@ pub(crate) fn io_zip_error(e: &std::io::Error) -> String {
 }
 
 /// The variables of the FMU `bytes` (named `file` in errors), read by the one model-description
-/// reader ([`torsion_fmi_schema::read_from`], bounded): the FMI 2 and FMI 3 scalars of types torsion
-/// connects (Real / Float32 / Float64, the integer types and Enumeration, Boolean); String, Binary,
-/// Clock and array variables are left out.
+/// reader ([`torsion_fmi_schema::read_from`], bounded): the FMI 2 and FMI 3 variables of types
+/// torsion connects (Real / Float32 / Float64, the integer types and Enumeration, Boolean), an FMI 3
+/// array as one variable per element named as the importer names them (`x[1]`, `A[1,2]`:
+/// [`torsion_fmi_schema::arrays`]); String, Binary and Clock variables, and arrays the importer
+/// cannot use, are left out.
 pub fn fmu_variables(bytes: &[u8], file: &str) -> Result<Vec<FmuVar>, Error> {
     let md = entry(bytes, file, "modelDescription.xml")?
         .ok_or_else(|| Error::at(file, "modelDescription.xml", "the FMU has no modelDescription.xml"))?;
@@ -105,8 +107,12 @@ pub fn fmu_variables(bytes: &[u8], file: &str) -> Result<Vec<FmuVar>, Error> {
         };
         Error::at(file, element, e.kind.to_string())
     })?;
+    let by_vr = schema::arrays::by_value_reference(&md.variables);
     let mut vars = Vec::new();
-    for v in md.variables.iter().filter(|v| !v.is_array()) {
+    for v in &md.variables {
+        let Ok((ext, n)) = schema::arrays::shape(v, &by_vr) else {
+            continue;
+        };
         let causality = match v.causality {
             schema::Causality::Parameter
             | schema::Causality::CalculatedParameter
@@ -123,7 +129,14 @@ pub fn fmu_variables(bytes: &[u8], file: &str) -> Result<Vec<FmuVar>, Error> {
         };
         let declared = v.declared_type.as_deref().and_then(|t| md.type_def(t));
         let unit = v.attrs.unit.clone().or_else(|| declared.and_then(|t| t.attrs.unit.clone()));
-        vars.push(FmuVar { name: v.name.clone(), causality, ty, unit });
+        if v.is_array() {
+            for k in 0..n {
+                let name = schema::arrays::element_name(&v.name, &ext, k);
+                vars.push(FmuVar { name, causality, ty, unit: unit.clone() });
+            }
+        } else {
+            vars.push(FmuVar { name: v.name.clone(), causality, ty, unit });
+        }
     }
     Ok(vars)
 }

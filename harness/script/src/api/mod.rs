@@ -91,12 +91,20 @@ pub fn type_of(d: &Dynamic) -> String {
     n.rsplit("::").next().unwrap_or(n).to_string()
 }
 
-/// A number (float or integer) argument.
+/// A number (float or integer) argument. Values travel as `f64`: an integer that `f64` cannot
+/// hold exactly (beyond ±2^53, e.g. 2^53 + 1 for an Int64 parameter) is refused, never rounded.
 pub fn num(d: &Dynamic, what: &str) -> Res<f64> {
     if let Ok(x) = d.as_float() {
         return Ok(x);
     }
     if let Ok(i) = d.as_int() {
+        if (i as f64) as i128 != i as i128 {
+            return err(format!(
+                "{what} = {i} cannot be given exactly: values travel as f64, which holds every integer in \
+                 [-9007199254740992, 9007199254740992] (±2^53) but not this one (it would become {})",
+                (i as f64) as i128
+            ));
+        }
         return Ok(i as f64);
     }
     err(format!("{what} must be a number, got {} ({d})", type_of(d)))
