@@ -345,10 +345,15 @@ mod tests {
         assert_eq!(m.version, FmiVersion::Fmi3);
         assert_eq!(m.cs.fixed_internal_step, Some(1e-3));
         assert!(!m.cs.can_handle_variable_step && m.cs.can_serialize_state);
-        assert_eq!(m.vars.iter().map(|v| v.kind).collect::<Vec<_>>(), [ValueKind::F64, ValueKind::F32, ValueKind::U16]);
+        use ValueKind::{F32, F64, U16};
+        assert_eq!(m.vars.iter().map(|v| v.kind).collect::<Vec<_>>(), [F64, F32, U16, F64, F64]);
         assert_eq!(m.vars[2].variability, FmiVariability::Discrete);
-        assert_eq!(m.unsupported.len(), 2);
-        assert!(m.unsupported[0].2.contains("array"));
+        // the array `a` is its elements a[1], a[2]: one value reference, element index and count
+        let a: Vec<_> = m.vars[3..].iter().map(|v| (v.name.as_str(), v.vr, v.element)).collect();
+        let e = |index| Some(Element { index, count: 2 });
+        assert_eq!(a, [("a[1]", 13, e(0)), ("a[2]", 13, e(1))]);
+        assert_eq!(m.unsupported.len(), 1);
+        assert!(m.unsupported[0].2.contains("Binary"));
         assert_eq!(m.output_deps[&11], Some(vec![10]));
         assert_eq!(m.output_deps[&12], None);
     }
