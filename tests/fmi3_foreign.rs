@@ -210,7 +210,8 @@ fn an_index_out_of_range_is_one_error_naming_the_variable_index_and_range() {
     ] {
         let e = inst.set(name, 1.0).unwrap_err();
         assert!(
-            matches!(&e, Error::NoElement { name: n, array, range: r, .. } if n == name && array == name.split('[').next().unwrap() && r == range),
+            matches!(&e, Error::NoElement { name: n, range: r, .. }
+                if n == name && *r == format!("'{}' has {range}", name.split('[').next().unwrap())),
             "{e}"
         );
         let text = e.to_string();

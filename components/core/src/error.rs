@@ -119,9 +119,7 @@ pub enum Error {
         known: String,
     },
     /// A name `a[i]` of an element the array `a` does not have (index out of range).
-    #[error(
-        "instance '{instance}' ({kind}): no variable named '{name}': the index is out of range; '{array}' has {range}"
-    )]
+    #[error("instance '{instance}' ({kind}): no variable named '{name}': the index is out of range; {range}")]
     NoElement {
         /// Instance name.
         instance: String,
@@ -129,9 +127,7 @@ pub enum Error {
         kind: String,
         /// The name given.
         name: String,
-        /// The array's name.
-        array: String,
-        /// Its elements, e.g. `3 elements, a[1] … a[3]`.
+        /// The array and its elements, e.g. `'a' has 3 elements, a[1] … a[3]`.
         range: String,
     },
     /// A set or get that the variable's causality, type or the lifecycle phase forbids.

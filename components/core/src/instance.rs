@@ -162,8 +162,7 @@ impl Instance {
                 instance: self.name.clone(),
                 kind: self.kind().to_string(),
                 name: name.to_string(),
-                array,
-                range,
+                range: format!("'{array}' has {range}"),
             },
             None => Error::UnknownVariable {
                 instance: self.name.clone(),

@@ -56,9 +56,7 @@ pub enum Error {
         known: String,
     },
     /// A name `a[i]` of an element the array `a` does not have (index out of range).
-    #[error(
-        "instance '{instance}' ({kind}) has no variable '{name}': the index is out of range; '{array}' has {range}"
-    )]
+    #[error("instance '{instance}' ({kind}) has no variable '{name}': the index is out of range; {range}")]
     NoElement {
         /// Name of the instance.
         instance: String,
@@ -66,9 +64,7 @@ pub enum Error {
         kind: String,
         /// The name asked for.
         name: String,
-        /// The array's name.
-        array: String,
-        /// Its elements, e.g. `3 elements, a[1] … a[3]`.
+        /// The array and its elements, e.g. `'a' has 3 elements, a[1] … a[3]`.
         range: String,
     },
     /// The source of a connection is not an output.

@@ -54,8 +54,7 @@ pub(crate) fn resolve_in(insts: &[Instance], inst: &str, var: &str) -> Result<Va
             instance: inst.to_string(),
             kind: spec.kind.to_string(),
             name: var.to_string(),
-            array,
-            range,
+            range: format!("'{array}' has {range}"),
         },
         None => Error::UnknownVariable {
             instance: inst.to_string(),
