@@ -14,6 +14,7 @@ pub use torsion_fmu as fmu;
 pub use torsion_master as harness;
 
 pub mod cli;
+pub mod codegen;
 pub mod demo;
 /// `torsion design` (file `design.rs`; `design` is the re-exported design crate).
 #[path = "design.rs"]

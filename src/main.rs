@@ -8,6 +8,8 @@
 //! - `torsion run [PATH...]` — the rhai experiment scripts ([`torsion::run`]);
 //! - `torsion export-fmu KIND` — a block as an FMI 2.0 Co-Simulation FMU ([`torsion::export`]);
 //! - `torsion export-ssp FILE.json --out FILE.ssp` — a system as an SSP archive ([`torsion::export_ssp`]);
+//! - `torsion codegen FILE.json --out DIR [--only INSTANCE]` — a system (or one controller) as a
+//!   no_std Rust crate with a C API ([`torsion::codegen`]);
 //! - `torsion simulate FILE.json` — a saved system description ([`torsion::simulate`]);
 //! - `torsion identify DATA.csv --input COL --output COL` — the two-mass plant from a record ([`torsion::identify`]);
 //! - `torsion sweep` — the parallel q sweep ([`torsion::sweep`]);
@@ -54,6 +56,8 @@ enum Command {
     ExportFmu(torsion::export::ExportArgs),
     /// Export a saved system description (JSON) as an SSP archive (SystemStructure.ssd + FMUs).
     ExportSsp(torsion::export_ssp::ExportSspArgs),
+    /// Generate a system description (or one instance of it, --only) as a no_std Rust crate with a C API.
+    Codegen(torsion::codegen::CodegenArgs),
     /// Build and run a saved system description (JSON) and write its recording as CSV.
     Simulate(torsion::simulate::SimulateArgs),
     /// Identify the two-mass plant from a measured record (CSV): plant.json, frf.svg and a table.
@@ -83,6 +87,7 @@ fn main() -> ExitCode {
         Command::Run(args) => torsion::run::main(args),
         Command::ExportFmu(args) => torsion::export::main(args),
         Command::ExportSsp(args) => torsion::export_ssp::main(args),
+        Command::Codegen(args) => torsion::codegen::main(args),
         Command::Simulate(args) => torsion::simulate::main(args),
         Command::Identify(args) => torsion::identify::main(args),
         Command::Sweep(args) => torsion::sweep::main(args),

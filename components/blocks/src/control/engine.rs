@@ -336,6 +336,10 @@ impl<K: Law> Controller<K> {
     pub fn mats(&self) -> &Mats {
         &self.eng.m
     }
+    /// Output limit and anti-windup in force (after `configure`).
+    pub fn limits(&self) -> &Limits {
+        &self.eng.lim
+    }
     /// Discretization method in force (after `configure`).
     pub fn method(&self) -> Method {
         self.method

@@ -117,6 +117,13 @@ impl TwoMass {
         TwoMass { zoh: ZohCache::new(), p: kernel::Params::default(), s: kernel::State::default() }
     }
 
+    /// The kernel parameters for the step `h` (after `configure`): the ZOH matrices the block
+    /// steps with and the shaft coefficients of `τs` (what generated code runs with).
+    pub fn kernel_params(&mut self, h: f64) -> Result<kernel::Params, BlockError> {
+        self.zoh.ensure_fixed(h, &mut self.p.zoh)?;
+        Ok(self.p)
+    }
+
     /// The continuous model `ẋ = A x + B [τm, τl]` in the state `[φm, θ, ωm, ωl]`.
     pub fn state_space(jm: f64, jl: f64, ks: f64, b: f64, bm: f64, bl: f64) -> StateSpace {
         #[rustfmt::skip]
