@@ -307,6 +307,8 @@ pub type M = torsion_kernels::Libm;
         let _ = writeln!(o, "}}\n");
         let _ = writeln!(o, "const _: () = assert!(core::mem::size_of::<{}>() == {} * 8);\n", s.rust, words(s));
     }
+    let w: Vec<String> = ss.iter().map(|s| words(s).to_string()).collect();
+    let _ = writeln!(o, "/// Sizes of `Params`, `Vars`, `In`, `Out` in 8-byte words.\nconst WORDS: [usize; 4] = [{}];\n", w.join(", "));
     let consts = [("Params", "DESC", "The parameters of the description."), ("Vars", "START", "The state at t0."), ("In", "START", "The start values of the inputs in the description.")];
     for (s, (ty, c, doc)) in ss.iter().zip(consts) {
         let _ = writeln!(o, "impl {ty} {{\n    /// {doc}\n    pub const {c}: {ty} = {ty} {{");
@@ -382,6 +384,14 @@ pub extern \"C\" fn torsion_{name}_step(s: Option<&mut State>, i: Option<&In>, o
     }}
 }}
 
+/// C: the sizes of `Params`, `Vars`, `In`, `Out` in 8-byte words (for hosts that fill the structs).
+#[no_mangle]
+pub extern \"C\" fn torsion_{name}_words(w: Option<&mut [u64; 4]>) {{
+    if let Some(w) = w {{
+        *w = [WORDS[0] as u64, WORDS[1] as u64, WORDS[2] as u64, WORDS[3] as u64];
+    }}
+}}
+
 /// Firmware without an own panic handler (the C static library): the generated code has no panics,
 /// this is never reached. A Rust firmware crate with its own handler disables the default features.
 #[cfg(all(not(feature = \"std\"), not(test), feature = \"panic-handler\"))]
@@ -453,6 +463,9 @@ void torsion_{name}_init(torsion_{name}_state *s);
 
 /* One step: outputs at the current sample t_k into *out, then the state to t_k + h. */
 void torsion_{name}_step(torsion_{name}_state *s, const torsion_{name}_in *in, torsion_{name}_out *out);
+
+/* The sizes of params, vars, in, out in 8-byte words (for hosts that fill the structs themselves). */
+void torsion_{name}_words(uint64_t words[4]);
 
 #ifdef __cplusplus
 }}

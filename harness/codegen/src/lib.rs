@@ -20,8 +20,10 @@
 //! drive. See `docs/codegen.md` for the contract and what is not supported (FMUs inside a
 //! generated system are refused by name, as are multi-rate systems, Jacobi coupling and scripted
 //! changes; the block kinds are [`lower::SUPPORTED`]).
-#![forbid(unsafe_code)]
+// `unsafe` is denied (workspace lints) and allowed in `compiled` only: loading the built library.
+#![deny(unsafe_code)]
 
+pub mod compiled;
 pub mod emit;
 pub mod error;
 pub mod lower;
@@ -47,13 +49,11 @@ pub struct Generated {
 /// instance's). `name` must give an identifier of letters, digits and `_`.
 pub fn generate(desc: &SystemDesc, name: &str, only: Option<&str>) -> Result<Generated, CodegenError> {
     let name = only.unwrap_or(name);
-    let id = lower::ident(name);
-    if id != name || name.starts_with('_') {
+    if lower::ident_part(name) != name || name.starts_with('_') {
         return Err(CodegenError::BadName {
             what: "crate name",
             name: name.to_string(),
-            why: "must be letters, digits and _ starting with a letter (not a keyword) for torsion_<name>; give --name"
-                .into(),
+            why: "must be letters, digits and _ starting with a letter, for torsion_<name>; give --name".into(),
         });
     }
     let l = lower(desc, only)?;
@@ -123,5 +123,97 @@ impl Generated {
         let marker = dir.join(MARKER);
         std::fs::write(&marker, list).map_err(io(&marker))?;
         Ok(written)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use torsion_master::{InstanceDesc, Kind};
+
+    fn loop_desc() -> SystemDesc {
+        let mut d = SystemDesc::new(1e-3);
+        d.instances.push(InstanceDesc::block("ref", "Step").with(&[("amplitude", 2.0)]));
+        d.instances.push(InstanceDesc::block("ctrl", "IP"));
+        d.instances.push(InstanceDesc::block("plant", "TwoMass"));
+        for (a, b) in [("ref.y", "ctrl.r"), ("plant.w_m", "ctrl.y"), ("ctrl.u", "plant.tau_m")] {
+            d.connections.push(torsion_master::Connection { from: a.into(), to: b.into() });
+        }
+        d
+    }
+
+    fn err(d: &SystemDesc, only: Option<&str>) -> String {
+        generate(d, "sys", only).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn fmus_unsupported_kinds_jacobi_changes_and_rates_are_refused_by_name() {
+        let mut d = loop_desc();
+        d.instances.push(InstanceDesc { kind: Kind::Fmu("drive.fmu".into()), ..InstanceDesc::block("drive", "x") });
+        let e = err(&d, None);
+        assert!(e.contains("instance 'drive' is an FMU (drive.fmu)"), "{e}");
+        let mut d = loop_desc();
+        d.instances.push(InstanceDesc::block("n", "Noise"));
+        let e = err(&d, None);
+        assert!(e.contains("instance 'n' is of kind Noise") && e.contains("supported: Constant"), "{e}");
+        let mut d = loop_desc();
+        d.coupling = torsion_master::Coupling::Jacobi;
+        assert!(err(&d, None).contains("coupling \"jacobi\""));
+        let mut d = loop_desc();
+        d.changes.push(torsion_master::Change { t: 0.5, path: "ref.amplitude".into(), value: 1.0 });
+        assert!(err(&d, None).contains("scripted changes"));
+        let mut d = loop_desc();
+        d.base_step = 1e-4;
+        d.instances[1].params.set("Ts", 1e-3);
+        let e = err(&d, None);
+        assert!(e.contains("instance 'ctrl' at rate 10") && e.contains("single-rate"), "{e}");
+        // the controller alone is fine at its own sample time
+        let g = generate(&d, "sys", Some("ctrl")).unwrap();
+        assert_eq!(g.lowered.h, 1e-3);
+        let e = err(&loop_desc(), Some("ctl"));
+        assert!(e.contains("--only ctl: no instance of that name; instances: ref, ctrl, plant"), "{e}");
+    }
+
+    #[test]
+    fn the_generated_step_reads_connections_as_locals_and_computes_only_what_is_read() {
+        let mut d = loop_desc();
+        d.recording.vars.push(torsion_master::Record { path: "plant.w_l".into(), alias: "w_l".into() });
+        let g = generate(&d, "sys", None).unwrap();
+        let lib = &g.files.iter().find(|(p, _)| p.ends_with("src/lib.rs")).unwrap().1;
+        assert!(lib.contains("let k_ctrl__w = [v_ref__y, v_plant__w_m];"), "{lib}");
+        assert!(lib.contains("two_mass::step(&k_plant__p, &mut k_plant__st, v_ctrl__u, i.plant_tau_l);"), "{lib}");
+        assert!(lib.contains("o.w_l = v_plant__w_l;"));
+        // unread outputs are not computed: the plant's phi_l, tau_s; the controller's u_unsat
+        for unread in ["v_plant__phi_l", "v_plant__tau_s", "v_ctrl__u_unsat", "v_ctrl__at_limit"] {
+            assert!(!lib.contains(unread), "{unread} is not read:\n{lib}");
+        }
+        // the only unconnected input is the load torque, with its start value
+        assert_eq!(g.lowered.ins.len(), 1);
+        assert_eq!(g.lowered.ins[0].name, "plant_tau_l");
+    }
+
+    #[test]
+    fn a_folder_not_written_by_codegen_is_refused_and_an_earlier_generation_replaced() {
+        let tmp = tempfile::tempdir().unwrap();
+        std::fs::write(tmp.path().join("notes.txt"), "mine").unwrap();
+        let g = generate(&loop_desc(), "sys", None).unwrap();
+        let e = g.write(tmp.path()).unwrap_err().to_string();
+        assert!(e.contains("was not written by torsion codegen"), "{e}");
+        assert_eq!(std::fs::read_to_string(tmp.path().join("notes.txt")).unwrap(), "mine");
+        let out = tmp.path().join("gen");
+        g.write(&out).unwrap();
+        g.write(&out).unwrap();
+        assert!(out.join("include/torsion_sys.h").is_file() && out.join(MARKER).is_file());
+    }
+
+    #[test]
+    fn the_vendored_kernels_are_every_source_file_of_torsion_kernels() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../components/kernels/src");
+        let mut on_disk: Vec<String> =
+            std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        on_disk.sort();
+        let mut vendored: Vec<String> = emit::KERNEL_SOURCES.iter().map(|(n, _)| n.to_string()).collect();
+        vendored.sort();
+        assert_eq!(vendored, on_disk, "emit::KERNEL_SOURCES lists every file of components/kernels/src");
     }
 }

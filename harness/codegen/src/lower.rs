@@ -129,13 +129,19 @@ pub struct Lowered {
     pub origin: String,
 }
 
-/// `s` as an identifier: characters other than ASCII letters, digits and `_` become `_`, a
-/// leading digit gets a `_` before it, a C or Rust keyword gets a `_` after it.
-pub fn ident(s: &str) -> String {
+/// `s` as a part of an identifier: characters other than ASCII letters, digits and `_` become
+/// `_`, a leading digit gets a `_` before it.
+pub fn ident_part(s: &str) -> String {
     let mut id: String = s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' }).collect();
     if id.is_empty() || id.starts_with(|c: char| c.is_ascii_digit()) {
         id.insert(0, '_');
     }
+    id
+}
+
+/// `s` as a field name of its own: [`ident_part`], and a C or Rust keyword gets a `_` after it.
+pub fn ident(s: &str) -> String {
+    let mut id = ident_part(s);
     if KEYWORDS.contains(&id.as_str()) {
         id.push('_');
     }
@@ -148,7 +154,7 @@ const KEYWORDS: &[&str] = &[
     "trait", "true", "type", "unsafe", "use", "where", "while", "async", "await", "dyn", "abstract", "become", "box",
     "do", "final", "macro", "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "gen", "auto", "case",
     "char", "default", "double", "float", "goto", "int", "long", "register", "short", "signed", "sizeof", "switch",
-    "typedef", "union", "unsigned", "void", "volatile", "inline", "restrict", "bool", "p", "x", "i", "o", "t", "k",
+    "typedef", "union", "unsigned", "void", "volatile", "inline", "restrict", "bool", "unused",
 ];
 
 fn unsupported(what: impl Into<String>, why: impl Into<String>) -> CodegenError {
@@ -267,7 +273,7 @@ fn lower_unit(
     internal: &[f64],
     h: f64,
 ) -> Result<Unit, CodegenError> {
-    let id = ident(inst);
+    let id = ident_part(inst);
     let f = |n: &str| format!("{id}_{n}");
     let val = |n: &str| get(spec, v, n);
     let block_err = |source| CodegenError::Block { instance: inst.to_string(), source };
@@ -459,7 +465,7 @@ fn ports_system(
             let (expr, src) = match fed.iter().find(|((i, v), _, _)| *i == u.inst && *v == var) {
                 Some((_, e, s)) => (e.clone(), Some(s.clone())),
                 None => {
-                    let name = format!("{}_{}", u.id, ident(&var));
+                    let name = format!("{}_{}", u.id, ident_part(&var));
                     ins.push(Port {
                         name: name.clone(),
                         start: get(spec, values, &var),
@@ -501,7 +507,7 @@ fn ports_system(
             }
             _ => {
                 // parameters and the other locals are constant without scripted changes
-                let name = format!("{}_{}", u.id, ident(&var));
+                let name = format!("{}_{}", u.id, ident_part(&var));
                 if !u.params.iter().any(|f| f.name == name) {
                     let x = get(spec, sys.instance(&inst).expect("built").values(), &var);
                     u.params.push(Field::scalar(name.clone(), x, format!("{path} (recorded, constant)")));

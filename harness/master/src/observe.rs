@@ -268,6 +268,27 @@ impl Recorder {
         w.flush().map_err(|source| Error::Io { target: target.to_string(), source })
     }
 
+    /// Append a row computed outside a [`System`](crate::System) — values in column order, e.g.
+    /// by compiled code of the same description (`torsion_codegen::compiled`) — so that it is
+    /// written by the same CSV writer. The caller keeps the grid: every `every`-th step from the
+    /// first, and the last. Errors: a row of another width.
+    pub fn push_row(&mut self, k: u64, t: f64, values: &[f64]) -> Result<(), Error> {
+        if values.len() != self.cols.wanted.len() {
+            return Err(Error::Recorder {
+                what: format!("a row of {} values for {} columns", values.len(), self.cols.wanted.len()),
+            });
+        }
+        if self.data.len() != values.len() {
+            self.data = vec![Vec::with_capacity(self.reserve); values.len()];
+        }
+        self.time.push(t);
+        self.ks.push(k);
+        for (col, &x) in self.data.iter_mut().zip(values) {
+            col.push(x);
+        }
+        Ok(())
+    }
+
     /// Append the row at `k`; false if a value in it is not finite.
     fn push(&mut self, k: u64, t: f64, sys: &SystemView<'_>) -> bool {
         self.time.push(t);
