@@ -1,11 +1,13 @@
 //! `torsion simulate FILE.json [--t-end T] [--out DIR] [--name NAME] [--max-steps N]
-//! [--max-values N] [--max-output BYTES]`: build and run a saved [`SystemDesc`] and write its
+//! [--max-values N] [--max-output BYTES] [--compiled]`: build and run a saved [`SystemDesc`] and write its
 //! recording as `DIR/NAME.csv` — the same writer, header and bytes as a script's
 //! `sys.run(t_end, NAME)` of the same description. A `FILE.ssp` (or a folder with
 //! `SystemStructure.ssd`) is imported first (`torsion_ssp::import`, docs/ssp.md). The master's
 //! warnings (`System::warnings`) go to stderr. The run is bounded like a script's run (base
 //! steps, recorded values: checked before anything is allocated) and its CSV by
-//! `--max-output` (the writer stops there and leaves no file).
+//! `--max-output` (the writer stops there and leaves no file). `--compiled` runs the system's
+//! generated code instead of the master (`torsion_codegen::compiled`, docs/codegen.md): the same
+//! CSV bytes.
 
 use anyhow::Context;
 use std::io::Write;
@@ -40,6 +42,9 @@ pub struct SimulateArgs {
     /// Run every FMU instance in a host process of its own (as `isolate: true`; docs/fmi.md, "Isolation").
     #[arg(long)]
     pub isolate_fmus: bool,
+    /// Run the generated code of the system (built once per structure with cargo, cached; docs/codegen.md).
+    #[arg(long, conflicts_with = "isolate_fmus")]
+    pub compiled: bool,
 }
 
 impl SimulateArgs {
@@ -55,6 +60,7 @@ impl SimulateArgs {
             max_values: l.max_values,
             max_output: torsion_script::runner::DEFAULT_MAX_OUTPUT,
             isolate_fmus: false,
+            compiled: false,
         }
     }
 }
@@ -149,19 +155,27 @@ pub fn simulate(args: &SimulateArgs) -> anyhow::Result<Simulated> {
     torsion_core::output::output_dir(&args.out).context("--out")?;
     let csv = args.out.join(format!("{name}.csv"));
     torsion_core::output::check_target(&csv, torsion_core::output::Replace::Listed)?;
-    let sim = desc.simulate(t_end, |_| {}).with_context(|| format!("simulating {}", args.file.display()))?;
-    for w in &sim.warnings {
-        eprintln!("warning: {}: {w}", args.file.display());
-    }
+    let (recorder, steps) = if args.compiled {
+        let cache = torsion_codegen::compiled::Cache::default_dir()?;
+        let (rec, _) = torsion_codegen::compiled::simulate(&desc, t_end, &cache)
+            .with_context(|| format!("simulating {} compiled", args.file.display()))?;
+        (rec, desc.steps_to(t_end)?)
+    } else {
+        let sim = desc.simulate(t_end, |_| {}).with_context(|| format!("simulating {}", args.file.display()))?;
+        for w in &sim.warnings {
+            eprintln!("warning: {}: {w}", args.file.display());
+        }
+        (sim.recorder, sim.result.step_count)
+    };
     use torsion_core::output::{OutFile, Replace};
     let mut f = OutFile::create(&csv, Replace::Listed)?;
     let target = csv.display().to_string();
-    sim.recorder
+    recorder
         .write_csv_to(Bounded { w: &mut f, left: args.max_output, max: args.max_output }, &target)
         .with_context(|| format!("writing {target}"))?;
     f.commit()?;
     torsion_core::output::add_to_manifest(&args.out, &[format!("{name}.csv")])?;
-    Ok(Simulated { csv, steps: sim.result.step_count, t_end })
+    Ok(Simulated { csv, steps, t_end })
 }
 
 /// The subcommand: print what was written.

@@ -142,11 +142,27 @@ pub fn advance(m: &Mats, lim: &Limits, x: &mut [f64; NX], w: [f64; 2]) {
     }
 }
 
-// the indexed loops are the formula `Σ_j a_ij x_j`, unrolled for the constant `N`
-#[allow(clippy::needless_range_loop)]
 #[inline(always)]
 fn advance_n<const N: usize>(m: &Mats, lim: &Limits, x: &mut [f64; NX], w: [f64; 2]) {
     let s = sample_n::<N>(m, lim, x, w);
+    update_n::<N>(m, lim, x, w, &s);
+}
+
+/// [`advance`] when the sample `s = sample(m, lim, x, w)` of this instant is already computed
+/// (generated code: the outputs were just emitted from it); the same operations.
+#[inline]
+pub fn advance_sampled(m: &Mats, lim: &Limits, x: &mut [f64; NX], w: [f64; 2], s: &Sample) {
+    match m.n {
+        1 => update_n::<1>(m, lim, x, w, s),
+        2 => update_n::<2>(m, lim, x, w, s),
+        _ => update_n::<0>(m, lim, x, w, s),
+    }
+}
+
+// the indexed loops are the formula `Σ_j a_ij x_j`, unrolled for the constant `N`
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn update_n<const N: usize>(m: &Mats, lim: &Limits, x: &mut [f64; NX], w: [f64; 2], s: &Sample) {
     let c = match lim.aw {
         AntiWindup::None => 0.0,
         AntiWindup::Clamp => {

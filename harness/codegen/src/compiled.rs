@@ -200,10 +200,17 @@ fn cargo_cdylib(src: &Path, target: &Path) -> Result<PathBuf, CodegenError> {
     Ok(target.join("release").join(lib_file()))
 }
 
+type StepFn = extern "C" fn(*mut f64, *const f64, *mut f64);
+
+/// The `State`, `In` and `Out` words of a run of `l` from `t0`.
+struct Buffers {
+    state: Vec<f64>,
+    input: Vec<f64>,
+    out: Vec<f64>,
+}
+
 impl Compiled {
-    /// Run `l` (the lowering of the description `desc` this library was loaded for) from `t0`
-    /// for `steps` base steps into a recorder of `desc`'s recording.
-    pub fn run(&self, desc: &SystemDesc, l: &Lowered, steps: u64) -> Result<Recorder, CodegenError> {
+    fn buffers(&self, l: &Lowered) -> Buffers {
         let mut state: Vec<f64> = Vec::with_capacity((self.words[0] + self.words[1]) as usize);
         state.push(l.t0);
         state.push(l.h);
@@ -212,16 +219,24 @@ impl Compiled {
         state.extend(l.units.iter().flat_map(|u| &u.vars).flat_map(|f| f.values.iter().copied()));
         let mut input: Vec<f64> = l.ins.iter().map(|p| p.start).collect();
         input.resize(self.words[2] as usize, 0.0);
-        let mut out = vec![0.0; self.words[3] as usize];
+        Buffers { state, input, out: vec![0.0; self.words[3] as usize] }
+    }
+
+    fn step_fn(&self) -> Result<libloading::Symbol<'_, StepFn>, CodegenError> {
+        // SAFETY: `torsion_sys_step` is generated with exactly this signature (pointers to the
+        // generated `State`, `In`, `Out`); callers pass buffers of their words (checked in `load`).
+        unsafe { self.lib.get(format!("torsion_{NAME}_step\0").as_bytes()) }.map_err(|e| CodegenError::Unsupported {
+            what: format!("{}: torsion_{NAME}_step", self.path.display()),
+            why: e.to_string(),
+        })
+    }
+
+    /// Run `l` (the lowering of the description `desc` this library was loaded for) from `t0`
+    /// for `steps` base steps into a recorder of `desc`'s recording.
+    pub fn run(&self, desc: &SystemDesc, l: &Lowered, steps: u64) -> Result<Recorder, CodegenError> {
+        let Buffers { mut state, input, mut out } = self.buffers(l);
         let ncols = l.outs.len();
-        type Step = extern "C" fn(*mut f64, *const f64, *mut f64);
-        // SAFETY: `torsion_sys_step` is generated with exactly this signature; the buffers have
-        // the words of the generated `State`, `In`, `Out` (checked in `load`), all 8-byte values.
-        let step: libloading::Symbol<Step> =
-            unsafe { self.lib.get(format!("torsion_{NAME}_step\0").as_bytes()) }.map_err(|e| CodegenError::Unsupported {
-                what: format!("{}: torsion_{NAME}_step", self.path.display()),
-                why: e.to_string(),
-            })?;
+        let step = self.step_fn()?;
         let every = desc.recording.every.max(1);
         let rows = (steps / every) as usize + 2;
         let mut rec = desc.recorder(rows);
@@ -240,6 +255,23 @@ impl Compiled {
             }
         }
         Ok(rec)
+    }
+
+    /// The outputs of `l` at `t0 + steps·h` (no recording: the benchmark's loop), by the
+    /// library's `torsion_sys_run`.
+    pub fn run_final(&self, l: &Lowered, steps: u64) -> Result<Vec<f64>, CodegenError> {
+        let Buffers { mut state, input, mut out } = self.buffers(l);
+        type RunFn = extern "C" fn(*mut f64, *const f64, *mut f64, u64);
+        // SAFETY: `torsion_sys_run` is generated with exactly this signature; the buffers have
+        // the words of the generated `State`, `In`, `Out` (checked in `load`).
+        let run: libloading::Symbol<RunFn> =
+            unsafe { self.lib.get(format!("torsion_{NAME}_run\0").as_bytes()) }.map_err(|e| CodegenError::Unsupported {
+                what: format!("{}: torsion_{NAME}_run", self.path.display()),
+                why: e.to_string(),
+            })?;
+        run(state.as_mut_ptr(), input.as_ptr(), out.as_mut_ptr(), steps + 1);
+        out.truncate(l.outs.len());
+        Ok(out)
     }
 }
 

@@ -118,36 +118,47 @@ impl Unit {
                     l = k("lim")
                 );
                 let _ = writeln!(out, "    let {} = [{}, {}];", k("w"), self.input("r"), self.input("y"));
-                if self.reads_any() {
-                    let _ = writeln!(
-                        out,
-                        "    let {} = controller::sample(&{}, &{}, &x.{id}_x, {});",
-                        k("s"),
-                        k("m"),
-                        k("lim"),
-                        k("w")
-                    );
-                    self.copy_reads(out, &k("s"));
-                }
+                let _ = writeln!(
+                    out,
+                    "    let {} = controller::sample(&{}, &{}, &x.{id}_x, {});",
+                    k("s"),
+                    k("m"),
+                    k("lim"),
+                    k("w")
+                );
+                self.copy_reads(out, &k("s"));
             }
             Law::Encoder { latch } => {
+                // the count of the angle at t_k, once: do_step commits it; an input equal (bits)
+                // to the one of the last do_step (stale) has the count committed then
+                let phi = self.input("phi");
+                if latch {
+                    let _ = writeln!(out, "    let {} = encoder::count::<M>({phi}, p.{id}_ppr);", k("cnt"));
+                } else {
+                    let _ = writeln!(
+                        out,
+                        "    let {} = x.{id}_stepped != 0.0 && x.{id}_stepped_phi.to_bits() == {phi}.to_bits();",
+                        k("stale")
+                    );
+                    let _ = writeln!(
+                        out,
+                        "    let {} = if {} {{ x.{id}_prev }} else {{ encoder::count::<M>({phi}, p.{id}_ppr) }};",
+                        k("cnt"),
+                        k("stale")
+                    );
+                }
                 if self.reads_any() {
                     let _ = writeln!(out, "    let {} = encoder::Params {{ ts: p.{id}_ts, ppr: p.{id}_ppr }};", k("ep"));
                     if latch {
                         let _ = writeln!(out, "    let ({}, {}) = (x.{id}_prev, x.{id}_prev2);", k("c"), k("c1"));
                     } else {
-                        let phi = self.input("phi");
                         let _ = writeln!(
                             out,
-                            "    let {} = x.{id}_stepped != 0.0 && x.{id}_stepped_phi.to_bits() == {phi}.to_bits();",
-                            k("stale")
-                        );
-                        let _ = writeln!(
-                            out,
-                            "    let ({c}, {c1}) = if {s} {{ (x.{id}_prev, x.{id}_prev2) }} else {{ (encoder::count::<M>({phi}, p.{id}_ppr), x.{id}_prev) }};",
+                            "    let ({c}, {c1}) = if {s} {{ (x.{id}_prev, x.{id}_prev2) }} else {{ ({cnt}, x.{id}_prev) }};",
                             c = k("c"),
                             c1 = k("c1"),
-                            s = k("stale")
+                            s = k("stale"),
+                            cnt = k("cnt")
                         );
                     }
                     let _ = writeln!(out, "    let {} = encoder::reading(&{}, {}, {});", k("r"), k("ep"), k("c"), k("c1"));
@@ -193,12 +204,19 @@ impl Unit {
                 );
             }
             Law::Controller { .. } => {
-                let _ = writeln!(out, "    controller::advance(&{}, &{}, &mut x.{id}_x, {});", k("m"), k("lim"), k("w"));
+                let _ = writeln!(
+                    out,
+                    "    controller::advance_sampled(&{}, &{}, &mut x.{id}_x, {}, &{});",
+                    k("m"),
+                    k("lim"),
+                    k("w"),
+                    k("s")
+                );
             }
             Law::Encoder { latch } => {
                 let phi = self.input("phi");
                 let _ = writeln!(out, "    x.{id}_prev2 = x.{id}_prev;");
-                let _ = writeln!(out, "    x.{id}_prev = encoder::count::<M>({phi}, p.{id}_ppr);");
+                let _ = writeln!(out, "    x.{id}_prev = {};", k("cnt"));
                 if !latch {
                     let _ = writeln!(out, "    x.{id}_stepped = 1.0;");
                     let _ = writeln!(out, "    x.{id}_stepped_phi = {phi};");
@@ -384,6 +402,18 @@ pub extern \"C\" fn torsion_{name}_step(s: Option<&mut State>, i: Option<&In>, o
     }}
 }}
 
+/// C: `n` steps ([`step`] `n` times), the outputs of the last in `*o` (a host that records
+/// every `n`-th step, or nothing). Nothing happens when a pointer is null.
+#[no_mangle]
+pub extern \"C\" fn torsion_{name}_run(s: Option<&mut State>, i: Option<&In>, o: Option<&mut Out>, n: u64) {{
+    if let (Some(s), Some(i), Some(o)) = (s, i, o) {{
+        let p = s.p;
+        for _ in 0..n {{
+            step(&p, &mut s.x, i, o);
+        }}
+    }}
+}}
+
 /// C: the sizes of `Params`, `Vars`, `In`, `Out` in 8-byte words (for hosts that fill the structs).
 #[no_mangle]
 pub extern \"C\" fn torsion_{name}_words(w: Option<&mut [u64; 4]>) {{
@@ -463,6 +493,9 @@ void torsion_{name}_init(torsion_{name}_state *s);
 
 /* One step: outputs at the current sample t_k into *out, then the state to t_k + h. */
 void torsion_{name}_step(torsion_{name}_state *s, const torsion_{name}_in *in, torsion_{name}_out *out);
+
+/* n steps, the outputs of the last into *out (for hosts that record every n-th step, or nothing). */
+void torsion_{name}_run(torsion_{name}_state *s, const torsion_{name}_in *in, torsion_{name}_out *out, uint64_t n);
 
 /* The sizes of params, vars, in, out in 8-byte words (for hosts that fill the structs themselves). */
 void torsion_{name}_words(uint64_t words[4]);

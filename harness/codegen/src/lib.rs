@@ -95,17 +95,32 @@ See torsion's docs/codegen.md for the step and sampling contract.
 
 impl Generated {
     /// Write the files under `dir`, which must be new, empty, or written by an earlier
-    /// `torsion codegen` (it holds [`MARKER`]); files of an earlier generation are replaced, no
-    /// other file is touched. Returns the files written.
+    /// `torsion codegen` (it holds [`MARKER`]); files of an earlier generation are replaced (or
+    /// removed when this one does not write them), no other file is touched (cargo's `Cargo.lock`
+    /// and `target/` stay). Returns the files written.
     pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, CodegenError> {
         let io = |path: &Path| {
             let path = path.to_path_buf();
             move |source| CodegenError::Io { path, source }
         };
+        let mut earlier: Vec<PathBuf> = Vec::new();
         if dir.exists() {
             let empty = std::fs::read_dir(dir).map_err(io(dir))?.next().is_none();
-            if !empty && !dir.join(MARKER).is_file() {
+            let marker = dir.join(MARKER);
+            if !empty && !marker.is_file() {
                 return Err(CodegenError::NotOurs { dir: dir.to_path_buf() });
+            }
+            if !empty {
+                let list = std::fs::read_to_string(&marker).map_err(io(&marker))?;
+                earlier = list.lines().filter(|l| !l.starts_with('#') && !l.is_empty()).map(PathBuf::from).collect();
+            }
+        }
+        // files of an earlier generation that this one does not write (another name's header)
+        for rel in &earlier {
+            let ours = self.files.iter().any(|(r, _)| r == rel);
+            let inside = rel.components().all(|c| matches!(c, std::path::Component::Normal(_)));
+            if !ours && inside && dir.join(rel).is_file() {
+                std::fs::remove_file(dir.join(rel)).map_err(io(&dir.join(rel)))?;
             }
         }
         let mut written = Vec::new();
@@ -204,6 +219,9 @@ mod tests {
         g.write(&out).unwrap();
         g.write(&out).unwrap();
         assert!(out.join("include/torsion_sys.h").is_file() && out.join(MARKER).is_file());
+        // another generation into the same folder removes the files only the earlier one had
+        generate(&loop_desc(), "sys", Some("ctrl")).unwrap().write(&out).unwrap();
+        assert!(out.join("include/torsion_ctrl.h").is_file() && !out.join("include/torsion_sys.h").exists());
     }
 
     #[test]

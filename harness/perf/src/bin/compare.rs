@@ -13,7 +13,8 @@
 //!    block structs with static dispatch (`fused::blocks`); the minimal generic loop over the
 //!    same instances through `dyn Block` (`fused::dyn_loop`, with and without finite checks) and
 //!    through an enum of the built-in kinds (`fused::enum_loop`), over one flat value arena
-//!    (`fused::arena_loop`);
+//!    (`fused::arena_loop`); the system's generated code (`torsion_codegen::compiled`, the
+//!    `compiled` row: `torsion simulate --compiled`);
 //! 2. torsion's master, without and with an in-memory recorder of 6 columns;
 //! 3. libcosim (libcosimpy) running torsion's exported FMUs of the 4 instances (`python/libcosim_ip.py`);
 //! 4. FMPy driving the exported plant FMU with the controller in Python (`python/fmpy_ip.py`), and
@@ -150,13 +151,30 @@ fn dyn_check(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error
     fused::dyn_loop(e, steps, true)
 }
 
-const RUST_ROWS: [(&str, &str, RunFn); 12] = [
+/// The generated code of the description (`torsion_codegen::compiled`, built once per structure
+/// into the user's cache, loaded), the 4 plant values as its outputs, no recording.
+fn compiled(e: &Experiment, steps: u64) -> Result<[f64; 4], torsion_perf::Error> {
+    let other = |e: torsion_codegen::CodegenError| torsion_perf::Error::Fused { what: e.to_string() };
+    let mut d = e.desc()?;
+    d.recording.vars = ["plant.w_m", "plant.w_l", "plant.phi_m", "plant.tau_m"]
+        .iter()
+        .map(|p| torsion_master::Record { path: p.to_string(), alias: p.replace('.', "_") })
+        .collect();
+    let l = torsion_codegen::lower(&d, None).map_err(other)?;
+    let cache = torsion_codegen::compiled::Cache::default_dir().map_err(other)?;
+    let c = torsion_codegen::compiled::load(&l, &cache).map_err(other)?;
+    let out = c.run_final(&l, steps).map_err(other)?;
+    Ok([out[0], out[1], out[2], out[3]])
+}
+
+const RUST_ROWS: [(&str, &str, RunFn); 13] = [
     ("fused", "(1) hand-fused equations, static, no master (floor)", fused::equations),
     ("blocks", "(1b) library block structs, static dispatch, no master", fused::blocks),
     ("dyn", "(1c) minimal loop over dyn Block instances, no checks", dyn_nocheck),
     ("dyn-check", "(1d) (1c) + finite checks of every output after every call", dyn_check),
     ("enum", "(1e) (1c) with an enum of the library's blocks instead of dyn Block", fused::enum_loop),
     ("arena", "(1f) (1c) with one flat value arena and absolute copy indices", fused::arena_loop),
+    ("compiled", "(1g) the system's generated code (torsion codegen, --compiled), loaded", compiled),
     ("master", "(2) torsion master, recording off", fused::master),
     ("master-rec", "(2b) torsion master, Recorder of 6 columns", master_recorded),
     ("master-jacobi", "(2c) torsion master, Jacobi coupling (libcosim's algorithm)", master_jacobi),
