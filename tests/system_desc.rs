@@ -1,5 +1,6 @@
 //! One experiment description from end to end: a script builds the IP bench at q = 0.2751, runs
-//! it and saves it; `torsion simulate` on the saved file writes the same CSV bytes; a second
+//! it and saves it; `torsion simulate` on the saved file writes the same CSV bytes, and so does
+//! `torsion simulate --compiled` (the system's generated code, docs/codegen.md); a second
 //! script loads it, saves it again (same JSON bytes), edits and runs it.
 
 use std::path::Path;
@@ -39,6 +40,17 @@ fn a_saved_script_system_simulates_to_the_same_bytes_and_reloads_to_the_same_jso
     assert_eq!(s.csv, cli_out.join("ip_bench.csv"));
     assert_eq!(s.steps, 1000);
     assert_eq!(std::fs::read(&s.csv).unwrap(), script_csv, "torsion simulate writes the script's CSV bytes");
+
+    // the generated code of the same description (`--compiled`, built once into the shared
+    // target folder's cache): the same bytes
+    let target = std::env::var_os("CARGO_TARGET_DIR").map(std::path::PathBuf::from);
+    let cache =
+        target.unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target")).join("codegen-tests-cache");
+    std::env::set_var("TORSION_CACHE_DIR", &cache);
+    let mut args = SimulateArgs::new(out.join("ip_bench.json"), Some(1.0), dir.path().join("compiled"));
+    args.compiled = true;
+    let c = simulate(&args).unwrap();
+    assert_eq!(std::fs::read(&c.csv).unwrap(), script_csv, "torsion simulate --compiled writes the same bytes");
 
     // load_system reads from the script's folder: copy the description there
     std::fs::copy(out.join("ip_bench.json"), dir.path().join("ip_bench.json")).unwrap();

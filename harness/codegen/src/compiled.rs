@@ -18,8 +18,10 @@
 use crate::emit::{self, TORSION_VERSION};
 use crate::error::CodegenError;
 use crate::lower::{lower, Lowered};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::{Arc, Mutex, OnceLock};
 use torsion_master::{Recorder, SystemDesc};
 
 /// Name of the generated crate of a compiled run (`torsion_sys`).
@@ -54,7 +56,7 @@ impl Cache {
 
 /// A built and loaded compiled system.
 pub struct Compiled {
-    lib: libloading::Library,
+    lib: Arc<libloading::Library>,
     words: [u64; 4],
     /// The cache key (hex).
     pub key: String,
@@ -100,9 +102,12 @@ pub fn load(l: &Lowered, cache: &Cache) -> Result<Compiled, CodegenError> {
     let s = structure(l);
     let lib_rs = emit::lib_rs(&s, NAME);
     let toml = emit::cargo_toml(NAME, &s.origin);
-    let mut parts = vec![TORSION_VERSION, lib_rs.as_str(), toml.as_str()];
-    parts.extend(emit::KERNEL_SOURCES.iter().map(|(_, t)| *t));
-    let key = format!("{:016x}", fnv(&parts));
+    static KERNELS: OnceLock<String> = OnceLock::new();
+    let kernels = KERNELS.get_or_init(|| {
+        let parts: Vec<&str> = emit::KERNEL_SOURCES.iter().flat_map(|(n, t)| [*n, *t]).collect();
+        format!("{:016x}", fnv(&parts))
+    });
+    let key = format!("{:016x}", fnv(&[TORSION_VERSION, lib_rs.as_str(), toml.as_str(), kernels]));
     let dir = cache.dir.join(&key);
     let path = dir.join(lib_file());
     let io = |p: &Path| {
@@ -122,7 +127,9 @@ pub fn load(l: &Lowered, cache: &Cache) -> Result<Compiled, CodegenError> {
                     (PathBuf::from("torsion-kernels/Cargo.toml"), emit::kernels_toml()),
                 ];
                 f.extend(
-                    emit::KERNEL_SOURCES.iter().map(|(n, t)| (PathBuf::from("torsion-kernels/src").join(n), t.to_string())),
+                    emit::KERNEL_SOURCES
+                        .iter()
+                        .map(|(n, t)| (PathBuf::from("torsion-kernels/src").join(n), t.to_string())),
                 );
                 f
             },
@@ -134,20 +141,34 @@ pub fn load(l: &Lowered, cache: &Cache) -> Result<Compiled, CodegenError> {
         std::fs::copy(&built, &tmp).map_err(io(&tmp))?;
         std::fs::rename(&tmp, &path).map_err(io(&path))?;
     }
-    // SAFETY: the library is the one built above from generated code (no initializers beyond
-    // Rust's own); loading runs no user code.
-    let lib = unsafe { libloading::Library::new(&path) }.map_err(|e| CodegenError::Unsupported {
-        what: format!("loading {}", path.display()),
-        why: e.to_string(),
-    })?;
+    // a library stays loaded for the rest of the process: the runs of a study load it once
+    static LOADED: OnceLock<Mutex<HashMap<PathBuf, Arc<libloading::Library>>>> = OnceLock::new();
+    let mut loaded = LOADED.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
+    let lib = match loaded.get(&path) {
+        Some(lib) => lib.clone(),
+        None => {
+            // SAFETY: the library is built by `cargo_cdylib` from generated code (no initializers
+            // beyond Rust's own); loading runs no user code.
+            let lib = unsafe { libloading::Library::new(&path) }.map_err(|e| CodegenError::Unsupported {
+                what: format!("loading {}", path.display()),
+                why: e.to_string(),
+            })?;
+            let lib = Arc::new(lib);
+            loaded.insert(path.clone(), lib.clone());
+            lib
+        }
+    };
+    drop(loaded);
     let mut words = [0u64; 4];
     {
         // SAFETY: `torsion_sys_words` is generated with exactly this signature (emit::lib_rs).
-        let f: libloading::Symbol<extern "C" fn(*mut u64)> =
-            unsafe { lib.get(format!("torsion_{NAME}_words\0").as_bytes()) }.map_err(|e| CodegenError::Unsupported {
-                what: format!("{}: torsion_{NAME}_words", path.display()),
-                why: e.to_string(),
-            })?;
+        let f: libloading::Symbol<extern "C" fn(*mut u64)> = unsafe {
+            lib.get(format!("torsion_{NAME}_words\0").as_bytes())
+        }
+        .map_err(|e| CodegenError::Unsupported {
+            what: format!("{}: torsion_{NAME}_words", path.display()),
+            why: e.to_string(),
+        })?;
         f(words.as_mut_ptr());
     }
     let want = [params_words(l), vars_words(l), ports_words(l.ins.len()), ports_words(l.outs.len())];
@@ -264,8 +285,8 @@ impl Compiled {
         type RunFn = extern "C" fn(*mut f64, *const f64, *mut f64, u64);
         // SAFETY: `torsion_sys_run` is generated with exactly this signature; the buffers have
         // the words of the generated `State`, `In`, `Out` (checked in `load`).
-        let run: libloading::Symbol<RunFn> =
-            unsafe { self.lib.get(format!("torsion_{NAME}_run\0").as_bytes()) }.map_err(|e| CodegenError::Unsupported {
+        let run: libloading::Symbol<RunFn> = unsafe { self.lib.get(format!("torsion_{NAME}_run\0").as_bytes()) }
+            .map_err(|e| CodegenError::Unsupported {
                 what: format!("{}: torsion_{NAME}_run", self.path.display()),
                 why: e.to_string(),
             })?;
@@ -278,7 +299,10 @@ impl Compiled {
 /// Lower, load (building once per structure) and run `desc` to `t_end` into its recorder.
 pub fn simulate(desc: &SystemDesc, t_end: f64, cache: &Cache) -> Result<(Recorder, Compiled), CodegenError> {
     if desc.recording.vars.is_empty() {
-        return Err(torsion_master::Error::Recorder { what: "nothing is recorded: the recording has no variables".into() }.into());
+        return Err(torsion_master::Error::Recorder {
+            what: "nothing is recorded: the recording has no variables".into(),
+        }
+        .into());
     }
     let steps = desc.steps_to(t_end)?;
     let l = lower(desc, None)?;

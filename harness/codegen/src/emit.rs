@@ -148,7 +148,8 @@ impl Unit {
                     );
                 }
                 if self.reads_any() {
-                    let _ = writeln!(out, "    let {} = encoder::Params {{ ts: p.{id}_ts, ppr: p.{id}_ppr }};", k("ep"));
+                    let _ =
+                        writeln!(out, "    let {} = encoder::Params {{ ts: p.{id}_ts, ppr: p.{id}_ppr }};", k("ep"));
                     if latch {
                         let _ = writeln!(out, "    let ({}, {}) = (x.{id}_prev, x.{id}_prev2);", k("c"), k("c1"));
                     } else {
@@ -161,7 +162,8 @@ impl Unit {
                             cnt = k("cnt")
                         );
                     }
-                    let _ = writeln!(out, "    let {} = encoder::reading(&{}, {}, {});", k("r"), k("ep"), k("c"), k("c1"));
+                    let _ =
+                        writeln!(out, "    let {} = encoder::reading(&{}, {}, {});", k("r"), k("ep"), k("c"), k("c1"));
                     self.copy_reads(out, &k("r"));
                 }
             }
@@ -172,7 +174,12 @@ impl Unit {
                     k("p")
                 );
                 if self.reads_any() {
-                    let _ = writeln!(out, "    let {} = two_mass::output(&{}, &two_mass::State {{ x: x.{id}_x }});", k("o"), k("p"));
+                    let _ = writeln!(
+                        out,
+                        "    let {} = two_mass::output(&{}, &two_mass::State {{ x: x.{id}_x }});",
+                        k("o"),
+                        k("p")
+                    );
                     self.copy_reads(out, &k("o"));
                 }
             }
@@ -249,23 +256,60 @@ struct Struct {
 
 fn ports_fields(ports: &[Port]) -> Vec<Field> {
     if ports.is_empty() {
-        return vec![Field { name: "unused".into(), dims: vec![], values: vec![0.0], doc: "(no ports: C needs a field)".into() }];
+        return vec![Field {
+            name: "unused".into(),
+            dims: vec![],
+            values: vec![0.0],
+            doc: "(no ports: C needs a field)".into(),
+        }];
     }
-    ports.iter().map(|p| Field { name: p.name.clone(), dims: vec![], values: vec![p.start], doc: p.doc.clone() }).collect()
+    ports
+        .iter()
+        .map(|p| Field { name: p.name.clone(), dims: vec![], values: vec![p.start], doc: p.doc.clone() })
+        .collect()
 }
 
 fn structs(l: &Lowered) -> [Struct; 4] {
     let mut params = vec![
         Field { name: "t0".into(), dims: vec![], values: vec![l.t0], doc: "start time t0 (s)".into() },
-        Field { name: "h".into(), dims: vec![], values: vec![l.h], doc: "step h (s): the time between two calls of step".into() },
+        Field {
+            name: "h".into(),
+            dims: vec![],
+            values: vec![l.h],
+            doc: "step h (s): the time between two calls of step".into(),
+        },
     ];
     params.extend(l.units.iter().flat_map(|u| u.params.iter().cloned()));
     let vars: Vec<Field> = l.units.iter().flat_map(|u| u.vars.iter().cloned()).collect();
     [
-        Struct { rust: "Params", c: "params", doc: "Parameters (derived: discrete matrices, limits) as the description gives them.", fields: params, leading_k: false },
-        Struct { rust: "Vars", c: "vars", doc: "State: the step count k and every instance's state.", fields: vars, leading_k: true },
-        Struct { rust: "In", c: "in", doc: "Inputs of one step: the values at the current sample.", fields: ports_fields(&l.ins), leading_k: false },
-        Struct { rust: "Out", c: "out", doc: "Outputs of one step: the values at the current sample, before the step.", fields: ports_fields(&l.outs), leading_k: false },
+        Struct {
+            rust: "Params",
+            c: "params",
+            doc: "Parameters (derived: discrete matrices, limits) as the description gives them.",
+            fields: params,
+            leading_k: false,
+        },
+        Struct {
+            rust: "Vars",
+            c: "vars",
+            doc: "State: the step count k and every instance's state.",
+            fields: vars,
+            leading_k: true,
+        },
+        Struct {
+            rust: "In",
+            c: "in",
+            doc: "Inputs of one step: the values at the current sample.",
+            fields: ports_fields(&l.ins),
+            leading_k: false,
+        },
+        Struct {
+            rust: "Out",
+            c: "out",
+            doc: "Outputs of one step: the values at the current sample, before the step.",
+            fields: ports_fields(&l.outs),
+            leading_k: false,
+        },
     ]
 }
 
@@ -326,8 +370,16 @@ pub type M = torsion_kernels::Libm;
         let _ = writeln!(o, "const _: () = assert!(core::mem::size_of::<{}>() == {} * 8);\n", s.rust, words(s));
     }
     let w: Vec<String> = ss.iter().map(|s| words(s).to_string()).collect();
-    let _ = writeln!(o, "/// Sizes of `Params`, `Vars`, `In`, `Out` in 8-byte words.\nconst WORDS: [usize; 4] = [{}];\n", w.join(", "));
-    let consts = [("Params", "DESC", "The parameters of the description."), ("Vars", "START", "The state at t0."), ("In", "START", "The start values of the inputs in the description.")];
+    let _ = writeln!(
+        o,
+        "/// Sizes of `Params`, `Vars`, `In`, `Out` in 8-byte words.\nconst WORDS: [usize; 4] = [{}];\n",
+        w.join(", ")
+    );
+    let consts = [
+        ("Params", "DESC", "The parameters of the description."),
+        ("Vars", "START", "The state at t0."),
+        ("In", "START", "The start values of the inputs in the description."),
+    ];
     for (s, (ty, c, doc)) in ss.iter().zip(consts) {
         let _ = writeln!(o, "impl {ty} {{\n    /// {doc}\n    pub const {c}: {ty} = {ty} {{");
         if s.leading_k {
@@ -359,7 +411,7 @@ impl State {{
     let _ = writeln!(
         o,
         "/// One step: the outputs at the current sample `t_k` into `o`, then every state to `t_{{k+1}}`.
-#[inline]
+#[inline(always)]
 pub fn step(p: &Params, x: &mut Vars, i: &In, o: &mut Out) {{"
     );
     if l.units.iter().any(|u| matches!(u.law, Law::Step | Law::Ramp | Law::Sine)) {

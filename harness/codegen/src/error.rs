@@ -21,7 +21,9 @@ pub enum CodegenError {
         path: String,
     },
     /// A block kind the generator has no lowering for.
-    #[error("instance '{instance}' is of kind {kind}, which torsion codegen does not support yet; supported: {supported}")]
+    #[error(
+        "instance '{instance}' is of kind {kind}, which torsion codegen does not support yet; supported: {supported}"
+    )]
     UnsupportedKind {
         /// The instance.
         instance: String,

@@ -375,7 +375,16 @@ fn lower_unit(
         }
         _ => unreachable!("checked against SUPPORTED"),
     };
-    Ok(Unit { inst: inst.to_string(), id, kind: kind.to_string(), law, params, vars, inputs: vec![], reads: BTreeSet::new() })
+    Ok(Unit {
+        inst: inst.to_string(),
+        id,
+        kind: kind.to_string(),
+        law,
+        params,
+        vars,
+        inputs: vec![],
+        reads: BTreeSet::new(),
+    })
 }
 
 fn ctrl_params<K: ControlLaw>(
@@ -430,7 +439,11 @@ fn unique(what: &'static str, ports: &[Port]) -> Result<(), CodegenError> {
             return Err(CodegenError::BadName {
                 what,
                 name: p.doc.split(':').next().unwrap_or_default().to_string(),
-                why: format!("gives the field name '{}', as '{}' does", p.name, q.doc.split(':').next().unwrap_or_default()),
+                why: format!(
+                    "gives the field name '{}', as '{}' does",
+                    p.name,
+                    q.doc.split(':').next().unwrap_or_default()
+                ),
             });
         }
     }
@@ -483,7 +496,9 @@ fn ports_system(
             .iter()
             .flat_map(|u| {
                 let spec = sys.instance(&u.inst).expect("built").spec();
-                names_of(spec, Causality::Output).into_iter().map(|v| (format!("{}.{v}", u.inst), format!("{}_{v}", u.id)))
+                names_of(spec, Causality::Output)
+                    .into_iter()
+                    .map(|v| (format!("{}.{v}", u.inst), format!("{}_{v}", u.id)))
             })
             .collect()
     } else {

@@ -40,7 +40,12 @@ fn a_compiled_run_writes_the_interpreted_csv_byte_for_byte_and_one_build_serves_
     let (rec, c) = compiled::simulate(&d, t_end, &cache()).unwrap();
     let got = csv_of(&rec);
     assert_eq!(rec.len(), 2000 / 7 + 2, "rows every 7th step and the last");
-    assert!(got == want, "compiled CSV differs:\n{}\nvs\n{}", String::from_utf8_lossy(&got[..400]), String::from_utf8_lossy(&want[..400]));
+    assert!(
+        got == want,
+        "compiled CSV differs:\n{}\nvs\n{}",
+        String::from_utf8_lossy(&got[..400]),
+        String::from_utf8_lossy(&want[..400])
+    );
 
     let mut d2 = d.clone();
     d2.set_param("plant.Jl", 7e-3).unwrap();

@@ -130,9 +130,13 @@ fn bench() -> SystemDesc {
     let mut d = e.desc().unwrap();
     d.set_param("ctrl.aw", 2.0).unwrap();
     d.set_param("ctrl.Kaw", 100.0).unwrap();
-    for (path, alias) in
-        [("ctrl.r", "r"), ("ctrl.y", "y"), ("ctrl.at_limit", "at_limit"), ("plant.phi_m", "phi_m"), ("ctrl.i_term", "i")]
-    {
+    for (path, alias) in [
+        ("ctrl.r", "r"),
+        ("ctrl.y", "y"),
+        ("ctrl.at_limit", "at_limit"),
+        ("plant.phi_m", "phi_m"),
+        ("ctrl.i_term", "i"),
+    ] {
         d.recording.vars.push(Record { path: path.into(), alias: alias.into() });
     }
     d

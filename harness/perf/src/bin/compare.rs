@@ -195,10 +195,13 @@ struct Opts {
     only: Option<(String, u64)>,
     /// `--sweep [THREADS]`: run the 1000-run q sweep instead (as `torsion sweep`).
     sweep: Option<Option<usize>>,
+    /// `--mc N`: N Monte Carlo runs of the IP bench, interpreted and compiled, side by side.
+    mc: Option<usize>,
 }
 
 fn parse() -> Result<Opts, String> {
-    let mut o = Opts { reps: 50, long: 400_000, callgrind: false, python: Some(None), only: None, sweep: None };
+    let mut o =
+        Opts { reps: 50, long: 400_000, callgrind: false, python: Some(None), only: None, sweep: None, mc: None };
     let mut args = std::env::args().skip(1);
     let mut steps = 4000;
     let mut only = None;
@@ -209,6 +212,7 @@ fn parse() -> Result<Opts, String> {
             "--long" => o.long = val("--long")?.parse().map_err(|e| format!("--long: {e}"))?,
             "--callgrind" => o.callgrind = true,
             "--sweep" => o.sweep = Some(None),
+            "--mc" => o.mc = Some(val("--mc")?.parse().map_err(|e| format!("--mc: {e}"))?),
             "--sweep-threads" => {
                 o.sweep = Some(Some(val("--sweep-threads")?.parse().map_err(|e| format!("--sweep-threads: {e}"))?))
             }
@@ -218,7 +222,7 @@ fn parse() -> Result<Opts, String> {
             "--steps" => steps = val("--steps")?.parse().map_err(|e| format!("--steps: {e}"))?,
             "-h" | "--help" => {
                 return Err("usage: compare [--reps N] [--long STEPS] [--callgrind] [--no-python | --python PATH] \
-                            | --sweep | --sweep-threads N"
+                            | --sweep | --sweep-threads N | --mc RUNS"
                     .into())
             }
             other => return Err(format!("unknown argument '{other}'")),
@@ -227,6 +231,56 @@ fn parse() -> Result<Opts, String> {
     o.reps = o.reps.max(1);
     o.only = only.map(|n| (n, steps));
     Ok(o)
+}
+
+/// `--mc N`: `N` runs of the IP bench (4 s, the 6 recorded columns) with `plant.Jl` spread over
+/// ±20 %, one thread, through the interpreted master and through the generated code
+/// (`torsion_codegen::compiled`, one build for all: the cache is warmed first); CPU seconds of each
+/// and their ratio, and a check that every run's recording is the same.
+fn monte_carlo(n: usize) -> Result<(), String> {
+    let e = workloads::paper_ip().map_err(|e| e.to_string())?;
+    let d = e.desc().map_err(|e| e.to_string())?;
+    let jl = d.instances.iter().find(|i| i.name == "plant").and_then(|i| i.params.get("Jl")).ok_or("no plant.Jl")?;
+    let t_end = workloads::T_END;
+    let cache = torsion_codegen::compiled::Cache::default_dir().map_err(|e| e.to_string())?;
+    torsion_codegen::compiled::simulate(&d, t_end, &cache).map_err(|e| e.to_string())?;
+    let descs: Vec<SystemDesc> = (0..n)
+        .map(|i| {
+            let mut di = d.clone();
+            di.set_param("plant.Jl", jl * (0.8 + 0.4 * i as f64 / n.max(2) as f64))?;
+            Ok(di)
+        })
+        .collect::<Result<_, torsion_master::Error>>()
+        .map_err(|e| e.to_string())?;
+    let t = thread_cpu();
+    let interpreted: Vec<Vec<f64>> = descs
+        .iter()
+        .map(|di| di.simulate(t_end, |_| {}).map(|s| s.recorder.series("w_l").unwrap_or_default().to_vec()))
+        .collect::<Result<_, _>>()
+        .map_err(|e| e.to_string())?;
+    let t_int = thread_cpu() - t;
+    let t = thread_cpu();
+    let compiled: Vec<Vec<f64>> = descs
+        .iter()
+        .map(|di| {
+            torsion_codegen::compiled::simulate(di, t_end, &cache)
+                .map(|(r, _)| r.series("w_l").unwrap_or_default().to_vec())
+        })
+        .collect::<Result<_, _>>()
+        .map_err(|e| e.to_string())?;
+    let t_cmp = thread_cpu() - t;
+    let same =
+        interpreted.iter().zip(&compiled).all(|(a, b)| a.iter().map(|x| x.to_bits()).eq(b.iter().map(|x| x.to_bits())));
+    println!(
+        "Monte Carlo, {n} runs of the IP bench (4 s, 6 columns recorded, plant.Jl in ±20 %), one thread:\n\
+         interpreted master: {t_int:.3} s CPU ({:.1} ms/run)\n\
+         compiled:           {t_cmp:.3} s CPU ({:.1} ms/run)\n\
+         interpreted / compiled = {:.2}; recordings bit-identical: {same}",
+        1e3 * t_int / n as f64,
+        1e3 * t_cmp / n as f64,
+        t_int / t_cmp
+    );
+    Ok(())
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -440,6 +494,9 @@ fn main_inner() -> std::process::ExitCode {
 }
 
 fn run(opts: Opts) -> Result<(), String> {
+    if let Some(n) = opts.mc {
+        return monte_carlo(n);
+    }
     if let Some(threads) = opts.sweep {
         let cfg = torsion_perf::sweep::Config { threads, ..Default::default() };
         let s = torsion_perf::sweep::run_with_progress(&cfg).map_err(|e| e.to_string())?;
