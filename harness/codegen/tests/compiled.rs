@@ -5,7 +5,7 @@
 //! the same library (the Monte Carlo case: no second build).
 //!
 //! Cost: one release build of a small cdylib into `$CARGO_TARGET_DIR/codegen-tests-cache` when
-//! the cache is cold (about 5 s of CPU), nothing when warm.
+//! the cache is cold (about 9 s wall), about 2 s when warm.
 
 use std::path::{Path, PathBuf};
 use torsion_codegen::compiled::{self, Cache};

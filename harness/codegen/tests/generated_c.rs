@@ -10,8 +10,8 @@
 //!   only) and hold no symbol of Rust's std.
 //!
 //! Cost: two release builds of small crates (the vendored kernels and `libm` each time) into one
-//! shared target folder (`$CARGO_TARGET_DIR/codegen-tests`), about 10 s of CPU when cold and
-//! under 2 s when warm, plus two gcc runs.
+//! shared target folder (`$CARGO_TARGET_DIR/codegen-tests`) and two gcc runs: about 14 s wall
+//! when cold, 4 s when warm (2-core machine under load).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
