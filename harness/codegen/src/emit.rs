@@ -509,6 +509,14 @@ pub fn header(l: &Lowered, name: &str) -> String {
 
 #include <stdint.h>
 
+#ifndef TORSION_STATIC_ASSERT
+#ifdef __cplusplus
+#define TORSION_STATIC_ASSERT static_assert
+#else
+#define TORSION_STATIC_ASSERT _Static_assert
+#endif
+#endif
+
 #ifdef __cplusplus
 extern \"C\" {{
 #endif
@@ -526,7 +534,7 @@ extern \"C\" {{
         let _ = writeln!(o, "}} torsion_{name}_{};", s.c);
         let _ = writeln!(
             o,
-            "_Static_assert(sizeof(torsion_{name}_{}) == {} * 8, \"torsion_{name}_{}: layout of the generated Rust struct\");\n",
+            "TORSION_STATIC_ASSERT(sizeof(torsion_{name}_{}) == {} * 8, \"torsion_{name}_{}: layout of the generated Rust struct\");\n",
             s.c,
             words(&s),
             s.c

@@ -323,7 +323,19 @@ fn lower_unit(
             (
                 Law::Controller { n: m.n, aw: lim.aw },
                 vec![
-                    Field::scalar(f("h"), val("Ts"), "sample time Ts (s): one step is one sample"),
+                    Field::scalar(
+                        f("h"),
+                        val("Ts"),
+                        format!(
+                            "sample time Ts (s): one step is one sample; compiled in: {} state(s), anti-windup {}",
+                            m.n,
+                            match lim.aw {
+                                AntiWindup::None => "none (aw = 0)",
+                                AntiWindup::Clamp => "conditional integration (aw = 1)",
+                                AntiWindup::BackCalculation => "back-calculation (aw = 2, gain kaw)",
+                            }
+                        ),
+                    ),
                     Field::array(f("ad"), &[NX, NX], flat(&[&m.ad[0], &m.ad[1]]), "discrete Ad"),
                     Field::array(f("bd"), &[NX, 3], flat(&[&m.bd[0], &m.bd[1]]), "discrete Bd, columns r, y, c"),
                     Field::array(f("cd"), &[NX], m.cd.to_vec(), "discrete Cd"),
