@@ -195,8 +195,8 @@ pub fn lower(desc: &SystemDesc, only: Option<&str>) -> Result<Lowered, CodegenEr
             ));
         }
     }
-    let sys = desc.build()?;
-    let snap = sys.snapshot();
+    let mut sys = desc.build()?;
+    let snap = sys.snapshot()?;
     let h = desc.base_step;
     let mut units = Vec::new();
     for (i, d) in desc.instances.iter().enumerate() {
