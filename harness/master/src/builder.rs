@@ -6,7 +6,8 @@ use crate::manipulate::Manipulator;
 use crate::observe::{Handle, Observer};
 use crate::schedule::{gauss_seidel, gcd, Conn, Schedule};
 use crate::system::{Core, Coupling, InstInfo, JConn, System};
-use crate::view::{path_of, resolve_in, split_path, VarId};
+use crate::view::{path_of, resolve_in, split_path, Names, VarId};
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 use torsion_core::{BlockError, Causality, Instance, Phase, VarType};
 
@@ -26,8 +27,12 @@ static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 pub struct SystemBuilder {
     id: u64,
     insts: Vec<Instance>,
+    /// The instances' indices by name.
+    names: Names,
     rates: Vec<Option<u32>>,
     conns: Vec<Conn>,
+    /// Index in `conns` of the connection into `(instance, input)`.
+    driven: HashMap<(u32, u32), usize>,
     coupling: Coupling,
     observers: Vec<Option<Box<dyn Observer>>>,
     manipulators: Vec<Option<Box<dyn Manipulator>>>,
@@ -45,8 +50,10 @@ impl SystemBuilder {
         SystemBuilder {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             insts: Vec::new(),
+            names: Names::default(),
             rates: Vec::new(),
             conns: Vec::new(),
+            driven: HashMap::new(),
             coupling: Coupling::GaussSeidel,
             observers: Vec::new(),
             manipulators: Vec::new(),
@@ -66,12 +73,13 @@ impl SystemBuilder {
         if name.chars().any(char::is_whitespace) {
             return bad("it contains whitespace");
         }
-        if self.insts.iter().any(|i| i.name() == name) {
+        if self.names.get(name).is_some() {
             return Err(Error::DuplicateInstance { name: name.to_string() });
         }
         if inst.phase() != Phase::Instantiated {
             return Err(Error::NotInstantiated { name: name.to_string(), phase: inst.phase() });
         }
+        self.names.insert(name, self.insts.len());
         self.insts.push(inst);
         self.rates.push(None);
         Ok(self)
@@ -81,7 +89,7 @@ impl SystemBuilder {
     /// (default 1). For a sampled block the rate is derived from its sample time
     /// when not given; when given it must match (`multiple·base == Ts` within 1e-9 relative).
     pub fn rate(&mut self, instance: &str, multiple: u32) -> Result<&mut Self, Error> {
-        let i = crate::view::find_instance(&self.insts, instance)?;
+        let i = crate::view::find_instance(&self.insts, &self.names, instance)?;
         if multiple == 0 {
             return Err(Error::BadRate { instance: instance.to_string(), multiple });
         }
@@ -104,8 +112,8 @@ impl SystemBuilder {
     ///
     /// Types must be equal, except that an Integer output may drive a Real input.
     pub fn connect_vars(&mut self, src: (&str, &str), dst: (&str, &str)) -> Result<&mut Self, Error> {
-        let s = resolve_in(&self.insts, src.0, src.1)?;
-        let d = resolve_in(&self.insts, dst.0, dst.1)?;
+        let s = resolve_in(&self.insts, &self.names, src.0, src.1)?;
+        let d = resolve_in(&self.insts, &self.names, dst.0, dst.1)?;
         let sv = &self.insts[s.inst as usize].spec().vars[s.vr as usize];
         let dv = &self.insts[d.inst as usize].spec().vars[d.vr as usize];
         let sp = path_of(&self.insts, s);
@@ -119,13 +127,15 @@ impl SystemBuilder {
         if !(sv.ty == dv.ty || (sv.ty == VarType::Integer && dv.ty == VarType::Real)) {
             return Err(Error::TypeMismatch { src: sp, src_ty: sv.ty, dst: dp, dst_ty: dv.ty });
         }
-        if let Some(c) = self.conns.iter().find(|c| c.dst == d.inst && c.dst_vr == d.vr) {
+        if let Some(&c) = self.driven.get(&(d.inst, d.vr)) {
+            let c = self.conns[c];
             return Err(Error::DrivenTwice {
                 input: dp,
                 first: path_of(&self.insts, VarId { inst: c.src, vr: c.src_vr }),
                 second: sp,
             });
         }
+        self.driven.insert((d.inst, d.vr), self.conns.len());
         self.conns.push(Conn { src: s.inst, src_vr: s.vr, dst: d.inst, dst_vr: d.vr });
         Ok(self)
     }
@@ -133,23 +143,23 @@ impl SystemBuilder {
     /// Set a parameter or input of an added instance before building (checked).
     pub fn set(&mut self, path: &str, value: f64) -> Result<&mut Self, Error> {
         let (i, v) = split_path(path)?;
-        let idx = crate::view::find_instance(&self.insts, i)?;
+        let idx = crate::view::find_instance(&self.insts, &self.names, i)?;
         self.insts[idx].set(v, value)?;
         Ok(self)
     }
 
     /// Resolve `instance.variable` among the added instances.
     pub(crate) fn resolve(&self, instance: &str, var: &str) -> Result<VarId, Error> {
-        resolve_in(&self.insts, instance, var)
+        resolve_in(&self.insts, &self.names, instance, var)
     }
 
     /// An added instance by name.
     pub fn instance(&self, name: &str) -> Option<&Instance> {
-        self.insts.iter().find(|i| i.name() == name)
+        self.names.get(name).map(|i| &self.insts[i])
     }
     /// An added instance by name, mutably (to set parameters before building).
     pub fn instance_mut(&mut self, name: &str) -> Option<&mut Instance> {
-        self.insts.iter_mut().find(|i| i.name() == name)
+        self.names.get(name).map(|i| &mut self.insts[i])
     }
 
     /// Add an observer; it is attached at build and observes `t0`.
@@ -175,7 +185,7 @@ impl SystemBuilder {
         if !t0.is_finite() {
             return Err(Error::BadStartTime { t0 });
         }
-        let SystemBuilder { id, mut insts, rates, conns, coupling, observers, manipulators } = self;
+        let SystemBuilder { id, mut insts, names, rates, conns, coupling, observers, manipulators, .. } = self;
 
         let mut driver: Vec<Vec<Option<u32>>> = insts.iter().map(|i| vec![None; i.spec().vars.len()]).collect();
         for (c, x) in conns.iter().enumerate() {
@@ -235,6 +245,7 @@ impl SystemBuilder {
         let gs_ops = sched.ops(&info.iter().map(|f| f.rate).collect::<Vec<_>>());
         let core = Core {
             insts,
+            names,
             info,
             outs,
             held: vec![0.0; n_held],

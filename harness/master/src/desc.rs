@@ -549,6 +549,11 @@ impl SystemDesc {
         }
         let mut b = SystemBuilder::new();
         b.coupling(self.coupling);
+        // names and aliases looked up by hash: building stays linear in the description's size
+        let mut index: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+        for (i, d) in self.instances.iter().enumerate() {
+            index.entry(d.name.as_str()).or_insert(i);
+        }
         for i in 0..self.instances.len() {
             let inst = self.instantiate(i).map_err(at(format!("instances[{i}]")))?;
             b.add(inst).map_err(at(format!("instances[{i}]")))?;
@@ -556,7 +561,10 @@ impl SystemDesc {
         for (j, c) in self.connections.iter().enumerate() {
             b.connect(&c.from, &c.to).map_err(at(format!("connections[{j}]")))?;
             let (di, dv) = split_path(&c.to)?;
-            let i = self.index(di)?;
+            let i = match index.get(di) {
+                Some(&i) => i,
+                None => self.index(di)?,
+            };
             if self.instances[i].params.get(dv).is_some() {
                 return Err(Error::ConnectedInput { input: c.to.clone(), from: c.from.clone() })
                     .map_err(at(format!("instances[{i}].params.{dv}")));
@@ -567,11 +575,14 @@ impl SystemDesc {
                 b.rate(&d.name, m).map_err(at(format!("instances[{i}].rate")))?;
             }
         }
+        let mut aliases = std::collections::HashSet::with_capacity(self.recording.vars.len());
         for (j, r) in self.recording.vars.iter().enumerate() {
             let (i, v) = split_path(&r.path).map_err(at(format!("recording.vars[{j}].path")))?;
             b.resolve(i, v).map_err(at(format!("recording.vars[{j}].path")))?;
-            crate::observe::check_alias(&r.alias, self.recording.vars[..j].iter().map(|r| r.alias.as_str()))
+            let earlier = aliases.contains(r.alias.as_str()).then_some(r.alias.as_str());
+            crate::observe::check_alias(&r.alias, earlier.into_iter())
                 .map_err(at(format!("recording.vars[{j}].alias")))?;
+            aliases.insert(r.alias.as_str());
         }
         if self.recording.every == 0 {
             return Err(Error::Recorder { what: "decimation 'every' must be >= 1, got 0".into() })

@@ -108,8 +108,10 @@ impl Columns {
         if self.every == 0 {
             return Err(Error::Recorder { what: "decimation 'every' must be >= 1, got 0".into() });
         }
-        for (j, (_, alias)) in self.wanted.iter().enumerate() {
-            check_alias(alias, self.wanted[..j].iter().map(|(_, a)| a.as_str()))?;
+        let mut seen = std::collections::HashSet::with_capacity(self.wanted.len());
+        for (_, alias) in &self.wanted {
+            check_alias(alias, seen.get(alias.as_str()).copied().into_iter())?;
+            seen.insert(alias.as_str());
         }
         self.ids = self.wanted.iter().map(|(p, _)| sys.resolve(p)).collect::<Result<_, _>>()?;
         Ok(())

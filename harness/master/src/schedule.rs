@@ -23,6 +23,7 @@
 //! evaluate pass ("late copies"), before observers and `do_step`.
 
 use crate::error::Error;
+use std::cell::Cell;
 use torsion_core::{Causality, Instance};
 
 /// One connection, resolved to indices.
@@ -35,7 +36,7 @@ pub(crate) struct Conn {
 }
 
 /// A copy into the instance of an [`Event`].
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct CopyIn {
     pub src: u32,
     pub src_vr: u32,
@@ -43,7 +44,7 @@ pub(crate) struct CopyIn {
 }
 
 /// Copy `copies` into `inst`, then evaluate it.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct Event {
     pub inst: u32,
     pub copies: (u32, u32),
@@ -94,8 +95,153 @@ fn ft_outputs(inst: &Instance) -> Vec<(u32, Vec<u32>)> {
         .collect()
 }
 
+/// Where an instance stands in the sweep (module doc): it has pending feedthrough outputs;
+/// all of them can be finalized now (rule 1); at least one can (rule 2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+struct Status {
+    pending: bool,
+    full: bool,
+    partial: bool,
+}
+
+/// Every instance's [`Status`], and the instances that rules 1 and 2 may pick, in order.
+struct Candidates {
+    state: Vec<Status>,
+    full: std::collections::BTreeSet<usize>,
+    partial: std::collections::BTreeSet<usize>,
+    /// Instances with pending outputs.
+    pending: usize,
+}
+
+impl Candidates {
+    fn set(&mut self, i: usize, new: Status) {
+        let old = std::mem::replace(&mut self.state[i], new);
+        self.pending = self.pending + usize::from(new.pending) - usize::from(old.pending);
+        for (set, was, is) in [(&mut self.full, old.full, new.full), (&mut self.partial, old.partial, new.partial)] {
+            if was && !is {
+                set.remove(&i);
+            } else if is && !was {
+                set.insert(i);
+            }
+        }
+    }
+    /// Rule 1, else rule 2 (module doc); `None`: an algebraic loop.
+    fn pick(&self) -> Option<usize> {
+        self.full.first().or_else(|| self.partial.first()).copied()
+    }
+}
+
 /// The Gauss–Seidel schedule, or [`Error::AlgebraicLoop`].
+///
+/// The sweep of the module doc, kept incremental: each instance's [`Status`] is recomputed
+/// only when one of its own outputs or an output feeding one of its inputs becomes final, and
+/// the candidates of rules 1 and 2 are kept in ordered sets — O((n + c + d)·log n) for `n`
+/// instances, `c` connections and `d` feedthrough dependencies, the same events in the same
+/// order as rescanning every instance before each event (tests: `tests::scale`).
 pub(crate) fn gauss_seidel(insts: &[Instance], conns: &[Conn]) -> Result<Schedule, Error> {
+    gauss_seidel_counted(insts, conns, &Cell::new(0))
+}
+
+/// [`gauss_seidel`], adding to `work` one per variable, connection, dependency and candidate
+/// it visits (what its running time is proportional to, up to the ordered sets' `log n`).
+pub(crate) fn gauss_seidel_counted(insts: &[Instance], conns: &[Conn], work: &Cell<u64>) -> Result<Schedule, Error> {
+    use std::collections::{BTreeSet, HashMap};
+    let tick = |n: usize| work.set(work.get() + n as u64);
+    let n = insts.len();
+    let ft: Vec<Vec<(u32, Vec<u32>)>> = insts.iter().map(ft_outputs).collect();
+    let mut driver: Vec<Vec<Option<usize>>> = insts.iter().map(|i| vec![None; i.spec().vars.len()]).collect();
+    for (c, conn) in conns.iter().enumerate() {
+        driver[conn.dst as usize][conn.dst_vr as usize] = Some(c);
+    }
+    // fin[i][vr]: the value is final at this communication point.
+    let mut fin: Vec<Vec<bool>> = insts.iter().map(|i| vec![true; i.spec().vars.len()]).collect();
+    for (i, outs) in ft.iter().enumerate() {
+        tick(fin[i].len() + outs.len());
+        for (y, _) in outs {
+            fin[i][*y as usize] = false;
+        }
+    }
+    tick(conns.len());
+    // the connections into each instance (in connection order), and out of each feedthrough output
+    let mut into: Vec<Vec<usize>> = vec![Vec::new(); n];
+    let mut out_of: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    for (c, conn) in conns.iter().enumerate() {
+        into[conn.dst as usize].push(c);
+        if !fin[conn.src as usize][conn.src_vr as usize] {
+            out_of.entry((conn.src, conn.src_vr)).or_default().push(c);
+        }
+    }
+    let mut copied = vec![false; conns.len()];
+    let mut events = Vec::new();
+    let mut copies = Vec::new();
+
+    let ready = |fin: &Vec<Vec<bool>>, i: usize, u: u32| match driver[i][u as usize] {
+        None => true,
+        Some(c) => fin[conns[c].src as usize][conns[c].src_vr as usize],
+    };
+    let can = |fin: &Vec<Vec<bool>>, i: usize, deps: &[u32]| deps.iter().all(|&u| ready(fin, i, u));
+    let status = |fin: &Vec<Vec<bool>>, i: usize| {
+        let mut st = Status { pending: false, full: true, partial: false };
+        tick(ft[i].len());
+        for (_, d) in ft[i].iter().filter(|(y, _)| !fin[i][*y as usize]) {
+            tick(d.len());
+            st.pending = true;
+            if can(fin, i, d) {
+                st.partial = true;
+            } else {
+                st.full = false;
+            }
+        }
+        st.full &= st.pending;
+        st
+    };
+    let mut sweep =
+        Candidates { state: vec![Status::default(); n], full: BTreeSet::new(), partial: BTreeSet::new(), pending: 0 };
+    for i in 0..n {
+        sweep.set(i, status(&fin, i));
+    }
+    let mut affected: Vec<usize> = Vec::new();
+    while sweep.pending > 0 {
+        let Some(i) = sweep.pick() else {
+            return Err(loop_error(insts, conns, &ft, &driver, &fin));
+        };
+        let start = copies.len() as u32;
+        tick(into[i].len());
+        for &c in &into[i] {
+            let conn = conns[c];
+            if !copied[c] && fin[conn.src as usize][conn.src_vr as usize] {
+                copied[c] = true;
+                copies.push(CopyIn { src: conn.src, src_vr: conn.src_vr, dst_vr: conn.dst_vr });
+            }
+        }
+        // Decide what this evaluate finalizes from the state before it (a
+        // self-connection i.y -> i.u is not copied within the same event).
+        let now: Vec<u32> =
+            ft[i].iter().filter(|(y, d)| !fin[i][*y as usize] && can(&fin, i, d)).map(|(y, _)| *y).collect();
+        affected.clear();
+        affected.push(i);
+        for y in now {
+            fin[i][y as usize] = true;
+            if let Some(cs) = out_of.get(&(i as u32, y)) {
+                affected.extend(cs.iter().map(|&c| conns[c].dst as usize));
+            }
+        }
+        affected.sort_unstable();
+        affected.dedup();
+        tick(affected.len());
+        for &a in &affected {
+            sweep.set(a, status(&fin, a));
+        }
+        events.push(Event { inst: i as u32, copies: (start, copies.len() as u32) });
+    }
+    let late = conns.iter().zip(&copied).filter(|(_, &c)| !c).map(|(c, _)| *c).collect();
+    Ok(Schedule { events, copies, late })
+}
+
+/// The sweep of the module doc done literally (every instance rescanned before each event):
+/// the reference [`gauss_seidel`] is checked against.
+#[cfg(test)]
+pub(crate) fn gauss_seidel_rescan(insts: &[Instance], conns: &[Conn]) -> Result<Schedule, Error> {
     let n = insts.len();
     let ft: Vec<Vec<(u32, Vec<u32>)>> = insts.iter().map(ft_outputs).collect();
     let mut driver: Vec<Vec<Option<usize>>> = insts.iter().map(|i| vec![None; i.spec().vars.len()]).collect();

@@ -43,6 +43,8 @@ pub(crate) struct JConn {
 /// The data the step loop works on (views borrow this).
 pub(crate) struct Core {
     pub insts: Vec<Instance>,
+    /// The instances' indices by name.
+    pub names: crate::view::Names,
     pub info: Vec<InstInfo>,
     /// Value references of the outputs and locals, per instance (ranges in
     /// `info`): what a slow instance holds and publishes, and what the

@@ -323,7 +323,7 @@ impl System {
     pub fn set(&mut self, path: &str, value: f64) -> Result<(), Error> {
         self.ensure_running()?;
         let (i, v) = split_path(path)?;
-        let id = crate::view::resolve_in(&self.core.insts, i, v)?;
+        let id = crate::view::resolve_in(&self.core.insts, &self.core.names, i, v)?;
         self.core.set_checked(id, value)?;
         if self.core.coupling == Coupling::GaussSeidel {
             self.recompute()?;

@@ -39,15 +39,29 @@ pub(crate) fn known_names(insts: &[Instance]) -> String {
     insts.iter().map(|i| i.name()).collect::<Vec<_>>().join(", ")
 }
 
-pub(crate) fn find_instance(insts: &[Instance], name: &str) -> Result<usize, Error> {
-    insts
-        .iter()
-        .position(|i| i.name() == name)
-        .ok_or_else(|| Error::UnknownInstance { name: name.to_string(), known: known_names(insts) })
+/// The instances' indices by name, built once per builder and system, so that resolving a
+/// path costs O(1) in the number of instances (a linear search per connection and recorded
+/// path made a system of n instances cost O(n²) to build).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Names(std::collections::HashMap<String, u32>);
+
+impl Names {
+    /// Index of the instance called `name`.
+    pub fn get(&self, name: &str) -> Option<usize> {
+        self.0.get(name).map(|&i| i as usize)
+    }
+    /// Record that instance `i` is called `name`.
+    pub fn insert(&mut self, name: &str, i: usize) {
+        self.0.insert(name.to_string(), i as u32);
+    }
 }
 
-pub(crate) fn resolve_in(insts: &[Instance], inst: &str, var: &str) -> Result<VarId, Error> {
-    let i = find_instance(insts, inst)?;
+pub(crate) fn find_instance(insts: &[Instance], names: &Names, name: &str) -> Result<usize, Error> {
+    names.get(name).ok_or_else(|| Error::UnknownInstance { name: name.to_string(), known: known_names(insts) })
+}
+
+pub(crate) fn resolve_in(insts: &[Instance], names: &Names, inst: &str, var: &str) -> Result<VarId, Error> {
+    let i = find_instance(insts, names, inst)?;
     let spec = insts[i].spec();
     let vr = spec.vr(var).ok_or_else(|| Error::UnknownVariable {
         instance: inst.to_string(),
@@ -93,7 +107,7 @@ impl<'a> SystemView<'a> {
     /// Resolve `instance.variable` (any causality) once; read it with [`SystemView::value`].
     pub fn resolve(&self, path: &str) -> Result<VarId, Error> {
         let (i, v) = split_path(path)?;
-        resolve_in(&self.core.insts, i, v)
+        resolve_in(&self.core.insts, &self.core.names, i, v)
     }
     /// Value of a resolved variable (integers and booleans as `f64`).
     #[inline]

@@ -20,6 +20,7 @@ mod manip;
 mod multirate;
 mod order;
 mod recorder;
+mod scale;
 mod snapshot;
 mod time;
 
