@@ -12,8 +12,8 @@
 //!   (two draws per value, the sine branch discarded);
 //! - lognormal `(mu, sigma)`: `exp(mu + sigma·z)` (the parameters of the underlying normal).
 
-use super::StudyError;
-use torsion_core::Num;
+use super::errors::shown;
+use super::{DistProblem, StudyError};
 
 /// A distribution of one parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,35 +49,25 @@ impl Dist {
     /// A checked distribution: finite parameters, `lo ≤ hi`, `sd ≥ 0`, `sigma ≥ 0`;
     /// `path` names the parameter in the error.
     pub fn new(kind: &str, a: f64, b: f64, path: &str) -> Result<Dist, StudyError> {
-        let bad = |why: String| Err(StudyError::Dist { path: path.to_string(), why });
+        let bad = |why: DistProblem| Err(StudyError::Dist { path: path.to_string(), why });
         if !(a.is_finite() && b.is_finite()) {
-            return bad(format!("{kind} [{a}, {b}]: both numbers must be finite"));
+            return bad(DistProblem::NotFinite { kind: shown(kind), a, b });
         }
         match kind {
-            "uniform" if a > b => bad(format!("uniform [lo, hi] = [{a}, {b}]: needs lo <= hi")),
-            "uniform" if !(b - a).is_finite() => bad(format!(
-                "uniform [lo, hi] = [{}, {}]: the width hi - lo overflows to inf, so draws would be inf; needs hi - lo <= {}",
-                Num(a),
-                Num(b),
-                Num(f64::MAX)
-            )),
+            "uniform" if a > b => bad(DistProblem::UniformOrder { lo: a, hi: b }),
+            "uniform" if !(b - a).is_finite() => bad(DistProblem::UniformWidth { lo: a, hi: b }),
             "uniform" => Ok(Dist::Uniform { lo: a, hi: b }),
-            "normal" if b < 0.0 => bad(format!("normal [mean, sd] = [{a}, {b}]: needs sd >= 0")),
-            "normal" if !(a.abs() + MAX_SIGMAS * b).is_finite() => bad(format!(
-                "normal [mean, sd] = [{}, {}]: a draw (up to {MAX_SIGMAS} sd from the mean) would overflow to inf",
-                Num(a),
-                Num(b)
-            )),
-            "lognormal" if (a + MAX_SIGMAS * b).exp().is_infinite() => bad(format!(
-                "lognormal [mu, sigma] = [{}, {}]: a draw exp(mu + {MAX_SIGMAS} sigma) would overflow to inf; needs mu + {MAX_SIGMAS} sigma <= {}",
-                Num(a),
-                Num(b),
-                Num(f64::MAX.ln())
-            )),
+            "normal" if b < 0.0 => bad(DistProblem::NegativeSpread { kind: "normal", name: "sd", a, b }),
+            "normal" if !(a.abs() + MAX_SIGMAS * b).is_finite() => {
+                bad(DistProblem::NormalOverflow { mean: a, sd: b, sigmas: MAX_SIGMAS })
+            }
+            "lognormal" if (a + MAX_SIGMAS * b).exp().is_infinite() => {
+                bad(DistProblem::LogNormalOverflow { mu: a, sigma: b, sigmas: MAX_SIGMAS })
+            }
             "normal" => Ok(Dist::Normal { mean: a, sd: b }),
-            "lognormal" if b < 0.0 => bad(format!("lognormal [mu, sigma] = [{a}, {b}]: needs sigma >= 0")),
+            "lognormal" if b < 0.0 => bad(DistProblem::NegativeSpread { kind: "lognormal", name: "sigma", a, b }),
             "lognormal" => Ok(Dist::LogNormal { mu: a, sigma: b }),
-            other => bad(format!("unknown distribution '{other}'; use uniform, normal or lognormal")),
+            other => bad(DistProblem::UnknownKind { kind: shown(other) }),
         }
     }
 

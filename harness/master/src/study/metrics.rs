@@ -1,7 +1,7 @@
 //! The metrics of a study: [`Metric`] (step-response fields and window statistics), the
 //! `alias.metric` columns ([`MetricSpec`]) and their options ([`MetricOptions`]).
 
-use super::StudyError;
+use super::{MetricProblem, StudyError};
 use crate::metrics::StepOptions;
 
 /// Field of [`crate::metrics::StepInfo`] used as a metric.
@@ -90,7 +90,7 @@ impl Metric {
         METRICS.iter().find(|(n, _)| *n == name).map(|(_, m)| *m).ok_or_else(|| StudyError::Metric {
             alias: alias.into(),
             metric: name.into(),
-            why: format!("unknown metric; known: {}", METRICS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")),
+            why: MetricProblem::Unknown { known: METRICS.iter().map(|(n, _)| *n).collect() },
         })
     }
     /// The metric's name in [`METRICS`], e.g. `settling_time`.

@@ -35,12 +35,11 @@ mod shards;
 mod table;
 
 pub use dist::{Dist, SplitMix64};
-use errors::bad;
-pub use errors::{PathProblem, ShardRule, StudyError};
+pub use errors::{DistProblem, GridProblem, MergeProblem, MetricProblem, PathProblem, ShardRule, StudyError};
 pub use metrics::{Metric, MetricOptions, MetricSpec, StepField, METRICS};
 pub use observe::MetricsObserver;
 pub use plan::Plan;
-pub use run::{run_custom, run_rows};
+pub use run::{run_custom, run_rows, Deadline};
 use run::{run_metrics, serialized};
 pub use shards::{Exec, Shard};
 pub use table::{merge, MergeReport, Row, Table};
@@ -48,7 +47,6 @@ pub use table::{merge, MergeReport, Row, Table};
 use crate::desc::SystemDesc;
 use crate::split_path;
 use std::fmt::Write as _;
-use torsion_core::Num;
 
 /// Most rows of one study.
 pub const MAX_RUNS: usize = 1_000_000;
@@ -87,14 +85,14 @@ impl Study {
         options: MetricOptions,
     ) -> Result<Study, StudyError> {
         let plain = |e: crate::Error| e.to_string();
-        desc.builder().map_err(|e| StudyError::Bad { what: format!("the system: {}", plain(e)) })?;
+        desc.builder().map_err(|e| StudyError::System { error: plain(e) })?;
         if !(t_end.is_finite() && t_end > 0.0) {
-            return bad(format!("t_end = {t_end} must be finite and > 0 (s)"));
+            return Err(StudyError::TEnd { t_end });
         }
-        let steps = desc.steps_to(t_end).map_err(|e| StudyError::Bad { what: format!("t_end: {e}") })?;
+        let steps = desc.steps_to(t_end).map_err(|e| StudyError::TEndGrid { why: e.to_string() })?;
         let paths = plan.paths();
         if paths.is_empty() {
-            return bad("the study varies no parameter: give at least one path");
+            return Err(StudyError::NoPath);
         }
         for (j, p) in paths.iter().enumerate() {
             if paths[..j].contains(p) {
@@ -105,45 +103,41 @@ impl Study {
         match &plan {
             Plan::Grid { paths, values, zip } => {
                 for (p, v) in paths.iter().zip(values) {
-                    let g = |why: String| Err(StudyError::Grid { path: p.clone(), why });
+                    let g = |why: GridProblem| Err(StudyError::Grid { path: p.clone(), why });
                     if v.is_empty() {
-                        return g("the array of values is empty".into());
+                        return g(GridProblem::Empty);
                     }
-                    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-                        return g(format!("value {x} is not finite"));
+                    if let Some(&value) = v.iter().find(|x| !x.is_finite()) {
+                        return g(GridProblem::NotFinite { value });
                     }
                     if *zip && v.len() != values[0].len() {
-                        return g(format!(
-                            "zip: {} values, but '{}' has {} (paired arrays must have one length)",
-                            v.len(),
-                            paths[0],
-                            values[0].len()
-                        ));
+                        return g(GridProblem::ZipLength {
+                            len: v.len(),
+                            first: paths[0].clone(),
+                            first_len: values[0].len(),
+                        });
                     }
                 }
                 let n = values.iter().try_fold(1usize, |a, v| a.checked_mul(v.len()));
                 if n.is_none_or(|n| n > MAX_RUNS) {
-                    return bad(format!("the grid has more than {MAX_RUNS} rows (the most one study runs)"));
+                    return Err(StudyError::GridTooLarge { max: MAX_RUNS });
                 }
             }
             Plan::MonteCarlo { n, dists, .. } => {
                 if *n == 0 || *n > MAX_RUNS {
-                    return bad(format!("n = {n} runs: must be in [1, {MAX_RUNS}]"));
+                    return Err(StudyError::Runs { n: *n, max: MAX_RUNS });
                 }
                 if dists.len() != paths.len() {
-                    return bad("one distribution per path");
+                    return Err(StudyError::DistCount { dists: dists.len(), paths: paths.len() });
                 }
             }
         }
         let rows = plan.len();
         if (rows as u64).saturating_mul(steps) > MAX_TOTAL_STEPS {
-            return bad(format!(
-                "{rows} runs x {steps} base steps = {} base steps, more than the limit {MAX_TOTAL_STEPS} of one study",
-                rows as u128 * steps as u128
-            ));
+            return Err(StudyError::TooManySteps { rows, steps, limit: MAX_TOTAL_STEPS });
         }
         if metrics.is_empty() {
-            return bad("no metric: give at least one, e.g. #{ w_l: [\"overshoot\"] }");
+            return Err(StudyError::NoMetric);
         }
         let mut used: Vec<String> = Vec::new();
         let mut keep = Vec::new();
@@ -152,17 +146,16 @@ impl Study {
             let rec = desc.recording.vars.iter().find(|r| r.alias == m.alias).ok_or_else(|| StudyError::Metric {
                 alias: m.alias.clone(),
                 metric: m.metric.name().into(),
-                why: format!(
-                    "'{}' is not a recorded alias; recorded: {}",
-                    m.alias,
-                    desc.recording.vars.iter().map(|r| r.alias.as_str()).collect::<Vec<_>>().join(", ")
-                ),
+                why: MetricProblem::NotRecorded {
+                    alias: m.alias.clone(),
+                    recorded: desc.recording.vars.iter().map(|r| r.alias.clone()).collect(),
+                },
             })?;
             if m.metric == Metric::FracAtLimit && options.limit.is_none_or(|l| !(l.is_finite() && l > 0.0)) {
                 return Err(StudyError::Metric {
                     alias: m.alias.clone(),
                     metric: "frac_at_limit".into(),
-                    why: "needs the option 'limit' (finite, > 0)".into(),
+                    why: MetricProblem::NeedsLimit,
                 });
             }
             let j = match used.iter().position(|p| *p == rec.path) {
@@ -180,22 +173,16 @@ impl Study {
         }
         if let Some((t0, t1)) = options.window {
             if !(t0.is_finite() && t1.is_finite() && t0 <= t1) {
-                return bad(format!("window [{t0}, {t1}]: needs finite t0 <= t1"));
+                return Err(StudyError::Window { t0, t1 });
             }
             let (start, end) = (desc.start_time, t_end);
             if t1 < start || t0 > end {
-                return bad(format!(
-                    "window [{}, {}] s lies outside the run [{}, {}] s: every window metric would be NaN; give a window inside the run",
-                    Num(t0),
-                    Num(t1),
-                    Num(start),
-                    Num(end)
-                ));
+                return Err(StudyError::WindowOutside { t0, t1, start, end });
             }
         }
         if let Some(l) = options.limit {
             if !(options.tol >= 0.0 && options.tol < l) {
-                return bad(format!("tol = {}: needs 0 <= tol < limit = {l}", options.tol));
+                return Err(StudyError::Tol { tol: options.tol, limit: l });
             }
         }
         Ok(Study { desc, t_end, plan, metrics, options, paths: used, keep, alias_index, steps })
@@ -247,18 +234,47 @@ impl Study {
 
     /// One run: the row's description, built and run with the metrics observer.
     pub fn run_row(&self, i: usize) -> Row {
+        self.run_row_until(i, None)
+    }
+
+    fn run_row_until(&self, i: usize, deadline: Option<Deadline>) -> Row {
         let (params, desc) = match self.row_desc(i) {
             Ok(x) => x,
             Err(e) => return Row { run: i, params: self.plan.row(i), metrics: vec![], error: Some(e) },
         };
-        let (metrics, error) = run_metrics(&desc, self.t_end, self, |_| {});
+        let (metrics, error) = match deadline {
+            Some(d) => run_metrics(&desc, self.t_end, self, run::watch(d)),
+            None => run_metrics(&desc, self.t_end, self, |_| {}),
+        };
         Row { run: i, params, metrics, error }
     }
 
     /// Run the rows of `exec.shard` (all when `None`) over `exec.threads` threads;
     /// `progress` is called once per finished row (from the worker threads).
     pub fn run(&self, exec: &Exec, progress: &(dyn Fn() + Sync)) -> Result<Table, StudyError> {
-        let rows = run_rows(self.len(), &serialized(&self.desc, exec), progress, |i| self.run_row(i))?;
+        self.run_until(exec, progress, None)
+    }
+
+    /// [`Study::run`] within `deadline`: once it has passed, the running rows stop (within
+    /// 1024 base steps), no further row starts, and the result is [`StudyError::TimeLimit`]
+    /// with the number of rows that had finished.
+    pub fn run_until(
+        &self,
+        exec: &Exec,
+        progress: &(dyn Fn() + Sync),
+        deadline: Option<Deadline>,
+    ) -> Result<Table, StudyError> {
+        let rows = run_rows(self.len(), &serialized(&self.desc, exec), progress, |i| {
+            if deadline.is_some_and(|d| d.passed()) {
+                return None;
+            }
+            Some(self.run_row_until(i, deadline))
+        })?;
+        if let Some(d) = deadline.filter(|_| rows.iter().any(|r| r.as_ref().is_none_or(stopped))) {
+            let done = rows.iter().flatten().filter(|r| !stopped(r)).count();
+            return Err(StudyError::TimeLimit { limit_s: d.limit.as_secs_f64(), done, rows: rows.len() });
+        }
+        let rows = rows.into_iter().flatten().collect();
         Ok(Table {
             columns: self.columns(),
             n_params: self.paths().len(),
@@ -268,6 +284,11 @@ impl Study {
             total: self.len(),
         })
     }
+}
+
+/// A row stopped by its deadline ([`Deadline`]).
+fn stopped(r: &Row) -> bool {
+    r.error.as_deref().is_some_and(|e| e.contains(run::STOPPED))
 }
 
 /// Check that `path` names a parameter (or input start value) of an instance of `desc`.

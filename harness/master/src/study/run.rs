@@ -4,6 +4,44 @@
 use super::{Exec, Metric, MetricsObserver, Row, Study, StudyError};
 use crate::desc::SystemDesc;
 use rayon::prelude::*;
+use std::time::{Duration, Instant};
+
+/// A wall-clock deadline for the rows of a study (the script runner's `--timeout`): a row
+/// running when it passes stops within 1024 base steps, the rows after it are not started,
+/// and [`super::Study::run_until`] returns [`StudyError::TimeLimit`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Deadline {
+    /// When the time is up.
+    pub at: Instant,
+    /// The time limit it stands for (named in the error).
+    pub limit: Duration,
+}
+
+impl Deadline {
+    /// The time is up.
+    pub fn passed(&self) -> bool {
+        Instant::now() >= self.at
+    }
+}
+
+/// The error text of a row stopped by its [`Deadline`].
+pub(super) const STOPPED: &str = "stopped: the study's time limit was reached";
+
+/// Base steps between two looks at the clock in a row with a [`Deadline`].
+const CLOCK_EVERY: u64 = 1024;
+
+/// An observer that fails the run once `d` has passed (looked at every [`CLOCK_EVERY`] steps).
+pub(super) fn watch(d: Deadline) -> impl FnOnce(&mut crate::SystemBuilder) {
+    move |b| {
+        b.observe(crate::FnObserver(move |k: u64, _t: f64, _v: &crate::SystemView<'_>| {
+            #[allow(clippy::manual_is_multiple_of)] // u64::is_multiple_of needs Rust 1.87 (workspace: 1.85)
+            if k % CLOCK_EVERY == 0 && d.passed() {
+                return Err(crate::Error::Other(STOPPED.into()));
+            }
+            Ok(())
+        }));
+    }
+}
 
 /// Build `desc`, attach a [`MetricsObserver`] for the study's metrics, run to `t_end`:
 /// the metric values, or the error text (with `diverged` metrics set to 1 when the run
@@ -87,7 +125,7 @@ pub fn run_rows<R: Send>(
         Some(t) => rayon::ThreadPoolBuilder::new()
             .num_threads(t)
             .build()
-            .map_err(|e| StudyError::Bad { what: format!("cannot start {t} worker threads: {e}") })
+            .map_err(|e| StudyError::ThreadPool { threads: t, why: e.to_string() })
             .map(|pool| pool.install(work)),
     }
 }

@@ -1,6 +1,5 @@
 //! How a study is run: [`Shard`] (`K/N` of a cluster array job) and [`Exec`] (threads, shard).
 
-use super::errors::bad;
 use super::errors::ShardRule;
 use super::{StudyError, MAX_THREADS};
 
@@ -56,7 +55,7 @@ impl Exec {
     pub fn check(&self) -> Result<(), StudyError> {
         if let Some(n) = self.threads {
             if n == 0 || n > MAX_THREADS {
-                return bad(format!("threads = {n}: must be in [1, {MAX_THREADS}]"));
+                return Err(StudyError::Threads { threads: n, max: MAX_THREADS });
             }
         }
         Ok(())

@@ -7,7 +7,8 @@
 //! `{ "format": "torsion-study-shard", "study": <fingerprint>, "shard": K, "shards": N,
 //! "rows": <rows of the whole study>, "csv": "<stem>.csv" }`.
 
-use super::{Shard, StudyError};
+use super::errors::shown;
+use super::{MergeProblem, Shard, StudyError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use torsion_core::output::{OutFile, Replace};
@@ -57,8 +58,16 @@ const SIDECAR: &str = "torsion-study-shard";
 /// Largest shard sidecar [`merge`] reads (bytes).
 const MAX_SIDECAR_BYTES: u64 = 1 << 20;
 
-fn io(target: &Path) -> impl Fn(std::io::Error) -> StudyError + '_ {
-    move |e| StudyError::Bad { what: format!("{}: {e}", target.display()) }
+fn m(why: MergeProblem) -> StudyError {
+    StudyError::Merge { why }
+}
+
+fn read_err(file: &Path) -> impl Fn(std::io::Error) -> StudyError + '_ {
+    move |e| m(MergeProblem::Read { file: file.to_path_buf(), why: e.to_string() })
+}
+
+fn csv_err(file: &Path) -> impl Fn(csv::Error) -> StudyError + '_ {
+    move |e| m(MergeProblem::Csv { file: file.to_path_buf(), why: e.to_string() })
 }
 
 impl Table {
@@ -111,7 +120,7 @@ impl Table {
     /// The CSV text (module doc).
     pub fn to_csv(&self) -> Result<Vec<u8>, StudyError> {
         let mut w = csv::Writer::from_writer(Vec::new());
-        let e = |x: csv::Error| StudyError::Bad { what: format!("writing the table: {x}") };
+        let e = |x: csv::Error| StudyError::TableText { why: x.to_string() };
         let mut head = vec!["run".to_string()];
         head.extend(self.columns.iter().cloned());
         head.push("error".into());
@@ -127,16 +136,25 @@ impl Table {
             rec.push(r.error.clone().unwrap_or_default());
             w.write_record(&rec).map_err(e)?;
         }
-        w.into_inner().map_err(|x| StudyError::Bad { what: format!("writing the table: {x}") })
+        w.into_inner().map_err(|x| StudyError::TableText { why: x.to_string() })
     }
 
     /// Write the CSV to `path`; a shard also writes its sidecar ([`Table::sidecar_path`],
     /// `<stem>.shard.json`, the file [`merge`] looks for). Nothing else is touched: a stale
     /// sidecar of an earlier sharded run is left to the runner's manifest.
     pub fn write_csv(&self, path: &Path) -> Result<(), StudyError> {
+        self.write_csv_text(path, &self.to_csv()?)
+    }
+
+    /// [`Table::write_csv`] with the table's CSV text `csv` ([`Table::to_csv`]) made already
+    /// (e.g. to charge its size to an output budget before anything is written).
+    pub fn write_csv_text(&self, path: &Path, csv: &[u8]) -> Result<(), StudyError> {
         use torsion_core::output::{write_bytes, Replace};
-        let out = |e: torsion_core::output::OutputError| StudyError::Bad { what: e.to_string() };
-        write_bytes(path, Replace::Listed, &self.to_csv()?).map_err(out)?;
+        let out = |file: &Path| {
+            let file = file.to_path_buf();
+            move |e: torsion_core::output::OutputError| StudyError::Write { file, why: e.to_string() }
+        };
+        write_bytes(path, Replace::Listed, csv).map_err(out(path))?;
         if let Some(s) = self.shard {
             let side = sidecar_path(path);
             let csv = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
@@ -149,7 +167,7 @@ impl Table {
                 csv,
             };
             let text = serde_json::to_string_pretty(&sc).expect("a sidecar serializes") + "\n";
-            write_bytes(&side, Replace::Listed, text.as_bytes()).map_err(out)?;
+            write_bytes(&side, Replace::Listed, text.as_bytes()).map_err(out(&side))?;
         }
         Ok(())
     }
@@ -190,7 +208,7 @@ pub struct MergeReport {
 fn walk(dir: &Path, rel: &Path, out: &mut Vec<PathBuf>) -> Result<(), StudyError> {
     let here = dir.join(rel);
     let mut entries: Vec<PathBuf> =
-        std::fs::read_dir(&here).map_err(io(&here))?.filter_map(|e| e.ok().map(|e| e.path())).collect();
+        std::fs::read_dir(&here).map_err(read_err(&here))?.filter_map(|e| e.ok().map(|e| e.path())).collect();
     entries.sort();
     for p in entries {
         let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
@@ -209,24 +227,25 @@ fn walk(dir: &Path, rel: &Path, out: &mut Vec<PathBuf>) -> Result<(), StudyError
 /// Errors: shards of different studies (fingerprints), different shard counts, a missing
 /// or repeated shard, a CSV whose header or rows do not fit its sidecar.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, StudyError> {
-    let m = |what: String| StudyError::Merge { what };
     if dirs.is_empty() {
-        return Err(m("no shard folder given".into()));
+        return Err(m(MergeProblem::NoFolder));
     }
     let mut rels: Vec<PathBuf> = Vec::new();
     let out_c = out.canonicalize().ok();
     for d in dirs {
         if !d.is_dir() {
-            return Err(m(format!("{} is not a folder", d.display())));
+            return Err(m(MergeProblem::NotAFolder { dir: d.clone() }));
         }
         if let (Some(o), Ok(c)) = (&out_c, d.canonicalize()) {
             if c.starts_with(o) || o.starts_with(&c) {
-                return Err(m(format!(
-                    "--out {} {} the shard folder {}: the merged tables would replace or mix with the shards'; choose an output folder outside every shard folder",
-                    out.display(),
-                    if c == *o { "is" } else if c.starts_with(o) { "contains" } else { "is inside" },
-                    d.display()
-                )));
+                let relation = if c == *o {
+                    "is"
+                } else if c.starts_with(o) {
+                    "contains"
+                } else {
+                    "is inside"
+                };
+                return Err(m(MergeProblem::OutOverlaps { out: out.to_path_buf(), dir: d.clone(), relation }));
             }
         }
         let mut found = Vec::new();
@@ -238,10 +257,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, StudyError> {
         }
     }
     if rels.is_empty() {
-        return Err(m(format!(
-            "no *.shard.json found in {} (run the script with --shard K/N first)",
-            dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
-        )));
+        return Err(m(MergeProblem::NoSidecar { dirs: dirs.to_vec() }));
     }
     rels.sort();
     let mut report = MergeReport { tables: vec![] };
@@ -252,25 +268,23 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, StudyError> {
             if !p.exists() {
                 continue;
             }
-            let text = torsion_core::output::read_text_bounded(&p, MAX_SIDECAR_BYTES).map_err(io(&p))?;
-            let sc: Sidecar =
-                serde_json::from_str(&text).map_err(|e| m(format!("{}: not a shard sidecar: {e}", p.display())))?;
+            let text = torsion_core::output::read_text_bounded(&p, MAX_SIDECAR_BYTES).map_err(read_err(&p))?;
+            let sc: Sidecar = serde_json::from_str(&text)
+                .map_err(|e| m(MergeProblem::NotSidecar { file: p.clone(), why: e.to_string() }))?;
             if sc.format != SIDECAR {
-                return Err(m(format!("{}: format is \"{}\", expected \"{SIDECAR}\"", p.display(), sc.format)));
+                return Err(m(MergeProblem::Format { file: p, found: shown(&sc.format), expected: SIDECAR }));
             }
             parts.push((p, sc));
         }
         let (p0, s0) = &parts[0];
         for (p, s) in &parts[1..] {
             if s.study != s0.study {
-                return Err(m(format!(
-                    "{} and {} are shards of different studies (fingerprints {} and {}): the script, its \
-                     system or the study options differ; merge only the shards of one run",
-                    p0.display(),
-                    p.display(),
-                    s0.study,
-                    s.study
-                )));
+                return Err(m(MergeProblem::DifferentStudies {
+                    first: p0.clone(),
+                    other: p.clone(),
+                    first_study: shown(&s0.study),
+                    other_study: shown(&s.study),
+                }));
             }
             for (field, a, b) in [
                 ("shards", s0.shards.to_string(), s.shards.to_string()),
@@ -278,13 +292,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, StudyError> {
                 ("csv", s0.csv.clone(), s.csv.clone()),
             ] {
                 if a != b {
-                    return Err(m(format!(
-                        "{} and {} differ in \"{field}\": {} and {}",
-                        p0.display(),
-                        p.display(),
-                        torsion_core::clip_text(&a, 200),
-                        torsion_core::clip_text(&b, 200)
-                    )));
+                    return Err(m(MergeProblem::FieldDiffers {
+                        first: p0.clone(),
+                        other: p.clone(),
+                        field,
+                        first_value: shown(&a),
+                        other_value: shown(&b),
+                    }));
                 }
             }
         }
@@ -292,78 +306,63 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, StudyError> {
         let mut seen = vec![false; n];
         for (p, s) in &parts {
             if s.shard >= n {
-                return Err(m(format!("{}: shard {} of {n} is out of range", p.display(), s.shard)));
+                return Err(m(MergeProblem::ShardOutOfRange { file: p.clone(), shard: s.shard, count: n }));
             }
             if seen[s.shard] {
-                return Err(m(format!("{}: shard {} of {n} is given twice", p.display(), s.shard)));
+                return Err(m(MergeProblem::ShardTwice { file: p.clone(), shard: s.shard, count: n }));
             }
             seen[s.shard] = true;
         }
-        let missing: Vec<String> = (0..n).filter(|&k| !seen[k]).map(|k| k.to_string()).collect();
+        let missing: Vec<usize> = (0..n).filter(|&k| !seen[k]).collect();
         if !missing.is_empty() {
-            return Err(m(format!("{}: shard(s) {} of {n} missing", rel.display(), missing.join(", "))));
+            return Err(m(MergeProblem::Missing { table: rel, missing, count: n }));
         }
         let mut header: Option<csv::StringRecord> = None;
         let mut records: Vec<(usize, csv::StringRecord)> = Vec::with_capacity(s0.rows);
         for (p, s) in &parts {
             if s.csv.contains(['/', '\\']) || s.csv.starts_with('.') || !s.csv.ends_with(".csv") {
-                return Err(m(format!("{}: \"csv\" must name a .csv file next to it", p.display())));
+                return Err(m(MergeProblem::CsvName { file: p.clone() }));
             }
             let csv_path = p.with_file_name(&s.csv);
-            torsion_core::output::check_regular(&csv_path).map_err(|e| m(format!("{}: {e}", csv_path.display())))?;
-            let mut r = csv::Reader::from_path(&csv_path).map_err(|e| m(format!("{}: {e}", csv_path.display())))?;
-            let h = r.headers().map_err(|e| m(format!("{}: {e}", csv_path.display())))?.clone();
+            torsion_core::output::check_regular(&csv_path)
+                .map_err(|e| m(MergeProblem::Csv { file: csv_path.clone(), why: e.to_string() }))?;
+            let mut r = csv::Reader::from_path(&csv_path).map_err(csv_err(&csv_path))?;
+            let h = r.headers().map_err(csv_err(&csv_path))?.clone();
             match &header {
                 None => header = Some(h),
-                Some(h0) if *h0 != h => {
-                    return Err(m(format!("{}: its header differs from the other shards'", csv_path.display())))
-                }
+                Some(h0) if *h0 != h => return Err(m(MergeProblem::HeaderDiffers { file: csv_path })),
                 _ => {}
             }
             for rec in r.records() {
-                let rec = rec.map_err(|e| m(format!("{}: {e}", csv_path.display())))?;
+                let rec = rec.map_err(csv_err(&csv_path))?;
                 let run: usize = rec
                     .get(0)
                     .and_then(|x| x.parse().ok())
-                    .ok_or_else(|| m(format!("{}: a row without a run index", csv_path.display())))?;
+                    .ok_or_else(|| m(MergeProblem::NoRunIndex { file: csv_path.clone() }))?;
                 if run % n != s.shard {
-                    return Err(m(format!(
-                        "{}: run {run} does not belong to shard {} of {n}",
-                        csv_path.display(),
-                        s.shard
-                    )));
+                    return Err(m(MergeProblem::WrongShard { file: csv_path, run, shard: s.shard, count: n }));
                 }
                 records.push((run, rec));
             }
         }
         records.sort_by_key(|(i, _)| *i);
         if let Some(w) = records.windows(2).find(|w| w[0].0 == w[1].0) {
-            return Err(m(format!(
-                "{}: run {} is in the shards more than once (each run must be in exactly one shard's table)",
-                rel.display(),
-                w[0].0
-            )));
+            return Err(m(MergeProblem::RunTwice { table: rel, run: w[0].0 }));
         }
         if records.len() != s0.rows || records.iter().enumerate().any(|(k, (i, _))| k != *i) {
-            return Err(m(format!(
-                "{}: the shards hold {} rows, the study has {} (runs 0..{} each once)",
-                rel.display(),
-                records.len(),
-                s0.rows,
-                s0.rows
-            )));
+            return Err(m(MergeProblem::RowCount { table: rel, found: records.len(), rows: s0.rows }));
         }
         let target_dir = out.join(rel.parent().unwrap_or(Path::new("")));
         let target = target_dir.join(&s0.csv);
-        let oerr = |e: torsion_core::output::OutputError| m(e.to_string());
+        let werr = |why: String| m(MergeProblem::Write { file: target.clone(), why });
+        let oerr = |e: torsion_core::output::OutputError| werr(e.to_string());
         let f = OutFile::create(&target, Replace::Listed).map_err(oerr)?;
         let mut w = csv::Writer::from_writer(f);
-        let werr = |e: csv::Error| StudyError::Merge { what: format!("{}: {e}", target.display()) };
-        w.write_record(header.as_ref().expect("a shard CSV has a header")).map_err(werr)?;
+        w.write_record(header.as_ref().expect("a shard CSV has a header")).map_err(|e| werr(e.to_string()))?;
         for (_, rec) in &records {
-            w.write_record(rec).map_err(werr)?;
+            w.write_record(rec).map_err(|e| werr(e.to_string()))?;
         }
-        let f = w.into_inner().map_err(|e| m(format!("{}: {}", target.display(), e.error())))?;
+        let f = w.into_inner().map_err(|e| werr(e.error().to_string()))?;
         f.commit().map_err(oerr)?;
         torsion_core::output::add_to_manifest(&target_dir, std::slice::from_ref(&s0.csv)).map_err(oerr)?;
         report.tables.push((target, s0.rows, n));

@@ -1,5 +1,6 @@
 use super::*;
 use crate::metrics;
+use std::path::PathBuf;
 
 /// The IP bench at q = 0.2751 (bench (0, 5)) with the gains of 000 Fig. 13, as a description.
 fn ip_desc() -> SystemDesc {
@@ -251,4 +252,142 @@ fn merge_names_the_differing_field_the_duplicated_run_and_refuses_a_shard_folder
     std::fs::write(&side, s).unwrap();
     let e = merge(&dirs, &tmp.path().join("m2")).unwrap_err().to_string();
     assert!(e.contains("differ in \"csv\""), "{e}");
+}
+
+#[test]
+fn study_errors_carry_the_option_the_value_and_the_rule_as_fields() {
+    let m = || specs(&[("w_l", "overshoot")]);
+    let o = MetricOptions::default;
+    let new = |t_end: f64, plan: Plan, metrics: Vec<MetricSpec>, opt: MetricOptions| {
+        Study::new(ip_desc(), t_end, plan, metrics, opt).unwrap_err()
+    };
+    let jl = || "plant.Jl".to_string();
+    let e = new(0.2, grid(&["plant.Jl"], &[&[]], false), m(), o());
+    assert_eq!(e, StudyError::Grid { path: jl(), why: GridProblem::Empty });
+    let e = new(0.2, grid(&["plant.Jl"], &[&[1.0, f64::INFINITY]], false), m(), o());
+    assert_eq!(e, StudyError::Grid { path: jl(), why: GridProblem::NotFinite { value: f64::INFINITY } });
+    let e = new(0.2, grid(&["plant.Jl", "ctrl.Kp"], &[&[1.0, 2.0], &[1.0]], true), m(), o());
+    let why = GridProblem::ZipLength { len: 1, first: jl(), first_len: 2 };
+    assert_eq!(e, StudyError::Grid { path: "ctrl.Kp".into(), why });
+    assert_eq!(new(0.2, mc(0, 1), m(), o()), StudyError::Runs { n: 0, max: MAX_RUNS });
+    assert_eq!(new(-1.0, mc(2, 1), m(), o()), StudyError::TEnd { t_end: -1.0 });
+    assert!(matches!(new(0.0005, mc(2, 1), m(), o()), StudyError::TEndGrid { .. }));
+    let e = new(100.0, mc(900_000, 1), m(), o());
+    assert_eq!(e, StudyError::TooManySteps { rows: 900_000, steps: 100_000, limit: MAX_TOTAL_STEPS });
+    assert_eq!(new(0.2, mc(2, 1), vec![], o()), StudyError::NoMetric);
+    let e = new(0.2, mc(2, 1), specs(&[("nope", "overshoot")]), o());
+    let recorded: Vec<String> = ip_desc().recording.vars.iter().map(|r| r.alias.clone()).collect();
+    assert!(recorded.len() >= 2);
+    let why = MetricProblem::NotRecorded { alias: "nope".into(), recorded };
+    assert_eq!(e, StudyError::Metric { alias: "nope".into(), metric: "overshoot".into(), why });
+    let e = new(0.2, mc(2, 1), specs(&[("tau", "frac_at_limit")]), o());
+    let why = MetricProblem::NeedsLimit;
+    assert_eq!(e, StudyError::Metric { alias: "tau".into(), metric: "frac_at_limit".into(), why });
+    let e = Metric::parse("w_l", "wobble").unwrap_err();
+    let why = MetricProblem::Unknown { known: METRICS.iter().map(|(n, _)| *n).collect() };
+    assert_eq!(e, StudyError::Metric { alias: "w_l".into(), metric: "wobble".into(), why });
+    let w = |window| MetricOptions { window: Some(window), ..o() };
+    assert_eq!(new(0.2, mc(2, 1), m(), w((2.0, 1.0))), StudyError::Window { t0: 2.0, t1: 1.0 });
+    let e = new(0.3, mc(2, 1), m(), w((0.5, 1.0)));
+    assert_eq!(e, StudyError::WindowOutside { t0: 0.5, t1: 1.0, start: 0.0, end: 0.3 });
+    let e = new(0.2, mc(2, 1), m(), MetricOptions { limit: Some(3.84), tol: 5.0, ..o() });
+    assert_eq!(e, StudyError::Tol { tol: 5.0, limit: 3.84 });
+    let e = Exec { threads: Some(300), shard: None }.check().unwrap_err();
+    assert_eq!(e, StudyError::Threads { threads: 300, max: MAX_THREADS });
+    let bad = Plan::MonteCarlo { paths: vec![jl()], dists: vec![], n: 2, seed: 1 };
+    assert_eq!(new(0.2, bad, m(), o()), StudyError::DistCount { dists: 0, paths: 1 });
+}
+
+#[test]
+fn distribution_errors_carry_their_parameters_and_clip_a_long_kind() {
+    let d = |kind: &str, a: f64, b: f64| match Dist::new(kind, a, b, "x.y").unwrap_err() {
+        StudyError::Dist { path, why } => {
+            assert_eq!(path, "x.y");
+            why
+        }
+        e => panic!("{e}"),
+    };
+    assert_eq!(d("uniform", 2.0, 1.0), DistProblem::UniformOrder { lo: 2.0, hi: 1.0 });
+    assert_eq!(d("uniform", -1e308, 1e308), DistProblem::UniformWidth { lo: -1e308, hi: 1e308 });
+    assert_eq!(d("normal", 1.0, -1.0), DistProblem::NegativeSpread { kind: "normal", name: "sd", a: 1.0, b: -1.0 });
+    let e = d("lognormal", 1.0, -1.0);
+    assert_eq!(e, DistProblem::NegativeSpread { kind: "lognormal", name: "sigma", a: 1.0, b: -1.0 });
+    assert_eq!(e.to_string(), "lognormal [mu, sigma] = [1, -1]: needs sigma >= 0");
+    assert!(matches!(d("normal", 1e308, 1e308), DistProblem::NormalOverflow { sigmas, .. } if sigmas == 9.0));
+    assert!(matches!(d("lognormal", 700.0, 10.0), DistProblem::LogNormalOverflow { mu, .. } if mu == 700.0));
+    let long = "w".repeat(1_000_000);
+    let DistProblem::UnknownKind { kind } = d(&long, 0.0, 1.0) else { panic!() };
+    assert!(kind.starts_with("www") && kind.chars().count() < 300, "{} characters", kind.chars().count());
+    let DistProblem::NotFinite { kind, .. } = d(&long, f64::NAN, 1.0) else { panic!() };
+    assert!(kind.chars().count() < 300);
+}
+
+#[test]
+fn merge_errors_name_the_files_the_shards_and_the_runs_as_fields() {
+    let st = Study::new(ip_desc(), 0.3, mc(4, 5), specs(&[("w_l", "overshoot")]), short()).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let mut dirs = vec![];
+    for k in 0..2 {
+        let dir = tmp.path().join(format!("s{k}/script"));
+        let t = st.run(&Exec { threads: Some(1), shard: Some(Shard::new(k, 2, "t").unwrap()) }, &|| {}).unwrap();
+        t.write_csv(&dir.join("mc.csv")).unwrap();
+        dirs.push(tmp.path().join(format!("s{k}")));
+    }
+    let why = |r: Result<MergeReport, StudyError>| match r.unwrap_err() {
+        StudyError::Merge { why } => why,
+        e => panic!("{e}"),
+    };
+    assert_eq!(why(merge(&[], &tmp.path().join("m"))), MergeProblem::NoFolder);
+    let e = why(merge(&dirs, &dirs[1]));
+    assert_eq!(e, MergeProblem::OutOverlaps { out: dirs[1].clone(), dir: dirs[1].clone(), relation: "is" });
+    let e = why(merge(&dirs[..1], &tmp.path().join("m")));
+    assert_eq!(e, MergeProblem::Missing { table: PathBuf::from("script/mc.shard.json"), missing: vec![1], count: 2 });
+    let e = why(merge(&[dirs[0].clone(), dirs[0].clone()], &tmp.path().join("m")));
+    assert_eq!(e, MergeProblem::ShardTwice { file: dirs[0].join("script/mc.shard.json"), shard: 0, count: 2 });
+    // shard 1's table holds run 0 (of shard 0)
+    let csv1 = dirs[1].join("script/mc.csv");
+    let text = std::fs::read_to_string(&csv1).unwrap();
+    let row0 = std::fs::read_to_string(dirs[0].join("script/mc.csv")).unwrap().lines().nth(1).unwrap().to_string();
+    std::fs::write(&csv1, format!("{text}{row0}\n")).unwrap();
+    let e = why(merge(&dirs, &tmp.path().join("m")));
+    assert_eq!(e, MergeProblem::WrongShard { file: csv1.clone(), run: 0, shard: 1, count: 2 });
+    std::fs::write(&csv1, &text).unwrap();
+    let side = dirs[1].join("script/mc.shard.json");
+    let s = std::fs::read_to_string(&side).unwrap();
+    std::fs::write(&side, s.replace("\"rows\": 4", "\"rows\": 5")).unwrap();
+    let e = why(merge(&dirs, &tmp.path().join("m")));
+    let first = dirs[0].join("script/mc.shard.json");
+    let want = MergeProblem::FieldDiffers {
+        first,
+        other: side.clone(),
+        field: "rows",
+        first_value: "4".into(),
+        other_value: "5".into(),
+    };
+    assert_eq!(e, want);
+    std::fs::write(&side, s.replace("torsion-study-shard", "other")).unwrap();
+    let e = why(merge(&dirs, &tmp.path().join("m")));
+    assert_eq!(e, MergeProblem::Format { file: side, found: "other".into(), expected: "torsion-study-shard" });
+}
+
+#[test]
+fn a_study_past_its_deadline_stops_its_rows_and_says_how_many_finished() {
+    use std::time::{Duration, Instant};
+    let m = || specs(&[("w_l", "final")]);
+    let exec = Exec { threads: Some(1), shard: None };
+    // a far deadline changes nothing: the same table as without one
+    let st = Study::new(ip_desc(), 0.3, mc(3, 2), m(), MetricOptions::default()).unwrap();
+    let far = Deadline { at: Instant::now() + Duration::from_secs(3600), limit: Duration::from_secs(3600) };
+    assert_eq!(st.run_until(&exec, &|| {}, Some(far)).unwrap(), st.run(&exec, &|| {}).unwrap());
+    // a deadline already passed: no row starts
+    let gone = Deadline { at: Instant::now(), limit: Duration::from_secs(2) };
+    let e = st.run_until(&exec, &|| {}, Some(gone)).unwrap_err();
+    assert_eq!(e, StudyError::TimeLimit { limit_s: 2.0, done: 0, rows: 3 });
+    // rows of 5e6 base steps (seconds each at any speed): the deadline passes inside the first,
+    // which stops within 1024 steps, so none finished
+    let long = Study::new(ip_desc(), 5000.0, mc(2, 2), m(), MetricOptions::default()).unwrap();
+    let soon = Deadline { at: Instant::now() + Duration::from_millis(50), limit: Duration::from_millis(50) };
+    let e = long.run_until(&exec, &|| {}, Some(soon)).unwrap_err();
+    assert_eq!(e, StudyError::TimeLimit { limit_s: 0.05, done: 0, rows: 2 });
+    assert!(e.to_string().contains("after 0 of 2 runs"), "{e}");
 }

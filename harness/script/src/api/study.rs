@@ -16,7 +16,9 @@ use std::rc::Rc;
 use std::sync::RwLock;
 use std::time::{Duration, Instant};
 use torsion_master::metrics::StepOptions;
-use torsion_master::study::{Dist, Exec, Metric, MetricOptions, MetricSpec, Plan, Study, Table as StudyTable};
+use torsion_master::study::{
+    Deadline, Dist, Exec, Metric, MetricOptions, MetricSpec, Plan, Study, StudyError, Table as StudyTable,
+};
 
 static EXEC: RwLock<Exec> = RwLock::new(Exec { threads: None, shard: None });
 
@@ -169,7 +171,14 @@ fn run_study(st: Study, name: String, what: &str) -> Res<Table> {
             bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
         }
     };
-    let t = st.run(&ex, &progress).or_else(|e| err(format!("{what}: {e}")));
+    // the script's time limit holds around the rows too (the engine's hook does not see them)
+    let deadline = context::with(|c| c.deadline.map(|at| Deadline { at, limit: c.limits.timeout }));
+    let t = st.run_until(&ex, &progress, deadline).or_else(|e| match e {
+        StudyError::TimeLimit { .. } => {
+            err(format!("{what}: {e}; `torsion run --timeout SECONDS` changes the script's time limit (stopped)"))
+        }
+        e => err(format!("{what}: {e}")),
+    });
     bar.finish_and_clear();
     let t = t?;
     let dir = context::with(|c| c.out_dir.clone());
@@ -180,10 +189,15 @@ fn run_study(st: Study, name: String, what: &str) -> Res<Table> {
     if let Some(s) = &side {
         context::claim_output(s, what)?;
     }
-    t.write_csv(&path).or_else(|e| err(format!("{what}: {e}")))?;
+    // the table is charged to the output budget before it is written: over the budget, nothing is
+    let text = t.to_csv().or_else(|e| err(format!("{what}: {e}")))?;
+    context::charge_output(text.len() as u64, &format!("{what} table {}", path.display()))?;
+    t.write_csv_text(&path, &text).or_else(|e| err(format!("{what}: {e}")))?;
     let csv = path.display().to_string();
+    if let Some(s) = &side {
+        context::charge_output(std::fs::metadata(s).map_or(0, |m| m.len()), what)?;
+    }
     for p in std::iter::once(&path).chain(&side) {
-        context::charge_output(std::fs::metadata(p).map_or(0, |m| m.len()), what)?;
         context::with(|c| c.outputs.push(p.display().to_string()));
     }
     Ok(Table { t: Rc::new(t), csv })
