@@ -234,7 +234,7 @@ impl System {
     }
     /// Step multiple of an instance.
     pub fn rate(&self, instance: &str) -> Option<u32> {
-        self.core.insts.iter().position(|i| i.name() == instance).map(|i| self.core.info[i].rate)
+        self.core.names.get(instance).map(|i| self.core.info[i].rate)
     }
     /// Warnings about the system's meaning (empty when there is nothing to say): under
     /// [`Coupling::Jacobi`] a sampled instance with direct feedthrough whose feedthrough
@@ -297,7 +297,7 @@ impl System {
     }
     /// An instance by name (read-only; change values with [`System::set`]).
     pub fn instance(&self, name: &str) -> Option<&Instance> {
-        self.core.insts.iter().find(|i| i.name() == name)
+        self.core.names.get(name).map(|i| &self.core.insts[i])
     }
     /// Instance names in insertion order.
     pub fn instance_names(&self) -> Vec<&str> {

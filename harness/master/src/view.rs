@@ -136,7 +136,8 @@ impl<'a> SystemView<'a> {
     }
     /// An instance by name.
     pub fn instance(&self, name: &str) -> Option<&'a Instance> {
-        self.core.insts.iter().find(|i| i.name() == name)
+        let core: &'a Core = self.core;
+        core.names.get(name).map(|i| &core.insts[i])
     }
     /// All instances in insertion order.
     pub fn instances(&self) -> &'a [Instance] {

@@ -14,6 +14,7 @@ use crate::error::Error;
 use crate::fmu::{fmu_variables, torsion_config, FmuVar};
 use crate::ssd::*;
 use roxmltree::{Document, Node};
+use std::collections::HashMap;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use torsion_core::{Causality, VarType};
@@ -23,13 +24,24 @@ type R<T> = Result<T, Error>;
 
 struct Ctx<'a> {
     file: &'a str,
-    doc: &'a Document<'a>,
+    /// Byte offsets of the line starts of the document's text.
+    lines: Vec<usize>,
 }
 
-impl Ctx<'_> {
+impl<'a> Ctx<'a> {
+    fn new(file: &'a str, doc: &Document) -> Self {
+        let text = doc.input_text();
+        let lines = std::iter::once(0).chain(text.match_indices('\n').map(|(i, _)| i + 1)).collect();
+        Ctx { file, lines }
+    }
+    /// The 1-based line of byte offset `pos`, by binary search (roxmltree's `text_pos_at`
+    /// scans the text from its start: one label per element made reading O(size²)).
+    fn line(&self, pos: usize) -> usize {
+        self.lines.partition_point(|&s| s <= pos)
+    }
     /// `<prefix:Name name="..."> (line L)` of node `n`.
     fn name(&self, n: Node) -> String {
-        let pos = self.doc.text_pos_at(n.range().start);
+        let row = self.line(n.range().start);
         let prefix = match n.tag_name().namespace() {
             Some(NS_SSD) => "ssd:",
             Some(NS_SSC) => "ssc:",
@@ -38,7 +50,7 @@ impl Ctx<'_> {
             _ => "",
         };
         let label = n.attribute("name").map(|s| format!(" name=\"{s}\"")).unwrap_or_default();
-        format!("<{prefix}{}{label}> (line {})", n.tag_name().name(), pos.row)
+        format!("<{prefix}{}{label}> (line {row})", n.tag_name().name())
     }
     fn err(&self, n: Node, msg: impl Into<String>) -> Error {
         Error::at(self.file, self.name(n), msg)
@@ -178,7 +190,7 @@ struct Parsed {
 fn parse(text: &str, file: &str, archive: Option<&Archive>) -> R<Parsed> {
     let doc = Document::parse(text)
         .map_err(|e| Error::at(file, "SystemStructure.ssd", format!("not well-formed XML: {e}")))?;
-    let c = Ctx { file, doc: &doc };
+    let c = Ctx::new(file, &doc);
     let root = doc.root_element();
     if !is(root, NS_SSD, "SystemStructureDescription") {
         return Err(c.err(
@@ -347,17 +359,26 @@ fn parse(text: &str, file: &str, archive: Option<&Archive>) -> R<Parsed> {
     }
     // Unit conversions: a connection between connectors of different units is refused
     // unless both units are the same base-unit product without factor or offset.
+    // (looked up by hash: the check is linear in the numbers of connections, connectors and units)
+    let mut connector_unit: HashMap<(&str, &str), Option<&str>> = HashMap::new();
+    for x in &components {
+        for y in &x.connectors {
+            connector_unit.entry((x.name.as_str(), y.name.as_str())).or_insert(y.unit.as_deref());
+        }
+    }
+    let mut unit_def: HashMap<&str, &Vec<(String, i32)>> = HashMap::new();
+    for (n, b) in &units {
+        unit_def.entry(n.as_str()).or_insert(b);
+    }
+    let mut unit_plain: HashMap<&str, bool> = HashMap::new();
+    for (n, p) in &unit_factor {
+        unit_plain.entry(n.as_str()).or_insert(*p);
+    }
     for (j, (se, sc, ee, ec)) in connections.iter().enumerate() {
-        let unit = |e: &str, k: &str| {
-            components
-                .iter()
-                .find(|x| x.name == e)
-                .and_then(|x| x.connectors.iter().find(|y| y.name == k))
-                .and_then(|y| y.unit.clone())
-        };
+        let unit = |e: &str, k: &str| connector_unit.get(&(e, k)).copied().flatten();
         if let (Some(a), Some(b)) = (unit(se, sc), unit(ee, ec)) {
-            let def = |u: &str| units.iter().find(|(n, _)| n == u).map(|(_, b)| b.clone());
-            let plain = |u: &str| unit_factor.iter().find(|(n, _)| n == u).map(|(_, p)| *p).unwrap_or(true);
+            let def = |u: &str| unit_def.get(u).copied();
+            let plain = |u: &str| unit_plain.get(u).copied().unwrap_or(true);
             if a != b && (def(&a) != def(&b) || !plain(&a) || !plain(&b)) {
                 return Err(Error::at(
                     file,
@@ -441,7 +462,7 @@ fn component(c: &Ctx, el: Node, archive: Option<&Archive>) -> R<(Component, Labe
                             let text = String::from_utf8(bytes).map_err(|_| Error::at(&file, src, "not UTF-8"))?;
                             let d = Document::parse(&text)
                                 .map_err(|e| Error::at(&file, src, format!("not well-formed XML: {e}")))?;
-                            let cc = Ctx { file: &file, doc: &d };
+                            let cc = Ctx::new(&file, &d);
                             parameter_set(&cc, d.root_element(), prefix, &mut bindings)?;
                         }
                         None => {
@@ -621,6 +642,64 @@ fn unpack_resources(bytes: &[u8], file: &str, dir: &Path) -> R<()> {
     Ok(())
 }
 
+/// An FMU of the archive as the components using it see it.
+struct Loaded {
+    kind: Kind,
+    args: torsion_blocks::Args,
+    params: torsion_master::desc::Params,
+    vars: Vec<FmuVar>,
+    /// Index into `vars` by name (the first variable of a name).
+    by_name: HashMap<String, usize>,
+    /// Its file is in [`cache_root`] (a foreign FMU).
+    cached: bool,
+}
+
+/// Unpack and read the FMU `comp.source` of `archive` (`label`: the component, in errors).
+fn load_fmu(archive: &Archive, file: &str, ssd_file: &str, comp: &Component, label: &str) -> R<Loaded> {
+    let file_name = |source: &str| Path::new(source).file_name().map(|f| f.to_string_lossy().into_owned());
+    let bytes = archive
+        .get(file, &comp.source)?
+        .ok_or_else(|| Error::at(ssd_file, label, format!("the FMU '{}' is not in the archive", comp.source)))?;
+    let fmu_file = format!("{file}!{}", comp.source);
+    let cfg = torsion_config(&bytes, &fmu_file)?;
+    let mut cached = false;
+    let (kind, args, params, vars) = match cfg {
+        Some(cfg) => {
+            let needs_files = cfg.args.values().any(|a| matches!(a, torsion_fmi::config::ArgValue::Resource(_)));
+            let res = if needs_files {
+                let name = file_name(&comp.source).unwrap_or_else(|| "model.fmu".into());
+                let key = cache_fmu(&bytes, &name, true, &fmu_file)?;
+                Some(cache_root().join(key).join("resources"))
+            } else {
+                None
+            };
+            let args = cfg.block_args(res.as_deref()).map_err(|e| Error::at(&fmu_file, "resources/torsion.json", e))?;
+            let block = torsion_blocks::create(&cfg.kind, &args)
+                .map_err(|e| Error::at(&fmu_file, "resources/torsion.json", e.to_string()))?;
+            let vars = FmuVar::of_block(block.spec());
+            let mut params = torsion_master::desc::Params::default();
+            for (n, x) in &cfg.values {
+                params.set(n, *x);
+            }
+            (Kind::Block(cfg.kind.clone()), args, params, vars)
+        }
+        None => {
+            let vars = fmu_variables(&bytes, &fmu_file)?;
+            let Some(name) = file_name(&comp.source) else {
+                return Err(Error::at(ssd_file, label, format!("source=\"{}\" names no file", comp.source)));
+            };
+            let key = cache_fmu(&bytes, &name, false, &fmu_file)?;
+            cached = true;
+            (Kind::Fmu(format!("{key}/{name}")), Default::default(), Default::default(), vars)
+        }
+    };
+    let mut by_name = HashMap::with_capacity(vars.len());
+    for (i, v) in vars.iter().enumerate() {
+        by_name.entry(v.name.clone()).or_insert(i);
+    }
+    Ok(Loaded { kind, args, params, vars, by_name, cached })
+}
+
 /// Read the `.ssp` archive (or a folder holding `SystemStructure.ssd`) at `path` into a
 /// checked description (module doc). A foreign FMU is copied out of the archive into the
 /// import cache ([`cache_root`], one folder per distinct FMU, see `cache_fmu`), which
@@ -650,52 +729,23 @@ pub fn import(path: &Path) -> R<SystemDesc> {
     desc.start_time = ssd.start_time;
     desc.stop_time = ssd.stop_time;
     let mut uses_cache = false;
-    let file_name = |source: &str| Path::new(source).file_name().map(|f| f.to_string_lossy().into_owned());
-    let mut vars_of: Vec<Vec<FmuVar>> = Vec::new();
+    // each FMU of the archive is unpacked and read once, however many components it serves
+    let mut loaded: HashMap<&str, std::rc::Rc<Loaded>> = HashMap::new();
     for (ci, comp) in ssd.components.iter().enumerate() {
         let (label, klabels, blabels) = &p.labels[ci];
-        let bytes = archive.get(&file, &comp.source)?.ok_or_else(|| {
-            Error::at(&ssd_file, label.clone(), format!("the FMU '{}' is not in the archive", comp.source))
-        })?;
-        let fmu_file = format!("{file}!{}", comp.source);
-        let cfg = torsion_config(&bytes, &fmu_file)?;
-        let (kind, args, mut params, vars) = match cfg {
-            Some(cfg) => {
-                let needs_files = cfg.args.values().any(|a| matches!(a, torsion_fmi::config::ArgValue::Resource(_)));
-                let res = if needs_files {
-                    let name = file_name(&comp.source).unwrap_or_else(|| "model.fmu".into());
-                    let key = cache_fmu(&bytes, &name, true, &fmu_file)?;
-                    Some(cache_root().join(key).join("resources"))
-                } else {
-                    None
-                };
-                let args =
-                    cfg.block_args(res.as_deref()).map_err(|e| Error::at(&fmu_file, "resources/torsion.json", e))?;
-                let block = torsion_blocks::create(&cfg.kind, &args)
-                    .map_err(|e| Error::at(&fmu_file, "resources/torsion.json", e.to_string()))?;
-                let vars = FmuVar::of_block(block.spec());
-                let mut params = torsion_master::desc::Params::default();
-                for (n, x) in &cfg.values {
-                    params.set(n, *x);
-                }
-                (Kind::Block(cfg.kind.clone()), args, params, vars)
-            }
+        let l = match loaded.get(comp.source.as_str()) {
+            Some(l) => l.clone(),
             None => {
-                let vars = fmu_variables(&bytes, &fmu_file)?;
-                let Some(name) = file_name(&comp.source) else {
-                    return Err(Error::at(
-                        &ssd_file,
-                        label.clone(),
-                        format!("source=\"{}\" names no file", comp.source),
-                    ));
-                };
-                let key = cache_fmu(&bytes, &name, false, &fmu_file)?;
-                uses_cache = true;
-                (Kind::Fmu(format!("{key}/{name}")), Default::default(), Default::default(), vars)
+                let l = std::rc::Rc::new(load_fmu(&archive, &file, &ssd_file, comp, label)?);
+                loaded.insert(comp.source.as_str(), l.clone());
+                l
             }
         };
+        uses_cache |= l.cached;
+        let (kind, args, mut params, vars) = (l.kind.clone(), l.args.clone(), l.params.clone(), &l.vars);
+        let by_name = &l.by_name;
         for (k, kl) in comp.connectors.iter().zip(klabels) {
-            let Some(v) = vars.iter().find(|v| v.name == k.name) else {
+            let Some(v) = by_name.get(k.name.as_str()).map(|&i| &vars[i]) else {
                 return Err(Error::at(
                     &ssd_file,
                     format!("{label} {kl}"),
@@ -715,18 +765,19 @@ pub fn import(path: &Path) -> R<SystemDesc> {
                 ));
             }
         }
-        for (j, (b, bl)) in comp.bindings.iter().zip(blabels).enumerate() {
+        let mut bound: HashMap<&str, &String> = HashMap::with_capacity(comp.bindings.len());
+        for (b, bl) in comp.bindings.iter().zip(blabels) {
             let at = || format!("{label} {bl}");
-            if let Some((_, first)) = comp.bindings[..j].iter().zip(blabels).find(|(o, _)| o.name == b.name) {
+            if let Some(first) = bound.insert(b.name.as_str(), bl) {
                 return Err(Error::at(
                     &ssd_file,
                     at(),
                     format!("duplicate binding: '{}' is already bound by {first}; bind each parameter once", b.name),
                 ));
             }
-            let ok = vars
-                .iter()
-                .find(|v| v.name == b.name)
+            let ok = by_name
+                .get(b.name.as_str())
+                .map(|&i| &vars[i])
                 .filter(|v| matches!(v.causality, Causality::Parameter | Causality::Input));
             if let Some(v) = ok {
                 let fits = b.ty == v.ty || (b.ty == VarType::Integer && v.ty == VarType::Real);
@@ -782,14 +833,19 @@ pub fn import(path: &Path) -> R<SystemDesc> {
             }
         }
         desc.instances.push(inst);
-        vars_of.push(vars);
+    }
+    let mut component_of: HashMap<&str, usize> = HashMap::with_capacity(ssd.components.len());
+    let mut connectors: std::collections::HashSet<(usize, &str)> = std::collections::HashSet::new();
+    for (ci, x) in ssd.components.iter().enumerate() {
+        component_of.entry(x.name.as_str()).or_insert(ci);
+        connectors.extend(x.connectors.iter().map(|k| (ci, k.name.as_str())));
     }
     for (j, (se, sc, ee, ec)) in ssd.connections.iter().enumerate() {
         for (e, k) in [(se, sc), (ee, ec)] {
-            let Some(ci) = ssd.components.iter().position(|x| &x.name == e) else {
+            let Some(&ci) = component_of.get(e.as_str()) else {
                 return Err(Error::at(&ssd_file, p.conn_labels[j].clone(), format!("there is no component '{e}'")));
             };
-            if !ssd.components[ci].connectors.iter().any(|x| &x.name == k) {
+            if !connectors.contains(&(ci, k.as_str())) {
                 return Err(Error::at(
                     &ssd_file,
                     p.conn_labels[j].clone(),
@@ -816,9 +872,13 @@ pub fn import(path: &Path) -> R<SystemDesc> {
             desc.recording.every = x.every;
             desc.recording.vars = x.records.iter().map(|(p, a)| Record { path: p.clone(), alias: a.clone() }).collect();
             desc.changes = x.changes.iter().map(|(t, p, v)| Change { t: *t, path: p.clone(), value: *v }).collect();
+            let mut index: HashMap<String, usize> = HashMap::with_capacity(desc.instances.len());
+            for (i, d) in desc.instances.iter().enumerate() {
+                index.entry(d.name.clone()).or_insert(i);
+            }
             for (name, m) in &x.rates {
-                if let Some(i) = desc.instances.iter_mut().find(|i| &i.name == name) {
-                    i.rate = Some(*m);
+                if let Some(&i) = index.get(name) {
+                    desc.instances[i].rate = Some(*m);
                 }
             }
         }
