@@ -35,9 +35,16 @@ impl FmuVar {
     }
 }
 
-/// The bytes of entry `name` of the zip `bytes`, `None` if it has no such entry.
+/// The bytes of entry `name` of the zip `bytes`, `None` if it has no such entry (at most
+/// [`torsion_core::output::MAX_ENTRY_BYTES`]).
 pub fn entry(bytes: &[u8], file: &str, name: &str) -> Result<Option<Vec<u8>>, Error> {
-    use torsion_core::output::{MAX_ARCHIVE_ENTRIES, MAX_ENTRY_BYTES};
+    entry_bounded(bytes, file, name, torsion_core::output::MAX_ENTRY_BYTES, "per entry")
+}
+
+/// [`entry`] bounded at `limit` bytes (`what` names the bound in the error, e.g. `per entry`),
+/// declared and while unpacking: no more than `limit + 1` bytes are ever unpacked.
+pub fn entry_bounded(bytes: &[u8], file: &str, name: &str, limit: u64, what: &str) -> Result<Option<Vec<u8>>, Error> {
+    use torsion_core::output::MAX_ARCHIVE_ENTRIES;
     let mut z = zip::ZipArchive::new(Cursor::new(bytes)).map_err(|e| Error::at(file, "(archive)", zip_error(&e)))?;
     if z.len() > MAX_ARCHIVE_ENTRIES {
         return Err(Error::at(
@@ -50,22 +57,17 @@ pub fn entry(bytes: &[u8], file: &str, name: &str) -> Result<Option<Vec<u8>>, Er
         Ok(e) => e,
         Err(_) => return Ok(None),
     };
-    let too_big = |n: u64| {
-        Error::at(
-            file,
-            name,
-            format!("{n} bytes uncompressed, more than the limit of {MAX_ENTRY_BYTES} bytes per entry"),
-        )
-    };
-    if e.size() > MAX_ENTRY_BYTES {
+    let too_big =
+        |n: u64| Error::at(file, name, format!("{n} bytes uncompressed, more than the limit of {limit} bytes {what}"));
+    if e.size() > limit {
         return Err(too_big(e.size()));
     }
     let mut out = Vec::with_capacity(e.size() as usize);
     (&mut e)
-        .take(MAX_ENTRY_BYTES + 1)
+        .take(limit + 1)
         .read_to_end(&mut out)
         .map_err(|x| Error::at(file, name, format!("cannot read: {}", io_zip_error(&x))))?;
-    if out.len() as u64 > MAX_ENTRY_BYTES {
+    if out.len() as u64 > limit {
         return Err(too_big(out.len() as u64));
     }
     Ok(Some(out))
@@ -91,13 +93,15 @@ pub(crate) fn io_zip_error(e: &std::io::Error) -> String {
 }
 
 /// The variables of the FMU `bytes` (named `file` in errors), read by the one model-description
-/// reader ([`torsion_fmi_schema::read_from`], bounded): the FMI 2 and FMI 3 scalars of types torsion
+/// reader ([`torsion_fmi_schema::read_from`]) under its one bound ([`torsion_fmi_schema::MAX_BYTES`],
+/// applied while the entry is unpacked): the FMI 2 and FMI 3 scalars of types torsion
 /// connects (Real / Float32 / Float64, the integer types and Enumeration, Boolean); String, Binary,
 /// Clock and array variables are left out.
 pub fn fmu_variables(bytes: &[u8], file: &str) -> Result<Vec<FmuVar>, Error> {
-    let md = entry(bytes, file, "modelDescription.xml")?
+    let opts = schema::ReadOptions::default();
+    let md = entry_bounded(bytes, file, "modelDescription.xml", opts.max_bytes, "for a modelDescription.xml")?
         .ok_or_else(|| Error::at(file, "modelDescription.xml", "the FMU has no modelDescription.xml"))?;
-    let md = schema::read_from(md.as_slice(), &schema::ReadOptions::default()).map_err(|e| {
+    let md = schema::read_from(md.as_slice(), &opts).map_err(|e| {
         let element = if e.line > 0 {
             format!("modelDescription.xml:{}:{}", e.line, e.column)
         } else {
@@ -136,5 +140,39 @@ pub fn torsion_config(bytes: &[u8], file: &str) -> Result<Option<FmuConfig>, Err
             let text = String::from_utf8_lossy(&b);
             FmuConfig::from_json(&text).map(Some).map_err(|e| Error::at(file, "resources/torsion.json", e))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn zip_of(name: &str, body: &[u8]) -> Vec<u8> {
+        let mut w = zip::ZipWriter::new(Cursor::new(Vec::new()));
+        w.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
+        w.write_all(body).unwrap();
+        w.finish().unwrap().into_inner()
+    }
+
+    #[test]
+    fn an_entry_over_its_bound_is_refused_with_the_bound_and_a_model_description_has_the_readers_bound() {
+        let z = zip_of("modelDescription.xml", &vec![b' '; 10_000]);
+        let e = entry_bounded(&z, "m.fmu", "modelDescription.xml", 1000, "for a modelDescription.xml").unwrap_err();
+        let e = e.to_string();
+        assert!(
+            e.contains("m.fmu")
+                && e.contains("10000 bytes uncompressed, more than the limit of 1000 bytes for a modelDescription.xml"),
+            "{e}"
+        );
+        assert_eq!(entry_bounded(&z, "m.fmu", "modelDescription.xml", 10_000, "x").unwrap().unwrap().len(), 10_000);
+        assert!(entry(&z, "m.fmu", "other").unwrap().is_none());
+        // the reader's bound is the one bound of fmu_variables: below it, the text is parsed
+        let e = fmu_variables(&z, "m.fmu").unwrap_err().to_string();
+        assert!(e.contains("modelDescription.xml") && !e.contains("more than the limit"), "{e}");
+        assert!(
+            schema::ReadOptions::default().max_bytes == schema::MAX_BYTES
+                && schema::MAX_BYTES < torsion_core::output::MAX_ENTRY_BYTES
+        );
     }
 }

@@ -161,6 +161,36 @@ fn bad_ssp_files_are_one_clear_error_naming_file_and_element() {
     );
     let e = import_err(&dup);
     assert!(e.contains("duplicate binding: 'Kp' is already bound"), "{e}");
+    // the binding unit rule: a unit other than the FMU's is refused (no conversion), the FMU's own is read
+    let in_unit = |unit: &str| {
+        move |s: &str| {
+            let (a, b) = kp(s);
+            let value = &s[a..b];
+            let v = value.find("value=\"").unwrap() + "value=\"".len();
+            let end = v + value[v..].find('"').unwrap();
+            format!(
+                "{}<ssv:Parameter name=\"Kp\"><ssv:Real value=\"{}\" unit=\"{unit}\"/></ssv:Parameter>{}",
+                &s[..a],
+                &value[v..end],
+                &s[b..]
+            )
+        }
+    };
+    let other = with_ssd(&p, "binding_unit.ssp", in_unit("N.m/rad"), None);
+    let e = import_err(&other);
+    assert!(
+        e.contains("<ssv:Parameter name=\"Kp\">")
+            && e.contains("binding unit mismatch: 'Kp' is given in 'N.m/rad'")
+            && e.contains("declares it in 'N.m.s/rad'"),
+        "{e}"
+    );
+    let same = with_ssd(&p, "binding_same_unit.ssp", in_unit("N.m.s/rad"), None);
+    let d = import(&same).unwrap();
+    let ctrl = d.instances.iter().find(|i| i.name == "ctrl").unwrap();
+    assert_eq!(
+        ctrl.params.get("Kp"),
+        import(&p).unwrap().instances.iter().find(|i| i.name == "ctrl").unwrap().params.get("Kp")
+    );
     // unsupported features: nested system, linear transformation with a factor, parameter mapping, signal dictionary
     let nest = with_ssd(
         &p,
