@@ -962,3 +962,39 @@ impl Drop for RawInstance {
         unsafe { free(c) };
     }
 }
+
+#[cfg(test)]
+mod log_tests {
+    use super::*;
+    use torsion_core::log::MemoryLog;
+
+    /// An FMU's log message of a megabyte (through the C logger's entry point) is cut to
+    /// [`MAX_LOG_MESSAGE_CHARS`] with a note, in the log and in the last message that error
+    /// messages (and from them study error cells, summary.json and stdout) quote.
+    #[test]
+    fn a_megabyte_log_message_is_cut_to_1000_characters_in_the_log_and_the_last_message() {
+        let log = MemoryLog::new();
+        let env = LogEnv { instance: "fmu".into(), sink: Arc::new(log.clone()), last: Mutex::new(String::new()) };
+        let long = CString::new("é".repeat(1 << 20)).unwrap();
+        let cat = CString::new("c".repeat(5000)).unwrap();
+        unsafe {
+            torsion_fmu_log_text(&env as *const LogEnv as *mut c_void, std::ptr::null(), 3, cat.as_ptr(), long.as_ptr())
+        };
+        let r = log.records();
+        assert_eq!(r.len(), 1);
+        let m = &r[0].message;
+        assert!(
+            m.starts_with(&"é".repeat(MAX_LOG_MESSAGE_CHARS)) && m.ends_with("... (1048576 characters)"),
+            "{}",
+            &m[m.len() - 40..]
+        );
+        assert_eq!(m.chars().count(), MAX_LOG_MESSAGE_CHARS + "... (1048576 characters)".len());
+        assert!(r[0].category.chars().count() < 300 && r[0].level == Level::Error);
+        let last = env.last_message();
+        assert!(
+            last.chars().count() < MAX_LOG_MESSAGE_CHARS + 300 && last.contains("(1048576 characters)"),
+            "{} chars",
+            last.len()
+        );
+    }
+}
