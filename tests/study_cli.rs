@@ -138,3 +138,22 @@ fn shard_sidecars_are_in_the_manifest_and_user_files_of_that_name_are_left_alone
     assert!(text.contains("mc.shard.json") && text.contains("was not written by torsion"), "{text}");
     assert_eq!(read(side), b"mine");
 }
+
+#[test]
+fn a_study_table_over_the_output_budget_is_refused_before_it_is_written() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("o");
+    let f = fixture("mc.rhai");
+    let (ok, text) = torsion(&["run", f.to_str().unwrap(), "--out", out.to_str().unwrap(), "--max-output", "200"], &[]);
+    assert!(!ok, "{text}");
+    assert!(
+        text.contains("monte_carlo table")
+            && text.contains("mc.csv: output limit: the script's files would total")
+            && text.contains("more than the limit of 200 bytes (`torsion run --max-output BYTES` changes it)"),
+        "{text}"
+    );
+    assert!(!out.join("mc/mc.csv").exists(), "nothing is written over the budget");
+    // with room for it, the same script writes the table
+    let (ok, text) = torsion(&["run", f.to_str().unwrap(), "--out", out.to_str().unwrap()], &[]);
+    assert!(ok && out.join("mc/mc.csv").exists(), "{text}");
+}
