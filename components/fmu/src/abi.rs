@@ -977,6 +977,7 @@ mod log_tests {
         let env = LogEnv { instance: "fmu".into(), sink: Arc::new(log.clone()), last: Mutex::new(String::new()) };
         let long = CString::new("é".repeat(1 << 20)).unwrap();
         let cat = CString::new("c".repeat(5000)).unwrap();
+        // SAFETY: `env` is a live LogEnv and the strings are NUL-terminated CStrings that outlive the call.
         unsafe {
             torsion_fmu_log_text(&env as *const LogEnv as *mut c_void, std::ptr::null(), 3, cat.as_ptr(), long.as_ptr())
         };

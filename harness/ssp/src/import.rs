@@ -379,7 +379,7 @@ fn parse(text: &str, file: &str, archive: Option<&Archive>) -> R<Parsed> {
         if let (Some(a), Some(b)) = (unit(se, sc), unit(ee, ec)) {
             let def = |u: &str| unit_def.get(u).copied();
             let plain = |u: &str| unit_plain.get(u).copied().unwrap_or(true);
-            if a != b && (def(&a) != def(&b) || !plain(&a) || !plain(&b)) {
+            if a != b && (def(a) != def(b) || !plain(a) || !plain(b)) {
                 return Err(Error::at(
                     file,
                     conn_labels[j].clone(),

@@ -229,13 +229,12 @@ fn hostile(md: &str, how: u8) -> String {
         2 => first(md, "start=\"", "-INF"),
         3 => {
             // the second variable takes the first's value reference
-            let i = md.find("valueReference=\"").map(|i| i + "valueReference=\"".len()).unwrap_or(0);
-            let vr = &md[i..i + md[i..].find('"').unwrap_or(0)];
-            let j = md[i..].find("valueReference=\"").map(|j| i + j);
-            match j {
-                Some(j) => first(&format!("{}{}", &md[..j], &md[j..]), &md[j..j + 16].to_string(), vr),
-                None => md.to_string(),
-            }
+            const KEY: &str = "valueReference=\"";
+            let value = |i: usize| (i, i + md[i..].find('"').unwrap_or(0));
+            let Some(i) = md.find(KEY).map(|i| i + KEY.len()) else { return md.to_string() };
+            let Some(j) = md[i..].find(KEY).map(|j| i + j + KEY.len()) else { return md.to_string() };
+            let ((a, b), (c, d)) = (value(i), value(j));
+            format!("{}{}{}", &md[..c], &md[a..b], &md[d..])
         }
         4 => md.replacen(
             "<ModelVariables>",

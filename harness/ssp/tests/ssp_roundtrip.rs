@@ -162,7 +162,7 @@ fn bad_ssp_files_are_one_clear_error_naming_file_and_element() {
     let e = import_err(&dup);
     assert!(e.contains("duplicate binding: 'Kp' is already bound"), "{e}");
     // the binding unit rule: a unit other than the FMU's is refused (no conversion), the FMU's own is read
-    let in_unit = |unit: &str| {
+    let in_unit = |unit: &'static str| {
         move |s: &str| {
             let (a, b) = kp(s);
             let value = &s[a..b];
