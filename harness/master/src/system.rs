@@ -232,7 +232,7 @@ impl System {
     }
     /// Step multiple of an instance.
     pub fn rate(&self, instance: &str) -> Option<u32> {
-        self.core.insts.iter().position(|i| i.name() == instance).map(|i| self.core.info[i].rate)
+        self.core.names.get(instance).map(|i| self.core.info[i].rate)
     }
     /// Warnings about the system's meaning (empty when there is nothing to say): under
     /// [`Coupling::Jacobi`] a sampled instance with direct feedthrough whose feedthrough
@@ -295,7 +295,7 @@ impl System {
     }
     /// An instance by name (read-only; change values with [`System::set`]).
     pub fn instance(&self, name: &str) -> Option<&Instance> {
-        self.core.insts.iter().find(|i| i.name() == name)
+        self.core.names.get(name).map(|i| &self.core.insts[i])
     }
     /// Instance names in insertion order.
     pub fn instance_names(&self) -> Vec<&str> {
@@ -321,7 +321,7 @@ impl System {
     pub fn set(&mut self, path: &str, value: f64) -> Result<(), Error> {
         self.ensure_running()?;
         let (i, v) = split_path(path)?;
-        let id = crate::view::resolve_in(&self.core.insts, i, v)?;
+        let id = crate::view::resolve_in(&self.core.insts, &self.core.names, i, v)?;
         self.core.set_checked(id, value)?;
         if self.core.coupling == Coupling::GaussSeidel {
             self.recompute()?;
