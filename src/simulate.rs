@@ -5,7 +5,9 @@
 //! `SystemStructure.ssd`) is imported first (`torsion_ssp::import`, docs/ssp.md). The master's
 //! warnings (`System::warnings`) go to stderr. The run is bounded like a script's run (base
 //! steps, recorded values: checked before anything is allocated) and its CSV by
-//! `--max-output` (the writer stops there and leaves no file).
+//! `--max-output` (the writer stops there and leaves no file). An instance that ends the
+//! simulation (an FMU's `terminateSimulation`; docs/fmi.md) ends the run there: the CSV holds
+//! the rows up to that point, stderr and the summary line say which instance ended it and when.
 
 use anyhow::Context;
 use std::io::Write;
@@ -68,6 +70,8 @@ pub struct Simulated {
     pub steps: u64,
     /// The end time run to (s).
     pub t_end: f64,
+    /// An instance ended the simulation before `t_end`.
+    pub ended: Option<torsion_master::Ended>,
 }
 
 /// A writer that refuses to pass `max` bytes.
@@ -153,6 +157,9 @@ pub fn simulate(args: &SimulateArgs) -> anyhow::Result<Simulated> {
     for w in &sim.warnings {
         eprintln!("warning: {}: {w}", args.file.display());
     }
+    if let Some(e) = &sim.result.ended {
+        eprintln!("note: {}: {e}", args.file.display());
+    }
     use torsion_core::output::{OutFile, Replace};
     let mut f = OutFile::create(&csv, Replace::Listed)?;
     let target = csv.display().to_string();
@@ -161,12 +168,25 @@ pub fn simulate(args: &SimulateArgs) -> anyhow::Result<Simulated> {
         .with_context(|| format!("writing {target}"))?;
     f.commit()?;
     torsion_core::output::add_to_manifest(&args.out, &[format!("{name}.csv")])?;
-    Ok(Simulated { csv, steps: sim.result.step_count, t_end })
+    Ok(Simulated { csv, steps: sim.result.step_count, t_end, ended: sim.result.ended })
 }
 
 /// The subcommand: print what was written.
 pub fn main(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     let s = simulate(&args)?;
-    println!("{}: {} base steps to t = {} s, wrote {}", args.file.display(), s.steps, s.t_end, s.csv.display());
+    match &s.ended {
+        None => {
+            println!("{}: {} base steps to t = {} s, wrote {}", args.file.display(), s.steps, s.t_end, s.csv.display())
+        }
+        Some(e) => println!(
+            "{}: {} base steps to t = {} s (ended early by '{}'; the stop time was {} s), wrote {}",
+            args.file.display(),
+            s.steps,
+            torsion_core::Num(e.time),
+            e.instance,
+            s.t_end,
+            s.csv.display()
+        ),
+    }
     Ok(ExitCode::SUCCESS)
 }

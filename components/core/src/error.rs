@@ -47,6 +47,19 @@ pub enum BlockError {
         /// Number of values given.
         got: usize,
     },
+    /// The block ended the simulation in [`crate::Block::do_step`] (an FMU's request: FMI 2
+    /// `fmi2DoStep` returning `fmi2Discard` with `fmi2GetBooleanStatus(fmi2Terminated)` true,
+    /// FMI 3 `fmi3DoStep` setting `terminateSimulation`). The step is complete: the outputs
+    /// are written at the time `t` the block reached, and the block takes no further step.
+    /// A master ends the run at that communication point (docs/fmi.md, "An FMU ends the
+    /// simulation"); the instance goes to phase [`Phase::Terminated`].
+    #[error("the block ended the simulation at t = {} s: {reason}", crate::Num(*.t))]
+    Terminated {
+        /// The time the block reached (s): the end of the step, or the FMU's last successful time.
+        t: f64,
+        /// Why, in words (e.g. `fmi2DoStep returned Discard with fmi2Terminated`).
+        reason: String,
+    },
     /// Anything else, with a full sentence.
     #[error("{0}")]
     Other(String),

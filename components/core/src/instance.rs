@@ -21,7 +21,7 @@
 use crate::block::Block;
 use crate::error::{BlockError, Error, Phase};
 use crate::spec::BlockSpec;
-use crate::var::{Causality, ValueRef, VarSpec, VarType, Variability};
+use crate::var::{Causality, Initial, ValueRef, VarSpec, VarType, Variability};
 use serde::{Deserialize, Serialize};
 
 /// A named block instance with its values and lifecycle phase.
@@ -122,7 +122,9 @@ impl Instance {
     /// communication point `t_end` (`t + h` on the master's time grid, given so
     /// that it is the grid's value and not a rounded sum); if the block fails,
     /// it stays at `t`, its phase is [`Phase::Failed`], and the error is
-    /// [`Error::Block`] with the instance, its kind and `t`.
+    /// [`Error::Block`] with the instance, its kind and `t`. A block that ends the
+    /// simulation ([`BlockError::Terminated`]) is at `t_end` in phase [`Phase::Terminated`],
+    /// and the error is [`Error::Block`] with `t_end`.
     #[inline]
     pub fn do_step_unchecked(&mut self, t: f64, h: f64, t_end: f64) -> Result<(), Error> {
         match self.block.do_step(t, h, &mut self.values) {
@@ -130,15 +132,22 @@ impl Instance {
                 self.time = t_end;
                 Ok(())
             }
-            Err(e) => Err(self.failed_step(t, e)),
+            Err(e) => Err(self.failed_step(t, t_end, e)),
         }
     }
 
+    /// A failed `do_step` from `t`; a [`BlockError::Terminated`] is a completed step to
+    /// `t_end` after which the instance is in phase [`Phase::Terminated`].
     #[cold]
     #[inline(never)]
-    fn failed_step(&mut self, t: f64, e: BlockError) -> Error {
-        self.time = t;
-        self.phase = Phase::Failed;
+    fn failed_step(&mut self, t: f64, t_end: f64, e: BlockError) -> Error {
+        if matches!(e, BlockError::Terminated { .. }) {
+            self.time = t_end;
+            self.phase = Phase::Terminated;
+        } else {
+            self.time = t;
+            self.phase = Phase::Failed;
+        }
         self.block_err(e)
     }
 
@@ -193,6 +202,25 @@ impl Instance {
             }
             (Causality::Input, _) if early || self.phase == Phase::Stepping => false,
             (Causality::Input, _) => return Err(forbid("inputs can be set only before or while stepping".into())),
+            // FMI: the start value of an output or local with initial="exact" may be set before
+            // and during initialization, with initial="approx" before it only.
+            (Causality::Output | Causality::Local, _)
+                if (var.initial == Initial::Exact && early)
+                    || (var.initial == Initial::Approx && self.phase == Phase::Instantiated) =>
+            {
+                false
+            }
+            (Causality::Output | Causality::Local, _) if var.initial != Initial::Calculated => {
+                let when = if var.initial == Initial::Exact {
+                    "before initialization ends"
+                } else {
+                    "before initialization (initial=\"approx\")"
+                };
+                return Err(forbid(format!(
+                    "it has causality {:?}; its start value can be set only {when}",
+                    var.causality
+                )));
+            }
             (Causality::Output | Causality::Local, _) => {
                 return Err(forbid(format!("it has causality {:?}", var.causality)))
             }
@@ -221,7 +249,9 @@ impl Instance {
         let mut params = false;
         for (&vr, &x) in vrs.iter().zip(vals) {
             self.values[vr as usize] = x;
-            params |= self.spec().vars[vr as usize].causality == Causality::Parameter;
+            let var = &self.spec().vars[vr as usize];
+            // A start value of an output or local is initialization data, like a parameter.
+            params |= var.causality != Causality::Input;
         }
         self.stale = true;
         if params && !retune {
@@ -402,8 +432,7 @@ impl Instance {
         self.time = t;
         self.refresh()?;
         if let Err(e) = self.block.do_step(t, h, &mut self.values) {
-            self.phase = Phase::Failed;
-            return Err(self.block_err(e));
+            return Err(self.failed_step(t, t + h, e));
         }
         self.time = t + h;
         self.stale = true;

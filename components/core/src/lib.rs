@@ -35,7 +35,7 @@ pub use fmt::{clip_text, fmt_num, shorten_long_numbers, Num, MAX_ECHO_CHARS};
 pub use hash::{fnv1a128, fnv1a64};
 pub use instance::{first_non_finite, Instance, Snapshot};
 pub use spec::BlockSpec;
-pub use var::{Causality, ValueRef, VarSpec, VarType, Variability};
+pub use var::{Causality, Initial, ValueRef, VarSpec, VarType, Variability};
 
 #[cfg(test)]
 mod tests;

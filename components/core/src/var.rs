@@ -50,6 +50,30 @@ pub enum VarType {
     Boolean,
 }
 
+/// Whether the start value of an output or local may be set before initialization
+/// (FMI 2.0.4 §2.2.7 and FMI 3.0 §2.4.7 `initial`; the state tables: FMI 2.0.4 §4.2.4,
+/// FMI 3.0 §2.3.2). Parameters and inputs follow their causality instead.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+pub enum Initial {
+    /// Computed by the block (`initial="calculated"`, and every output and local of
+    /// torsion's own blocks): never set.
+    #[default]
+    Calculated,
+    /// `initial="approx"`: a guess for an iteration; settable before initialization
+    /// ([`crate::Phase::Instantiated`]) only.
+    Approx,
+    /// `initial="exact"`: the start value is the initial value; settable before and
+    /// during initialization.
+    Exact,
+}
+
+impl Initial {
+    /// The default, [`Initial::Calculated`] (for `skip_serializing_if`).
+    pub fn is_calculated(&self) -> bool {
+        *self == Initial::Calculated
+    }
+}
+
 /// One row of a block's variable table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VarSpec {
@@ -82,6 +106,10 @@ pub struct VarSpec {
     /// For inputs: whether the start value is a meaningful default. An input
     /// without one (`has_start == false`) must be connected in a system.
     pub has_start: bool,
+    /// For outputs and locals: whether their start value may be set before
+    /// initialization ([`Initial`]; an imported FMU's `initial="exact"` or `"approx"`).
+    #[serde(default, skip_serializing_if = "Initial::is_calculated")]
+    pub initial: Initial,
 }
 
 impl VarSpec {
@@ -100,6 +128,7 @@ impl VarSpec {
             description: Cow::Borrowed(""),
             depends_on: Vec::new(),
             has_start: true,
+            initial: Initial::Calculated,
         }
     }
     /// A fixed real parameter.

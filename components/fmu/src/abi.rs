@@ -125,6 +125,9 @@ struct Fns2 {
     get_boolean: c::fmi2GetBooleanTYPE,
     set_boolean: c::fmi2SetBooleanTYPE,
     do_step: c::fmi2DoStepTYPE,
+    /// Asked after a `Discard` of `fmi2DoStep` (optional: an FMU without them never ends the run).
+    get_boolean_status: Option<c::fmi2GetBooleanStatusTYPE>,
+    get_real_status: Option<c::fmi2GetRealStatusTYPE>,
 }
 
 #[derive(Clone, Copy)]
@@ -210,6 +213,12 @@ impl Library {
                 sym!($name, "")
             };
         }
+        macro_rules! optional_sym {
+            ($name:literal) => {{
+                // SAFETY: as in `sym!`.
+                unsafe { lib.get(concat!($name, "\0").as_bytes()) }.ok().map(|f| *f)
+            }};
+        }
         const ST: &str = " (the FMU declares it can get and set its state)";
         const SER: &str = " (the FMU declares it can serialize its state)";
         let (fns, state) = match spec.version {
@@ -241,6 +250,8 @@ impl Library {
                     get_boolean: sym!("fmi2GetBoolean"),
                     set_boolean: sym!("fmi2SetBoolean"),
                     do_step: sym!("fmi2DoStep"),
+                    get_boolean_status: optional_sym!("fmi2GetBooleanStatus"),
+                    get_real_status: optional_sym!("fmi2GetRealStatus"),
                 };
                 let state = if spec.can_get_and_set_state {
                     Some(StateFns {
@@ -634,14 +645,24 @@ impl RawInstance {
         self.simple(2)
     }
 
-    /// `doStep(t, h)`; FMI 3: a requested termination is a failure too.
-    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Failure> {
+    /// `doStep(t, h)`: `Ok(None)` for a completed step, `Ok(Some(t_reached))` when the FMU
+    /// asks to end the simulation (FMI 2: `Discard` and `fmi2GetBooleanStatus(fmi2Terminated)`
+    /// true, `t_reached` from `fmi2GetRealStatus(fmi2LastSuccessfulTime)` or `t + h`; FMI 3:
+    /// `terminateSimulation`, `t_reached` = `lastSuccessfulTime` after an early return, else
+    /// `t + h`). An early return without a termination request is a failure (not allowed).
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<Option<f64>, Failure> {
         match self.lib.fns {
             Fns::V2(f) => {
                 self.dead("fmi2DoStep")?;
                 // SAFETY: live instance handle.
-                let r = check("fmi2DoStep", unsafe { (f.do_step)(self.c(), t, h, 0) });
-                self.guard("fmi2DoStep", r)
+                let s = unsafe { (f.do_step)(self.c(), t, h, 0) };
+                if Status::from_c(s) == Status::Discard {
+                    if let Some(t_end) = self.terminated2(&f, t + h) {
+                        return Ok(Some(t_end));
+                    }
+                }
+                let r = check("fmi2DoStep", s);
+                self.guard("fmi2DoStep", r).map(|()| None)
             }
             Fns::V3(f) => {
                 self.dead("fmi3DoStep")?;
@@ -649,24 +670,45 @@ impl RawInstance {
                 // SAFETY: live instance handle; the four out-pointers are valid locals (the flags are
                 // bytes: a value other than 0 or 1 written by the FMU is read as "set").
                 let s = unsafe { (f.do_step)(self.c(), t, h, 0, &mut event, &mut term, &mut early, &mut last) };
-                let term = term != 0;
-                let mut r = check("fmi3DoStep", s);
-                if r.is_ok() && term {
-                    r = Err(Failure {
-                        function: "fmi3DoStep",
-                        outcome: "asked to terminate the simulation".into(),
-                        fatal: false,
-                    });
-                } else if r.is_ok() && early != 0 {
-                    r = Err(Failure {
+                let r = check("fmi3DoStep", s);
+                let r = match r {
+                    Ok(()) if term != 0 => {
+                        let reached = if early != 0 && last.is_finite() { last } else { t + h };
+                        return Ok(Some(reached));
+                    }
+                    Ok(()) if early != 0 => Err(Failure {
                         function: "fmi3DoStep",
                         outcome: format!("returned early at t = {last} (early return was not allowed)"),
                         fatal: false,
-                    });
-                }
-                self.guard("fmi3DoStep", r)
+                    }),
+                    r => r,
+                };
+                self.guard("fmi3DoStep", r).map(|()| None)
             }
         }
+    }
+
+    /// After a `Discard` of `fmi2DoStep`: the time reached if the FMU has terminated.
+    fn terminated2(&mut self, f: &Fns2, fallback: f64) -> Option<f64> {
+        let get = f.get_boolean_status?;
+        let mut done: c_int = 0;
+        self.dead("fmi2GetBooleanStatus").ok()?;
+        // SAFETY: live instance handle; the out-pointer is a valid local.
+        let s = unsafe { get(self.c(), c::fmi2Terminated, &mut done) };
+        if check("fmi2GetBooleanStatus", s).is_err() || done == 0 {
+            return None;
+        }
+        let mut last = fallback;
+        if let Some(get) = f.get_real_status {
+            self.dead("fmi2GetRealStatus").ok()?;
+            let mut x = f64::NAN;
+            // SAFETY: live instance handle; the out-pointer is a valid local.
+            let s = unsafe { get(self.c(), c::fmi2LastSuccessfulTime, &mut x) };
+            if check("fmi2GetRealStatus", s).is_ok() && x.is_finite() {
+                last = x;
+            }
+        }
+        Some(last)
     }
 
     /// Set values of one kind (`vrs.len() == vals.len()`), converted from `f64`.

@@ -6,7 +6,7 @@
 //! | `configure` (stepping)| set the inputs if any changed, then every tunable parameter (the next `evaluate` then gets every output and local) |
 //! | `initialize(t0)`      | (reset, if initialized before) · FMI 2 `SetupExperiment(t0)` · set parameters and inputs · enter / exit initialization (FMI 3: with `t0`) · get outputs and locals |
 //! | `evaluate(t)`         | set the inputs if any changed · get the feedthrough outputs and the locals (after a retune: all outputs) |
-//! | `do_step(t, h)`       | set the inputs if any changed · `DoStep(t, h)` · get the state-only outputs and the locals |
+//! | `do_step(t, h)`       | set the inputs if any changed · `DoStep(t, h)` · get the state-only outputs and the locals (the FMU asks to end the simulation: every output and local, then [`BlockError::Terminated`]) |
 //! | `state` / `set_state` | get / set (serialized when possible) FMU state |
 //! | drop                  | terminate (if initialized) · free instance |
 //!
@@ -52,6 +52,8 @@ fn groups(fmu: &Fmu, rows: impl Iterator<Item = usize>) -> Vec<Group> {
 enum Phase {
     Instantiated,
     Stepping,
+    /// The FMU asked to end the simulation in `do_step`: values can be read, nothing else.
+    Ended,
     Failed,
 }
 
@@ -69,6 +71,9 @@ pub struct FmuBlock {
     /// The tunable parameters, all sent by `configure`.
     tunables: Vec<Group>,
     settable: Vec<usize>,
+    /// Outputs and locals whose start value may be set before initialization (FMI
+    /// `initial="exact"` or `"approx"`): sent by `initialize` when changed from the description's.
+    start_rows: Vec<usize>,
     /// Read by `evaluate`: the feedthrough outputs and the locals that are not fixed.
     eval_out: Vec<Group>,
     step_out: Vec<Group>,
@@ -118,7 +123,14 @@ impl FmuBlock {
         let settable = (0..spec.vars.len())
             .filter(|&i| matches!(spec.vars[i].causality, Causality::Parameter | Causality::Input))
             .collect();
+        let start_rows = (0..spec.vars.len())
+            .filter(|&i| {
+                matches!(spec.vars[i].causality, Causality::Output | Causality::Local)
+                    && spec.vars[i].initial != torsion_core::Initial::Calculated
+            })
+            .collect();
         FmuBlock {
+            start_rows,
             inputs: groups(&fmu, input_rows.iter().copied()),
             eval_out: groups(&fmu, eval_rows.into_iter()),
             step_out: groups(&fmu, step_rows.into_iter()),
@@ -250,7 +262,8 @@ impl Block for FmuBlock {
             let map = self.fmu.var_map();
             // Parameters and inputs with a start value in the description, or changed from it.
             let rows = self.settable.iter().copied().filter(|&i| map[i].has_start || v[i] != spec.vars[i].start);
-            Self::send(raw, &groups(&self.fmu, rows), v, &mut self.scratch)?;
+            let starts = self.start_rows.iter().copied().filter(|&i| v[i].to_bits() != spec.vars[i].start.to_bits());
+            Self::send(raw, &groups(&self.fmu, rows.chain(starts)), v, &mut self.scratch)?;
             raw.enter_init(t0, None)?;
             raw.exit_init()?;
             Self::fetch(raw, &self.all_out, v, &mut self.scratch)
@@ -338,15 +351,31 @@ impl Block for FmuBlock {
         let io =
             Io { raw, inputs: &self.inputs, rows: &self.input_rows, sent: &mut self.sent, scratch: &mut self.scratch };
         let r = Self::push_inputs(io, v).and_then(|()| {
-            raw.do_step(t, h)?;
-            Self::fetch(raw, &self.step_out, v, &mut self.scratch)
+            let end = raw.do_step(t, h)?;
+            let outs = if end.is_some() { &self.all_out } else { &self.step_out };
+            Self::fetch(raw, outs, v, &mut self.scratch).map(|()| end)
         });
         drop(g);
-        if let Err(f) = r {
-            self.phase = Phase::Failed;
-            return Err(self.fail(f, t));
+        match r {
+            Ok(None) => Ok(()),
+            Ok(Some(t_end)) => {
+                self.phase = Phase::Ended;
+                let reason = match self.fmu.version() {
+                    crate::FmiVersion::Fmi2 => {
+                        "fmi2DoStep returned Discard and fmi2GetBooleanStatus(fmi2Terminated) is true"
+                    }
+                    crate::FmiVersion::Fmi3 => "fmi3DoStep set terminateSimulation",
+                };
+                Err(BlockError::Terminated {
+                    t: t_end,
+                    reason: format!("FMU {}: {reason} (in the step from t = {t} s)", self.fmu.model_name()),
+                })
+            }
+            Err(f) => {
+                self.phase = Phase::Failed;
+                Err(self.fail(f, t))
+            }
         }
-        Ok(())
     }
 
     fn sample_time(&self) -> Option<f64> {
@@ -361,6 +390,7 @@ impl Block for FmuBlock {
             Phase::Instantiated => 0.0,
             Phase::Stepping => 1.0,
             Phase::Failed => 2.0,
+            Phase::Ended => 3.0,
         });
         let cs = &self.fmu.description().cs;
         if !cs.can_get_and_set_state {
@@ -403,6 +433,7 @@ impl Block for FmuBlock {
             0.0 => Phase::Instantiated,
             1.0 => Phase::Stepping,
             2.0 => Phase::Failed,
+            3.0 => Phase::Ended,
             _ => return Err(bad()),
         };
         let _g = guard(&self.fmu.call_lock);
@@ -449,7 +480,7 @@ impl Block for FmuBlock {
 impl Drop for FmuBlock {
     fn drop(&mut self) {
         let _g = guard(&self.fmu.call_lock);
-        if self.phase == Phase::Stepping {
+        if matches!(self.phase, Phase::Stepping | Phase::Ended) {
             if let Err(f) = self.raw.get_mut().terminate() {
                 let msg = format!("{} {} while dropping the instance", f.function, f.outcome);
                 let raw = self.raw.get_mut();

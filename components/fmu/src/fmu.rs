@@ -344,6 +344,22 @@ impl Fmu {
             format!("FMU {}: variable '{n}' ({c}) cannot be connected or set: {why}", self.path.display())
         })
     }
+    /// [`Fmu::why_unusable`] from the model description of the FMU file `path` alone (the
+    /// archive is not unpacked, the binary not loaded: for an error message, e.g. about an
+    /// isolated instance): `(causality, why)` of the variable `name` of an unsupported type,
+    /// `None` if it has none such (or the file cannot be read).
+    pub fn why_unusable_in(path: &Path, name: &str) -> Option<(String, String)> {
+        let meta = torsion_core::output::check_regular(path).ok()?;
+        if meta.len() > MAX_ARCHIVE_BYTES {
+            return None;
+        }
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(path).ok()?).ok()?;
+        check_entries(&mut zip).ok()?;
+        let entry = zip.by_name("modelDescription.xml").ok()?;
+        let md = schema::read_from(entry, &schema::ReadOptions::default()).ok()?;
+        let desc = model::from_schema(&md).ok()?;
+        desc.unsupported.into_iter().find(|(n, _, _)| n == name).map(|(_, c, why)| (c, why))
+    }
     /// Sample time the master must step this FMU with: the `DefaultExperiment`
     /// step size of an FMU that cannot handle a variable communication step.
     pub fn sample_time(&self) -> Option<f64> {
@@ -497,6 +513,16 @@ fn build_spec(d: &ModelDesc) -> Result<(BlockSpec, Vec<VarMap>), String> {
         s.max = v.max.unwrap_or(hi).min(hi);
         s.description = Cow::Owned(v.description.clone());
         s.has_start = causality != Causality::Input || v.start.is_some();
+        // FMI 2.0.4 §4.2.4 / FMI 3.0 §2.3.2: a non-constant variable with initial="exact" or
+        // "approx" may be set before initialization (outputs and locals here; parameters and
+        // inputs follow their causality).
+        if matches!(causality, Causality::Output | Causality::Local) && v.variability != FmiVariability::Constant {
+            s.initial = match v.initial {
+                Some(schema::Initial::Exact) => torsion_core::Initial::Exact,
+                Some(schema::Initial::Approx) => torsion_core::Initial::Approx,
+                _ => torsion_core::Initial::Calculated,
+            };
+        }
         vars.push(s);
         map.push(VarMap { fmi_vr: v.vr, kind: v.kind, has_start: v.start.is_some() });
         fmi_of.push(v.vr);

@@ -185,6 +185,14 @@ pub fn from_schema(md: &schema::ModelDescription) -> Result<ModelDesc, ParseErro
         if md.interface(InterfaceKind::ModelExchange).is_some() {
             return Err(ParseError::ModelExchangeOnly(md.model_name.clone()));
         }
+        if md.interface(InterfaceKind::ScheduledExecution).is_some() {
+            return Err(ParseError::Description(
+                "it offers only Scheduled Execution (<ScheduledExecution>: model partitions started by \
+                 clocks, FMI 3.0 §5), which torsion does not import; torsion imports Co-Simulation \
+                 (<CoSimulation>)"
+                    .into(),
+            ));
+        }
         return Err(ParseError::Description("there is no <CoSimulation> element (nor <ModelExchange>)".into()));
     };
     let cs = CoSim {

@@ -27,6 +27,7 @@ pub struct SystemBuilder {
     id: u64,
     insts: Vec<Instance>,
     rates: Vec<Option<u32>>,
+    strict: Vec<bool>,
     conns: Vec<Conn>,
     coupling: Coupling,
     observers: Vec<Option<Box<dyn Observer>>>,
@@ -46,6 +47,7 @@ impl SystemBuilder {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             insts: Vec::new(),
             rates: Vec::new(),
+            strict: Vec::new(),
             conns: Vec::new(),
             coupling: Coupling::GaussSeidel,
             observers: Vec::new(),
@@ -74,6 +76,16 @@ impl SystemBuilder {
         }
         self.insts.push(inst);
         self.rates.push(None);
+        self.strict.push(false);
+        Ok(self)
+    }
+
+    /// Make it an error when `instance` ends the simulation (a
+    /// [`torsion_core::BlockError::Terminated`] of its `do_step`, e.g. an FMU's
+    /// `terminateSimulation`). Default: the run ends there cleanly ([`crate::RunResult::ended`]).
+    pub fn strict(&mut self, instance: &str, strict: bool) -> Result<&mut Self, Error> {
+        let i = crate::view::find_instance(&self.insts, instance)?;
+        self.strict[i] = strict;
         Ok(self)
     }
 
@@ -175,7 +187,7 @@ impl SystemBuilder {
         if !t0.is_finite() {
             return Err(Error::BadStartTime { t0 });
         }
-        let SystemBuilder { id, mut insts, rates, conns, coupling, observers, manipulators } = self;
+        let SystemBuilder { id, mut insts, rates, strict, conns, coupling, observers, manipulators } = self;
 
         let mut driver: Vec<Vec<Option<u32>>> = insts.iter().map(|i| vec![None; i.spec().vars.len()]).collect();
         for (c, x) in conns.iter().enumerate() {
@@ -214,7 +226,7 @@ impl SystemBuilder {
                 }
             }
             let ft = inst.spec().has_feedthrough();
-            info.push(InstInfo { rate, ft, outs: (start, outs.len() as u32) });
+            info.push(InstInfo { rate, ft, outs: (start, outs.len() as u32), strict: strict[i] });
         }
         let n_held = outs.len();
         let slow = (0..insts.len() as u32).filter(|&i| info[i as usize].rate > 1).collect();
@@ -248,8 +260,9 @@ impl SystemBuilder {
             h,
             t0,
             k: 0,
+            end: None,
         };
-        let mut sys = System { core, observers, manipulators, id, failed: None, terminated: false };
+        let mut sys = System { core, observers, manipulators, id, failed: None, terminated: false, ended: None };
         sys.start()?;
         Ok(sys)
     }

@@ -135,6 +135,10 @@ pub struct InstanceDesc {
     /// `call_timeout` (kind `fmu` only): when isolated, the longest one call into the
     /// FMU may take (s), in (0, 86400]; default `torsion_fmu::isolate::DEFAULT_CALL_TIMEOUT`.
     pub call_timeout: Option<f64>,
+    /// `strict`: the instance ending the simulation (an FMU's `terminateSimulation`, FMI 2
+    /// `Discard` with `fmi2Terminated`) is an error of the run, as any failed step; default
+    /// false (the run ends there cleanly: [`crate::RunResult::ended`]), not written when false.
+    pub strict: bool,
 }
 
 static ISOLATE_ALL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
@@ -164,6 +168,7 @@ impl InstanceDesc {
             rate: None,
             isolate: false,
             call_timeout: None,
+            strict: false,
         }
     }
     /// Builder-style: set parameters in order.
@@ -193,6 +198,8 @@ struct RawInstance {
     isolate: bool,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     call_timeout: Option<f64>,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    strict: bool,
 }
 
 impl TryFrom<RawInstance> for InstanceDesc {
@@ -226,6 +233,7 @@ impl TryFrom<RawInstance> for InstanceDesc {
             rate: r.rate,
             isolate: r.isolate,
             call_timeout: r.call_timeout,
+            strict: r.strict,
         })
     }
 }
@@ -245,6 +253,7 @@ impl From<InstanceDesc> for RawInstance {
             rate: d.rate,
             isolate: d.isolate,
             call_timeout: d.call_timeout,
+            strict: d.strict,
         }
     }
 }
@@ -541,6 +550,36 @@ impl SystemDesc {
     /// JSON path of the element. The recording is checked here too (paths and
     /// aliases) but not attached: see [`SystemDesc::recorder`].
     pub fn builder(&self) -> Result<SystemBuilder, Error> {
+        self.builder_unexplained().map_err(|e| self.explain(e))
+    }
+
+    /// An unknown variable of an FMU instance that the FMU has but cannot exchange (a String,
+    /// Binary or Clock variable, an array) becomes [`Error::Unusable`] with the reason.
+    #[cold]
+    fn explain(&self, e: Error) -> Error {
+        let why = |instance: &str, name: &str| {
+            let d = self.instances.iter().find(|d| d.name == instance)?;
+            let Kind::Fmu(p) = &d.kind else { return None };
+            let (causality, why) = torsion_fmu::Fmu::why_unusable_in(&self.resolve_file(p), name)?;
+            Some(format!("{why} (causality {causality})"))
+        };
+        match e {
+            Error::At { at, source } => Error::At { at, source: Box::new(self.explain(*source)) },
+            Error::UnknownVariable { instance, kind, name, known } => match why(&instance, &name) {
+                Some(why) => Error::Unusable { instance, kind, name, why },
+                None => Error::UnknownVariable { instance, kind, name, known },
+            },
+            Error::Instance(torsion_core::Error::UnknownVariable { instance, kind, name, known }) => {
+                match why(&instance, &name) {
+                    Some(why) => Error::Unusable { instance, kind, name, why },
+                    None => Error::Instance(torsion_core::Error::UnknownVariable { instance, kind, name, known }),
+                }
+            }
+            e => e,
+        }
+    }
+
+    fn builder_unexplained(&self) -> Result<SystemBuilder, Error> {
         if self.format != FORMAT {
             return Err(Error::DescFormat { found: self.format.clone() });
         }
@@ -565,6 +604,9 @@ impl SystemDesc {
         for (i, d) in self.instances.iter().enumerate() {
             if let Some(m) = d.rate {
                 b.rate(&d.name, m).map_err(at(format!("instances[{i}].rate")))?;
+            }
+            if d.strict {
+                b.strict(&d.name, true).map_err(at(format!("instances[{i}].strict")))?;
             }
         }
         for (j, r) in self.recording.vars.iter().enumerate() {

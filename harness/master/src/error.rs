@@ -240,6 +240,29 @@ pub enum Error {
     /// The system was terminated.
     #[error("the system was terminated")]
     Terminated,
+    /// A call after an instance ended the simulation ([`crate::RunResult::ended`]).
+    #[error("the simulation was ended by instance '{instance}' at t = {} s (base step {step}); restore a snapshot to continue", Num(*.time))]
+    Ended {
+        /// The instance that ended it.
+        instance: String,
+        /// The communication point the run ended at (s).
+        time: f64,
+        /// Its base step count.
+        step: u64,
+    },
+    /// A variable the instance has but cannot exchange (an FMU's String, Binary, Clock or
+    /// array variable): the reason, instead of "no variable".
+    #[error("instance '{instance}' ({kind}): variable '{name}' cannot be set, connected or recorded: {why}")]
+    Unusable {
+        /// Name of the instance.
+        instance: String,
+        /// Its block kind.
+        kind: String,
+        /// The variable name asked for.
+        name: String,
+        /// Why it cannot be used (e.g. `type String is not supported (...)`).
+        why: String,
+    },
     /// A recorder specification problem (alias, decimation).
     #[error("recorder: {what}")]
     Recorder {

@@ -60,7 +60,7 @@ pub use error::Error;
 pub const MAX_GRID_STEPS: u64 = 9_000_000_000_000_000;
 pub use manipulate::{FnManipulator, Manipulator, ScheduledSet};
 pub use observe::{AsAny, FnObserver, Handle, Observer, Recorder, StreamRecorder};
-pub use system::{Coupling, RunResult, System, SystemSnapshot};
+pub use system::{Coupling, Ended, RunResult, System, SystemSnapshot};
 pub use view::{split_path, SystemMut, SystemView, VarId};
 
 #[cfg(test)]

@@ -31,6 +31,8 @@ pub(crate) struct InstInfo {
     pub ft: bool,
     /// Range in `outs` of its outputs and locals.
     pub outs: (u32, u32),
+    /// Its ending the simulation is an error ([`crate::SystemBuilder::strict`]).
+    pub strict: bool,
 }
 
 /// A Jacobi transfer, done at steps `k % period == 0` (`period = lcm(m_src, m_dst)`).
@@ -64,6 +66,8 @@ pub(crate) struct Core {
     pub h: f64,
     pub t0: f64,
     pub k: u64,
+    /// An instance ended the simulation; the run ends at step `end.step`.
+    pub end: Option<crate::system::Ended>,
 }
 
 /// Where a non-finite value was found.

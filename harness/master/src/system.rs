@@ -14,7 +14,7 @@ use crate::state::{non_finite, At, Seen};
 use crate::view::{path_of, split_path, SystemMut, SystemView, VarId};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
-use torsion_core::{Instance, Snapshot};
+use torsion_core::{Instance, Num, Snapshot};
 
 #[inline(always)]
 fn active(rate: u32, k: u64) -> bool {
@@ -87,11 +87,13 @@ impl Core {
     pub(crate) fn do_steps(&mut self, k: u64) -> Result<(), Error> {
         let (t, t1) = (self.time_at(k), self.time_at(k + 1));
         let h = self.h;
-        let Core { insts, info, outs, held, pending, t0, .. } = self;
+        let Core { insts, info, outs, held, pending, t0, end, .. } = self;
         for (inst, inf) in insts.iter_mut().zip(info.iter()) {
             let m = inf.rate;
             if m == 1 {
-                inst.do_step_unchecked(t, h, t1)?;
+                if let Err(e) = inst.do_step_unchecked(t, h, t1) {
+                    ending(e, inst, inf, k + 1, t1, end)?;
+                }
             } else if k % m as u64 == 0 {
                 let r = inf.outs.0 as usize..inf.outs.1 as usize;
                 let idx = &outs[r.clone()];
@@ -99,7 +101,10 @@ impl Core {
                 for (x, &j) in held[r.clone()].iter_mut().zip(idx) {
                     *x = v[j as usize];
                 }
-                inst.do_step_unchecked(t, m as f64 * h, *t0 + ((k + m as u64) as i64 as f64) * h)?;
+                let t_end = *t0 + ((k + m as u64) as i64 as f64) * h;
+                if let Err(e) = inst.do_step_unchecked(t, m as f64 * h, t_end) {
+                    ending(e, inst, inf, k + m as u64, t_end, end)?;
+                }
                 let v = inst.parts().1;
                 for ((p, x), &j) in pending[r.clone()].iter_mut().zip(&held[r]).zip(idx) {
                     *p = v[j as usize];
@@ -152,8 +157,69 @@ impl Core {
     }
 }
 
+/// `Ok` when `e` is the end of the simulation asked by a non-strict instance (kept in
+/// `end`, the first one wins; the run ends at step `step`), else `e`.
+#[cold]
+#[inline(never)]
+fn ending(
+    e: torsion_core::Error,
+    inst: &Instance,
+    inf: &InstInfo,
+    step: u64,
+    time: f64,
+    end: &mut Option<Ended>,
+) -> Result<(), Error> {
+    match e {
+        torsion_core::Error::Block { source: torsion_core::BlockError::Terminated { t, reason }, .. }
+            if !inf.strict =>
+        {
+            let e = Ended {
+                instance: inst.name().to_string(),
+                kind: inst.kind().to_string(),
+                time,
+                step,
+                reached: t,
+                reason,
+            };
+            end.get_or_insert(e);
+            Ok(())
+        }
+        e => Err(e.into()),
+    }
+}
+
+/// An instance ended the simulation (a [`torsion_core::BlockError::Terminated`] of its
+/// `do_step`, e.g. an FMU's request): the run stopped at the communication point `time`, the
+/// end of that instance's step, after computing and observing it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ended {
+    /// The instance that ended it.
+    pub instance: String,
+    /// Its block kind (`FMU <modelIdentifier>` for an FMU).
+    pub kind: String,
+    /// The communication point the run ended at (s): `t0 + step·h`.
+    pub time: f64,
+    /// Its base step count.
+    pub step: u64,
+    /// The time the instance reports it reached (s): an FMU's last successful time, which
+    /// may lie before `time` (the recorded row at `time` then holds its values at `reached`).
+    pub reached: f64,
+    /// Why, in the instance's words.
+    pub reason: String,
+}
+
+impl std::fmt::Display for Ended {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "instance '{}' ({}) ended the simulation at t = {} s", self.instance, self.kind, Num(self.time))?;
+        if self.reached != self.time {
+            write!(f, " (it reached t = {} s)", Num(self.reached))?;
+        }
+        write!(f, ": {}", self.reason)
+    }
+}
+
 /// Result of a run call.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RunResult {
     /// Base steps taken by this call.
     pub steps: u64,
@@ -163,6 +229,9 @@ pub struct RunResult {
     pub time: f64,
     /// Wall-clock time of the call.
     pub wall: Duration,
+    /// An instance ended the simulation during this call: the run stopped there (before the
+    /// target time), and later run calls are refused ([`Error::Ended`]).
+    pub ended: Option<Ended>,
 }
 
 /// Everything needed to continue a system from a communication point.
@@ -187,6 +256,8 @@ pub struct System {
     pub(crate) id: u64,
     pub(crate) failed: Option<(u64, String)>,
     pub(crate) terminated: bool,
+    /// An instance ended the simulation (at a step already reached).
+    pub(crate) ended: Option<Ended>,
 }
 
 impl System {
@@ -335,6 +406,9 @@ impl System {
         if self.terminated {
             return Err(Error::Terminated);
         }
+        if let Some(e) = &self.ended {
+            return Err(Error::Ended { instance: e.instance.clone(), time: e.time, step: e.step });
+        }
         if let Some((step, cause)) = &self.failed {
             return Err(Error::Failed { step: *step, cause: cause.clone() });
         }
@@ -475,10 +549,20 @@ impl System {
             if let Err(e) = self.step_inner() {
                 return self.guard(Err(e));
             }
+            if self.core.end.as_ref().is_some_and(|e| self.core.k >= e.step) {
+                self.ended = self.core.end.take();
+                break;
+            }
         }
         let r = self.core.sweep().and_then(|_| self.pause_observers());
         self.guard(r)?;
-        Ok(RunResult { steps: self.core.k - k0, step_count: self.core.k, time: self.time(), wall: start.elapsed() })
+        Ok(RunResult {
+            steps: self.core.k - k0,
+            step_count: self.core.k,
+            time: self.time(),
+            wall: start.elapsed(),
+            ended: self.ended.clone(),
+        })
     }
 
     /// Add an observer; it is attached and observes the current point at once.
@@ -567,8 +651,10 @@ impl System {
         }
         self.core.pending.clone_from(&s.pending);
         self.core.k = s.step;
+        self.core.end = None;
         self.failed = None;
         self.terminated = false;
+        self.ended = None;
         Ok(())
     }
 
@@ -580,7 +666,8 @@ impl System {
         self.terminated = true;
         let mut first: Option<Error> = None;
         for inst in &mut self.core.insts {
-            if inst.phase() == torsion_core::Phase::Failed {
+            // A failed instance, and one that ended the simulation (already terminated).
+            if matches!(inst.phase(), torsion_core::Phase::Failed | torsion_core::Phase::Terminated) {
                 continue;
             }
             if let Err(e) = inst.terminate() {

@@ -59,6 +59,25 @@ pub struct Metric {
 
 pub use torsion_core::fmt_num;
 
+/// A run that an instance ended before its end time (`summary.json`: `ended`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EndedRun {
+    /// The run's name (its CSV's stem).
+    pub run: String,
+    /// The instance that ended it.
+    pub instance: String,
+    /// The communication point the run ended at (s).
+    pub time: f64,
+    /// Why, in the instance's words.
+    pub reason: String,
+}
+
+impl EndedRun {
+    pub(crate) fn new(run: &str, e: &torsion_master::Ended) -> Self {
+        EndedRun { run: run.to_string(), instance: e.instance.clone(), time: e.time, reason: e.reason.clone() }
+    }
+}
+
 /// Limits on what one script and one `run` may do (the runner's [`crate::Limits`]).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct RunLimits {
@@ -122,6 +141,8 @@ pub(crate) struct Ctx {
     pub files: u64,
     /// Files of the previous run listed in the manifest (may be overwritten).
     pub previous: Vec<String>,
+    /// Runs an instance ended early.
+    pub ended: Vec<EndedRun>,
 }
 
 impl Ctx {
@@ -148,6 +169,7 @@ impl Ctx {
             written_bytes: 0,
             files: 0,
             previous: read_manifest(out_dir),
+            ended: Vec::new(),
         }
     }
 }

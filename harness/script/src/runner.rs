@@ -140,6 +140,9 @@ pub struct ScriptReport {
     pub assertions: Vec<Assertion>,
     /// Paths of the files the script wrote (runs, tables, figures, FMUs, descriptions).
     pub outputs: Vec<String>,
+    /// The runs an instance (an FMU) ended before their end time; JSON `ended`, left out when none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub ended: Vec<context::EndedRun>,
 }
 
 impl ScriptReport {
@@ -357,6 +360,7 @@ pub fn run_script_with(
                 metrics: Vec::new(),
                 assertions: Vec::new(),
                 outputs: Vec::new(),
+                ended: Vec::new(),
             };
         }
     }
@@ -380,8 +384,8 @@ pub fn run_script_with(
         }
     };
     let ctx = scope.finish();
-    let (assertions, metrics, outputs, log) =
-        ctx.map_or_else(Default::default, |c| (c.assertions, c.metrics, c.outputs, c.log));
+    let (assertions, metrics, outputs, log, ended) =
+        ctx.map_or_else(Default::default, |c| (c.assertions, c.metrics, c.outputs, c.log, c.ended));
     let mut error = error;
     let mut written: Vec<String> =
         outputs.iter().filter_map(|p| Path::new(p).file_name().map(|n| n.to_string_lossy().into_owned())).collect();
@@ -426,6 +430,7 @@ pub fn run_script_with(
         metrics,
         assertions,
         outputs,
+        ended,
     }
 }
 

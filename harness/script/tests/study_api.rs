@@ -58,7 +58,7 @@ assert_true("zipped", z.len() == 2);
     let csv = std::fs::read_to_string(dir.path().join("out/monte_carlo.csv")).unwrap();
     assert_eq!(
         csv.lines().next().unwrap(),
-        "run,plant.Jl,plant.Ks,tau.max_abs,w_l.overshoot,w_l.settling_time,w_l.peak_to_peak,error"
+        "run,plant.Jl,plant.Ks,tau.max_abs,w_l.overshoot,w_l.settling_time,w_l.peak_to_peak,error,ended"
     );
     assert_eq!(csv.lines().count(), 9);
     assert!(dir.path().join("out/kp_ki.csv").is_file() && dir.path().join("out/sweep.csv").is_file());

@@ -46,6 +46,11 @@ fn answer(a: &Shared, seq: u32, r: Result<(), BlockError>) {
             a.word(w::GOT).store(got as u32, Ordering::Relaxed);
             2
         }
+        Err(BlockError::Terminated { t, reason }) => {
+            a.write_f64s(link::T, &[t]);
+            link::put_text(a, &reason);
+            3
+        }
         Err(e) => {
             link::put_text(a, &e.to_string());
             1

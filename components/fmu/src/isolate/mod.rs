@@ -307,6 +307,11 @@ impl Host {
                 expected: a.word(w::EXPECTED).load(Ordering::Relaxed) as usize,
                 got: a.word(w::GOT).load(Ordering::Relaxed) as usize,
             })),
+            3 => {
+                let mut t = [f64::NAN];
+                a.read_f64s(link::T, &mut t);
+                Err(Fault::Block(BlockError::Terminated { t: t[0], reason: link::text(a) }))
+            }
             _ => Err(Fault::Block(BlockError::Other(link::text(a)))),
         }
     }

@@ -249,10 +249,10 @@ impl Study {
     pub fn run_row(&self, i: usize) -> Row {
         let (params, desc) = match self.row_desc(i) {
             Ok(x) => x,
-            Err(e) => return Row { run: i, params: self.plan.row(i), metrics: vec![], error: Some(e) },
+            Err(e) => return Row { run: i, params: self.plan.row(i), metrics: vec![], error: Some(e), ended: None },
         };
-        let (metrics, error) = run_metrics(&desc, self.t_end, self, |_| {});
-        Row { run: i, params, metrics, error }
+        let (metrics, error, ended) = run_metrics(&desc, self.t_end, self, |_| {});
+        Row { run: i, params, metrics, error, ended }
     }
 
     /// Run the rows of `exec.shard` (all when `None`) over `exec.threads` threads;

@@ -7,14 +7,15 @@ use rayon::prelude::*;
 
 /// Build `desc`, attach a [`MetricsObserver`] for the study's metrics, run to `t_end`:
 /// the metric values, or the error text (with `diverged` metrics set to 1 when the run
-/// stopped on a non-finite value).
+/// stopped on a non-finite value), and who ended the run early (`<instance> at t = <t> s`).
 pub(super) fn run_metrics(
     desc: &SystemDesc,
     t_end: f64,
     st: &Study,
     extra: impl FnOnce(&mut crate::SystemBuilder),
-) -> (Vec<f64>, Option<String>) {
+) -> (Vec<f64>, Option<String>, Option<String>) {
     let rows = (st.steps / desc.recording.every.max(1)) as usize + 2;
+    let mut ended = None;
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<Vec<f64>, (String, bool)> {
         let mut b = desc.builder().map_err(|e| (e.to_string(), false))?;
         let obs = MetricsObserver::new(&st.paths, &st.keep, desc.recording.every, &st.options, rows);
@@ -22,27 +23,31 @@ pub(super) fn run_metrics(
         extra(&mut b);
         let mut sys = b.build(desc.base_step, desc.start_time).map_err(|e| (e.to_string(), false))?;
         let r = sys.run_until(t_end);
-        if let Err(e) = r {
-            let nonfinite = matches!(e, crate::Error::NonFinite { .. });
-            return Err((e.to_string(), nonfinite));
-        }
+        let r = match r {
+            Ok(r) => r,
+            Err(e) => {
+                let nonfinite = matches!(e, crate::Error::NonFinite { .. });
+                return Err((e.to_string(), nonfinite));
+            }
+        };
+        ended = r.ended.map(|e| format!("{} at t = {} s", e.instance, torsion_core::Num(e.time)));
         sys.terminate().map_err(|e| (e.to_string(), false))?;
         let o = sys.take_observer(h).ok_or_else(|| ("the metrics observer was lost".to_string(), false))?;
         o.values(&st.metrics, &st.alias_index, &st.options.step).map_err(|e| (e, false))
     }));
     match result {
-        Ok(Ok(v)) => (v, None),
+        Ok(Ok(v)) => (v, None, ended),
         Ok(Err((e, nonfinite))) => {
             let v = if nonfinite {
                 st.metrics.iter().map(|m| if m.metric == Metric::Diverged { 1.0 } else { f64::NAN }).collect()
             } else {
                 vec![]
             };
-            (v, Some(e))
+            (v, Some(e), None)
         }
         Err(p) => {
             let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned());
-            (vec![], Some(format!("the run panicked: {}", msg.unwrap_or_else(|| "(no message)".into()))))
+            (vec![], Some(format!("the run panicked: {}", msg.unwrap_or_else(|| "(no message)".into()))), None)
         }
     }
 }
@@ -104,9 +109,9 @@ pub fn run_custom(
 ) -> Result<Vec<Row>, StudyError> {
     run_rows(n, &serialized(&template.desc, exec), progress, |i| match row(i) {
         Ok((params, d)) => {
-            let (metrics, error) = run_metrics(&d, template.t_end, template, |_| {});
-            Row { run: i, params, metrics, error }
+            let (metrics, error, ended) = run_metrics(&d, template.t_end, template, |_| {});
+            Row { run: i, params, metrics, error, ended }
         }
-        Err((params, e)) => Row { run: i, params, metrics: vec![], error: Some(e) },
+        Err((params, e)) => Row { run: i, params, metrics: vec![], error: Some(e), ended: None },
     })
 }

@@ -1,9 +1,10 @@
 //! The result table of a study, its CSV, the shard sidecar and [`merge`].
 //!
-//! CSV: header `run,<paths>,<alias.metric>...,error`; one row per run in run order;
+//! CSV: header `run,<paths>,<alias.metric>...,error,ended`; one row per run in run order;
 //! numbers in shortest round-trip form (`ryu`: `inf` for an infinite settling time), an
 //! empty cell for a metric a failed run does not have, the error text (quoted when
-//! needed) in `error`. A sharded run also writes `<stem>.shard.json` next to the CSV:
+//! needed) in `error`, and in `ended` which instance ended the run early and when (an FMU's
+//! request; empty for a run to the end time: its metrics are over the run up to there). A sharded run also writes `<stem>.shard.json` next to the CSV:
 //! `{ "format": "torsion-study-shard", "study": <fingerprint>, "shard": K, "shards": N,
 //! "rows": <rows of the whole study>, "csv": "<stem>.csv" }`.
 
@@ -23,6 +24,9 @@ pub struct Row {
     pub metrics: Vec<f64>,
     /// Why the run failed.
     pub error: Option<String>,
+    /// An instance ended the run before the end time: `<instance> at t = <time> s` (the
+    /// metrics are over the run up to there).
+    pub ended: Option<String>,
 }
 
 /// The rows of a study (or of one shard of it).
@@ -115,6 +119,7 @@ impl Table {
         let mut head = vec!["run".to_string()];
         head.extend(self.columns.iter().cloned());
         head.push("error".into());
+        head.push("ended".into());
         w.write_record(&head).map_err(e)?;
         let mut b = ryu::Buffer::new();
         for r in &self.rows {
@@ -125,6 +130,7 @@ impl Table {
                 rec.push(if v.is_nan() { String::new() } else { b.format(v).to_string() });
             }
             rec.push(r.error.clone().unwrap_or_default());
+            rec.push(r.ended.clone().unwrap_or_default());
             w.write_record(&rec).map_err(e)?;
         }
         w.into_inner().map_err(|x| StudyError::Bad { what: format!("writing the table: {x}") })

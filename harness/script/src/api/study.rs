@@ -301,6 +301,7 @@ impl Table {
             m.insert(name.as_str().into(), Dynamic::from_float(self.t.value(r, c)));
         }
         m.insert("error".into(), r.error.clone().map_or(Dynamic::UNIT, Dynamic::from));
+        m.insert("ended".into(), r.ended.clone().map_or(Dynamic::UNIT, Dynamic::from));
         m
     }
     fn quantile(&self, name: &str, p: f64) -> Res<f64> {

@@ -105,14 +105,18 @@ impl System {
 
     /// Add an instance of the FMU file `path` (relative to the script's folder, inside it, or
     /// where `--allow-read` allows); `params` sets parameters and start values by name;
-    /// `options`: `isolate` (bool: a host process of its own) and `call_timeout` (s).
+    /// `options`: `isolate` (bool: a host process of its own), `call_timeout` (s) and `strict`
+    /// (bool: the FMU ending the simulation is an error of the run).
     pub fn add_fmu_with(&mut self, name: &str, path: &str, params: &Map, options: &Map) -> Res<()> {
-        let (mut isolate, mut call_timeout) = (false, None);
+        let (mut isolate, mut call_timeout, mut strict) = (false, None, false);
         for (k, v) in options {
             match k.as_str() {
                 "isolate" => {
                     isolate =
                         v.as_bool().or_else(|_| err(format!("add_fmu('{name}'): isolate must be true or false")))?
+                }
+                "strict" => {
+                    strict = v.as_bool().or_else(|_| err(format!("add_fmu('{name}'): strict must be true or false")))?
                 }
                 "call_timeout" => {
                     let s = super::num(v, &format!("call_timeout of '{name}' (FMU {path})"))?;
@@ -125,26 +129,23 @@ impl System {
                     call_timeout = Some(s);
                 }
                 other => {
-                    return err(format!("add_fmu('{name}'): unknown option '{other}'; options: isolate, call_timeout"))
+                    return err(format!(
+                        "add_fmu('{name}'): unknown option '{other}'; options: isolate, call_timeout, strict"
+                    ))
                 }
             }
         }
-        self.add_fmu_inst(name, path, params, isolate, call_timeout)
+        self.add_fmu_inst(name, path, params, (isolate, call_timeout, strict))
     }
 
     /// [`System::add_fmu_with`] without options.
     pub fn add_fmu(&mut self, name: &str, path: &str, params: &Map) -> Res<()> {
-        self.add_fmu_inst(name, path, params, false, None)
+        self.add_fmu_inst(name, path, params, (false, None, false))
     }
 
-    fn add_fmu_inst(
-        &mut self,
-        name: &str,
-        path: &str,
-        params: &Map,
-        isolate: bool,
-        call_timeout: Option<f64>,
-    ) -> Res<()> {
+    /// `options`: `(isolate, call_timeout, strict)`.
+    fn add_fmu_inst(&mut self, name: &str, path: &str, params: &Map, options: (bool, Option<f64>, bool)) -> Res<()> {
+        let (isolate, call_timeout, strict) = options;
         let full = context::readable(path, "add_fmu")?;
         let mut ps = Params::default();
         for (k, v) in params {
@@ -161,6 +162,7 @@ impl System {
             rate: None,
             isolate,
             call_timeout,
+            strict,
         };
         self.edit(&format!("add_fmu('{name}', '{path}')"), |d| {
             d.instances.push(inst);
@@ -386,12 +388,17 @@ impl System {
             .iter()
             .map(|r| (r.alias.clone(), Rc::new(rec.series(&r.alias).unwrap_or_default().to_vec())))
             .collect();
+        if let Some(e) = &sim.result.ended {
+            eprintln!("note: run '{name}': {e}; the run ended there (rows up to t = {} s)", torsion_core::Num(e.time));
+            context::with(|c| c.ended.push(context::EndedRun::new(&name, e)));
+        }
         Ok(Run {
             name,
             time,
             cols: Rc::new(cols),
             csv: path.display().to_string(),
             wall: sim.result.wall.as_secs_f64(),
+            ended: sim.result.ended.map(Rc::new),
         })
     }
 }
@@ -434,6 +441,8 @@ pub struct Run {
     pub csv: String,
     /// Wall-clock time of the simulation (s).
     pub wall: f64,
+    /// An instance ended the simulation before `t_end` (an FMU's request).
+    pub ended: Option<Rc<torsion_master::Ended>>,
 }
 
 impl Run {
@@ -575,6 +584,13 @@ impl CustomType for Run {
             })
             .with_get("csv", |r: &mut Run| r.csv.clone())
             .with_get("wall", |r: &mut Run| r.wall)
+            .with_get("ended", |r: &mut Run| r.ended.is_some())
+            .with_get("ended_by", |r: &mut Run| -> Dynamic {
+                r.ended.as_ref().map_or(Dynamic::UNIT, |e| e.instance.clone().into())
+            })
+            .with_get("ended_at", |r: &mut Run| -> Dynamic {
+                r.ended.as_ref().map_or(Dynamic::UNIT, |e| e.time.into())
+            })
             .with_fn("series", |r: &mut Run, a: &str| r.series(a))
             .with_indexer_get(|r: &mut Run, a: &str| r.series(a));
     }
