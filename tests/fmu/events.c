@@ -10,6 +10,7 @@
  *   -DMODEL_VDP    Van der Pol: outputs x0 (vr 1, initial="exact", start 2) and x1 (vr 3,
  *                  initial="approx", start 0), dx0/dt = x1, dx1/dt = mu (1 - x0^2) x1 - x0,
  *                  parameter mu (vr 5, start 1), explicit Euler with a fixed solver step of 1e-3 s;
+ *                  a calculated output e = x0^2 + x1^2 (vr 4);
  *                  a String parameter `label` (vr 6) that torsion cannot exchange.
  *
  * Built by the test with `cc -shared -fPIC` against FMPy's FMI headers as FMI 2.0
@@ -68,6 +69,7 @@ static int get_real(const Model *m, unsigned vr, double *x) {
 #else
     switch (vr) {
     case 1: *x = m->x0; return 1; case 3: *x = m->x1; return 1; case 5: *x = m->mu; return 1;
+    case 4: *x = m->x0 * m->x0 + m->x1 * m->x1; return 1;
     default: return 0;
     }
 #endif
