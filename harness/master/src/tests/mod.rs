@@ -14,6 +14,7 @@
 //! their equations as function pointers.
 
 pub(crate) mod desc;
+mod ending;
 mod errors;
 mod jacobi;
 mod manip;
