@@ -369,6 +369,57 @@ fn exact_and_approx_outputs_set_before_initialization_give_fmpys_trajectory() {
     }
 }
 
+/// An SSP of the Van der Pol FMU with `x0` bound by an `ssv:Parameter` (SSP 1.0 §5.3.3).
+fn vdp_ssp(dir: &Path, fmu: &Path) -> PathBuf {
+    let ssd = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+    xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations" version="1.0" name="vdp">
+  <ssd:System name="root">
+    <ssd:Elements>
+      <ssd:Component name="vdp" type="application/x-fmu-sharedlibrary" source="resources/vdp.fmu">
+        <ssd:Connectors><ssd:Connector name="x0" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="start"><ssv:Parameters>
+            <ssv:Parameter name="x0"><ssv:Real value="2.5"/></ssv:Parameter>
+            <ssv:Parameter name="x1"><ssv:Real value="-0.5"/></ssv:Parameter>
+          </ssv:Parameters></ssv:ParameterSet>
+        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+      </ssd:Component>
+    </ssd:Elements>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="10"><ssd:Annotations>
+    <ssc:Annotation type="com.opensimulationplatform"><osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="0.1"/></osp:Algorithm></ssc:Annotation>
+  </ssd:Annotations></ssd:DefaultExperiment>
+</ssd:SystemStructureDescription>
+"#;
+    let path = dir.join("vdp.ssp");
+    let mut z = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+    let fmu = std::fs::read(fmu).unwrap();
+    for (name, bytes) in [("SystemStructure.ssd", ssd.as_bytes()), ("resources/vdp.fmu", &fmu[..])] {
+        z.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
+        z.write_all(bytes).unwrap();
+    }
+    z.finish().unwrap();
+    path
+}
+
+#[test]
+fn an_ssp_binding_of_an_exact_output_runs_as_the_description_param_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = fmu(Model::Vdp, false);
+    let mut d = desc_of("vdp", &path, 0.1, &["x0", "x1"]);
+    d.set_param("vdp.x0", 2.5).unwrap();
+    d.set_param("vdp.x1", -0.5).unwrap();
+    let want = d.simulate(10.0, |_| {}).unwrap().recorder;
+    let mut s = torsion_ssp::import(&vdp_ssp(dir.path(), &path)).unwrap();
+    assert_eq!(s.instances[0].params.pairs(), [("x0", 2.5), ("x1", -0.5)]);
+    s.recording = d.recording.clone();
+    let got = s.simulate(10.0, |_| {}).unwrap().recorder;
+    assert_eq!((got.time(), got.series("x0"), got.series("x1")), (want.time(), want.series("x0"), want.series("x1")));
+}
+
 #[test]
 fn a_script_sets_an_exact_output_and_names_why_a_string_variable_is_unusable() {
     let dir = tempfile::tempdir().unwrap();

@@ -56,7 +56,9 @@ pub trait Block: Send {
     fn evaluate(&mut self, _t: f64, _v: &mut [f64]) {}
 
     /// Advance the state from `t` to `t + h` with inputs held, then write the
-    /// outputs that depend on the state only.
+    /// outputs that depend on the state only. A block that ends the simulation
+    /// (an FMU's request) writes every output and returns [`BlockError::Terminated`]:
+    /// the step is complete and the master's run ends at its end.
     fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError>;
 
     /// Sample time of a sampled block (controllers, encoders), known after

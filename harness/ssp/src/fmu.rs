@@ -18,6 +18,8 @@ pub struct FmuVar {
     pub ty: VarType,
     /// Unit name from the model description, if any.
     pub unit: Option<String>,
+    /// An output or local whose start value may be bound (FMI `initial="exact"` or `"approx"`).
+    pub start_settable: bool,
 }
 
 impl FmuVar {
@@ -30,6 +32,7 @@ impl FmuVar {
                 causality: v.causality,
                 ty: v.ty,
                 unit: (!v.unit.is_empty()).then(|| v.unit.to_string()),
+                start_settable: v.initial != torsion_core::Initial::Calculated,
             })
             .collect()
     }
@@ -123,7 +126,10 @@ pub fn fmu_variables(bytes: &[u8], file: &str) -> Result<Vec<FmuVar>, Error> {
         };
         let declared = v.declared_type.as_deref().and_then(|t| md.type_def(t));
         let unit = v.attrs.unit.clone().or_else(|| declared.and_then(|t| t.attrs.unit.clone()));
-        vars.push(FmuVar { name: v.name.clone(), causality, ty, unit });
+        let start_settable = matches!(causality, Causality::Output | Causality::Local)
+            && v.variability() != schema::Variability::Constant
+            && matches!(v.initial, Some(schema::Initial::Exact | schema::Initial::Approx));
+        vars.push(FmuVar { name: v.name.clone(), causality, ty, unit, start_settable });
     }
     Ok(vars)
 }

@@ -727,7 +727,7 @@ pub fn import(path: &Path) -> R<SystemDesc> {
             let ok = vars
                 .iter()
                 .find(|v| v.name == b.name)
-                .filter(|v| matches!(v.causality, Causality::Parameter | Causality::Input));
+                .filter(|v| matches!(v.causality, Causality::Parameter | Causality::Input) || v.start_settable);
             if let Some(v) = ok {
                 let fits = b.ty == v.ty || (b.ty == VarType::Integer && v.ty == VarType::Real);
                 if !fits {

@@ -334,7 +334,7 @@ impl CustomType for Table {
             .with_get("columns", |t: &mut Table| -> rhai::Array {
                 std::iter::once("run".to_string())
                     .chain(t.t.columns.iter().cloned())
-                    .chain(std::iter::once("error".to_string()))
+                    .chain(["error".to_string(), "ended".to_string()])
                     .map(Dynamic::from)
                     .collect()
             })
@@ -346,6 +346,9 @@ impl CustomType for Table {
             .with_fn("column", |t: &mut Table, name: &str| -> Res<rhai::Array> {
                 if name == "error" {
                     return Ok(t.t.rows.iter().map(|r| r.error.clone().map_or(Dynamic::UNIT, Dynamic::from)).collect());
+                }
+                if name == "ended" {
+                    return Ok(t.t.rows.iter().map(|r| r.ended.clone().map_or(Dynamic::UNIT, Dynamic::from)).collect());
                 }
                 Ok(to_array(&t.column(name)?))
             })
