@@ -123,7 +123,7 @@ impl Instance {
     pub fn evaluate_unchecked(&mut self, t: f64) -> Result<(), Error> {
         match self.block.evaluate(t, &mut self.values) {
             Ok(()) => Ok(()),
-            Err(e) => Err(self.failed_step(t, e)),
+            Err(e) => Err(self.failed_step(t, t, e)),
         }
     }
 
@@ -311,7 +311,7 @@ impl Instance {
         if self.stale && matches!(self.phase, Phase::Initialization | Phase::Stepping) {
             if let Err(e) = self.block.evaluate(self.time, &mut self.values) {
                 let t = self.time;
-                return Err(self.failed_step(t, e));
+                return Err(self.failed_step(t, t, e));
             }
             self.stale = false;
             self.check_finite()?;

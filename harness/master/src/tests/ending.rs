@@ -29,7 +29,9 @@ impl Block for Stop {
         }
         Ok(())
     }
-    fn state(&self, _out: &mut Vec<f64>) {}
+    fn state(&mut self, _out: &mut Vec<f64>) -> Result<(), BlockError> {
+        Ok(())
+    }
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
         restore_into(&mut [], s)
     }
@@ -101,7 +103,7 @@ fn strict_makes_it_an_error_and_a_snapshot_from_before_runs_to_the_same_end() {
 
     let (mut sys, rec) = system(1, Coupling::GaussSeidel, false);
     sys.run_until(0.2).unwrap();
-    let snap = sys.snapshot();
+    let snap = sys.snapshot().unwrap();
     let first = sys.run_until(2.0).unwrap().ended.unwrap();
     let x_end = *sys.observer(rec).unwrap().series("x").unwrap().last().unwrap();
     sys.restore(&snap).unwrap();
