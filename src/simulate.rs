@@ -5,9 +5,11 @@
 //! `SystemStructure.ssd`) is imported first (`torsion_ssp::import`, docs/ssp.md). The master's
 //! warnings (`System::warnings`) go to stderr. The run is bounded like a script's run (base
 //! steps, recorded values: checked before anything is allocated) and its CSV by
-//! `--max-output` (the writer stops there and leaves no file). `--compiled` runs the system's
-//! generated code instead of the master (`torsion_codegen::compiled`, docs/codegen.md): the same
-//! CSV bytes.
+//! `--max-output` (the writer stops there and leaves no file). An instance that ends the
+//! simulation (an FMU's `terminateSimulation`; docs/fmi.md) ends the run there: the CSV holds
+//! the rows up to that point, stderr and the summary line say which instance ended it and when.
+//! `--compiled` runs the system's generated code instead of the master
+//! (`torsion_codegen::compiled`, docs/codegen.md): the same CSV bytes.
 
 use anyhow::Context;
 use std::io::Write;
@@ -74,6 +76,8 @@ pub struct Simulated {
     pub steps: u64,
     /// The end time run to (s).
     pub t_end: f64,
+    /// An instance ended the simulation before `t_end`.
+    pub ended: Option<torsion_master::Ended>,
 }
 
 /// A writer that refuses to pass `max` bytes.
@@ -155,17 +159,20 @@ pub fn simulate(args: &SimulateArgs) -> anyhow::Result<Simulated> {
     torsion_core::output::output_dir(&args.out).context("--out")?;
     let csv = args.out.join(format!("{name}.csv"));
     torsion_core::output::check_target(&csv, torsion_core::output::Replace::Listed)?;
-    let (recorder, steps) = if args.compiled {
+    let (recorder, steps, ended) = if args.compiled {
         let cache = torsion_codegen::compiled::Cache::default_dir()?;
         let (rec, _) = torsion_codegen::compiled::simulate(&desc, t_end, &cache)
             .with_context(|| format!("simulating {} compiled", args.file.display()))?;
-        (rec, desc.steps_to(t_end)?)
+        (rec, desc.steps_to(t_end)?, None)
     } else {
         let sim = desc.simulate(t_end, |_| {}).with_context(|| format!("simulating {}", args.file.display()))?;
         for w in &sim.warnings {
             eprintln!("warning: {}: {w}", args.file.display());
         }
-        (sim.recorder, sim.result.step_count)
+        if let Some(e) = &sim.result.ended {
+            eprintln!("note: {}: {e}", args.file.display());
+        }
+        (sim.recorder, sim.result.step_count, sim.result.ended)
     };
     use torsion_core::output::{OutFile, Replace};
     let mut f = OutFile::create(&csv, Replace::Listed)?;
@@ -175,12 +182,25 @@ pub fn simulate(args: &SimulateArgs) -> anyhow::Result<Simulated> {
         .with_context(|| format!("writing {target}"))?;
     f.commit()?;
     torsion_core::output::add_to_manifest(&args.out, &[format!("{name}.csv")])?;
-    Ok(Simulated { csv, steps, t_end })
+    Ok(Simulated { csv, steps, t_end, ended })
 }
 
 /// The subcommand: print what was written.
 pub fn main(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     let s = simulate(&args)?;
-    println!("{}: {} base steps to t = {} s, wrote {}", args.file.display(), s.steps, s.t_end, s.csv.display());
+    match &s.ended {
+        None => {
+            println!("{}: {} base steps to t = {} s, wrote {}", args.file.display(), s.steps, s.t_end, s.csv.display())
+        }
+        Some(e) => println!(
+            "{}: {} base steps to t = {} s (ended early by '{}'; the stop time was {} s), wrote {}",
+            args.file.display(),
+            s.steps,
+            torsion_core::Num(e.time),
+            e.instance,
+            s.t_end,
+            s.csv.display()
+        ),
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -30,6 +30,7 @@ pub struct SystemBuilder {
     /// The instances' indices by name.
     names: Names,
     rates: Vec<Option<u32>>,
+    strict: Vec<bool>,
     conns: Vec<Conn>,
     /// Index in `conns` of the connection into `(instance, input)`.
     driven: HashMap<(u32, u32), usize>,
@@ -52,6 +53,7 @@ impl SystemBuilder {
             insts: Vec::new(),
             names: Names::default(),
             rates: Vec::new(),
+            strict: Vec::new(),
             conns: Vec::new(),
             driven: HashMap::new(),
             coupling: Coupling::GaussSeidel,
@@ -82,6 +84,16 @@ impl SystemBuilder {
         self.names.insert(name, self.insts.len());
         self.insts.push(inst);
         self.rates.push(None);
+        self.strict.push(false);
+        Ok(self)
+    }
+
+    /// Make it an error when `instance` ends the simulation (a
+    /// [`torsion_core::BlockError::Terminated`] of its `do_step`, e.g. an FMU's
+    /// `terminateSimulation`). Default: the run ends there cleanly ([`crate::RunResult::ended`]).
+    pub fn strict(&mut self, instance: &str, strict: bool) -> Result<&mut Self, Error> {
+        let i = crate::view::find_instance(&self.insts, &self.names, instance)?;
+        self.strict[i] = strict;
         Ok(self)
     }
 
@@ -185,7 +197,7 @@ impl SystemBuilder {
         if !t0.is_finite() {
             return Err(Error::BadStartTime { t0 });
         }
-        let SystemBuilder { id, mut insts, names, rates, conns, coupling, observers, manipulators, .. } = self;
+        let SystemBuilder { id, mut insts, names, rates, strict, conns, coupling, observers, manipulators, .. } = self;
 
         let mut driver: Vec<Vec<Option<u32>>> = insts.iter().map(|i| vec![None; i.spec().vars.len()]).collect();
         for (c, x) in conns.iter().enumerate() {
@@ -224,7 +236,7 @@ impl SystemBuilder {
                 }
             }
             let ft = inst.spec().has_feedthrough();
-            info.push(InstInfo { rate, ft, outs: (start, outs.len() as u32) });
+            info.push(InstInfo { rate, ft, outs: (start, outs.len() as u32), strict: strict[i] });
         }
         let n_held = outs.len();
         let slow = (0..insts.len() as u32).filter(|&i| info[i as usize].rate > 1).collect();
@@ -259,8 +271,9 @@ impl SystemBuilder {
             h,
             t0,
             k: 0,
+            end: None,
         };
-        let mut sys = System { core, observers, manipulators, id, failed: None, terminated: false };
+        let mut sys = System { core, observers, manipulators, id, failed: None, terminated: false, ended: None };
         sys.start()?;
         Ok(sys)
     }

@@ -778,7 +778,7 @@ pub fn import(path: &Path) -> R<SystemDesc> {
             let ok = by_name
                 .get(b.name.as_str())
                 .map(|&i| &vars[i])
-                .filter(|v| matches!(v.causality, Causality::Parameter | Causality::Input));
+                .filter(|v| matches!(v.causality, Causality::Parameter | Causality::Input) || v.start_settable);
             if let Some(v) = ok {
                 let fits = b.ty == v.ty || (b.ty == VarType::Integer && v.ty == VarType::Real);
                 if !fits {

@@ -52,6 +52,11 @@ fn answer(a: &Shared, seq: u32, r: Result<(), BlockError>) {
             a.word(w::GOT).store(got as u32, Ordering::Relaxed);
             link::status::BAD_STATE
         }
+        Err(BlockError::Terminated { t, reason }) => {
+            a.write_f64s(link::T, &[t]);
+            link::put_text(a, &reason);
+            link::status::TERMINATED
+        }
         Err(e) => {
             link::put_text(a, &e.to_string());
             link::status::ERROR

@@ -240,13 +240,13 @@ impl Study {
     fn run_row_until(&self, i: usize, deadline: Option<Deadline>) -> Row {
         let (params, desc) = match self.row_desc(i) {
             Ok(x) => x,
-            Err(e) => return Row { run: i, params: self.plan.row(i), metrics: vec![], error: Some(e) },
+            Err(e) => return Row { run: i, params: self.plan.row(i), metrics: vec![], error: Some(e), ended: None },
         };
-        let (metrics, error) = match deadline {
+        let (metrics, error, ended) = match deadline {
             Some(d) => run_metrics(&desc, self.t_end, self, run::watch(d)),
             None => run_metrics(&desc, self.t_end, self, |_| {}),
         };
-        Row { run: i, params, metrics, error }
+        Row { run: i, params, metrics, error, ended }
     }
 
     /// Run the rows of `exec.shard` (all when `None`) over `exec.threads` threads;

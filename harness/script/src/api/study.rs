@@ -315,6 +315,7 @@ impl Table {
             m.insert(name.as_str().into(), Dynamic::from_float(self.t.value(r, c)));
         }
         m.insert("error".into(), r.error.clone().map_or(Dynamic::UNIT, Dynamic::from));
+        m.insert("ended".into(), r.ended.clone().map_or(Dynamic::UNIT, Dynamic::from));
         m
     }
     fn quantile(&self, name: &str, p: f64) -> Res<f64> {
@@ -347,7 +348,7 @@ impl CustomType for Table {
             .with_get("columns", |t: &mut Table| -> rhai::Array {
                 std::iter::once("run".to_string())
                     .chain(t.t.columns.iter().cloned())
-                    .chain(std::iter::once("error".to_string()))
+                    .chain(["error".to_string(), "ended".to_string()])
                     .map(Dynamic::from)
                     .collect()
             })
@@ -359,6 +360,9 @@ impl CustomType for Table {
             .with_fn("column", |t: &mut Table, name: &str| -> Res<rhai::Array> {
                 if name == "error" {
                     return Ok(t.t.rows.iter().map(|r| r.error.clone().map_or(Dynamic::UNIT, Dynamic::from)).collect());
+                }
+                if name == "ended" {
+                    return Ok(t.t.rows.iter().map(|r| r.ended.clone().map_or(Dynamic::UNIT, Dynamic::from)).collect());
                 }
                 Ok(to_array(&t.column(name)?))
             })
