@@ -105,18 +105,29 @@ fn write_table(out: &mut String, spec: &torsion_core::BlockSpec) -> std::fmt::Re
 /// reference is given after each row's name in the second table), then the
 /// variables that cannot be used.
 pub fn describe_fmu(path: &std::path::Path) -> anyhow::Result<String> {
-    let fmu = torsion_fmu::Fmu::open(path)?;
+    let fmu = match torsion_fmu::Fmu::open(path) {
+        Err(torsion_fmu::FmuError::ModelExchangeOnly { .. }) => {
+            torsion_fmu::Fmu::open_as(path, torsion_fmu::InterfaceKind::ModelExchange)?
+        }
+        r => r?,
+    };
     let d = fmu.description();
     let spec = fmu.spec();
     let mut out = String::new();
-    writeln!(
-        out,
-        "{} — {} (FMI {} Co-Simulation, {})",
-        spec.kind,
-        spec.description,
-        d.version.label(),
-        path.display()
-    )?;
+    let used = if d.has_cs { "Co-Simulation" } else { "Model Exchange" };
+    writeln!(out, "{} — {} (FMI {} {used}, {})", spec.kind, spec.description, d.version.label(), path.display())?;
+    let mut offers: Vec<String> = Vec::new();
+    if d.has_cs {
+        offers.push("co-simulation".into());
+    }
+    if let Some(me) = &d.me {
+        offers.push(format!(
+            "model-exchange ({} continuous states, {} event indicators)",
+            me.states.len(),
+            me.event_indicators
+        ));
+    }
+    writeln!(out, "    interfaces: {}", offers.join(", "))?;
     let cs = &d.cs;
     writeln!(
         out,

@@ -946,6 +946,7 @@ fn a_study_of_a_once_per_process_fmu_gives_the_same_table_at_any_thread_count() 
         rate: None,
         isolate: false,
         call_timeout: None,
+        interface: Default::default(),
     });
     d.recording.vars.push(torsion_master::Record { path: "plant.w_l".into(), alias: "w".into() });
     d.set_param("plant.tau", 0.1).unwrap();

@@ -62,7 +62,7 @@ fn with_buf<T: Default + Copy, R>(n: usize, f: impl FnOnce(&mut [T]) -> R) -> R 
     }
 }
 
-fn check(function: &'static str, s: c_int) -> Result<(), Failure> {
+pub(crate) fn check(function: &'static str, s: c_int) -> Result<(), Failure> {
     match Status::from_c(s) {
         Status::Ok | Status::Warning => Ok(()),
         st => Err(Failure { function, outcome: format!("returned {st:?}"), fatal: st == Status::Fatal }),
@@ -124,18 +124,21 @@ struct Fns2 {
     set_integer: c::fmi2SetIntegerTYPE,
     get_boolean: c::fmi2GetBooleanTYPE,
     set_boolean: c::fmi2SetBooleanTYPE,
-    do_step: c::fmi2DoStepTYPE,
+    /// `None` in a Model Exchange load of a binary without it.
+    do_step: Option<c::fmi2DoStepTYPE>,
 }
 
 #[derive(Clone, Copy)]
 struct Fns3 {
-    instantiate: c::fmi3InstantiateCoSimulationTYPE,
+    /// `None` in a Model Exchange load of a binary without it.
+    instantiate: Option<c::fmi3InstantiateCoSimulationTYPE>,
     free_instance: c::fmi3FreeInstanceTYPE,
     enter_init: c::fmi3EnterInitializationModeTYPE,
     exit_init: c::fmi3ExitInitializationModeTYPE,
     terminate: c::fmi3TerminateTYPE,
     reset: c::fmi3ResetTYPE,
-    do_step: c::fmi3DoStepTYPE,
+    /// `None` in a Model Exchange load of a binary without it.
+    do_step: Option<c::fmi3DoStepTYPE>,
     f64: (c::fmi3GetFloat64TYPE, c::fmi3SetFloat64TYPE),
     f32: (c::fmi3GetFloat32TYPE, c::fmi3SetFloat32TYPE),
     i8: (c::fmi3GetInt8TYPE, c::fmi3SetInt8TYPE),
@@ -160,6 +163,8 @@ enum Fns {
 pub struct Library {
     fns: Fns,
     state: Option<StateFns>,
+    /// The Model Exchange functions ([`Library::load_model_exchange`]), else `None`.
+    pub(crate) me: Option<crate::me::abi::MeFns>,
     /// Kept open for as long as any function pointer above may be called.
     _lib: libloading::Library,
 }
@@ -192,8 +197,18 @@ pub enum LoadError {
 }
 
 impl Library {
-    /// Open the binary and resolve every function (see the module doc).
+    /// Open the binary and resolve every function of Co-Simulation (see the module doc).
     pub fn load(spec: &LoadSpec) -> Result<Library, LoadError> {
+        Self::load_as(spec, false)
+    }
+
+    /// Open the binary and resolve every function of Model Exchange (`crate::me`); instances
+    /// are made with `fmi2Instantiate(fmi2ModelExchange)` / `fmi3InstantiateModelExchange`.
+    pub fn load_model_exchange(spec: &LoadSpec) -> Result<Library, LoadError> {
+        Self::load_as(spec, true)
+    }
+
+    fn load_as(spec: &LoadSpec, model_exchange: bool) -> Result<Library, LoadError> {
         // SAFETY: loading a shared library runs its initializers; an FMU binary is
         // trusted code by the nature of FMI (the importer runs it).
         let lib = unsafe { libloading::Library::new(spec.path) }.map_err(|e| LoadError::Open(e.to_string()))?;
@@ -208,6 +223,17 @@ impl Library {
             }};
             ($name:literal) => {
                 sym!($name, "")
+            };
+        }
+        // A Co-Simulation function: optional in a Model Exchange load.
+        macro_rules! cs_sym {
+            ($name:literal) => {
+                if model_exchange {
+                    // SAFETY: as in `sym!`.
+                    unsafe { lib.get(concat!($name, "\0").as_bytes()) }.ok().map(|f| *f)
+                } else {
+                    Some(sym!($name))
+                }
             };
         }
         const ST: &str = " (the FMU declares it can get and set its state)";
@@ -240,7 +266,7 @@ impl Library {
                     set_integer: sym!("fmi2SetInteger"),
                     get_boolean: sym!("fmi2GetBoolean"),
                     set_boolean: sym!("fmi2SetBoolean"),
-                    do_step: sym!("fmi2DoStep"),
+                    do_step: cs_sym!("fmi2DoStep"),
                 };
                 let state = if spec.can_get_and_set_state {
                     Some(StateFns {
@@ -270,13 +296,13 @@ impl Library {
                     return Err(LoadError::Mismatch(format!("fmi3GetVersion() returns \"{v}\", not 3.x")));
                 }
                 let f = Fns3 {
-                    instantiate: sym!("fmi3InstantiateCoSimulation"),
+                    instantiate: cs_sym!("fmi3InstantiateCoSimulation"),
                     free_instance: sym!("fmi3FreeInstance"),
                     enter_init: sym!("fmi3EnterInitializationMode"),
                     exit_init: sym!("fmi3ExitInitializationMode"),
                     terminate: sym!("fmi3Terminate"),
                     reset: sym!("fmi3Reset"),
-                    do_step: sym!("fmi3DoStep"),
+                    do_step: cs_sym!("fmi3DoStep"),
                     f64: (sym!("fmi3GetFloat64"), sym!("fmi3SetFloat64")),
                     f32: (sym!("fmi3GetFloat32"), sym!("fmi3SetFloat32")),
                     i8: (sym!("fmi3GetInt8"), sym!("fmi3SetInt8")),
@@ -310,7 +336,8 @@ impl Library {
                 (Fns::V3(f), state)
             }
         };
-        Ok(Library { fns, state, _lib: lib })
+        let me = if model_exchange { Some(crate::me::abi::MeFns::resolve(&lib, spec.version)?) } else { None };
+        Ok(Library { fns, state, me, _lib: lib })
     }
 }
 
@@ -444,7 +471,7 @@ impl<T> Drop for Pinned<T> {
 
 /// One live FMU instance (see the module doc).
 pub struct RawInstance {
-    lib: Arc<Library>,
+    pub(crate) lib: Arc<Library>,
     comp: NonNull<c_void>,
     env: Pinned<LogEnv>,
     _callbacks: Option<Pinned<Callbacks2>>,
@@ -458,6 +485,14 @@ pub struct RawInstance {
 // guarantees that. `RawInstance` is not `Sync`. Calls into FMI 2.0 binaries are
 // additionally serialized per FMU by the caller (crate::block).
 unsafe impl Send for RawInstance {}
+
+fn not_exported(function: &'static str) -> Failure {
+    Failure {
+        function,
+        outcome: "not called: the binary does not export it (a Model Exchange load)".into(),
+        fatal: false,
+    }
+}
 
 fn cstring(s: &str, what: &'static str) -> Result<CString, Failure> {
     CString::new(s).map_err(|_| Failure {
@@ -473,9 +508,11 @@ impl RawInstance {
     /// NULL result is a [`Failure`]; the log environment is returned with it.
     pub fn instantiate(lib: &Arc<Library>, a: InstantiateArgs) -> Result<RawInstance, (Failure, Box<LogEnv>)> {
         let InstantiateArgs { name, token, resources, logging_on, env } = a;
-        let fname = match lib.fns {
-            Fns::V2(_) => "fmi2Instantiate",
-            Fns::V3(_) => "fmi3InstantiateCoSimulation",
+        let me = lib.me.as_ref();
+        let fname = match (lib.fns, me) {
+            (Fns::V2(_), _) => "fmi2Instantiate",
+            (Fns::V3(_), None) => "fmi3InstantiateCoSimulation",
+            (Fns::V3(_), Some(_)) => "fmi3InstantiateModelExchange",
         };
         let strings = match (cstring(name, fname), cstring(token, fname), cstring(resources, fname)) {
             (Ok(a), Ok(b), Ok(c)) => [a, b, c],
@@ -492,12 +529,13 @@ impl RawInstance {
                     stepFinished: None,
                     componentEnvironment: env_ptr,
                 }));
+                let kind = if me.is_some() { c::fmi2ModelExchange } else { c::fmi2CoSimulation };
                 // SAFETY: the strings are NUL-terminated and outlive the instance; the
-                // callback struct is boxed and kept for the instance's life; 1 = fmi2CoSimulation.
+                // callback struct is boxed and kept for the instance's life.
                 let c = unsafe {
                     (f.instantiate)(
                         strings[0].as_ptr(),
-                        1,
+                        kind,
                         strings[1].as_ptr(),
                         strings[2].as_ptr(),
                         cb.as_ptr(),
@@ -507,10 +545,33 @@ impl RawInstance {
                 };
                 (c, Some(cb))
             }
+            Fns::V3(_) if me.is_some() => {
+                let inst = me.and_then(crate::me::abi::MeFns::instantiate3);
+                let c = match inst {
+                    // SAFETY: as above (not visible, the logger with its environment).
+                    Some(inst) => unsafe {
+                        inst(
+                            strings[0].as_ptr(),
+                            strings[1].as_ptr(),
+                            strings[2].as_ptr(),
+                            0,
+                            logging_on as u8,
+                            env_ptr,
+                            Some(log3),
+                        )
+                    },
+                    None => std::ptr::null_mut(),
+                };
+                (c, None)
+            }
             Fns::V3(f) => {
+                let Some(instantiate) = f.instantiate else {
+                    let e = Failure { function: fname, outcome: "is not exported by the binary".into(), fatal: false };
+                    return Err((e, env.into_box()));
+                };
                 // SAFETY: as above; no intermediate variables, no intermediate-update callback.
                 let c = unsafe {
-                    (f.instantiate)(
+                    (instantiate)(
                         strings[0].as_ptr(),
                         strings[1].as_ptr(),
                         strings[2].as_ptr(),
@@ -550,11 +611,11 @@ impl RawInstance {
         self.env.get()
     }
 
-    fn c(&self) -> Comp {
+    pub(crate) fn c(&self) -> Comp {
         self.comp.as_ptr()
     }
 
-    fn guard(&mut self, function: &'static str, r: Result<(), Failure>) -> Result<(), Failure> {
+    pub(crate) fn guard(&mut self, function: &'static str, r: Result<(), Failure>) -> Result<(), Failure> {
         if self.fatal {
             return Err(Failure {
                 function,
@@ -568,7 +629,7 @@ impl RawInstance {
         r
     }
 
-    fn dead(&self, function: &'static str) -> Result<(), Failure> {
+    pub(crate) fn dead(&self, function: &'static str) -> Result<(), Failure> {
         if let Some(observe) = CALL_OBSERVER.get() {
             observe(function);
         }
@@ -639,16 +700,18 @@ impl RawInstance {
         match self.lib.fns {
             Fns::V2(f) => {
                 self.dead("fmi2DoStep")?;
+                let do_step = f.do_step.ok_or_else(|| not_exported("fmi2DoStep"))?;
                 // SAFETY: live instance handle.
-                let r = check("fmi2DoStep", unsafe { (f.do_step)(self.c(), t, h, 0) });
+                let r = check("fmi2DoStep", unsafe { do_step(self.c(), t, h, 0) });
                 self.guard("fmi2DoStep", r)
             }
             Fns::V3(f) => {
                 self.dead("fmi3DoStep")?;
+                let do_step = f.do_step.ok_or_else(|| not_exported("fmi3DoStep"))?;
                 let (mut event, mut term, mut early, mut last) = (0u8, 0u8, 0u8, t);
                 // SAFETY: live instance handle; the four out-pointers are valid locals (the flags are
                 // bytes: a value other than 0 or 1 written by the FMU is read as "set").
-                let s = unsafe { (f.do_step)(self.c(), t, h, 0, &mut event, &mut term, &mut early, &mut last) };
+                let s = unsafe { do_step(self.c(), t, h, 0, &mut event, &mut term, &mut early, &mut last) };
                 let term = term != 0;
                 let mut r = check("fmi3DoStep", s);
                 if r.is_ok() && term {

@@ -90,8 +90,8 @@ pub enum FmuError {
     },
     /// The FMU has no Co-Simulation interface.
     #[error(
-        "FMU {path}: model '{model}' is a Model Exchange FMU only (no <CoSimulation> element); torsion imports \
-         Co-Simulation FMUs (Model Exchange with a solver is not supported yet)"
+        "FMU {path}: model '{model}' is a Model Exchange FMU only (no <CoSimulation> element): open it for \
+         Model Exchange (interface \"model-exchange\", torsion's solver)"
     )]
     ModelExchangeOnly {
         /// The FMU file.

@@ -15,7 +15,7 @@ use std::time::SystemTime;
 use torsion_core::log::LogSink;
 use torsion_core::output::{MAX_ARCHIVE_BYTES, MAX_ARCHIVE_ENTRIES, MAX_ENTRY_BYTES};
 use torsion_core::{BlockSpec, Causality, Instance, VarSpec, VarType, Variability};
-use torsion_fmi_schema::{self as schema, ReadErrorKind};
+use torsion_fmi_schema::{self as schema, InterfaceKind, ReadErrorKind};
 
 /// Where a torsion variable lives in the FMU.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,6 +56,8 @@ pub struct Fmu {
     desc: ModelDesc,
     spec: BlockSpec,
     map: Vec<VarMap>,
+    /// Co-Simulation or Model Exchange: how the instances are made and stepped.
+    interface: InterfaceKind,
     pub(crate) lib: Arc<Library>,
     /// Every call into this binary is made under this lock (docs/fmi.md, "Threads"):
     /// FMI 3.0 allows different instances to run in parallel only in different
@@ -75,7 +77,7 @@ impl std::fmt::Debug for Fmu {
     }
 }
 
-type CacheKey = (PathBuf, Option<SystemTime>, u64);
+type CacheKey = (PathBuf, Option<SystemTime>, u64, InterfaceKind);
 
 fn cache() -> &'static Mutex<HashMap<CacheKey, Weak<Fmu>>> {
     static C: OnceLock<Mutex<HashMap<CacheKey, Weak<Fmu>>>> = OnceLock::new();
@@ -184,6 +186,12 @@ impl Fmu {
     /// Open an FMU file, or return the already open one for the same file
     /// (canonical path, modification time and size), as long as it is alive.
     pub fn open(path: impl AsRef<Path>) -> Result<Arc<Fmu>, FmuError> {
+        Self::open_as(path, InterfaceKind::CoSimulation)
+    }
+
+    /// [`Fmu::open`] for the interface `kind`: `CoSimulation` ([`FmuBlock`]) or
+    /// `ModelExchange` ([`crate::me::MeBlock`], with torsion's solver).
+    pub fn open_as(path: impl AsRef<Path>, kind: InterfaceKind) -> Result<Arc<Fmu>, FmuError> {
         let path = path.as_ref();
         let read = |e: std::io::Error| FmuError::Read { path: path.to_path_buf(), why: e.to_string() };
         let canon = std::fs::canonicalize(path).map_err(read)?;
@@ -191,12 +199,12 @@ impl Fmu {
             return Err(FmuError::Read { path: path.to_path_buf(), why: "it is a folder".into() });
         }
         let meta = torsion_core::output::check_regular(&canon).map_err(read)?;
-        let key = (canon.clone(), meta.modified().ok(), meta.len());
+        let key = (canon.clone(), meta.modified().ok(), meta.len(), kind);
         let mut c = cache().lock().unwrap_or_else(|p| p.into_inner());
         if let Some(f) = c.get(&key).and_then(Weak::upgrade) {
             return Ok(f);
         }
-        let f = Arc::new(Self::load(&canon, &OpenOptions::default())?);
+        let f = Arc::new(Self::load(&canon, &OpenOptions::default(), kind)?);
         c.retain(|_, w| w.strong_count() > 0);
         c.insert(key, Arc::downgrade(&f));
         Ok(f)
@@ -204,10 +212,10 @@ impl Fmu {
 
     /// Open an FMU file afresh (no cache) with options.
     pub fn open_with(path: impl AsRef<Path>, opt: &OpenOptions) -> Result<Arc<Fmu>, FmuError> {
-        Self::load(path.as_ref(), opt).map(Arc::new)
+        Self::load(path.as_ref(), opt, InterfaceKind::CoSimulation).map(Arc::new)
     }
 
-    fn load(path: &Path, opt: &OpenOptions) -> Result<Fmu, FmuError> {
+    fn load(path: &Path, opt: &OpenOptions, kind: InterfaceKind) -> Result<Fmu, FmuError> {
         let p = || path.to_path_buf();
         if path.is_dir() {
             return Err(FmuError::Read { path: p(), why: "it is a folder".into() });
@@ -241,7 +249,7 @@ impl Fmu {
             };
             schema::read_from(entry, &schema::ReadOptions::default()).map_err(|e| read_error(p(), e))?
         };
-        let desc = model::from_schema(&md).map_err(|e| match e {
+        let desc = model::from_schema_as(&md, kind).map_err(|e| match e {
             ParseError::Read(e) => read_error(p(), *e),
             ParseError::Description(what) => FmuError::Description { path: p(), what },
             ParseError::ModelExchangeOnly(model) => FmuError::ModelExchangeOnly { path: p(), model },
@@ -275,12 +283,17 @@ impl Fmu {
             FmiVersion::Fmi3 => format!("{}{}", res.display(), std::path::MAIN_SEPARATOR),
         };
         let bin_path = dir.path().join(&binary);
-        let lib = Library::load(&LoadSpec {
+        let load_spec = LoadSpec {
             version: desc.version,
             can_get_and_set_state: desc.cs.can_get_and_set_state,
             can_serialize_state: desc.cs.can_serialize_state,
             path: &bin_path,
-        })
+        };
+        let lib = if kind == InterfaceKind::ModelExchange {
+            Library::load_model_exchange(&load_spec)
+        } else {
+            Library::load(&load_spec)
+        }
         .map_err(|e| match e {
             LoadError::Open(why) => FmuError::Load { path: p(), binary: binary.clone(), why },
             LoadError::Missing { symbol, why } => FmuError::MissingSymbol {
@@ -298,6 +311,7 @@ impl Fmu {
             desc,
             spec,
             map,
+            interface: kind,
             lib: Arc::new(lib),
             call_lock,
             live: Mutex::new(Vec::new()),
@@ -313,6 +327,10 @@ impl Fmu {
     /// The private folder the archive is unpacked into (removed when the `Fmu` is dropped).
     pub fn unpacked_dir(&self) -> &Path {
         self.dir.path()
+    }
+    /// The interface the instances use (`CoSimulation` or `ModelExchange`).
+    pub fn interface(&self) -> InterfaceKind {
+        self.interface
     }
     /// The parsed model description.
     pub fn description(&self) -> &ModelDesc {
@@ -364,12 +382,23 @@ impl Fmu {
     }
 
     /// A new instance with options.
+    /// A Model Exchange FMU ([`Fmu::open_as`]) is solved with the default [`crate::me::SolverOptions`].
     pub fn instantiate_with(self: &Arc<Self>, name: &str, opt: &InstanceOptions) -> Result<Instance, FmuError> {
+        if self.interface == InterfaceKind::ModelExchange {
+            let b = self.me_block(name, opt, &crate::me::SolverOptions::default())?;
+            return Ok(Instance::new(name, Box::new(b)));
+        }
         Ok(Instance::new(name, Box::new(self.block(name, opt)?)))
     }
 
     /// The bare block of a new instance.
     pub fn block(self: &Arc<Self>, name: &str, opt: &InstanceOptions) -> Result<FmuBlock, FmuError> {
+        let raw = self.raw_instance(name, opt)?;
+        Ok(FmuBlock::new(self.clone(), name.to_string(), raw))
+    }
+
+    /// A new FMU instance (name checked, counted as live until [`Fmu::release`]).
+    pub(crate) fn raw_instance(&self, name: &str, opt: &InstanceOptions) -> Result<abi::RawInstance, FmuError> {
         if name.trim().is_empty() {
             return Err(FmuError::BadName {
                 name: name.into(),
@@ -409,7 +438,7 @@ impl Fmu {
             )
         };
         match r {
-            Ok(raw) => Ok(FmuBlock::new(self.clone(), name.to_string(), raw)),
+            Ok(raw) => Ok(raw),
             Err((f, env)) => {
                 self.release(name);
                 Err(FmuError::Call {

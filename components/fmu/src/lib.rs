@@ -28,12 +28,14 @@ pub mod block;
 pub mod error;
 pub mod fmu;
 pub mod isolate;
+pub mod me;
 pub mod model;
 
 pub use block::FmuBlock;
 pub use error::FmuError;
 pub use fmu::{Fmu, InstanceOptions, OpenOptions, VarMap};
 pub use model::FmiVersion;
+pub use torsion_fmi_schema::InterfaceKind;
 
 #[cfg(test)]
 mod tests {

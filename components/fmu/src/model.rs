@@ -109,6 +109,29 @@ pub struct CoSim {
     pub needs_execution_tool: bool,
 }
 
+/// The `<ModelExchange>` element and the continuous states (FMI 2.0.4 §3.2, FMI 3.0.2 §3.1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeDesc {
+    /// `modelIdentifier` of `<ModelExchange>`.
+    pub model_identifier: String,
+    /// `canGetAndSetFMUstate` of `<ModelExchange>`.
+    pub can_get_and_set_state: bool,
+    /// `canSerializeFMUstate` of `<ModelExchange>`.
+    pub can_serialize_state: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess` of `<ModelExchange>`.
+    pub only_once_per_process: bool,
+    /// `needsExecutionTool` of `<ModelExchange>`.
+    pub needs_execution_tool: bool,
+    /// FMI 2: not `completedIntegratorStepNotNeeded`; FMI 3: `needsCompletedIntegratorStep`.
+    pub needs_completed_integrator_step: bool,
+    /// Value reference of each continuous state, in the order of the derivatives in `ModelStructure`.
+    pub states: Vec<u32>,
+    /// `nominal` of each state (1 where none is given).
+    pub nominals: Vec<f64>,
+    /// FMI 2 `numberOfEventIndicators`, FMI 3 the `EventIndicator`s of `ModelStructure`.
+    pub event_indicators: usize,
+}
+
 /// The parts of `modelDescription.xml` the importer uses.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelDesc {
@@ -136,6 +159,10 @@ pub struct ModelDesc {
     /// `dependencies` attribute is absent (depends on all knowns); outputs not
     /// listed in `ModelStructure` are absent from the map.
     pub output_deps: HashMap<u32, Option<Vec<u32>>>,
+    /// The FMU has a `<CoSimulation>` element.
+    pub has_cs: bool,
+    /// The `<ModelExchange>` element, if the FMU has one.
+    pub me: Option<MeDesc>,
 }
 
 /// Why [`parse`] or [`from_schema`] failed.
@@ -178,18 +205,76 @@ fn num(v: &Option<schema::Value>) -> Option<f64> {
     v.as_ref().and_then(schema::Value::as_f64)
 }
 
-/// The importer's view of a model description (see the module doc).
+/// The importer's view of a model description for Co-Simulation (see the module doc).
 pub fn from_schema(md: &schema::ModelDescription) -> Result<ModelDesc, ParseError> {
+    from_schema_as(md, InterfaceKind::CoSimulation)
+}
+
+/// The `<ModelExchange>` element and the continuous states of `md`, if it has the element.
+fn me_desc(md: &schema::ModelDescription) -> Result<Option<MeDesc>, ParseError> {
+    let Some(mei) = md.interface(InterfaceKind::ModelExchange) else { return Ok(None) };
+    let by_vr: HashMap<u32, &schema::Variable> = md.variables.iter().map(|v| (v.value_reference, v)).collect();
+    let (mut states, mut nominals) = (Vec::new(), Vec::new());
+    for d in &md.model_structure.derivatives {
+        let Some(x) = by_vr.get(&d.value_reference).and_then(|v| v.derivative) else {
+            return Err(ParseError::Description(format!(
+                "the derivative with value reference {} in <ModelStructure> has no 'derivative' attribute naming its state",
+                d.value_reference
+            )));
+        };
+        let nominal = by_vr.get(&x).and_then(|v| {
+            num(&v.attrs.nominal).or_else(|| {
+                let t = v.declared_type.as_deref()?;
+                md.types.iter().find(|d| d.name == t).and_then(|d| num(&d.attrs.nominal))
+            })
+        });
+        states.push(x);
+        nominals.push(nominal.filter(|n| n.is_finite() && *n > 0.0).unwrap_or(1.0));
+    }
+    let event_indicators = match md.fmi_version {
+        FmiVersion::Fmi2 => md.number_of_event_indicators.unwrap_or(0) as usize,
+        FmiVersion::Fmi3 => md.model_structure.event_indicators.len(),
+    };
+    Ok(Some(MeDesc {
+        model_identifier: mei.model_identifier.clone(),
+        can_get_and_set_state: mei.can_get_and_set_fmu_state,
+        can_serialize_state: mei.can_serialize_fmu_state,
+        only_once_per_process: mei.can_be_instantiated_only_once_per_process,
+        needs_execution_tool: mei.needs_execution_tool,
+        needs_completed_integrator_step: match md.fmi_version {
+            FmiVersion::Fmi2 => !mei.completed_integrator_step_not_needed,
+            FmiVersion::Fmi3 => mei.needs_completed_integrator_step,
+        },
+        states,
+        nominals,
+        event_indicators,
+    }))
+}
+
+/// The importer's view of a model description for the interface `kind` (Co-Simulation or
+/// Model Exchange, see the module doc).
+pub fn from_schema_as(md: &schema::ModelDescription, kind: InterfaceKind) -> Result<ModelDesc, ParseError> {
     let version = md.fmi_version;
-    let Some(csi) = md.co_simulation() else {
-        if md.interface(InterfaceKind::ModelExchange).is_some() {
+    let me = me_desc(md)?;
+    let has_cs = md.co_simulation().is_some();
+    let chosen = if kind == InterfaceKind::ModelExchange { md.interface(kind) } else { md.co_simulation() };
+    let Some(csi) = chosen else {
+        if kind == InterfaceKind::ModelExchange {
+            return Err(ParseError::Description(
+                "Model Exchange was asked for (interface \"model-exchange\"), but there is no <ModelExchange> element \
+                 (the FMU offers co-simulation only)"
+                    .into(),
+            ));
+        }
+        if me.is_some() {
             return Err(ParseError::ModelExchangeOnly(md.model_name.clone()));
         }
         return Err(ParseError::Description("there is no <CoSimulation> element (nor <ModelExchange>)".into()));
     };
     let cs = CoSim {
         model_identifier: csi.model_identifier.clone(),
-        can_handle_variable_step: csi.can_handle_variable_communication_step_size,
+        can_handle_variable_step: csi.can_handle_variable_communication_step_size
+            || kind == InterfaceKind::ModelExchange,
         fixed_internal_step: csi.fixed_internal_step_size,
         can_get_and_set_state: csi.can_get_and_set_fmu_state,
         can_serialize_state: csi.can_serialize_fmu_state,
@@ -249,6 +334,8 @@ pub fn from_schema(md: &schema::ModelDescription) -> Result<ModelDesc, ParseErro
         vars,
         unsupported,
         output_deps,
+        has_cs,
+        me,
     })
 }
 

@@ -135,7 +135,14 @@ pub struct InstanceDesc {
     /// `call_timeout` (kind `fmu` only): when isolated, the longest one call into the
     /// FMU may take (s), in (0, 86400]; default `torsion_fmu::isolate::DEFAULT_CALL_TIMEOUT`.
     pub call_timeout: Option<f64>,
+    /// `interface` (kind `fmu` only): `"co-simulation"` (the default when the FMU has it) or
+    /// `"model-exchange"`, with the solver options `solver`, `rtol`, `atol`, `max_step`
+    /// ([`torsion_fmu::me::Interface::parse`]); not written when default.
+    pub interface: torsion_fmu::me::Interface,
 }
+
+/// The interface options of kind `fmu` (re-exported for the script layer).
+pub use torsion_fmu::me::{Interface as FmuInterface, InterfaceText as FmuInterfaceText};
 
 static ISOLATE_ALL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
@@ -164,6 +171,7 @@ impl InstanceDesc {
             rate: None,
             isolate: false,
             call_timeout: None,
+            interface: Default::default(),
         }
     }
     /// Builder-style: set parameters in order.
@@ -193,6 +201,16 @@ struct RawInstance {
     isolate: bool,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     call_timeout: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    interface: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    solver: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    rtol: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    atol: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    max_step: Option<f64>,
 }
 
 impl TryFrom<RawInstance> for InstanceDesc {
@@ -218,6 +236,21 @@ impl TryFrom<RawInstance> for InstanceDesc {
         if let Some(s) = r.call_timeout.filter(|s| !(s.is_finite() && *s > 0.0 && *s <= MAX_CALL_TIMEOUT)) {
             return Err(format!("instance '{}': call_timeout = {s} s is outside (0, {MAX_CALL_TIMEOUT}] s", r.name));
         }
+        let text = torsion_fmu::me::InterfaceText {
+            interface: r.interface,
+            solver: r.solver,
+            rtol: r.rtol,
+            atol: r.atol,
+            max_step: r.max_step,
+        };
+        if !matches!(kind, Kind::Fmu(_)) && text != Default::default() {
+            return Err(format!(
+                "instance '{}': \"interface\", \"solver\", \"rtol\", \"atol\" and \"max_step\" are only for kind \"fmu\", not for kind \"{}\"",
+                r.name,
+                kind.name()
+            ));
+        }
+        let interface = torsion_fmu::me::Interface::parse(&text).map_err(|e| format!("instance '{}': {e}", r.name))?;
         Ok(InstanceDesc {
             name: r.name,
             kind,
@@ -226,6 +259,7 @@ impl TryFrom<RawInstance> for InstanceDesc {
             rate: r.rate,
             isolate: r.isolate,
             call_timeout: r.call_timeout,
+            interface,
         })
     }
 }
@@ -236,6 +270,7 @@ impl From<InstanceDesc> for RawInstance {
             Kind::Block(k) => (k, None),
             Kind::Fmu(p) => ("fmu".to_string(), Some(p)),
         };
+        let t = d.interface.text();
         RawInstance {
             name: d.name,
             kind,
@@ -245,6 +280,11 @@ impl From<InstanceDesc> for RawInstance {
             rate: d.rate,
             isolate: d.isolate,
             call_timeout: d.call_timeout,
+            interface: t.interface,
+            solver: t.solver,
+            rtol: t.rtol,
+            atol: t.atol,
+            max_step: t.max_step,
         }
     }
 }
@@ -427,7 +467,13 @@ impl SystemDesc {
             Kind::Fmu(path) => {
                 let full = self.resolve_file(path);
                 let fmu_err = |e| Error::Fmu(Box::new(e));
-                let mut inst = if d.isolate || isolate_all_fmus() {
+                let me = matches!(d.interface, torsion_fmu::me::Interface::ModelExchange(_));
+                let mut inst = if me && d.isolate {
+                    return Err(Error::Fmu(Box::new(torsion_fmu::FmuError::Description {
+                        path: full,
+                        what: "\"isolate\" is not available for interface \"model-exchange\" (the host runs Co-Simulation instances)".into(),
+                    })));
+                } else if (d.isolate || isolate_all_fmus()) && !me {
                     use torsion_fmu::isolate::{self, IsolateOptions};
                     let mut opt = IsolateOptions::default();
                     if let Some(s) = d.call_timeout {
@@ -435,7 +481,7 @@ impl SystemDesc {
                     }
                     isolate::instantiate(&full, &d.name, &Default::default(), &opt).map_err(fmu_err)?
                 } else {
-                    torsion_fmu::Fmu::open(&full).map_err(fmu_err)?.instantiate(&d.name).map_err(fmu_err)?
+                    torsion_fmu::me::instantiate(&full, &d.name, &d.interface).map_err(fmu_err)?
                 };
                 for (n, x) in &d.params.0 {
                     inst.set(n, *x)?;

@@ -105,9 +105,15 @@ impl System {
 
     /// Add an instance of the FMU file `path` (relative to the script's folder, inside it, or
     /// where `--allow-read` allows); `params` sets parameters and start values by name;
-    /// `options`: `isolate` (bool: a host process of its own) and `call_timeout` (s).
+    /// `options`: `isolate` (bool: a host process of its own), `call_timeout` (s), and
+    /// `interface` (`"co-simulation"`, `"model-exchange"`) with the Model Exchange solver's
+    /// `solver`, `rtol`, `atol`, `max_step` ([`torsion_master::desc::FmuInterface::parse`]).
     pub fn add_fmu_with(&mut self, name: &str, path: &str, params: &Map, options: &Map) -> Res<()> {
         let (mut isolate, mut call_timeout) = (false, None);
+        let mut me = torsion_master::desc::FmuInterfaceText::default();
+        let text = |k: &str, v: &Dynamic| {
+            v.clone().into_string().or_else(|_| err(format!("add_fmu('{name}'): {k} must be a string")))
+        };
         for (k, v) in options {
             match k.as_str() {
                 "isolate" => {
@@ -124,17 +130,27 @@ impl System {
                     }
                     call_timeout = Some(s);
                 }
+                "interface" => me.interface = Some(text(k, v)?),
+                "solver" => me.solver = Some(text(k, v)?),
+                "rtol" => me.rtol = Some(super::num(v, &format!("rtol of '{name}' (FMU {path})"))?),
+                "atol" => me.atol = Some(super::num(v, &format!("atol of '{name}' (FMU {path})"))?),
+                "max_step" => me.max_step = Some(super::num(v, &format!("max_step of '{name}' (FMU {path})"))?),
                 other => {
-                    return err(format!("add_fmu('{name}'): unknown option '{other}'; options: isolate, call_timeout"))
+                    return err(format!(
+                        "add_fmu('{name}'): unknown option '{other}'; options: isolate, call_timeout, interface, \
+                         solver, rtol, atol, max_step"
+                    ))
                 }
             }
         }
-        self.add_fmu_inst(name, path, params, isolate, call_timeout)
+        let interface =
+            torsion_master::desc::FmuInterface::parse(&me).or_else(|e| err(format!("add_fmu('{name}'): {e}")))?;
+        self.add_fmu_inst(name, path, params, isolate, call_timeout, interface)
     }
 
     /// [`System::add_fmu_with`] without options.
     pub fn add_fmu(&mut self, name: &str, path: &str, params: &Map) -> Res<()> {
-        self.add_fmu_inst(name, path, params, false, None)
+        self.add_fmu_inst(name, path, params, false, None, Default::default())
     }
 
     fn add_fmu_inst(
@@ -144,6 +160,7 @@ impl System {
         params: &Map,
         isolate: bool,
         call_timeout: Option<f64>,
+        interface: torsion_master::desc::FmuInterface,
     ) -> Res<()> {
         let full = context::readable(path, "add_fmu")?;
         let mut ps = Params::default();
@@ -161,6 +178,7 @@ impl System {
             rate: None,
             isolate,
             call_timeout,
+            interface,
         };
         self.edit(&format!("add_fmu('{name}', '{path}')"), |d| {
             d.instances.push(inst);

@@ -1,0 +1,738 @@
+//! Model Exchange FMUs (FMI 2.0 and 3.0) as torsion blocks, solved by [diffsol].
+//!
+//! An ME FMU gives the right-hand side `ẋ = f(t, x, u)` of its continuous states, its
+//! event indicators `z(t, x, u)` and its discrete behaviour; the importer owns the
+//! integrator. [`MeBlock`] drives one instance through the calling sequence of FMI 2.0.4
+//! §3.2.3 (FMI 3.0.2 §3.2 is the same with renamed functions):
+//!
+//! | `Block` call       | FMU calls |
+//! |--------------------|-----------|
+//! | construction       | instantiate (Model Exchange) |
+//! | `initialize(t0)`   | (reset) · FMI 2 `SetupExperiment` · set parameters and inputs · enter / exit initialization · **initial event iteration** · enter continuous-time mode · get states, nominals, outputs |
+//! | `evaluate(t)`      | set the inputs if any changed · get the outputs and locals |
+//! | `do_step(t, h)`    | set the inputs if any changed (an indicator that changes sign by it is an event at `t`) · integrate `t → t + h` with the events below · set time and states at `t + h` · get the outputs and locals |
+//! | `state` / `set_state` | the block's time, states and next time event, and the FMU state (serialized when possible) |
+//! | drop               | terminate (if initialized) · free instance |
+//!
+//! Inside `do_step` the inputs are held (zero-order hold over the communication interval).
+//! The solver integrates `ẋ = f` (every right-hand-side evaluation is `SetTime`,
+//! `SetContinuousStates`, `GetDerivatives`) from the current time to the next stop: the
+//! end of the interval, the FMU's next time event (`nextEventTime`), or `max_step` ahead.
+//! Events:
+//! - **time events**: the solver stops exactly at `nextEventTime`;
+//! - **state events**: diffsol's root finder watches the event indicators for a sign
+//!   change between steps and locates it on the step's interpolant to `100 ε (|t| + |h|)`
+//!   (far below the requested tolerance); the FMU then sees the state at that time;
+//! - **step events**: after each accepted step, `CompletedIntegratorStep` (unless the FMU
+//!   declares it not needed) may ask for event mode.
+//!
+//! At an event: `EnterEventMode`, `NewDiscreteStates` / `UpdateDiscreteStates` until no new
+//! discrete states are needed (at most [`MAX_EVENT_ITERATIONS`] rounds), `EnterContinuousTimeMode`,
+//! new states if `valuesOfContinuousStatesChanged`, new nominals if they changed, and the
+//! solver restarts from the new state (BDF at order 1: the right-hand side may have changed
+//! discontinuously). A `terminateSimulation` ends the run at that time with an error naming it,
+//! as a Co-Simulation FMU's request does.
+//!
+//! Error control: per state `|e_i| ≤ rtol·|x_i| + atol·nominal_i` (diffsol's weighted RMS norm).
+//! The Jacobian the implicit methods need is made by forward differences of the FMU's
+//! derivatives (`n + 1` evaluations per Jacobian; diffsol reuses it over many steps).
+//!
+//! [diffsol]: https://docs.rs/diffsol
+#![deny(unsafe_code)] // `abi` is the one submodule that allows it
+
+pub mod abi;
+mod solve;
+
+pub use abi::DiscreteUpdate;
+
+use crate::abi::{Failure, RawInstance};
+use crate::fmu::{Fmu, InstanceOptions};
+use crate::model::ValueKind;
+use crate::FmuError;
+use std::cell::RefCell;
+use std::sync::Arc;
+use torsion_core::log::{Level, LogRecord};
+use torsion_core::{Block, BlockError, BlockSpec, Causality, Variability};
+
+/// Rounds of `NewDiscreteStates` one event may take before it is an error.
+pub const MAX_EVENT_ITERATIONS: usize = 1000;
+
+/// The integration methods (diffsol's, all with error control and dense output).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Variable-order (1–5) variable-step BDF (NDF form, as MATLAB's `ode15s`): stiff problems.
+    #[default]
+    Bdf,
+    /// ESDIRK3(4): singly diagonally implicit Runge–Kutta, L-stable, order 3 with an embedded 4th.
+    Esdirk34,
+    /// TR-BDF2: implicit trapezoidal rule and BDF2, L-stable, order 2.
+    TrBdf2,
+    /// Tsitouras 5(4): explicit Runge–Kutta pair (as `ode45`/`rk45`): non-stiff problems.
+    Tsit45,
+}
+
+impl Method {
+    /// Every method, in the order of [`Method::name`] lists.
+    pub const ALL: [Method; 4] = [Method::Bdf, Method::Esdirk34, Method::TrBdf2, Method::Tsit45];
+
+    /// The name in scripts and system descriptions.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Bdf => "bdf",
+            Method::Esdirk34 => "esdirk34",
+            Method::TrBdf2 => "tr_bdf2",
+            Method::Tsit45 => "tsit45",
+        }
+    }
+
+    /// The method named `s`.
+    pub fn parse(s: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == s)
+    }
+
+    /// The names, for messages: `"bdf", "esdirk34", "tr_bdf2", "tsit45"`.
+    pub fn names() -> String {
+        Method::ALL.map(|m| format!("\"{}\"", m.name())).join(", ")
+    }
+}
+
+/// How a Model Exchange FMU is solved.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverOptions {
+    /// The method (default BDF).
+    pub method: Method,
+    /// Relative tolerance, `(0, 1)` (default 1e-6).
+    pub rtol: f64,
+    /// Absolute tolerance, scaled per state by its `nominal`, `> 0` (default 1e-8).
+    pub atol: f64,
+    /// Largest step the solver may take \[s\], `> 0` (default: none).
+    pub max_step: Option<f64>,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        SolverOptions { method: Method::Bdf, rtol: 1e-6, atol: 1e-8, max_step: None }
+    }
+}
+
+impl SolverOptions {
+    /// Check the ranges: one message naming the option, its value and the allowed range.
+    pub fn check(&self) -> Result<(), String> {
+        if !(self.rtol > 0.0 && self.rtol < 1.0) {
+            return Err(format!("rtol = {} is outside the allowed range (0, 1)", self.rtol));
+        }
+        if !(self.atol > 0.0 && self.atol.is_finite()) {
+            return Err(format!("atol = {} is outside the allowed range (0, inf)", self.atol));
+        }
+        if let Some(h) = self.max_step {
+            if !(h > 0.0 && h.is_finite()) {
+                return Err(format!("max_step = {h} s is outside the allowed range (0, inf) s"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Counters of one instance's solution (since `initialize`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct MeStats {
+    /// Accepted solver steps.
+    pub steps: u64,
+    /// Right-hand-side evaluations (`GetDerivatives`), Jacobian columns included.
+    pub rhs_evals: u64,
+    /// Time events handled (`nextEventTime` reached).
+    pub time_events: u64,
+    /// State events handled (an event indicator changed sign).
+    pub state_events: u64,
+    /// Step events handled (`CompletedIntegratorStep` asked for event mode).
+    pub step_events: u64,
+    /// Solver (re)starts: the first, and one after each event.
+    pub restarts: u64,
+}
+
+/// Variables of one C type exchanged in one call: (type, FMU value references, rows).
+type Group = (ValueKind, Vec<u32>, Vec<usize>);
+
+fn group(fmu: &Fmu, rows: impl Iterator<Item = usize>) -> Vec<Group> {
+    let mut out: Vec<Group> = Vec::new();
+    for i in rows {
+        let m = fmu.var_map()[i];
+        if let Some(g) = out.iter_mut().find(|g| g.0 == m.kind) {
+            g.1.push(m.fmi_vr);
+            g.2.push(i);
+        } else {
+            out.push((m.kind, vec![m.fmi_vr], vec![i]));
+        }
+    }
+    out
+}
+
+fn send(raw: &mut RawInstance, gs: &[Group], v: &[f64], buf: &mut Vec<f64>) -> Result<(), Failure> {
+    for (kind, vrs, rows) in gs {
+        buf.clear();
+        buf.extend(rows.iter().map(|&i| v[i]));
+        raw.set(*kind, vrs, buf)?;
+    }
+    Ok(())
+}
+
+fn fetch(raw: &mut RawInstance, gs: &[Group], v: &mut [f64], buf: &mut Vec<f64>) -> Result<(), Failure> {
+    for (kind, vrs, rows) in gs {
+        buf.clear();
+        buf.resize(rows.len(), 0.0);
+        raw.get(*kind, vrs, buf)?;
+        for (&x, &i) in buf.iter().zip(rows) {
+            v[i] = x;
+        }
+    }
+    Ok(())
+}
+
+/// The continuous part of an instance between communication points.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Continuous {
+    /// Time of `x` \[s\].
+    pub t: f64,
+    /// The continuous states at `t`.
+    pub x: Vec<f64>,
+    /// Absolute tolerance per state (`atol · nominal`).
+    pub atol: Vec<f64>,
+    /// The event indicators at `t` (after the last event or step).
+    pub z: Vec<f64>,
+    /// The FMU's next time event.
+    pub next_event: Option<f64>,
+}
+
+/// One Model Exchange FMU instance as a torsion [`Block`] (see the module doc).
+pub struct MeBlock {
+    fmu: Arc<Fmu>,
+    name: String,
+    raw: RefCell<RawInstance>,
+    opts: SolverOptions,
+    stepping: bool,
+    failed: bool,
+    needs_step_call: bool,
+    inputs: Vec<Group>,
+    input_rows: Vec<usize>,
+    /// Inputs as last sent (bit patterns; `None` = send at the next chance).
+    sent: Option<Vec<u64>>,
+    tunables: Vec<Group>,
+    settable: Vec<usize>,
+    outs: Vec<Group>,
+    buf: Vec<f64>,
+    nominals: Vec<f64>,
+    cont: Continuous,
+    /// The solver's state to continue from; `None`: restart at the next step.
+    solver: Option<solve::Saved>,
+    /// Solver states of snapshots (a snapshot refers to one by index).
+    kept: RefCell<Vec<Option<solve::Saved>>>,
+    stats: MeStats,
+}
+
+impl Fmu {
+    /// A Model Exchange instance (the FMU opened with [`Fmu::open_as`]`(…, ModelExchange)`)
+    /// solved with `solver`.
+    pub fn me_block(
+        self: &Arc<Self>,
+        name: &str,
+        opt: &InstanceOptions,
+        solver: &SolverOptions,
+    ) -> Result<MeBlock, FmuError> {
+        let bad = |why: String| FmuError::Description { path: self.path().to_path_buf(), what: why };
+        let Some(me) = self.description().me.as_ref().filter(|_| self.lib.me.is_some()) else {
+            return Err(bad("the FMU was not opened for Model Exchange (Fmu::open_as with ModelExchange)".into()));
+        };
+        solver.check().map_err(|e| bad(format!("solver option {e}")))?;
+        let (nominals, nz) = (me.nominals.clone(), me.event_indicators);
+        let needs_step_call = me.needs_completed_integrator_step;
+        let raw = self.raw_instance(name, opt)?;
+        let spec = self.spec();
+        let rows = |c: Causality| (0..spec.vars.len()).filter(move |&i| spec.vars[i].causality == c);
+        let input_rows: Vec<usize> = rows(Causality::Input).collect();
+        let locals = rows(Causality::Local).filter(|&i| spec.vars[i].variability != Variability::Fixed);
+        let tunables = rows(Causality::Parameter).filter(|&i| spec.vars[i].variability == Variability::Tunable);
+        let settable = (0..spec.vars.len())
+            .filter(|&i| matches!(spec.vars[i].causality, Causality::Parameter | Causality::Input))
+            .collect();
+        let n = nominals.len();
+        Ok(MeBlock {
+            inputs: group(self, input_rows.iter().copied()),
+            input_rows,
+            sent: None,
+            tunables: group(self, tunables),
+            settable,
+            outs: group(self, rows(Causality::Output).chain(locals)),
+            buf: Vec::new(),
+            cont: Continuous {
+                x: vec![0.0; n],
+                atol: nominals.iter().map(|&s| solver.atol * s).collect(),
+                z: vec![0.0; nz],
+                ..Continuous::default()
+            },
+            nominals,
+            needs_step_call,
+            solver: None,
+            kept: RefCell::new(Vec::new()),
+            stats: MeStats::default(),
+            opts: *solver,
+            stepping: false,
+            failed: false,
+            name: name.to_string(),
+            raw: RefCell::new(raw),
+            fmu: self.clone(),
+        })
+    }
+}
+
+fn lock(l: &Option<std::sync::Mutex<()>>) -> Option<std::sync::MutexGuard<'_, ()>> {
+    l.as_ref().map(|l| l.lock().unwrap_or_else(|p| p.into_inner()))
+}
+
+/// Why a step ended early or failed.
+pub(crate) enum Stop {
+    /// An FMU call failed.
+    Call(Failure),
+    /// The FMU asked to terminate at this time.
+    Terminate(f64),
+    /// The solver failed: its message and the time.
+    Solver(String, f64),
+}
+
+impl From<Failure> for Stop {
+    fn from(f: Failure) -> Self {
+        Stop::Call(f)
+    }
+}
+
+impl MeBlock {
+    /// The FMU this instance belongs to.
+    pub fn fmu(&self) -> &Arc<Fmu> {
+        &self.fmu
+    }
+    /// The solver options.
+    pub fn options(&self) -> &SolverOptions {
+        &self.opts
+    }
+    /// Counters since the last `initialize`.
+    pub fn stats(&self) -> MeStats {
+        self.stats
+    }
+    /// The continuous states at the last communication point (FMU order).
+    pub fn states(&self) -> &[f64] {
+        &self.cont.x
+    }
+    /// The FMU's next time event, if it announced one.
+    pub fn next_event_time(&self) -> Option<f64> {
+        self.cont.next_event
+    }
+
+    fn error(&self, s: Stop, t: f64) -> BlockError {
+        let model = self.fmu.model_name();
+        let last = self.raw.borrow().log().last_message();
+        BlockError::Other(match s {
+            Stop::Call(f) => format!("FMU {model}: {} {} at t = {t} s; last log message: {last}", f.function, f.outcome),
+            Stop::Terminate(te) => format!(
+                "FMU {model}: the FMU asked to terminate the simulation at t = {te} s (terminateSimulation); last log message: {last}"
+            ),
+            Stop::Solver(why, te) => format!(
+                "FMU {model}: the {} solver failed at t = {te} s (rtol = {}, atol = {}): {why}",
+                self.opts.method.name(),
+                self.opts.rtol,
+                self.opts.atol
+            ),
+        })
+    }
+
+    fn push_inputs(&mut self, v: &[f64]) -> Result<bool, Failure> {
+        let now: Vec<u64> = self.input_rows.iter().map(|&i| v[i].to_bits()).collect();
+        if self.sent.as_ref() == Some(&now) {
+            return Ok(false);
+        }
+        send(self.raw.get_mut(), &self.inputs, v, &mut self.buf)?;
+        self.sent = Some(now);
+        Ok(true)
+    }
+}
+
+/// The event iteration at the FMU's current time and states (module doc): returns whether
+/// the continuous states changed. `stats` counts nothing here; the caller knows the kind.
+pub(crate) fn event_iteration(
+    raw: &mut RawInstance,
+    cont: &mut Continuous,
+    nominals: &mut [f64],
+    atol: f64,
+    initial: bool,
+) -> Result<bool, Stop> {
+    if !initial {
+        raw.enter_event_mode()?;
+    }
+    let mut changed = false;
+    let mut rounds = 0;
+    loop {
+        let u = raw.new_discrete_states()?;
+        if u.terminate {
+            return Err(Stop::Terminate(cont.t));
+        }
+        changed |= u.values_changed;
+        if u.nominals_changed && !nominals.is_empty() {
+            raw.get_nominals(nominals)?;
+            for (a, &s) in cont.atol.iter_mut().zip(nominals.iter()) {
+                *a = atol * if s.is_finite() && s > 0.0 { s } else { 1.0 };
+            }
+        }
+        cont.next_event = u.next_time.filter(|te| te.is_finite());
+        rounds += 1;
+        if !u.again {
+            break;
+        }
+        if rounds >= MAX_EVENT_ITERATIONS {
+            return Err(Stop::Call(Failure {
+                function: "event iteration",
+                outcome: format!(
+                    "did not end: newDiscreteStatesNeeded is still set after {MAX_EVENT_ITERATIONS} rounds (the limit)"
+                ),
+                fatal: false,
+            }));
+        }
+    }
+    raw.enter_continuous_time_mode()?;
+    if changed || initial {
+        raw.get_continuous_states(&mut cont.x)?;
+    }
+    raw.get_event_indicators(&mut cont.z)?;
+    Ok(changed)
+}
+
+impl Block for MeBlock {
+    fn spec(&self) -> &BlockSpec {
+        self.fmu.spec()
+    }
+
+    fn configure(&mut self, v: &[f64]) -> Result<(), BlockError> {
+        if !self.stepping || self.tunables.is_empty() {
+            return Ok(());
+        }
+        let _g = lock(&self.fmu.call_lock);
+        let r = send(self.raw.get_mut(), &self.tunables, v, &mut self.buf);
+        drop(_g);
+        if let Err(f) = r {
+            self.failed = true;
+            return Err(self.error(Stop::Call(f), self.cont.t));
+        }
+        // A tunable parameter may change the right-hand side: the solver restarts.
+        self.solver = None;
+        Ok(())
+    }
+
+    fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        let _g = lock(&self.fmu.call_lock);
+        let map = self.fmu.var_map();
+        let spec = self.fmu.spec();
+        let rows: Vec<usize> =
+            self.settable.iter().copied().filter(|&i| map[i].has_start || v[i] != spec.vars[i].start).collect();
+        let sets = group(&self.fmu, rows.into_iter());
+        let raw = self.raw.get_mut();
+        self.cont.t = t0;
+        let r = (|| {
+            if self.stepping || self.failed {
+                raw.reset()?;
+            }
+            raw.setup_experiment(t0, None)?;
+            send(raw, &sets, v, &mut self.buf)?;
+            raw.enter_init(t0, None)?;
+            raw.exit_init()?;
+            event_iteration(raw, &mut self.cont, &mut self.nominals, self.opts.atol, true)?;
+            fetch(raw, &self.outs, v, &mut self.buf)?;
+            Ok(())
+        })();
+        drop(_g);
+        if let Err(s) = r {
+            self.failed = true;
+            return Err(self.error(s, t0));
+        }
+        self.stepping = true;
+        self.failed = false;
+        self.solver = None;
+        self.stats = MeStats::default();
+        self.sent = Some(self.input_rows.iter().map(|&i| v[i].to_bits()).collect());
+        Ok(())
+    }
+
+    fn evaluate(&mut self, t: f64, v: &mut [f64]) {
+        if !self.stepping || self.failed {
+            return;
+        }
+        let fmu = self.fmu.clone();
+        let _g = lock(&fmu.call_lock);
+        let r = self.push_inputs(v).and_then(|_| fetch(self.raw.get_mut(), &self.outs, v, &mut self.buf));
+        drop(_g);
+        if let Err(f) = r {
+            let e = self.error(Stop::Call(f), t);
+            self.raw.borrow().log().sink.record(LogRecord {
+                instance: self.name.clone(),
+                category: "torsion".into(),
+                level: Level::Error,
+                message: e.to_string(),
+            });
+            for (_, _, rows) in &self.outs {
+                for &i in rows {
+                    v[i] = f64::NAN;
+                }
+            }
+            self.failed = true;
+        }
+    }
+
+    fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
+        if !self.stepping || self.failed {
+            return Err(BlockError::Other(format!(
+                "FMU {}: do_step at t = {t} s: the instance is not initialized or an earlier call failed",
+                self.fmu.model_name()
+            )));
+        }
+        let fmu = self.fmu.clone();
+        let _g = lock(&fmu.call_lock);
+        let r = self.push_inputs(v).map_err(Stop::from).and_then(|_| {
+            let raw = self.raw.get_mut();
+            let ctx = solve::Ctx {
+                opts: &self.opts,
+                needs_step_call: self.needs_step_call,
+                nominals: &mut self.nominals,
+                stats: &mut self.stats,
+                saved: &mut self.solver,
+            };
+            solve::advance(raw, &mut self.cont, ctx, t + h)?;
+            fetch(raw, &self.outs, v, &mut self.buf)?;
+            Ok(())
+        });
+        drop(_g);
+        if let Err(s) = r {
+            self.failed = true;
+            let te = self.cont.t;
+            return Err(self.error(s, te));
+        }
+        Ok(())
+    }
+
+    /// `[stepping, t, next event (NaN: none), n, x…, solver, tag, …]`: `solver` is the index
+    /// of the solver's state kept inside the block (history, step size: a restored run takes
+    /// the same steps); the FMU state after the tag as [`crate::FmuBlock`] writes it:
+    /// 1 = serialized (`len`, 4 bytes per value), 2 = kept inside the instance (its index),
+    /// 0 = the FMU cannot get and set its state.
+    fn state(&self, out: &mut Vec<f64>) {
+        out.push(f64::from(u8::from(self.stepping)));
+        out.push(self.cont.t);
+        out.push(self.cont.next_event.unwrap_or(f64::NAN));
+        out.push(self.cont.x.len() as f64);
+        out.extend_from_slice(&self.cont.x);
+        let mut kept = self.kept.borrow_mut();
+        kept.push(self.solver.clone());
+        out.push((kept.len() - 1) as f64);
+        drop(kept);
+        if !self.fmu.description().cs.can_get_and_set_state {
+            out.push(0.0);
+            return;
+        }
+        let _g = lock(&self.fmu.call_lock);
+        let mut raw = self.raw.borrow_mut();
+        let r = if raw.can_serialize() {
+            raw.state_bytes().map(|b| {
+                out.push(1.0);
+                out.push(b.len() as f64);
+                out.extend(b.chunks(4).map(|c| {
+                    let mut w = [0u8; 4];
+                    w[..c.len()].copy_from_slice(c);
+                    f64::from(u32::from_le_bytes(w))
+                }));
+            })
+        } else {
+            raw.keep_state().map(|i| {
+                out.push(2.0);
+                out.push(i as f64);
+            })
+        };
+        if r.is_err() {
+            out.push(3.0);
+        }
+    }
+
+    fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
+        let model = self.fmu.model_name().to_string();
+        let bad = || BlockError::Other(format!("FMU {model}: the snapshot is not one of this instance"));
+        let n = self.cont.x.len();
+        if s.len() < 6 + n || s[3] != n as f64 {
+            return Err(BlockError::BadState { expected: 6 + n, got: s.len() });
+        }
+        let Some(solver) = self.kept.borrow().get(s[4 + n] as usize).cloned() else { return Err(bad()) };
+        let tail = &s[5 + n..];
+        let r = match (tail[0], tail.get(1).copied()) {
+            (0.0, _) => {
+                return Err(BlockError::Other(format!(
+                    "FMU {model}: snapshots are not possible for this instance: the FMU declares canGetAndSetFMUstate=\"false\""
+                )))
+            }
+            (1.0, Some(len)) => {
+                let len = len as usize;
+                if tail.len() != 2 + len.div_ceil(4) {
+                    return Err(BlockError::BadState { expected: 5 + n + 2 + len.div_ceil(4), got: s.len() });
+                }
+                let mut bytes: Vec<u8> = tail[2..].iter().flat_map(|&x| (x as u32).to_le_bytes()).collect();
+                bytes.truncate(len);
+                let _g = lock(&self.fmu.call_lock);
+                self.raw.get_mut().set_state_bytes(&bytes)
+            }
+            (2.0, Some(i)) => {
+                let _g = lock(&self.fmu.call_lock);
+                self.raw.get_mut().restore_kept(i as usize)
+            }
+            _ => return Err(bad()),
+        };
+        if let Err(f) = r {
+            self.failed = true;
+            return Err(self.error(Stop::Call(f), s[1]));
+        }
+        self.stepping = s[0] != 0.0;
+        self.failed = false;
+        self.cont.t = s[1];
+        self.cont.next_event = Some(s[2]).filter(|x| !x.is_nan());
+        self.cont.x.copy_from_slice(&s[4..4 + n]);
+        self.solver = solver;
+        self.sent = None;
+        let _g = lock(&self.fmu.call_lock);
+        let raw = self.raw.get_mut();
+        let r = (|| {
+            raw.get_event_indicators(&mut self.cont.z)?;
+            Ok::<(), Failure>(())
+        })();
+        r.map_err(|f| self.error(Stop::Call(f), s[1]))
+    }
+}
+
+impl Drop for MeBlock {
+    fn drop(&mut self) {
+        let _g = lock(&self.fmu.call_lock);
+        if self.stepping {
+            if let Err(f) = self.raw.get_mut().terminate() {
+                let raw = self.raw.get_mut();
+                raw.log().sink.record(LogRecord {
+                    instance: self.name.clone(),
+                    category: "torsion".into(),
+                    level: Level::Warning,
+                    message: format!("{} {} while dropping the instance", f.function, f.outcome),
+                });
+            }
+        }
+        drop(_g);
+        self.fmu.release(&self.name);
+    }
+}
+
+/// Which interface of an FMU an instance uses (`interface` in scripts and system descriptions).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Interface {
+    /// Co-Simulation when the FMU has it, else Model Exchange with the default solver.
+    #[default]
+    Default,
+    /// `"co-simulation"`: the FMU's own solver.
+    CoSimulation,
+    /// `"model-exchange"`: torsion's solver with these options.
+    ModelExchange(SolverOptions),
+}
+
+/// The interface options as written (`interface`, `solver`, `rtol`, `atol`, `max_step`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct InterfaceText {
+    /// `"co-simulation"` or `"model-exchange"`.
+    pub interface: Option<String>,
+    /// A [`Method`] name.
+    pub solver: Option<String>,
+    /// Relative tolerance.
+    pub rtol: Option<f64>,
+    /// Absolute tolerance (times each state's nominal).
+    pub atol: Option<f64>,
+    /// Largest solver step \[s\].
+    pub max_step: Option<f64>,
+}
+
+impl Interface {
+    /// Read the options: unknown names and out-of-range values are one message naming the
+    /// option, the value and what is allowed. Solver options without `interface` ask for
+    /// Model Exchange.
+    pub fn parse(o: &InterfaceText) -> Result<Interface, String> {
+        let solver_given = o.solver.is_some() || o.rtol.is_some() || o.atol.is_some() || o.max_step.is_some();
+        let me = match o.interface.as_deref() {
+            None => solver_given,
+            Some("model-exchange") => true,
+            Some("co-simulation") if solver_given => {
+                return Err("solver, rtol, atol and max_step are options of interface \"model-exchange\", \
+                            not of \"co-simulation\" (a Co-Simulation FMU brings its own solver)"
+                    .into())
+            }
+            Some("co-simulation") => false,
+            Some(other) => {
+                return Err(format!(
+                    "interface = \"{other}\" is unknown; allowed: \"co-simulation\", \"model-exchange\""
+                ))
+            }
+        };
+        if !me {
+            return Ok(if o.interface.is_some() { Interface::CoSimulation } else { Interface::Default });
+        }
+        let d = SolverOptions::default();
+        let method = match o.solver.as_deref() {
+            None => d.method,
+            Some(s) => {
+                Method::parse(s).ok_or_else(|| format!("solver = \"{s}\" is unknown; allowed: {}", Method::names()))?
+            }
+        };
+        let s = SolverOptions {
+            method,
+            rtol: o.rtol.unwrap_or(d.rtol),
+            atol: o.atol.unwrap_or(d.atol),
+            max_step: o.max_step.or(d.max_step),
+        };
+        s.check()?;
+        Ok(Interface::ModelExchange(s))
+    }
+
+    /// The options as written (the inverse of [`Interface::parse`], defaults left out).
+    pub fn text(&self) -> InterfaceText {
+        match self {
+            Interface::Default => InterfaceText::default(),
+            Interface::CoSimulation => InterfaceText { interface: Some("co-simulation".into()), ..Default::default() },
+            Interface::ModelExchange(s) => {
+                let d = SolverOptions::default();
+                InterfaceText {
+                    interface: Some("model-exchange".into()),
+                    solver: (s.method != d.method).then(|| s.method.name().to_string()),
+                    rtol: (s.rtol != d.rtol).then_some(s.rtol),
+                    atol: (s.atol != d.atol).then_some(s.atol),
+                    max_step: s.max_step,
+                }
+            }
+        }
+    }
+}
+
+/// Open the FMU file `path` for `interface` and make instance `name` of it: the one entry of
+/// scripts and system descriptions. [`Interface::Default`] takes Co-Simulation when the FMU
+/// has it, else Model Exchange.
+pub fn instantiate(
+    path: &std::path::Path,
+    name: &str,
+    interface: &Interface,
+) -> Result<torsion_core::Instance, FmuError> {
+    use torsion_fmi_schema::InterfaceKind;
+    let solver = match interface {
+        Interface::CoSimulation => return Fmu::open(path)?.instantiate(name),
+        Interface::Default => match Fmu::open(path) {
+            Ok(f) => return f.instantiate(name),
+            Err(FmuError::ModelExchangeOnly { .. }) => SolverOptions::default(),
+            Err(e) => return Err(e),
+        },
+        Interface::ModelExchange(s) => *s,
+    };
+    let fmu = Fmu::open_as(path, InterfaceKind::ModelExchange)?;
+    let b = fmu.me_block(name, &InstanceOptions::default(), &solver)?;
+    Ok(torsion_core::Instance::new(name, Box::new(b)))
+}
