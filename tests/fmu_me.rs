@@ -251,7 +251,7 @@ fn run(fmu: &Arc<Fmu>, o: &SolverOptions, params: &[(&str, f64)], names: &[&str]
     let mut out = Run { t: vec![0.0], y: vec![rows.iter().map(|&i| v[i]).collect()], block: b };
     for k in 0..n {
         let t = k as f64 * h;
-        out.block.evaluate(t, &mut v);
+        out.block.evaluate(t, &mut v).unwrap();
         out.block.do_step(t, h, &mut v).unwrap_or_else(|e| panic!("step at t = {t}: {e}"));
         out.t.push(t + h);
         out.y.push(rows.iter().map(|&i| v[i]).collect());
@@ -426,7 +426,7 @@ fn a_snapshot_restores_time_states_and_the_fmu() {
     b.initialize(0.0, &mut v).unwrap();
     b.do_step(0.0, 0.4, &mut v).unwrap();
     let mut snap = Vec::new();
-    b.state(&mut snap);
+    b.state(&mut snap).unwrap();
     let v_snap = v.clone();
     let mut first = Vec::new();
     for k in 0..10 {
@@ -557,4 +557,56 @@ fn system_descriptions_run_model_exchange_fmus() {
     let d = SystemDesc::from_json(&desc(r#", "interface": "co-simulation""#), "cs.json").unwrap();
     let e = d.simulate(1.0, |_| {}).err().unwrap().to_string();
     assert!(e.contains("Model Exchange FMU only"), "{e}");
+}
+
+/// `sys.add_fmu` in a rhai script (`torsion run`): an ME-only FMU with no options runs, its
+/// recorded height is the analytic one; a bad option is one error naming option, value and the
+/// allowed values; `torsion blocks --fmu` lists the interfaces.
+#[test]
+fn scripts_add_model_exchange_fmus_and_the_cli_lists_interfaces() {
+    let torsion = |dir: &Path, args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_torsion")).current_dir(dir).args(args).output().unwrap();
+        let s = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+        (out.status.success(), s(&out.stdout), s(&out.stderr))
+    };
+    for (opts, want) in [
+        ("#{}", None),
+        (r#"#{ interface: "model-exchange", solver: "tsit45", rtol: 1e-8, max_step: 0.05 }"#, None),
+        (r#"#{ solver: "rk45" }"#, Some(r#"solver = \"rk45\" is unknown; allowed: \"bdf\""#)),
+        ("#{ rtol: 0.0 }", Some("rtol = 0 is outside the allowed range (0, 1)")),
+    ] {
+        let dir = work().join("script");
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("s")).unwrap();
+        std::fs::copy(me_fmu(3, false), dir.join("s/ball.fmu")).unwrap();
+        let script = format!(
+            "let sys = system(0.01);\nsys.add_fmu(\"ball\", \"ball.fmu\", #{{}}, {opts});\n\
+             sys.record(\"ball.y\", \"h\");\nsys.run(2.0, \"ball\");\n"
+        );
+        std::fs::write(dir.join("s/b.rhai"), script).unwrap();
+        let (ok, out, err) = torsion(&dir, &["run", "s", "--out", "out"]);
+        let summary = std::fs::read_to_string(dir.join("out/summary.json")).unwrap_or_default();
+        match want {
+            None => {
+                assert!(ok, "{opts}: {summary}\n{out}\n{err}");
+                let csv = std::fs::read_to_string(dir.join("out/b/ball.csv"))
+                    .or_else(|_| std::fs::read_to_string(dir.join("out/ball.csv")))
+                    .unwrap_or_else(|e| panic!("{opts}: no ball.csv ({e}): {summary}"));
+                let mut rows = 0;
+                for line in csv.lines().skip(1) {
+                    let f: Vec<f64> = line.split(',').map(|x| x.trim().parse().unwrap()).collect();
+                    assert!((f[1] - ball_exact(f[0]).0).abs() < 1e-5, "{opts}: {line}");
+                    rows += 1;
+                }
+                assert_eq!(rows, 201, "{opts}");
+            }
+            Some(w) => {
+                assert!(!ok, "{opts}: the script fails");
+                assert!(summary.contains(w) || err.contains(&w.replace('\\', "")), "{opts}: {summary}\n{err}");
+            }
+        }
+    }
+    let (ok, out, err) = torsion(work(), &["blocks", "--fmu", me_fmu(3, false).to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(out.contains("interfaces: model-exchange (2 continuous states, 1 event indicators)"), "{out}");
 }

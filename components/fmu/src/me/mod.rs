@@ -458,29 +458,18 @@ impl Block for MeBlock {
         Ok(())
     }
 
-    fn evaluate(&mut self, t: f64, v: &mut [f64]) {
+    fn evaluate(&mut self, t: f64, v: &mut [f64]) -> Result<(), BlockError> {
         if !self.stepping || self.failed {
-            return;
+            return Ok(());
         }
         let fmu = self.fmu.clone();
         let _g = lock(&fmu.call_lock);
         let r = self.push_inputs(v).and_then(|_| fetch(self.raw.get_mut(), &self.outs, v, &mut self.buf));
         drop(_g);
-        if let Err(f) = r {
-            let e = self.error(Stop::Call(f), t);
-            self.raw.borrow().log().sink.record(LogRecord {
-                instance: self.name.clone(),
-                category: "torsion".into(),
-                level: Level::Error,
-                message: e.to_string(),
-            });
-            for (_, _, rows) in &self.outs {
-                for &i in rows {
-                    v[i] = f64::NAN;
-                }
-            }
+        r.map_err(|f| {
             self.failed = true;
-        }
+            self.error(Stop::Call(f), t)
+        })
     }
 
     fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
@@ -519,7 +508,7 @@ impl Block for MeBlock {
     /// the same steps); the FMU state after the tag as [`crate::FmuBlock`] writes it:
     /// 1 = serialized (`len`, 4 bytes per value), 2 = kept inside the instance (its index),
     /// 0 = the FMU cannot get and set its state.
-    fn state(&self, out: &mut Vec<f64>) {
+    fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         out.push(f64::from(u8::from(self.stepping)));
         out.push(self.cont.t);
         out.push(self.cont.next_event.unwrap_or(f64::NAN));
@@ -531,10 +520,11 @@ impl Block for MeBlock {
         drop(kept);
         if !self.fmu.description().cs.can_get_and_set_state {
             out.push(0.0);
-            return;
+            return Ok(());
         }
-        let _g = lock(&self.fmu.call_lock);
-        let mut raw = self.raw.borrow_mut();
+        let fmu = self.fmu.clone();
+        let _g = lock(&fmu.call_lock);
+        let raw = self.raw.get_mut();
         let r = if raw.can_serialize() {
             raw.state_bytes().map(|b| {
                 out.push(1.0);
@@ -551,9 +541,7 @@ impl Block for MeBlock {
                 out.push(i as f64);
             })
         };
-        if r.is_err() {
-            out.push(3.0);
-        }
+        r.map_err(|f| self.error(Stop::Call(f), self.cont.t))
     }
 
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
@@ -568,7 +556,8 @@ impl Block for MeBlock {
         let r = match (tail[0], tail.get(1).copied()) {
             (0.0, _) => {
                 return Err(BlockError::Other(format!(
-                    "FMU {model}: snapshots are not possible for this instance: the FMU declares canGetAndSetFMUstate=\"false\""
+                    "FMU {model}: snapshots are not possible for this instance: the FMU declares \
+                     canGetAndSetFMUstate=\"false\""
                 )))
             }
             (1.0, Some(len)) => {
