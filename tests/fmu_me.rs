@@ -581,7 +581,8 @@ fn scripts_add_model_exchange_fmus_and_the_cli_lists_interfaces() {
         std::fs::copy(me_fmu(3, false), dir.join("s/ball.fmu")).unwrap();
         let script = format!(
             "let sys = system(0.01);\nsys.add_fmu(\"ball\", \"ball.fmu\", #{{}}, {opts});\n\
-             sys.record(\"ball.y\", \"h\");\nsys.run(2.0, \"ball\");\n"
+             sys.record(\"ball.y\", \"h\");\nsys.run(2.0, \"ball\");\n\
+             assert_true(\"g is the ME FMU's start value\", sys.get(\"ball.g\") == 9.81);\n"
         );
         std::fs::write(dir.join("s/b.rhai"), script).unwrap();
         let (ok, out, err) = torsion(&dir, &["run", "s", "--out", "out"]);
