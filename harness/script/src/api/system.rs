@@ -127,10 +127,16 @@ impl System {
 
     /// Add an instance of the FMU file `path` (relative to the script's folder, inside it, or
     /// where `--allow-read` allows); `params` sets parameters and start values by name;
-    /// `options`: `isolate` (bool: a host process of its own), `call_timeout` (s) and `strict`
-    /// (bool: the FMU ending the simulation is an error of the run).
+    /// `options`: `isolate` (bool: a host process of its own), `call_timeout` (s), `strict`
+    /// (bool: the FMU ending the simulation is an error of the run), and `interface`
+    /// (`"co-simulation"`, `"model-exchange"`) with the Model Exchange solver's `solver`, `rtol`,
+    /// `atol`, `max_step` ([`torsion_master::desc::FmuInterface::parse`]).
     pub fn add_fmu_with(&mut self, name: &str, path: &str, params: &Map, options: &Map) -> Res<()> {
         let (mut isolate, mut call_timeout, mut strict) = (false, None, false);
+        let mut me = torsion_master::desc::FmuInterfaceText::default();
+        let text = |k: &str, v: &Dynamic| {
+            v.clone().into_string().or_else(|_| err(format!("add_fmu('{name}'): {k} must be a string")))
+        };
         for (k, v) in options {
             match k.as_str() {
                 "isolate" => {
@@ -150,23 +156,38 @@ impl System {
                     }
                     call_timeout = Some(s);
                 }
+                "interface" => me.interface = Some(text(k, v)?),
+                "solver" => me.solver = Some(text(k, v)?),
+                "rtol" => me.rtol = Some(super::num(v, &format!("rtol of '{name}' (FMU {path})"))?),
+                "atol" => me.atol = Some(super::num(v, &format!("atol of '{name}' (FMU {path})"))?),
+                "max_step" => me.max_step = Some(super::num(v, &format!("max_step of '{name}' (FMU {path})"))?),
                 other => {
                     return err(format!(
-                        "add_fmu('{name}'): unknown option '{other}'; options: isolate, call_timeout, strict"
+                        "add_fmu('{name}'): unknown option '{other}'; options: isolate, call_timeout, strict, \
+                         interface, solver, rtol, atol, max_step"
                     ))
                 }
             }
         }
-        self.add_fmu_inst(name, path, params, (isolate, call_timeout, strict))
+        let interface =
+            torsion_master::desc::FmuInterface::parse(&me).or_else(|e| err(format!("add_fmu('{name}'): {e}")))?;
+        self.add_fmu_inst(name, path, params, (isolate, call_timeout, strict), interface)
     }
 
     /// [`System::add_fmu_with`] without options.
     pub fn add_fmu(&mut self, name: &str, path: &str, params: &Map) -> Res<()> {
-        self.add_fmu_inst(name, path, params, (false, None, false))
+        self.add_fmu_inst(name, path, params, (false, None, false), Default::default())
     }
 
     /// `options`: `(isolate, call_timeout, strict)`.
-    fn add_fmu_inst(&mut self, name: &str, path: &str, params: &Map, options: (bool, Option<f64>, bool)) -> Res<()> {
+    fn add_fmu_inst(
+        &mut self,
+        name: &str,
+        path: &str,
+        params: &Map,
+        options: (bool, Option<f64>, bool),
+        interface: torsion_master::desc::FmuInterface,
+    ) -> Res<()> {
         let (isolate, call_timeout, strict) = options;
         let full = context::readable(path, "add_fmu")?;
         let mut ps = Params::default();
@@ -185,6 +206,7 @@ impl System {
             isolate,
             call_timeout,
             strict,
+            interface,
         };
         self.edit(&format!("add_fmu('{name}', '{path}')"), |d| {
             d.instances.push(inst);
