@@ -171,8 +171,11 @@ fn desc_of(name: &str, path: &Path, h: f64, vars: &[&str]) -> SystemDesc {
     d
 }
 
-/// FMPy's `simulate_fmu` of each run: `(name, path, outputs, start values, stop, interval)`.
-fn fmpy(runs: &[(&str, &Path, &[&str], Value, f64, f64)], tag: &str) -> Value {
+/// One FMPy run: `(name, path, outputs, start values, stop, interval)`.
+type FmpyRun<'a> = (&'a str, &'a Path, &'a [&'a str], Value, f64, f64);
+
+/// FMPy's `simulate_fmu` of each run.
+fn fmpy(runs: &[FmpyRun<'_>], tag: &str) -> Value {
     let job = json!({ "runs": runs.iter().map(|(n, p, o, s, stop, dt)| json!({
         "name": n, "path": p, "output": o, "start_values": s, "stop_time": stop, "output_interval": dt,
     })).collect::<Vec<_>>() });
