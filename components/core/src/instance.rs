@@ -36,6 +36,15 @@ pub struct Instance {
     configured: bool,
     /// Inputs changed since the last `evaluate`.
     stale: bool,
+    /// `stale` only because of the last `do_step` (no value set since): the outputs are
+    /// evaluated lazily, at the time that step ended.
+    stepped: bool,
+    /// Value references of the outputs and locals, which must stay finite (the table of a
+    /// block does not change).
+    checked: Box<[u32]>,
+    /// Per value reference: a read needs the outputs evaluated first (a feedthrough output or
+    /// a local, which `evaluate` may write; a state-only output is written by `do_step`).
+    evaluated: Box<[bool]>,
 }
 
 /// An owned copy of everything an instance needs to continue from a point:
@@ -62,6 +71,17 @@ impl Instance {
     /// Instantiate: the value vector takes the start values of the spec.
     pub fn new(name: impl Into<String>, block: Box<dyn Block>) -> Self {
         let values = block.spec().start_values();
+        let checked = (block.spec().vars.iter().enumerate())
+            .filter(|(_, v)| matches!(v.causality, Causality::Output | Causality::Local))
+            .map(|(i, _)| i as u32)
+            .collect();
+        let evaluated = (block.spec().vars.iter())
+            .map(|v| match v.causality {
+                Causality::Output => !v.depends_on.is_empty(),
+                Causality::Local => true,
+                Causality::Parameter | Causality::Input => false,
+            })
+            .collect();
         Instance {
             name: name.into(),
             block,
@@ -71,6 +91,9 @@ impl Instance {
             time: 0.0,
             configured: false,
             stale: true,
+            stepped: false,
+            checked,
+            evaluated,
         }
     }
 
@@ -152,13 +175,15 @@ impl Instance {
         })
     }
 
-    fn var_checked(&self, vr: ValueRef) -> Result<&VarSpec, Error> {
-        self.spec().var(vr).ok_or_else(|| Error::UnknownValueRef {
+    #[cold]
+    #[inline(never)]
+    fn unknown_vr(&self, vr: ValueRef) -> Error {
+        Error::UnknownValueRef {
             instance: self.name.clone(),
             kind: self.kind().to_string(),
             vr,
             count: self.spec().vars.len(),
-        })
+        }
     }
 
     fn block_err(&self, source: BlockError) -> Error {
@@ -171,8 +196,8 @@ impl Instance {
 
     /// Check that `value` may be written to `vr` now; returns whether it is a
     /// tunable parameter changed while stepping (which needs a reconfigure).
-    fn check_set(&self, vr: ValueRef, value: f64, ty: VarType) -> Result<bool, Error> {
-        let var = self.var_checked(vr)?;
+    #[inline]
+    fn check_set(&self, var: &VarSpec, value: f64, ty: VarType) -> Result<bool, Error> {
         let forbid = |why: String| Error::Forbidden {
             instance: self.name.clone(),
             kind: self.kind().to_string(),
@@ -214,16 +239,21 @@ impl Instance {
             return Err(Error::LengthMismatch { instance: self.name.clone(), refs: vrs.len(), values: vals.len() });
         }
         let mut retune = false;
+        let spec = self.block.spec();
         for (&vr, &x) in vrs.iter().zip(vals) {
-            retune |= self.check_set(vr, x, ty)?;
+            let Some(var) = spec.vars.get(vr as usize) else { return Err(self.unknown_vr(vr)) };
+            retune |= self.check_set(var, x, ty)?;
         }
-        let old: Vec<f64> = vrs.iter().map(|&vr| self.values[vr as usize]).collect();
+        // Only a retune can be refused after the values are written: keep the old ones for it.
+        let old: Vec<f64> = if retune { vrs.iter().map(|&vr| self.values[vr as usize]).collect() } else { Vec::new() };
         let mut params = false;
+        let spec = self.block.spec();
         for (&vr, &x) in vrs.iter().zip(vals) {
             self.values[vr as usize] = x;
-            params |= self.spec().vars[vr as usize].causality == Causality::Parameter;
+            params |= spec.vars[vr as usize].causality == Causality::Parameter;
         }
         self.stale = true;
+        self.stepped = false;
         if params && !retune {
             self.configured = false;
         }
@@ -244,13 +274,21 @@ impl Instance {
     }
     /// Set integer variables by value reference.
     pub fn set_integer(&mut self, vrs: &[ValueRef], vals: &[i32]) -> Result<(), Error> {
-        let v: Vec<f64> = vals.iter().map(|&x| x as f64).collect();
-        self.set_values(vrs, &v, VarType::Integer)
+        with_f64(vals.len(), |v| {
+            for (o, &x) in v.iter_mut().zip(vals) {
+                *o = x as f64;
+            }
+            self.set_values(vrs, v, VarType::Integer)
+        })
     }
     /// Set boolean variables by value reference.
     pub fn set_boolean(&mut self, vrs: &[ValueRef], vals: &[bool]) -> Result<(), Error> {
-        let v: Vec<f64> = vals.iter().map(|&x| if x { 1.0 } else { 0.0 }).collect();
-        self.set_values(vrs, &v, VarType::Boolean)
+        with_f64(vals.len(), |v| {
+            for (o, &x) in v.iter_mut().zip(vals) {
+                *o = if x { 1.0 } else { 0.0 };
+            }
+            self.set_values(vrs, v, VarType::Boolean)
+        })
     }
     /// Set one variable by name, whatever its type (integers must be whole, booleans 0/1).
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), Error> {
@@ -268,6 +306,7 @@ impl Instance {
         if self.stale && matches!(self.phase, Phase::Initialization | Phase::Stepping) {
             self.block.evaluate(self.time, &mut self.values);
             self.stale = false;
+            self.stepped = false;
             self.check_finite()?;
         }
         Ok(())
@@ -290,6 +329,7 @@ impl Instance {
         self.block.initialize(self.t0, &mut self.values).map_err(|e| self.block_err(e))?;
         self.configured = true;
         self.stale = true;
+        self.stepped = false;
         Ok(())
     }
 
@@ -297,8 +337,11 @@ impl Instance {
         if vrs.len() != out.len() {
             return Err(Error::LengthMismatch { instance: self.name.clone(), refs: vrs.len(), values: out.len() });
         }
+        let spec = self.block.spec();
+        let mut evaluate = false;
         for &vr in vrs {
-            let var = self.var_checked(vr)?;
+            let Some(var) = spec.vars.get(vr as usize) else { return Err(self.unknown_vr(vr)) };
+            evaluate |= self.evaluated[vr as usize];
             if var.ty != ty {
                 return Err(Error::Forbidden {
                     instance: self.name.clone(),
@@ -310,7 +353,11 @@ impl Instance {
                 });
             }
         }
-        self.refresh()?;
+        if evaluate {
+            self.refresh()?;
+        } else if self.phase == Phase::Initialization && !self.configured {
+            self.configure_and_initialize()?;
+        }
         for (o, &vr) in out.iter_mut().zip(vrs) {
             *o = self.values[vr as usize];
         }
@@ -324,31 +371,34 @@ impl Instance {
     /// Get integer variables by value reference (evaluates feedthrough outputs if inputs changed).
     /// A value outside the `i32` range is an error naming the variable, never a saturated value.
     pub fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i32]) -> Result<(), Error> {
-        let mut v = vec![0.0; vrs.len()];
-        self.get_values(vrs, &mut v, VarType::Integer)?;
-        if let Some((&vr, &x)) = vrs.iter().zip(&v).find(|(_, &x)| !(x >= i32::MIN as f64 && x <= i32::MAX as f64)) {
-            return Err(Error::Forbidden {
-                instance: self.name.clone(),
-                kind: self.kind().to_string(),
-                action: "get",
-                var: self.spec().vars[vr as usize].name.to_string(),
-                phase: self.phase,
-                why: format!("its value {} does not fit a 32-bit integer", crate::Num(x)),
-            });
-        }
-        for (o, x) in out.iter_mut().zip(v) {
-            *o = x as i32;
-        }
-        Ok(())
+        with_f64(vrs.len(), |v| {
+            self.get_values(vrs, v, VarType::Integer)?;
+            if let Some((&vr, &x)) = vrs.iter().zip(&*v).find(|(_, &x)| !(x >= i32::MIN as f64 && x <= i32::MAX as f64))
+            {
+                return Err(Error::Forbidden {
+                    instance: self.name.clone(),
+                    kind: self.kind().to_string(),
+                    action: "get",
+                    var: self.spec().vars[vr as usize].name.to_string(),
+                    phase: self.phase,
+                    why: format!("its value {} does not fit a 32-bit integer", crate::Num(x)),
+                });
+            }
+            for (o, &x) in out.iter_mut().zip(&*v) {
+                *o = x as i32;
+            }
+            Ok(())
+        })
     }
     /// Get boolean variables by value reference (evaluates feedthrough outputs if inputs changed).
     pub fn get_boolean(&mut self, vrs: &[ValueRef], out: &mut [bool]) -> Result<(), Error> {
-        let mut v = vec![0.0; vrs.len()];
-        self.get_values(vrs, &mut v, VarType::Boolean)?;
-        for (o, x) in out.iter_mut().zip(v) {
-            *o = x != 0.0;
-        }
-        Ok(())
+        with_f64(vrs.len(), |v| {
+            self.get_values(vrs, v, VarType::Boolean)?;
+            for (o, &x) in out.iter_mut().zip(&*v) {
+                *o = x != 0.0;
+            }
+            Ok(())
+        })
     }
     /// Get one variable by name, whatever its type.
     pub fn get(&mut self, name: &str) -> Result<f64, Error> {
@@ -399,6 +449,10 @@ impl Instance {
         if !t.is_finite() {
             return Err(self.block_err(BlockError::out_of_range("communication point t", t, "finite real")));
         }
+        if self.stepped {
+            // Nothing was set since the last step: its outputs are evaluated at its end time.
+            self.refresh()?;
+        }
         self.time = t;
         self.refresh()?;
         if let Err(e) = self.block.do_step(t, h, &mut self.values) {
@@ -406,8 +460,10 @@ impl Instance {
             return Err(self.block_err(e));
         }
         self.time = t + h;
+        // The feedthrough outputs at `t + h` are evaluated by the next read or step, with
+        // the inputs then (evaluate is idempotent); what the step wrote is checked now.
         self.stale = true;
-        self.refresh()?;
+        self.stepped = true;
         self.check_finite()
     }
 
@@ -424,6 +480,10 @@ impl Instance {
 
     /// Error (and phase `Failed`) if an output or local is NaN or infinite.
     pub fn check_finite(&mut self) -> Result<(), Error> {
+        // `x · 0` is NaN exactly for a NaN or an infinite `x`: one branch for all values.
+        if self.checked.iter().fold(0.0, |acc, &i| acc + self.values[i as usize] * 0.0) == 0.0 {
+            return Ok(());
+        }
         if let Some(i) = first_non_finite(self.spec(), &self.values) {
             self.phase = Phase::Failed;
             let var = self.spec().vars[i].name.to_string();
@@ -437,6 +497,10 @@ impl Instance {
         if !matches!(self.phase, Phase::Stepping | Phase::Initialization) {
             return Err(self.illegal("terminate"));
         }
+        // The outputs stay readable after terminate: evaluate what the last step left lazy.
+        if self.phase == Phase::Stepping {
+            self.refresh()?;
+        }
         self.phase = Phase::Terminated;
         Ok(())
     }
@@ -449,6 +513,7 @@ impl Instance {
         self.time = 0.0;
         self.configured = false;
         self.stale = true;
+        self.stepped = false;
     }
 
     /// An owned snapshot of the complete instance state.
@@ -487,7 +552,19 @@ impl Instance {
         self.time = s.time;
         self.configured = s.configured;
         self.stale = true;
+        self.stepped = false;
         Ok(())
+    }
+}
+
+/// Run `f` on a zeroed `f64` buffer of `n` elements: on the stack for up to 32 (no
+/// allocation in the usual case: the typed getters and setters convert through it).
+fn with_f64<R>(n: usize, f: impl FnOnce(&mut [f64]) -> R) -> R {
+    if n <= 32 {
+        let mut a = [0.0; 32];
+        f(&mut a[..n])
+    } else {
+        f(&mut vec![0.0; n])
     }
 }
 

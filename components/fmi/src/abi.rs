@@ -18,9 +18,11 @@
 
 use crate::fmustate::SavedState;
 use crate::slave::{FmiVersion, Slave, State};
+use std::cell::Cell;
 use std::collections::BTreeMap;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard};
 
 /// `fmi2Status` / `fmi3Status` (the same values in both versions).
@@ -67,6 +69,16 @@ pub struct Component {
 
 /// Instance pointers handed out, with the FMI version that created them.
 static LIVE: Mutex<BTreeMap<usize, FmiVersion>> = Mutex::new(BTreeMap::new());
+/// Bumped (under the [`LIVE`] lock) every time an instance is unregistered: a pointer found in
+/// [`LIVE`] at generation `g` is still registered while the generation is `g`.
+static FREED: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    /// The instance this thread found in [`LIVE`] last: `(pointer, FMI version, generation of
+    /// [`FREED`] then)`. A call on the same instance with the generation unchanged skips the
+    /// registry's lock and search (the per-call cost of the importer's step loop).
+    static LAST_FOUND: Cell<(usize, Option<FmiVersion>, u64)> = const { Cell::new((0, None, u64::MAX)) };
+}
 /// FMU-state pointers handed out, with the instance that owns them.
 static STATES: Mutex<BTreeMap<usize, usize>> = Mutex::new(BTreeMap::new());
 
@@ -171,7 +183,7 @@ pub fn register(comp: Component) -> *mut c_void {
 /// # Safety
 /// `c` is any pointer; it is dereferenced only if registered.
 pub unsafe fn component<'a>(c: *mut c_void, func: &str, api: FmiVersion) -> Option<&'a mut Component> {
-    let created = if c.is_null() { None } else { registry(&LIVE).get(&(c as usize)).copied() };
+    let created = if c.is_null() { None } else { lookup(c as usize) };
     match created {
         Some(a) if a == api => {
             // SAFETY: registered pointers come from Box::into_raw in `register` and are removed before freeing.
@@ -190,6 +202,27 @@ pub unsafe fn component<'a>(c: *mut c_void, func: &str, api: FmiVersion) -> Opti
             None
         }
     }
+}
+
+/// The FMI version that created the registered instance `c` (`None`: not registered), from
+/// this thread's last lookup when no instance was unregistered since ([`LAST_FOUND`]).
+#[inline]
+fn lookup(c: usize) -> Option<FmiVersion> {
+    let generation = FREED.load(Ordering::Acquire);
+    let (p, api, g) = LAST_FOUND.with(Cell::get);
+    if p == c && g == generation && api.is_some() {
+        return api;
+    }
+    let live = registry(&LIVE);
+    let api = live.get(&c).copied();
+    // Read under the lock: an unregistration, which bumps it under the same lock, is either
+    // before this lookup (and counted) or after it (and changes the generation).
+    let generation = FREED.load(Ordering::Acquire);
+    drop(live);
+    if api.is_some() {
+        LAST_FOUND.with(|l| l.set((c, api, generation)));
+    }
+    api
 }
 
 /// Check the instance and the state mask, run `f` with panics caught, log and enter `Error` on failure.
@@ -247,7 +280,11 @@ pub unsafe fn free_instance(c: *mut c_void, func: &str, api: FmiVersion) {
     if c.is_null() || component(c, func, api).is_none() {
         return;
     }
-    registry(&LIVE).remove(&(c as usize));
+    {
+        let mut live = registry(&LIVE);
+        live.remove(&(c as usize));
+        FREED.fetch_add(1, Ordering::Release);
+    }
     let owned: Vec<usize> = {
         let mut st = registry(&STATES);
         let mine: Vec<usize> = st.iter().filter(|(_, &o)| o == c as usize).map(|(&s, _)| s).collect();
@@ -279,6 +316,7 @@ pub fn states_owned_by(c: *const c_void) -> usize {
 ///
 /// # Safety
 /// A non-null `p` must point to `n` readable elements (the FMI contract).
+#[inline]
 pub unsafe fn slice_in<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
     if n == 0 {
         return Ok(&[]);
@@ -292,6 +330,7 @@ pub unsafe fn slice_in<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [
 ///
 /// # Safety
 /// A non-null `p` must point to `n` writable elements owned by the importer for the call.
+#[inline]
 pub unsafe fn slice_out<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
     if n == 0 {
         return Ok(&mut []);
@@ -301,17 +340,24 @@ pub unsafe fn slice_out<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mu
     Ok(std::slice::from_raw_parts_mut(p, n))
 }
 
+#[inline]
 fn check_ptr<T>(p: *const T, n: usize, what: &str) -> Result<(), String> {
-    if p.is_null() {
-        return Err(format!("{what} is a null pointer but {n} elements were announced"));
-    }
-    if !p.is_aligned() {
-        return Err(format!("{what} = {p:p} is not aligned for its element type"));
-    }
-    if n > MAX_LEN {
-        return Err(format!("{what}: {n} elements announced, more than the {MAX_LEN} this FMU accepts"));
+    if p.is_null() || !p.is_aligned() || n > MAX_LEN {
+        return Err(bad_ptr(p as *const c_void, p.is_aligned(), n, what));
     }
     Ok(())
+}
+
+#[cold]
+#[inline(never)]
+fn bad_ptr(p: *const c_void, aligned: bool, n: usize, what: &str) -> String {
+    if p.is_null() {
+        format!("{what} is a null pointer but {n} elements were announced")
+    } else if !aligned {
+        format!("{what} = {p:p} is not aligned for its element type")
+    } else {
+        format!("{what}: {n} elements announced, more than the {MAX_LEN} this FMU accepts")
+    }
 }
 
 /// A C string (`None` for null).

@@ -234,13 +234,23 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     call(c, "fmi2GetBoolean", API, mask::GET, |comp| {
         let vrs = slice_in(vr, n, "vr")?;
         let out = slice_out(value, n, "value")?;
-        let mut b = vec![false; n];
-        comp.slave.get_boolean(vrs, &mut b)?;
-        for (o, x) in out.iter_mut().zip(b) {
-            *o = x as Fmi2Boolean;
-        }
-        Ok(OK)
+        with_bools(n, |b| {
+            comp.slave.get_boolean(vrs, b)?;
+            for (o, &x) in out.iter_mut().zip(&*b) {
+                *o = x as Fmi2Boolean;
+            }
+            Ok(OK)
+        })
     })
+}
+
+/// Run `f` on a `false`-filled buffer of `n` booleans: on the stack for up to 32 (no allocation per call).
+fn with_bools<R>(n: usize, f: impl FnOnce(&mut [bool]) -> R) -> R {
+    if n <= 32 {
+        f(&mut [false; 32][..n])
+    } else {
+        f(&mut vec![false; n])
+    }
 }
 
 /// `fmi2GetString` (FMI 2.0.4 §2.1.7): the FMU has no String variables, so any value reference is Error.
@@ -282,8 +292,13 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     value: *const Fmi2Boolean,
 ) -> Fmi2Status {
     call(c, "fmi2SetBoolean", API, mask::SET_INTEGER, |comp| {
-        let b: Vec<bool> = slice_in(value, n, "value")?.iter().map(|&x| x != 0).collect();
-        comp.slave.set_boolean(slice_in(vr, n, "vr")?, &b).map(|_| OK)
+        let value = slice_in(value, n, "value")?;
+        with_bools(n, |b| {
+            for (o, &x) in b.iter_mut().zip(value) {
+                *o = x != 0;
+            }
+            comp.slave.set_boolean(slice_in(vr, n, "vr")?, b).map(|_| OK)
+        })
     })
 }
 

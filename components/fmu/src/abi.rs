@@ -636,7 +636,7 @@ impl RawInstance {
 
     /// `doStep(t, h)`; FMI 3: a requested termination is a failure too.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Failure> {
-        match self.lib.fns {
+        match &self.lib.fns {
             Fns::V2(f) => {
                 self.dead("fmi2DoStep")?;
                 // SAFETY: live instance handle.
@@ -680,7 +680,7 @@ impl RawInstance {
         self.dead("set")?;
         // `c` is the live instance handle and `p` points to the `n` value references in every call below.
         let (c, n, p) = (self.c(), vrs.len(), vrs.as_ptr());
-        let (name, s) = match self.lib.fns {
+        let (name, s) = match &self.lib.fns {
             Fns::V2(f) => match kind {
                 // SAFETY: `c` live, `p` and `vals` hold `n` elements (lengths checked equal above).
                 ValueKind::F64 => ("fmi2SetReal", unsafe { (f.set_real)(c, p, n, vals.as_ptr()) }),
@@ -749,7 +749,7 @@ impl RawInstance {
         self.dead("get")?;
         // `c` is the live instance handle and `p` points to the `n` value references in every call below.
         let (c, n, p) = (self.c(), vrs.len(), vrs.as_ptr());
-        let (name, s) = match self.lib.fns {
+        let (name, s) = match &self.lib.fns {
             Fns::V2(f) => match kind {
                 // SAFETY: `c` live; `p` holds `n` value references, `out` room for `n` doubles.
                 ValueKind::F64 => ("fmi2GetReal", unsafe { (f.get_real)(c, p, n, out.as_mut_ptr()) }),

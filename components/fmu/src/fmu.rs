@@ -75,10 +75,14 @@ impl std::fmt::Debug for Fmu {
     }
 }
 
-type CacheKey = (PathBuf, Option<SystemTime>, u64);
+/// An FMU file as [`Fmu::open`] identifies it: canonical path, modification time, size.
+pub(crate) type CacheKey = (PathBuf, Option<SystemTime>, u64);
 
-fn cache() -> &'static Mutex<HashMap<CacheKey, Weak<Fmu>>> {
-    static C: OnceLock<Mutex<HashMap<CacheKey, Weak<Fmu>>>> = OnceLock::new();
+/// The open FMU of each file, while it is alive, each behind a lock of its own.
+type Slot = Arc<Mutex<Weak<Fmu>>>;
+
+fn cache() -> &'static Mutex<HashMap<CacheKey, Slot>> {
+    static C: OnceLock<Mutex<HashMap<CacheKey, Slot>>> = OnceLock::new();
     C.get_or_init(Default::default)
 }
 
@@ -192,13 +196,19 @@ impl Fmu {
         }
         let meta = torsion_core::output::check_regular(&canon).map_err(read)?;
         let key = (canon.clone(), meta.modified().ok(), meta.len());
-        let mut c = cache().lock().unwrap_or_else(|p| p.into_inner());
-        if let Some(f) = c.get(&key).and_then(Weak::upgrade) {
+        // The process-wide lock is held only to find the file's slot; loading holds the
+        // slot's own lock, so that opening one FMU waits only for an open of the same file.
+        let slot = {
+            let mut c = cache().lock().unwrap_or_else(|p| p.into_inner());
+            c.retain(|_, s| Arc::strong_count(s) > 1 || s.try_lock().map_or(true, |w| w.strong_count() > 0));
+            c.entry(key).or_default().clone()
+        };
+        let mut w = slot.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(f) = w.upgrade() {
             return Ok(f);
         }
         let f = Arc::new(Self::load(&canon, &OpenOptions::default())?);
-        c.retain(|_, w| w.strong_count() > 0);
-        c.insert(key, Arc::downgrade(&f));
+        *w = Arc::downgrade(&f);
         Ok(f)
     }
 
@@ -209,56 +219,7 @@ impl Fmu {
 
     fn load(path: &Path, opt: &OpenOptions) -> Result<Fmu, FmuError> {
         let p = || path.to_path_buf();
-        if path.is_dir() {
-            return Err(FmuError::Read { path: p(), why: "it is a folder".into() });
-        }
-        let meta =
-            torsion_core::output::check_regular(path).map_err(|e| FmuError::Read { path: p(), why: e.to_string() })?;
-        if meta.len() > MAX_ARCHIVE_BYTES {
-            return Err(FmuError::Read {
-                path: p(),
-                why: format!(
-                    "it has {} bytes, more than the limit of {MAX_ARCHIVE_BYTES} bytes for an FMU",
-                    meta.len()
-                ),
-            });
-        }
-        let file = std::fs::File::open(path).map_err(|e| FmuError::Read { path: p(), why: e.to_string() })?;
-        let mut zip = zip::ZipArchive::new(file).map_err(|e| FmuError::NotZip { path: p(), why: zip_why(&e) })?;
-        check_entries(&mut zip).map_err(|why| FmuError::Unpack { path: p(), why })?;
-        let names: Vec<String> = zip.file_names().map(str::to_string).collect();
-        let md = {
-            let entry = match zip.by_name("modelDescription.xml") {
-                Ok(e) => e,
-                Err(_) => {
-                    let mut shown: Vec<&str> = names.iter().take(8).map(String::as_str).collect();
-                    if names.len() > 8 {
-                        shown.push("…");
-                    }
-                    let entries = if shown.is_empty() { "none".to_string() } else { shown.join(", ") };
-                    return Err(FmuError::NoModelDescription { path: p(), entries });
-                }
-            };
-            schema::read_from(entry, &schema::ReadOptions::default()).map_err(|e| read_error(p(), e))?
-        };
-        let desc = model::from_schema(&md).map_err(|e| match e {
-            ParseError::Read(e) => read_error(p(), *e),
-            ParseError::Description(what) => FmuError::Description { path: p(), what },
-            ParseError::ModelExchangeOnly(model) => FmuError::ModelExchangeOnly { path: p(), model },
-        })?;
-        drop(md);
-        let id = &desc.cs.model_identifier;
-        let binary = schema::platform::binary_entry(desc.version, id).unwrap_or_else(|| {
-            format!("binaries/<no FMI platform folder for {}>/{id}", schema::platform::this_machine())
-        });
-        if !names.contains(&binary) {
-            let mut present: Vec<&str> =
-                names.iter().filter(|n| n.starts_with("binaries/") && !n.ends_with('/')).map(String::as_str).collect();
-            present.truncate(8);
-            let present = if present.is_empty() { "none".to_string() } else { present.join(", ") };
-            return Err(FmuError::NoBinary { path: p(), expected: binary, present });
-        }
-        let (spec, map) = build_spec(&desc).map_err(|what| FmuError::Description { path: p(), what })?;
+        let Archive { mut zip, desc, spec, map, binary } = read(path)?;
 
         let mut tb = tempfile::Builder::new();
         tb.prefix("torsion-fmu-");
@@ -370,15 +331,7 @@ impl Fmu {
 
     /// The bare block of a new instance.
     pub fn block(self: &Arc<Self>, name: &str, opt: &InstanceOptions) -> Result<FmuBlock, FmuError> {
-        if name.trim().is_empty() {
-            return Err(FmuError::BadName {
-                name: name.into(),
-                why: "it is empty (FMI needs a non-empty instance name)",
-            });
-        }
-        if name.contains('\0') {
-            return Err(FmuError::BadName { name: name.into(), why: "it contains a NUL character" });
-        }
+        check_name(name)?;
         {
             let mut live = self.live.lock().unwrap_or_else(|p| p.into_inner());
             if self.desc.cs.only_once_per_process {
@@ -430,6 +383,80 @@ impl Fmu {
             live.remove(i);
         }
     }
+}
+
+/// An instance name FMI accepts: not empty, no NUL character.
+pub(crate) fn check_name(name: &str) -> Result<(), FmuError> {
+    if name.trim().is_empty() {
+        return Err(FmuError::BadName { name: name.into(), why: "it is empty (FMI needs a non-empty instance name)" });
+    }
+    if name.contains('\0') {
+        return Err(FmuError::BadName { name: name.into(), why: "it contains a NUL character" });
+    }
+    Ok(())
+}
+
+/// What [`read`] finds in an FMU archive without unpacking or loading anything.
+pub(crate) struct Archive {
+    zip: zip::ZipArchive<std::fs::File>,
+    pub(crate) desc: ModelDesc,
+    pub(crate) spec: BlockSpec,
+    map: Vec<VarMap>,
+    /// The archive's entry of this machine's binary (present: checked).
+    binary: String,
+}
+
+/// Open the archive (bounds checked), read and check its model description, derive torsion's
+/// table and check that the binary of this machine is there.
+pub(crate) fn read(path: &Path) -> Result<Archive, FmuError> {
+    let p = || path.to_path_buf();
+    if path.is_dir() {
+        return Err(FmuError::Read { path: p(), why: "it is a folder".into() });
+    }
+    let meta =
+        torsion_core::output::check_regular(path).map_err(|e| FmuError::Read { path: p(), why: e.to_string() })?;
+    if meta.len() > MAX_ARCHIVE_BYTES {
+        return Err(FmuError::Read {
+            path: p(),
+            why: format!("it has {} bytes, more than the limit of {MAX_ARCHIVE_BYTES} bytes for an FMU", meta.len()),
+        });
+    }
+    let file = std::fs::File::open(path).map_err(|e| FmuError::Read { path: p(), why: e.to_string() })?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| FmuError::NotZip { path: p(), why: zip_why(&e) })?;
+    check_entries(&mut zip).map_err(|why| FmuError::Unpack { path: p(), why })?;
+    let names: Vec<String> = zip.file_names().map(str::to_string).collect();
+    let md = {
+        let entry = match zip.by_name("modelDescription.xml") {
+            Ok(e) => e,
+            Err(_) => {
+                let mut shown: Vec<&str> = names.iter().take(8).map(String::as_str).collect();
+                if names.len() > 8 {
+                    shown.push("…");
+                }
+                let entries = if shown.is_empty() { "none".to_string() } else { shown.join(", ") };
+                return Err(FmuError::NoModelDescription { path: p(), entries });
+            }
+        };
+        schema::read_from(entry, &schema::ReadOptions::default()).map_err(|e| read_error(p(), e))?
+    };
+    let desc = model::from_schema(&md).map_err(|e| match e {
+        ParseError::Read(e) => read_error(p(), *e),
+        ParseError::Description(what) => FmuError::Description { path: p(), what },
+        ParseError::ModelExchangeOnly(model) => FmuError::ModelExchangeOnly { path: p(), model },
+    })?;
+    drop(md);
+    let id = &desc.cs.model_identifier;
+    let binary = schema::platform::binary_entry(desc.version, id)
+        .unwrap_or_else(|| format!("binaries/<no FMI platform folder for {}>/{id}", schema::platform::this_machine()));
+    if !names.contains(&binary) {
+        let mut present: Vec<&str> =
+            names.iter().filter(|n| n.starts_with("binaries/") && !n.ends_with('/')).map(String::as_str).collect();
+        present.truncate(8);
+        let present = if present.is_empty() { "none".to_string() } else { present.join(", ") };
+        return Err(FmuError::NoBinary { path: p(), expected: binary, present });
+    }
+    let (spec, map) = build_spec(&desc).map_err(|what| FmuError::Description { path: p(), what })?;
+    Ok(Archive { zip, desc, spec, map, binary })
 }
 
 /// The importer's error for a refused model description: the version, the XML or the position and what.

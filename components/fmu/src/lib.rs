@@ -15,6 +15,8 @@
 //!   instances of the FMU.
 //! - [`FmuBlock`] ([`block`]): one FMU instance behind [`torsion_core::Block`];
 //!   [`Fmu::instantiate`] wraps it in a [`torsion_core::Instance`] for the master.
+//! - [`check`]: an instance for checking a system only, from the model description
+//!   alone (nothing unpacked, loaded or instantiated).
 //! - [`isolate`]: an instance in a host process of its own ([`isolate::IsolatedBlock`]),
 //!   so that a crash or a hang of the FMU is an error of that instance.
 //! - log messages of the FMU go to a [`torsion_core::log::LogSink`] (instance
@@ -25,6 +27,7 @@
 
 pub mod abi;
 pub mod block;
+pub mod check;
 pub mod error;
 pub mod fmu;
 pub mod isolate;

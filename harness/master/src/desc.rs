@@ -445,6 +445,20 @@ impl SystemDesc {
         }
     }
 
+    /// [`SystemDesc::instantiate`] for checking only (and for reading start values): an FMU
+    /// instance is made from the model description alone ([`torsion_fmu::check::instance`]:
+    /// it has the variables and start values, but cannot run), a block instance as there.
+    pub fn check_instance(&self, i: usize) -> Result<Instance, Error> {
+        let d = &self.instances[i];
+        let Kind::Fmu(path) = &d.kind else { return self.instantiate(i) };
+        let mut inst =
+            torsion_fmu::check::instance(self.resolve_file(path), &d.name).map_err(|e| Error::Fmu(Box::new(e)))?;
+        for (n, x) in &d.params.0 {
+            inst.set(n, *x)?;
+        }
+        Ok(inst)
+    }
+
     /// The one resolver of the files a description references (an FMU instance's `path`, a
     /// `Table`'s `file`, [`SystemDesc::file_refs`]): `path` as given if absolute, else
     /// relative to [`SystemDesc::base_dir`] (the working directory when there is none).
@@ -532,7 +546,7 @@ impl SystemDesc {
         if let Some(x) = self.instances[i].params.get(v) {
             return Ok(x);
         }
-        Ok(self.instantiate(i)?.get(v)?)
+        Ok(self.check_instance(i)?.get(v)?)
     }
 
     /// Replay the description into a [`SystemBuilder`]: instances (with their
@@ -541,6 +555,19 @@ impl SystemDesc {
     /// JSON path of the element. The recording is checked here too (paths and
     /// aliases) but not attached: see [`SystemDesc::recorder`].
     pub fn builder(&self) -> Result<SystemBuilder, Error> {
+        self.replay(false)
+    }
+
+    /// The checks of [`SystemDesc::builder`] (every one: instances, parameters and their
+    /// ranges, connections, rates, recording, changes) without instantiating an FMU: an FMU
+    /// instance is checked against its model description ([`torsion_fmu::check::instance`],
+    /// read once per file, nothing unpacked or loaded). For a description edited step by
+    /// step (a script's `System`); [`SystemDesc::check`] also builds and initializes.
+    pub fn check_edit(&self) -> Result<(), Error> {
+        self.replay(true).map(drop)
+    }
+
+    fn replay(&self, check_only: bool) -> Result<SystemBuilder, Error> {
         if self.format != FORMAT {
             return Err(Error::DescFormat { found: self.format.clone() });
         }
@@ -550,7 +577,8 @@ impl SystemDesc {
         let mut b = SystemBuilder::new();
         b.coupling(self.coupling);
         for i in 0..self.instances.len() {
-            let inst = self.instantiate(i).map_err(at(format!("instances[{i}]")))?;
+            let inst = if check_only { self.check_instance(i) } else { self.instantiate(i) };
+            let inst = inst.map_err(at(format!("instances[{i}]")))?;
             b.add(inst).map_err(at(format!("instances[{i}]")))?;
         }
         for (j, c) in self.connections.iter().enumerate() {

@@ -2,8 +2,8 @@
 //!
 //! A script `System` is a thin handle on a [`SystemDesc`]: every `add`, `set`, `connect`,
 //! `rate`, `record` and `at` edits a copy of the description and checks it by replaying it
-//! into a [`torsion_master::SystemBuilder`] ([`SystemDesc::builder`], the master's own
-//! checks), so a mistake is reported at its own line and the description is left as it was;
+//! into a [`torsion_master::SystemBuilder`] ([`SystemDesc::check_edit`], the master's own
+//! checks; an FMU is checked against its model description, not instantiated), so a mistake is reported at its own line and the description is left as it was;
 //! `coupling` and `every` check only their own argument (no value of either can make a
 //! description that checked fail) and assign it. `run` builds the system from the description ([`SystemDesc::simulate`]), runs
 //! `0 → t_end` and writes the recorder's CSV; `save` writes the description as JSON.
@@ -57,7 +57,7 @@ impl System {
 
     /// A handle on `desc` after checking it.
     pub fn from_desc(desc: SystemDesc) -> Res<Self> {
-        desc.builder().or_else(|e| err(plain(e)))?;
+        desc.check_edit().or_else(|e| err(plain(e)))?;
         Ok(System { desc })
     }
 
@@ -65,7 +65,7 @@ impl System {
     fn edit(&mut self, what: &str, edit: impl FnOnce(&mut SystemDesc) -> Res<()>) -> Res<()> {
         let mut d = self.desc.clone();
         edit(&mut d)?;
-        d.builder().or_else(|e| err(format!("{what}: {}", plain(e))))?;
+        d.check_edit().or_else(|e| err(format!("{what}: {}", plain(e))))?;
         self.desc = d;
         Ok(())
     }
@@ -182,7 +182,7 @@ impl System {
     /// The value a parameter has in the description (set, or the block's start value).
     pub fn get(&self, path: &str) -> Res<f64> {
         let (i, v) = split(path)?;
-        let mut inst = self.desc.instantiate(self.index(i)?).or_else(|e| err(plain(e)))?;
+        let mut inst = self.desc.check_instance(self.index(i)?).or_else(|e| err(plain(e)))?;
         inst.get(v).or_else(err)
     }
 
