@@ -193,7 +193,8 @@ mod tests {
                     b.do_step(t, h, &mut v).unwrap();
                     b.evaluate(t + h, &mut v);
                     for &o in &outs {
-                        assert_eq!(inst.values()[o].to_bits(), v[o].to_bits(), "{k} {m:?} step {n}: held inputs");
+                        let held = inst.get(&spec.vars[o].name).unwrap();
+                        assert_eq!(held.to_bits(), v[o].to_bits(), "{k} {m:?} step {n}: held inputs");
                     }
                     let yn = 2.0 * (1.0 - (-(t + h) / 0.05).exp()) + 0.1 * (40.0 * t).sin();
                     inst.set("y", yn).unwrap();
