@@ -10,16 +10,14 @@
 //! | `state` / `set_state` | get / set (serialized when possible) FMU state |
 //! | drop                  | terminate (if initialized) · free instance |
 //!
-//! `evaluate` cannot return an error (the trait makes it infallible): a failed
-//! call there writes NaN into the outputs it was reading (so the master stops at
-//! once, naming the output), logs the full error at level Error, and the next
-//! `do_step` returns it.
+//! A failed FMU call is an error of the `Block` call that made it (`evaluate` too),
+//! naming the FMU, the function, the status, the time and the FMU's last log message;
+//! after it the instance refuses to step until it is initialized again or a state is restored.
 #![forbid(unsafe_code)]
 
 use crate::abi::{Failure, RawInstance};
 use crate::fmu::Fmu;
 use crate::model::ValueKind;
-use std::cell::RefCell;
 use std::sync::Arc;
 use torsion_core::log::{Level, LogRecord};
 use torsion_core::{check_sample_step, Block, BlockError, BlockSpec, Causality, Variability};
@@ -60,7 +58,7 @@ enum Phase {
 pub struct FmuBlock {
     fmu: Arc<Fmu>,
     name: String,
-    raw: RefCell<RawInstance>,
+    raw: RawInstance,
     phase: Phase,
     inputs: Vec<Group>,
     /// Inputs as last sent, bit patterns, per row (NaN bits = never sent).
@@ -76,13 +74,9 @@ pub struct FmuBlock {
     scratch: Vec<f64>,
     /// Step size of the first step, for an FMU that cannot change it.
     first_h: Option<f64>,
-    /// An error of `evaluate`, returned by the next `do_step`.
-    pending: Option<BlockError>,
     /// Tunable parameters were sent or a state restored since the last read: the next
     /// `evaluate` reads every output and local (any may depend on a parameter, e.g. a source's `y`).
     read_all: bool,
-    /// Messages of failed `state` calls (a snapshot refers to one by index).
-    snap_errors: RefCell<Vec<String>>,
 }
 
 /// The parts of an [`FmuBlock`] an input transfer works on (borrowed apart from the lock).
@@ -129,12 +123,10 @@ impl FmuBlock {
             tunables: groups(&fmu, tunables.into_iter()),
             settable,
             name,
-            raw: RefCell::new(raw),
+            raw,
             phase: Phase::Instantiated,
             first_h: None,
-            pending: None,
             read_all: false,
-            snap_errors: RefCell::new(Vec::new()),
             fmu,
         }
     }
@@ -146,7 +138,7 @@ impl FmuBlock {
 
     /// The last message the FMU logged for this instance (`(none)` if none).
     pub fn last_log(&self) -> String {
-        self.raw.borrow().log().last_message()
+        self.raw.log().last_message()
     }
 
     fn fail(&self, f: Failure, t: f64) -> BlockError {
@@ -193,17 +185,6 @@ impl FmuBlock {
         }
         Ok(())
     }
-
-    fn log_error(&self, message: String) {
-        let env = self.raw.borrow();
-        let env = env.log();
-        env.sink.record(LogRecord {
-            instance: self.name.clone(),
-            category: "torsion".into(),
-            level: Level::Error,
-            message,
-        });
-    }
 }
 
 impl Block for FmuBlock {
@@ -222,7 +203,7 @@ impl Block for FmuBlock {
             return Ok(());
         }
         let g = guard(&self.fmu.call_lock);
-        let raw = self.raw.get_mut();
+        let raw = &mut self.raw;
         // Inputs set before the parameter change reach the FMU first, in the order the
         // native instance sees them (a block may use its inputs when a gain changes).
         let io =
@@ -240,7 +221,7 @@ impl Block for FmuBlock {
 
     fn initialize(&mut self, t0: f64, v: &mut [f64]) -> Result<(), BlockError> {
         let _g = guard(&self.fmu.call_lock);
-        let raw = self.raw.get_mut();
+        let raw = &mut self.raw;
         let r = (|| {
             if self.phase != Phase::Instantiated {
                 raw.reset()?;
@@ -262,7 +243,6 @@ impl Block for FmuBlock {
         }
         self.phase = Phase::Stepping;
         self.first_h = None;
-        self.pending = None;
         self.read_all = false;
         for &i in &self.settable {
             self.sent[i] = v[i].to_bits();
@@ -276,30 +256,20 @@ impl Block for FmuBlock {
             return Ok(());
         }
         let g = guard(&self.fmu.call_lock);
-        let raw = self.raw.get_mut();
+        let raw = &mut self.raw;
         let io =
             Io { raw, inputs: &self.inputs, rows: &self.input_rows, sent: &mut self.sent, scratch: &mut self.scratch };
         let r = Self::push_inputs(io, v).and_then(|()| Self::fetch(raw, outs, v, &mut self.scratch));
         drop(g);
         if let Err(f) = r {
-            let e = self.fail(f, t);
-            self.log_error(e.to_string());
-            for g in outs {
-                for &i in &g.idx {
-                    v[i] = f64::NAN;
-                }
-            }
             self.phase = Phase::Failed;
-            self.pending.get_or_insert(e);
+            return Err(self.fail(f, t));
         }
         self.read_all = false;
         Ok(())
     }
 
     fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError> {
-        if let Some(e) = self.pending.take() {
-            return Err(e);
-        }
         if self.phase != Phase::Stepping {
             return Err(BlockError::Other(format!(
                 "FMU {}: do_step at t = {t} s: the instance is not initialized or an earlier call failed",
@@ -335,7 +305,7 @@ impl Block for FmuBlock {
             }
         }
         let g = guard(&self.fmu.call_lock);
-        let raw = self.raw.get_mut();
+        let raw = &mut self.raw;
         let io =
             Io { raw, inputs: &self.inputs, rows: &self.input_rows, sent: &mut self.sent, scratch: &mut self.scratch };
         let r = Self::push_inputs(io, v).and_then(|()| {
@@ -356,7 +326,7 @@ impl Block for FmuBlock {
 
     /// `[phase, tag, …]`: tag 1 = serialized FMU state (`len`, then 4 bytes per
     /// value), 2 = FMU state kept inside the instance (its index), 0 = the FMU
-    /// cannot get and set its state, 3 = getting it failed (index of the message).
+    /// cannot get and set its state. A failed FMU call is the error.
     fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
         out.push(match self.phase {
             Phase::Instantiated => 0.0,
@@ -369,7 +339,7 @@ impl Block for FmuBlock {
             return Ok(());
         }
         let _g = guard(&self.fmu.call_lock);
-        let mut raw = self.raw.borrow_mut();
+        let raw = &mut self.raw;
         let r = if raw.can_serialize() {
             raw.state_bytes().map(|b| {
                 out.push(1.0);
@@ -386,14 +356,8 @@ impl Block for FmuBlock {
                 out.push(i as f64);
             })
         };
-        drop(raw);
-        if let Err(f) = r {
-            let mut errs = self.snap_errors.borrow_mut();
-            errs.push(self.fail(f, f64::NAN).to_string());
-            out.push(3.0);
-            out.push((errs.len() - 1) as f64);
-        }
-        Ok(())
+        drop(_g);
+        r.map_err(|f| self.fail(f, f64::NAN))
     }
 
     fn set_state(&mut self, s: &[f64]) -> Result<(), BlockError> {
@@ -416,10 +380,6 @@ impl Block for FmuBlock {
                     self.fmu.model_name()
                 )))
             }
-            (3.0, Some(i)) => {
-                let msg = self.snap_errors.borrow().get(i as usize).cloned().unwrap_or_default();
-                return Err(BlockError::Other(format!("the snapshot could not be taken: {msg}")));
-            }
             (1.0, Some(len)) => {
                 let len = len as usize;
                 if s.len() != 3 + len.div_ceil(4) {
@@ -427,9 +387,9 @@ impl Block for FmuBlock {
                 }
                 let mut bytes: Vec<u8> = s[3..].iter().flat_map(|&x| (x as u32).to_le_bytes()).collect();
                 bytes.truncate(len);
-                self.raw.get_mut().set_state_bytes(&bytes)
+                self.raw.set_state_bytes(&bytes)
             }
-            (2.0, Some(i)) => self.raw.get_mut().restore_kept(i as usize),
+            (2.0, Some(i)) => self.raw.restore_kept(i as usize),
             _ => return Err(bad()),
         };
         drop(_g);
@@ -438,7 +398,6 @@ impl Block for FmuBlock {
             return Err(self.fail(f, f64::NAN));
         }
         self.phase = phase;
-        self.pending = None;
         self.first_h = None;
         // The FMU state carries its own inputs and parameters: send everything again, and
         // read every output at the next evaluation.
@@ -452,9 +411,9 @@ impl Drop for FmuBlock {
     fn drop(&mut self) {
         let _g = guard(&self.fmu.call_lock);
         if self.phase == Phase::Stepping {
-            if let Err(f) = self.raw.get_mut().terminate() {
+            if let Err(f) = self.raw.terminate() {
                 let msg = format!("{} {} while dropping the instance", f.function, f.outcome);
-                let raw = self.raw.get_mut();
+                let raw = &mut self.raw;
                 raw.log().sink.record(LogRecord {
                     instance: self.name.clone(),
                     category: "torsion".into(),

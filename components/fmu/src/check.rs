@@ -29,8 +29,11 @@ pub struct Described {
 /// Most files whose description [`describe`] keeps (the oldest half is dropped past it).
 pub const MAX_DESCRIBED: usize = 256;
 
-fn described() -> &'static Mutex<HashMap<CacheKey, (u64, Arc<Described>)>> {
-    static C: OnceLock<Mutex<HashMap<CacheKey, (u64, Arc<Described>)>>> = OnceLock::new();
+/// The described files, each with the number of its insertion (older: smaller).
+type Kept = Mutex<HashMap<CacheKey, (u64, Arc<Described>)>>;
+
+fn described() -> &'static Kept {
+    static C: OnceLock<Kept> = OnceLock::new();
     C.get_or_init(Default::default)
 }
 
@@ -64,7 +67,7 @@ pub fn describe(path: impl AsRef<Path>) -> Result<Arc<Described>, FmuError> {
 
 /// An instance named `name` of the FMU file `path` for checking only (module doc): its
 /// parameters and inputs can be set (checked against the table), it can be added to a
-/// [`torsion_master`-style] builder and connected, but it never calls the FMU.
+/// system builder and connected, but it never calls the FMU.
 pub fn instance(path: impl AsRef<Path>, name: &str) -> Result<Instance, FmuError> {
     crate::fmu::check_name(name)?;
     let d = describe(path)?;
@@ -99,7 +102,9 @@ impl Block for Unrun {
     fn sample_time(&self) -> Option<f64> {
         self.0.sample_time
     }
-    fn state(&self, _out: &mut Vec<f64>) {}
+    fn state(&mut self, _out: &mut Vec<f64>) -> Result<(), BlockError> {
+        Err(self.refuse())
+    }
     fn set_state(&mut self, _s: &[f64]) -> Result<(), BlockError> {
         Err(self.refuse())
     }

@@ -41,7 +41,7 @@ pub use model::FmiVersion;
 #[cfg(test)]
 mod tests {
     /// Thread rules (docs/fmi.md, "Threads"): an instance may move between threads
-    /// (`Send`; it holds a `RefCell`, so it is not `Sync`); an opened FMU is shared
+    /// (`Send`; it is used by one thread at a time, so it need not be `Sync`); an opened FMU is shared
     /// by instances on any thread (`Send + Sync`).
     #[test]
     fn instances_are_send_and_fmus_are_send_and_sync() {
