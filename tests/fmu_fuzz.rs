@@ -398,7 +398,7 @@ impl Pair<'_> {
             // angle beyond ±2^31 counts) has no FMI representation; the FMU refuses to hand
             // it out (`Instance::get_integer`), and the two part there.
             let e = msg(&b);
-            // (Read in `evaluate`, which cannot fail, the error becomes NaN in the outputs.)
+            // (Read in `evaluate`, the error is the FMU's failed get of that value.)
             let e_ok = e.contains("does not fit a 32-bit integer") || e.contains("became non-finite (NaN)");
             prop_assert!(e_ok, "{}: the FMU answered {}", what, e);
             return Ok(false);
@@ -406,12 +406,21 @@ impl Pair<'_> {
         prop_assert_eq!(a.is_ok(), b.is_ok(), "{}: native {}, FMU {}", what, msg(&a), msg(&b));
         if a.is_ok() && self.integer_overflow() {
             // Narrowed, as above, when both accepted the call (a step or a set that only the
-            // next read exposes): the FMU's reading of the out-of-range integer is NaN.
-            let nat = self.nat.values();
-            let bad = self.nat.spec().vars.iter().zip(self.fmu.values()).zip(nat).any(|((v, y), x)| {
-                v.ty == VarType::Integer && !(i32::MIN as f64..=i32::MAX as f64).contains(x) && !y.is_nan()
-            });
-            prop_assert!(!bad, "{}: an out-of-range integer read through the FMU is not NaN", what);
+            // next read exposes): reading the out-of-range integer through the FMU is an error.
+            let nat = self.nat.values().to_vec();
+            let spec = self.nat.spec().clone();
+            for (v, x) in spec.vars.iter().zip(&nat) {
+                if v.ty == VarType::Integer && !(i32::MIN as f64..=i32::MAX as f64).contains(x) {
+                    let r = self.fmu.get(&v.name);
+                    prop_assert!(
+                        r.is_err(),
+                        "{}: an out-of-range integer {} read through the FMU: {:?}",
+                        what,
+                        v.name,
+                        r
+                    );
+                }
+            }
             return Ok(false);
         }
         if let Err(e) = &b {
