@@ -961,3 +961,34 @@ fn a_study_of_a_once_per_process_fmu_gives_the_same_table_at_any_thread_count() 
     assert!(!String::from_utf8_lossy(&one).contains("refused"), "{}", String::from_utf8_lossy(&one));
     assert_eq!(csv(4), one);
 }
+
+/// Checking a description edit (`SystemDesc::check_edit`, what every rhai `System` edit runs)
+/// instantiates no FMU: with the one instance an only-once FMU allows already alive, a
+/// description of two more instances of it checks (variables, parameters, a connection), while
+/// building it is refused for the second instance in the process.
+#[test]
+fn checking_a_description_edit_instantiates_no_fmu() {
+    use torsion_master::{Connection, InstanceDesc, Kind, SystemDesc};
+    let p =
+        c_fmu("once_check", &CFmu { cs_attrs: r#"canBeInstantiatedOnlyOncePerProcess="true""#, ..Default::default() });
+    let fmu = Fmu::open(&p).unwrap();
+    let alive = fmu.instantiate("alive").unwrap();
+    let spec = fmu.spec();
+    let input = spec.vars.iter().find(|v| v.causality == Causality::Input).unwrap().name.to_string();
+    let output = spec.vars.iter().find(|v| v.causality == Causality::Output).unwrap().name.to_string();
+    let mut d = SystemDesc::new(1e-3);
+    for name in ["a", "b"] {
+        let mut i = InstanceDesc::block(name, "Constant");
+        i.kind = Kind::Fmu(p.to_string_lossy().into_owned());
+        d.instances.push(i);
+    }
+    d.connections.push(Connection { from: format!("a.{output}"), to: format!("b.{input}") });
+    d.check_edit().unwrap();
+    let e = d.builder().err().expect("instantiating is refused while 'alive' lives").to_string();
+    assert!(e.contains("canBeInstantiatedOnlyOncePerProcess"), "{e}");
+    // A wrong variable is still found without instantiating.
+    d.connections[0].to = "b.no_such_input".into();
+    let e = d.check_edit().unwrap_err().to_string();
+    assert!(e.contains("no_such_input"), "{e}");
+    drop(alive);
+}
