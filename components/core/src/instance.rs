@@ -369,7 +369,9 @@ impl Instance {
                 });
             }
         }
-        if evaluate {
+        // A state-only output needs no evaluation after a step, but does after a retune
+        // (a source's output follows its parameters): evaluate on either.
+        if evaluate || !self.stepped {
             self.refresh()?;
         } else if self.phase == Phase::Initialization && !self.configured {
             self.configure_and_initialize()?;
