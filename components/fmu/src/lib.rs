@@ -17,8 +17,8 @@
 //!   [`Fmu::instantiate`] wraps it in a [`torsion_core::Instance`] for the master.
 //! - [`check`]: an instance for checking a system only, from the model description
 //!   alone (nothing unpacked, loaded or instantiated).
-//! - [`isolate`]: an instance in a host process of its own ([`isolate::IsolatedBlock`]),
-//!   so that a crash or a hang of the FMU is an error of that instance.
+//! - [`isolate`]: instances in a host process ([`isolate::IsolatedBlock`], one host per
+//!   [`isolate::Group`]), so that a crash or a hang of the FMU is an error of that instance.
 //! - log messages of the FMU go to a [`torsion_core::log::LogSink`] (instance
 //!   name, category, level), by default [`torsion_core::log::global`].
 //!
