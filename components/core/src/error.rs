@@ -47,6 +47,19 @@ pub enum BlockError {
         /// Number of values given.
         got: usize,
     },
+    /// The block ended the simulation in [`crate::Block::do_step`] (an FMU's request: FMI 2
+    /// `fmi2DoStep` returning `fmi2Discard` with `fmi2GetBooleanStatus(fmi2Terminated)` true,
+    /// FMI 3 `fmi3DoStep` setting `terminateSimulation`). The step is complete: the outputs
+    /// are written at the time `t` the block reached, and the block takes no further step.
+    /// A master ends the run at that communication point (docs/fmi.md, "An FMU ends the
+    /// simulation"); the instance goes to phase [`Phase::Terminated`].
+    #[error("the block ended the simulation at t = {} s: {reason}", crate::Num(*.t))]
+    Terminated {
+        /// The time the block reached (s): the end of the step, or the FMU's last successful time.
+        t: f64,
+        /// Why, in words (e.g. `fmi2DoStep returned Discard with fmi2Terminated`).
+        reason: String,
+    },
     /// Anything else, with a full sentence.
     #[error("{0}")]
     Other(String),
@@ -117,6 +130,18 @@ pub enum Error {
         name: String,
         /// Comma-separated names of the table.
         known: String,
+    },
+    /// A name `a[i]` of an element the array `a` does not have (index out of range).
+    #[error("instance '{instance}' ({kind}): no variable named '{name}': the index is out of range; {range}")]
+    NoElement {
+        /// Instance name.
+        instance: String,
+        /// Block kind.
+        kind: String,
+        /// The name given.
+        name: String,
+        /// The array and its elements, e.g. `'a' has 3 elements, a[1] … a[3]`.
+        range: String,
     },
     /// A set or get that the variable's causality, type or the lifecycle phase forbids.
     #[error("instance '{instance}' ({kind}): cannot {action} '{var}' in phase {phase:?}: {why}")]

@@ -62,7 +62,33 @@ fn with_buf<T: Default + Copy, R>(n: usize, f: impl FnOnce(&mut [T]) -> R) -> R 
     }
 }
 
-fn check(function: &'static str, s: c_int) -> Result<(), Failure> {
+/// Refuse integer values that are not whole or outside the C type of `kind` (module `crate::exact`).
+fn check_ints(kind: ValueKind, vrs: &[Vr], vals: &[f64]) -> Result<(), Failure> {
+    let Some((lo, hi)) = crate::exact::kind_range(kind) else {
+        return Ok(());
+    };
+    for (k, &x) in vals.iter().enumerate() {
+        let i = x as i128;
+        if !(i as f64 == x && (lo..=hi).contains(&i)) {
+            let at = if vrs.len() == vals.len() {
+                format!("valueReference {}", vrs[k])
+            } else {
+                format!("value {k} of valueReferences {vrs:?}")
+            };
+            return Err(Failure {
+                function: "set",
+                outcome: format!(
+                    "not called: {x} for {at} is not an {} value (a whole number in [{lo}, {hi}])",
+                    crate::exact::type_name(kind)
+                ),
+                fatal: false,
+            });
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn check(function: &'static str, s: c_int) -> Result<(), Failure> {
     match Status::from_c(s) {
         Status::Ok | Status::Warning => Ok(()),
         st => Err(Failure { function, outcome: format!("returned {st:?}"), fatal: st == Status::Fatal }),
@@ -124,18 +150,24 @@ struct Fns2 {
     set_integer: c::fmi2SetIntegerTYPE,
     get_boolean: c::fmi2GetBooleanTYPE,
     set_boolean: c::fmi2SetBooleanTYPE,
-    do_step: c::fmi2DoStepTYPE,
+    /// `None` in a Model Exchange load of a binary without it.
+    do_step: Option<c::fmi2DoStepTYPE>,
+    /// Asked after a `Discard` of `fmi2DoStep` (optional: an FMU without them never ends the run).
+    get_boolean_status: Option<c::fmi2GetBooleanStatusTYPE>,
+    get_real_status: Option<c::fmi2GetRealStatusTYPE>,
 }
 
 #[derive(Clone, Copy)]
 struct Fns3 {
-    instantiate: c::fmi3InstantiateCoSimulationTYPE,
+    /// `None` in a Model Exchange load of a binary without it.
+    instantiate: Option<c::fmi3InstantiateCoSimulationTYPE>,
     free_instance: c::fmi3FreeInstanceTYPE,
     enter_init: c::fmi3EnterInitializationModeTYPE,
     exit_init: c::fmi3ExitInitializationModeTYPE,
     terminate: c::fmi3TerminateTYPE,
     reset: c::fmi3ResetTYPE,
-    do_step: c::fmi3DoStepTYPE,
+    /// `None` in a Model Exchange load of a binary without it.
+    do_step: Option<c::fmi3DoStepTYPE>,
     f64: (c::fmi3GetFloat64TYPE, c::fmi3SetFloat64TYPE),
     f32: (c::fmi3GetFloat32TYPE, c::fmi3SetFloat32TYPE),
     i8: (c::fmi3GetInt8TYPE, c::fmi3SetInt8TYPE),
@@ -160,6 +192,8 @@ enum Fns {
 pub struct Library {
     fns: Fns,
     state: Option<StateFns>,
+    /// The Model Exchange functions ([`Library::load_model_exchange`]), else `None`.
+    pub(crate) me: Option<crate::me::abi::MeFns>,
     /// Kept open for as long as any function pointer above may be called.
     _lib: libloading::Library,
 }
@@ -192,8 +226,18 @@ pub enum LoadError {
 }
 
 impl Library {
-    /// Open the binary and resolve every function (see the module doc).
+    /// Open the binary and resolve every function of Co-Simulation (see the module doc).
     pub fn load(spec: &LoadSpec) -> Result<Library, LoadError> {
+        Self::load_as(spec, false)
+    }
+
+    /// Open the binary and resolve every function of Model Exchange (`crate::me`); instances
+    /// are made with `fmi2Instantiate(fmi2ModelExchange)` / `fmi3InstantiateModelExchange`.
+    pub fn load_model_exchange(spec: &LoadSpec) -> Result<Library, LoadError> {
+        Self::load_as(spec, true)
+    }
+
+    fn load_as(spec: &LoadSpec, model_exchange: bool) -> Result<Library, LoadError> {
         // SAFETY: loading a shared library runs its initializers; an FMU binary is
         // trusted code by the nature of FMI (the importer runs it).
         let lib = unsafe { libloading::Library::new(spec.path) }.map_err(|e| LoadError::Open(e.to_string()))?;
@@ -208,6 +252,23 @@ impl Library {
             }};
             ($name:literal) => {
                 sym!($name, "")
+            };
+        }
+        macro_rules! optional_sym {
+            ($name:literal) => {{
+                // SAFETY: as in `sym!`.
+                unsafe { lib.get(concat!($name, "\0").as_bytes()) }.ok().map(|f| *f)
+            }};
+        }
+        // A Co-Simulation function: optional in a Model Exchange load.
+        macro_rules! cs_sym {
+            ($name:literal) => {
+                if model_exchange {
+                    // SAFETY: as in `sym!`.
+                    unsafe { lib.get(concat!($name, "\0").as_bytes()) }.ok().map(|f| *f)
+                } else {
+                    Some(sym!($name))
+                }
             };
         }
         const ST: &str = " (the FMU declares it can get and set its state)";
@@ -240,7 +301,9 @@ impl Library {
                     set_integer: sym!("fmi2SetInteger"),
                     get_boolean: sym!("fmi2GetBoolean"),
                     set_boolean: sym!("fmi2SetBoolean"),
-                    do_step: sym!("fmi2DoStep"),
+                    do_step: cs_sym!("fmi2DoStep"),
+                    get_boolean_status: optional_sym!("fmi2GetBooleanStatus"),
+                    get_real_status: optional_sym!("fmi2GetRealStatus"),
                 };
                 let state = if spec.can_get_and_set_state {
                     Some(StateFns {
@@ -270,13 +333,13 @@ impl Library {
                     return Err(LoadError::Mismatch(format!("fmi3GetVersion() returns \"{v}\", not 3.x")));
                 }
                 let f = Fns3 {
-                    instantiate: sym!("fmi3InstantiateCoSimulation"),
+                    instantiate: cs_sym!("fmi3InstantiateCoSimulation"),
                     free_instance: sym!("fmi3FreeInstance"),
                     enter_init: sym!("fmi3EnterInitializationMode"),
                     exit_init: sym!("fmi3ExitInitializationMode"),
                     terminate: sym!("fmi3Terminate"),
                     reset: sym!("fmi3Reset"),
-                    do_step: sym!("fmi3DoStep"),
+                    do_step: cs_sym!("fmi3DoStep"),
                     f64: (sym!("fmi3GetFloat64"), sym!("fmi3SetFloat64")),
                     f32: (sym!("fmi3GetFloat32"), sym!("fmi3SetFloat32")),
                     i8: (sym!("fmi3GetInt8"), sym!("fmi3SetInt8")),
@@ -310,7 +373,8 @@ impl Library {
                 (Fns::V3(f), state)
             }
         };
-        Ok(Library { fns, state, _lib: lib })
+        let me = if model_exchange { Some(crate::me::abi::MeFns::resolve(&lib, spec.version)?) } else { None };
+        Ok(Library { fns, state, me, _lib: lib })
     }
 }
 
@@ -444,7 +508,7 @@ impl<T> Drop for Pinned<T> {
 
 /// One live FMU instance (see the module doc).
 pub struct RawInstance {
-    lib: Arc<Library>,
+    pub(crate) lib: Arc<Library>,
     comp: NonNull<c_void>,
     env: Pinned<LogEnv>,
     _callbacks: Option<Pinned<Callbacks2>>,
@@ -458,6 +522,14 @@ pub struct RawInstance {
 // guarantees that. `RawInstance` is not `Sync`. Calls into FMI 2.0 binaries are
 // additionally serialized per FMU by the caller (crate::block).
 unsafe impl Send for RawInstance {}
+
+fn not_exported(function: &'static str) -> Failure {
+    Failure {
+        function,
+        outcome: "not called: the binary does not export it (a Model Exchange load)".into(),
+        fatal: false,
+    }
+}
 
 fn cstring(s: &str, what: &'static str) -> Result<CString, Failure> {
     CString::new(s).map_err(|_| Failure {
@@ -473,9 +545,11 @@ impl RawInstance {
     /// NULL result is a [`Failure`]; the log environment is returned with it.
     pub fn instantiate(lib: &Arc<Library>, a: InstantiateArgs) -> Result<RawInstance, (Failure, Box<LogEnv>)> {
         let InstantiateArgs { name, token, resources, logging_on, env } = a;
-        let fname = match lib.fns {
-            Fns::V2(_) => "fmi2Instantiate",
-            Fns::V3(_) => "fmi3InstantiateCoSimulation",
+        let me = lib.me.as_ref();
+        let fname = match (lib.fns, me) {
+            (Fns::V2(_), _) => "fmi2Instantiate",
+            (Fns::V3(_), None) => "fmi3InstantiateCoSimulation",
+            (Fns::V3(_), Some(_)) => "fmi3InstantiateModelExchange",
         };
         let strings = match (cstring(name, fname), cstring(token, fname), cstring(resources, fname)) {
             (Ok(a), Ok(b), Ok(c)) => [a, b, c],
@@ -492,12 +566,13 @@ impl RawInstance {
                     stepFinished: None,
                     componentEnvironment: env_ptr,
                 }));
+                let kind = if me.is_some() { c::fmi2ModelExchange } else { c::fmi2CoSimulation };
                 // SAFETY: the strings are NUL-terminated and outlive the instance; the
-                // callback struct is boxed and kept for the instance's life; 1 = fmi2CoSimulation.
+                // callback struct is boxed and kept for the instance's life.
                 let c = unsafe {
                     (f.instantiate)(
                         strings[0].as_ptr(),
-                        1,
+                        kind,
                         strings[1].as_ptr(),
                         strings[2].as_ptr(),
                         cb.as_ptr(),
@@ -507,10 +582,33 @@ impl RawInstance {
                 };
                 (c, Some(cb))
             }
+            Fns::V3(_) if me.is_some() => {
+                let inst = me.and_then(crate::me::abi::MeFns::instantiate3);
+                let c = match inst {
+                    // SAFETY: as above (not visible, the logger with its environment).
+                    Some(inst) => unsafe {
+                        inst(
+                            strings[0].as_ptr(),
+                            strings[1].as_ptr(),
+                            strings[2].as_ptr(),
+                            0,
+                            logging_on as u8,
+                            env_ptr,
+                            Some(log3),
+                        )
+                    },
+                    None => std::ptr::null_mut(),
+                };
+                (c, None)
+            }
             Fns::V3(f) => {
+                let Some(instantiate) = f.instantiate else {
+                    let e = Failure { function: fname, outcome: "is not exported by the binary".into(), fatal: false };
+                    return Err((e, env.into_box()));
+                };
                 // SAFETY: as above; no intermediate variables, no intermediate-update callback.
                 let c = unsafe {
-                    (f.instantiate)(
+                    (instantiate)(
                         strings[0].as_ptr(),
                         strings[1].as_ptr(),
                         strings[2].as_ptr(),
@@ -550,11 +648,11 @@ impl RawInstance {
         self.env.get()
     }
 
-    fn c(&self) -> Comp {
+    pub(crate) fn c(&self) -> Comp {
         self.comp.as_ptr()
     }
 
-    fn guard(&mut self, function: &'static str, r: Result<(), Failure>) -> Result<(), Failure> {
+    pub(crate) fn guard(&mut self, function: &'static str, r: Result<(), Failure>) -> Result<(), Failure> {
         if self.fatal {
             return Err(Failure {
                 function,
@@ -568,7 +666,7 @@ impl RawInstance {
         r
     }
 
-    fn dead(&self, function: &'static str) -> Result<(), Failure> {
+    pub(crate) fn dead(&self, function: &'static str) -> Result<(), Failure> {
         if let Some(observe) = CALL_OBSERVER.get() {
             observe(function);
         }
@@ -634,52 +732,89 @@ impl RawInstance {
         self.simple(2)
     }
 
-    /// `doStep(t, h)`; FMI 3: a requested termination is a failure too.
-    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Failure> {
+    /// `doStep(t, h)`: `Ok(None)` for a completed step, `Ok(Some(t_reached))` when the FMU
+    /// asks to end the simulation (FMI 2: `Discard` and `fmi2GetBooleanStatus(fmi2Terminated)`
+    /// true, `t_reached` from `fmi2GetRealStatus(fmi2LastSuccessfulTime)` or `t + h`; FMI 3:
+    /// `terminateSimulation`, `t_reached` = `lastSuccessfulTime` after an early return, else
+    /// `t + h`). An early return without a termination request is a failure (not allowed).
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<Option<f64>, Failure> {
         match &self.lib.fns {
             Fns::V2(f) => {
                 self.dead("fmi2DoStep")?;
+                let do_step = f.do_step.ok_or_else(|| not_exported("fmi2DoStep"))?;
                 // SAFETY: live instance handle.
-                let r = check("fmi2DoStep", unsafe { (f.do_step)(self.c(), t, h, 0) });
-                self.guard("fmi2DoStep", r)
+                let s = unsafe { do_step(self.c(), t, h, 0) };
+                if Status::from_c(s) == Status::Discard {
+                    if let Some(t_end) = self.terminated2(f, t + h) {
+                        return Ok(Some(t_end));
+                    }
+                }
+                let r = check("fmi2DoStep", s);
+                self.guard("fmi2DoStep", r).map(|()| None)
             }
             Fns::V3(f) => {
                 self.dead("fmi3DoStep")?;
+                let do_step = f.do_step.ok_or_else(|| not_exported("fmi3DoStep"))?;
                 let (mut event, mut term, mut early, mut last) = (0u8, 0u8, 0u8, t);
                 // SAFETY: live instance handle; the four out-pointers are valid locals (the flags are
                 // bytes: a value other than 0 or 1 written by the FMU is read as "set").
-                let s = unsafe { (f.do_step)(self.c(), t, h, 0, &mut event, &mut term, &mut early, &mut last) };
-                let term = term != 0;
-                let mut r = check("fmi3DoStep", s);
-                if r.is_ok() && term {
-                    r = Err(Failure {
-                        function: "fmi3DoStep",
-                        outcome: "asked to terminate the simulation".into(),
-                        fatal: false,
-                    });
-                } else if r.is_ok() && early != 0 {
-                    r = Err(Failure {
+                let s = unsafe { do_step(self.c(), t, h, 0, &mut event, &mut term, &mut early, &mut last) };
+                let r = check("fmi3DoStep", s);
+                let r = match r {
+                    Ok(()) if term != 0 => {
+                        let reached = if early != 0 && last.is_finite() { last } else { t + h };
+                        return Ok(Some(reached));
+                    }
+                    Ok(()) if early != 0 => Err(Failure {
                         function: "fmi3DoStep",
                         outcome: format!("returned early at t = {last} (early return was not allowed)"),
                         fatal: false,
-                    });
-                }
-                self.guard("fmi3DoStep", r)
+                    }),
+                    r => r,
+                };
+                self.guard("fmi3DoStep", r).map(|()| None)
             }
         }
     }
 
-    /// Set values of one kind (`vrs.len() == vals.len()`), converted from `f64`.
+    /// After a `Discard` of `fmi2DoStep`: the time reached if the FMU has terminated.
+    fn terminated2(&self, f: &Fns2, fallback: f64) -> Option<f64> {
+        let get = f.get_boolean_status?;
+        let mut done: c_int = 0;
+        self.dead("fmi2GetBooleanStatus").ok()?;
+        // SAFETY: live instance handle; the out-pointer is a valid local.
+        let s = unsafe { get(self.c(), c::fmi2Terminated, &mut done) };
+        if check("fmi2GetBooleanStatus", s).is_err() || done == 0 {
+            return None;
+        }
+        let mut last = fallback;
+        if let Some(get) = f.get_real_status {
+            self.dead("fmi2GetRealStatus").ok()?;
+            let mut x = f64::NAN;
+            // SAFETY: live instance handle; the out-pointer is a valid local.
+            let s = unsafe { get(self.c(), c::fmi2LastSuccessfulTime, &mut x) };
+            if check("fmi2GetRealStatus", s).is_ok() && x.is_finite() {
+                last = x;
+            }
+        }
+        Some(last)
+    }
+
+    /// Set values of one kind, converted from `f64`: one value per value reference, except that
+    /// an FMI 3 array variable takes all its elements (`vals.len()` = the number of elements of
+    /// the `vrs`, `nValues`). An integer value outside its C type or not whole is refused (never
+    /// saturated or truncated), naming the value reference and the range.
     pub fn set(&mut self, kind: ValueKind, vrs: &[Vr], vals: &[f64]) -> Result<(), Failure> {
-        if vrs.len() != vals.len() {
+        if vrs.len() != vals.len() && !(matches!(self.lib.fns, Fns::V3(_)) && vrs.len() < vals.len()) {
             return Err(Failure { function: "set", outcome: "not called: length mismatch".into(), fatal: false });
         }
         if vrs.is_empty() {
             return Ok(());
         }
         self.dead("set")?;
-        // `c` is the live instance handle and `p` points to the `n` value references in every call below.
-        let (c, n, p) = (self.c(), vrs.len(), vrs.as_ptr());
+        check_ints(kind, vrs, vals)?;
+        // `c` is the live instance handle and `p` points to the `n` value references, `nv` values, in every call below.
+        let (c, n, p, nv) = (self.c(), vrs.len(), vrs.as_ptr(), vals.len());
         let (name, s) = match &self.lib.fns {
             Fns::V2(f) => match kind {
                 // SAFETY: `c` live, `p` and `vals` hold `n` elements (lengths checked equal above).
@@ -702,19 +837,19 @@ impl RawInstance {
             Fns::V3(f) => {
                 macro_rules! put {
                     ($name:literal, $pair:expr, $t:ty) => {{
-                        with_buf(n, |b: &mut [$t]| {
+                        with_buf(nv, |b: &mut [$t]| {
                             for (o, &x) in b.iter_mut().zip(vals) {
                                 *o = x as $t;
                             }
-                            // SAFETY: `c` live; `p` holds `n` value references, `b` the `n` values
-                            // (nValues = n: scalars only) of the setter's C type `$t`.
-                            ($name, unsafe { ($pair.1)(c, p, n, b.as_ptr(), n) })
+                            // SAFETY: `c` live; `p` holds `n` value references, `b` the `nv` values
+                            // (nValues = nv, the elements of the `n` variables) of the setter's C type `$t`.
+                            ($name, unsafe { ($pair.1)(c, p, n, b.as_ptr(), nv) })
                         })
                     }};
                 }
                 match kind {
-                    // SAFETY: `c` live; `p` and `vals` hold `n` elements (nValues = n: scalars only).
-                    ValueKind::F64 => ("fmi3SetFloat64", unsafe { (f.f64.1)(c, p, n, vals.as_ptr(), n) }),
+                    // SAFETY: `c` live; `p` holds `n` value references, `vals` the `nv` values (nValues = nv).
+                    ValueKind::F64 => ("fmi3SetFloat64", unsafe { (f.f64.1)(c, p, n, vals.as_ptr(), nv) }),
                     ValueKind::F32 => put!("fmi3SetFloat32", f.f32, f32),
                     ValueKind::I8 => put!("fmi3SetInt8", f.i8, i8),
                     ValueKind::U8 => put!("fmi3SetUInt8", f.u8, u8),
@@ -724,12 +859,12 @@ impl RawInstance {
                     ValueKind::U32 => put!("fmi3SetUInt32", f.u32, u32),
                     ValueKind::I64 => put!("fmi3SetInt64", f.i64, i64),
                     ValueKind::U64 => put!("fmi3SetUInt64", f.u64, u64),
-                    ValueKind::Bool => with_buf(n, |b: &mut [u8]| {
+                    ValueKind::Bool => with_buf(nv, |b: &mut [u8]| {
                         for (o, &x) in b.iter_mut().zip(vals) {
                             *o = (x != 0.0) as u8;
                         }
-                        // SAFETY: `c` live; `p` and the `fmi3Boolean` byte buffer `b` hold `n` elements.
-                        ("fmi3SetBoolean", unsafe { (f.boolean.1)(c, p, n, b.as_ptr(), n) })
+                        // SAFETY: `c` live; `p` holds `n` value references, the `fmi3Boolean` byte buffer `b` `nv` values.
+                        ("fmi3SetBoolean", unsafe { (f.boolean.1)(c, p, n, b.as_ptr(), nv) })
                     }),
                 }
             }
@@ -738,17 +873,21 @@ impl RawInstance {
         self.guard(name, r)
     }
 
-    /// Get values of one kind into `out` (`vrs.len() == out.len()`), converted to `f64`.
+    /// Get values of one kind into `out`, converted to `f64` (`out.len()` as for [`RawInstance::set`]).
+    /// An Int64 / UInt64 value that `f64` cannot hold exactly is refused, naming the value
+    /// reference and the value ([`crate::exact`]).
     pub fn get(&mut self, kind: ValueKind, vrs: &[Vr], out: &mut [f64]) -> Result<(), Failure> {
-        if vrs.len() != out.len() {
+        if vrs.len() != out.len() && !(matches!(self.lib.fns, Fns::V3(_)) && vrs.len() < out.len()) {
             return Err(Failure { function: "get", outcome: "not called: length mismatch".into(), fatal: false });
         }
         if vrs.is_empty() {
             return Ok(());
         }
         self.dead("get")?;
-        // `c` is the live instance handle and `p` points to the `n` value references in every call below.
-        let (c, n, p) = (self.c(), vrs.len(), vrs.as_ptr());
+        // `c` is the live instance handle and `p` points to the `n` value references, room for `nv` values, below.
+        let (c, n, p, nv) = (self.c(), vrs.len(), vrs.as_ptr(), out.len());
+        let mut inexact: Option<(usize, i128)> = None;
+        let wide = matches!(kind, ValueKind::I64 | ValueKind::U64);
         let (name, s) = match &self.lib.fns {
             Fns::V2(f) => match kind {
                 // SAFETY: `c` live; `p` holds `n` value references, `out` room for `n` doubles.
@@ -770,20 +909,24 @@ impl RawInstance {
             Fns::V3(f) => {
                 macro_rules! take {
                     ($name:literal, $pair:expr, $t:ty) => {{
-                        with_buf(n, |b: &mut [$t]| {
-                            // SAFETY: `c` live; `p` holds `n` value references, `b` room for the `n` values
-                            // (nValues = n: scalars only) of the getter's C type `$t`.
-                            let s = unsafe { ($pair.0)(c, p, n, b.as_mut_ptr(), n) };
-                            for (o, &x) in out.iter_mut().zip(b.iter()) {
+                        with_buf(nv, |b: &mut [$t]| {
+                            // SAFETY: `c` live; `p` holds `n` value references, `b` room for the `nv` values
+                            // (nValues = nv, the elements of the `n` variables) of the getter's C type `$t`.
+                            let s = unsafe { ($pair.0)(c, p, n, b.as_mut_ptr(), nv) };
+                            for (k, (o, &x)) in out.iter_mut().zip(b.iter()).enumerate() {
                                 *o = x as f64;
+                                #[allow(clippy::unnecessary_cast)]
+                                if wide && inexact.is_none() && !crate::exact::int_is_f64(x as i128) {
+                                    inexact = Some((k, x as i128));
+                                }
                             }
                             ($name, s)
                         })
                     }};
                 }
                 match kind {
-                    // SAFETY: `c` live; `p` holds `n` value references, `out` room for `n` doubles.
-                    ValueKind::F64 => ("fmi3GetFloat64", unsafe { (f.f64.0)(c, p, n, out.as_mut_ptr(), n) }),
+                    // SAFETY: `c` live; `p` holds `n` value references, `out` room for `nv` doubles.
+                    ValueKind::F64 => ("fmi3GetFloat64", unsafe { (f.f64.0)(c, p, n, out.as_mut_ptr(), nv) }),
                     ValueKind::F32 => take!("fmi3GetFloat32", f.f32, f32),
                     ValueKind::I8 => take!("fmi3GetInt8", f.i8, i8),
                     ValueKind::U8 => take!("fmi3GetUInt8", f.u8, u8),
@@ -793,10 +936,10 @@ impl RawInstance {
                     ValueKind::U32 => take!("fmi3GetUInt32", f.u32, u32),
                     ValueKind::I64 => take!("fmi3GetInt64", f.i64, i64),
                     ValueKind::U64 => take!("fmi3GetUInt64", f.u64, u64),
-                    ValueKind::Bool => with_buf(n, |b: &mut [u8]| {
-                        // SAFETY: `c` live; `p` holds `n` value references, `b` room for `n` bytes: the FMU
+                    ValueKind::Bool => with_buf(nv, |b: &mut [u8]| {
+                        // SAFETY: `c` live; `p` holds `n` value references, `b` room for `nv` bytes: the FMU
                         // writes `fmi3Boolean`s into bytes, so a value other than 0 or 1 is never a Rust `bool`.
-                        let s = unsafe { (f.boolean.0)(c, p, n, b.as_mut_ptr(), n) };
+                        let s = unsafe { (f.boolean.0)(c, p, n, b.as_mut_ptr(), nv) };
                         for (o, &x) in out.iter_mut().zip(b.iter()) {
                             *o = (x != 0) as i32 as f64;
                         }
@@ -805,7 +948,19 @@ impl RawInstance {
                 }
             }
         };
-        let r = check(name, s);
+        let mut r = check(name, s);
+        if let (Ok(()), Some((k, x))) = (&r, inexact) {
+            let at = if n == nv {
+                format!("valueReference {}", vrs[k])
+            } else {
+                format!("value {k} of valueReferences {vrs:?}")
+            };
+            r = Err(Failure {
+                function: name,
+                outcome: format!("returned for {at}: {}", crate::exact::inexact_text(x)),
+                fatal: false,
+            });
+        }
         self.guard(name, r)
     }
 
@@ -960,5 +1115,42 @@ impl Drop for RawInstance {
         // SAFETY: the handle is live and freed exactly once; the callbacks and
         // environment are dropped only after this call.
         unsafe { free(c) };
+    }
+}
+
+#[cfg(test)]
+mod log_tests {
+    use super::*;
+    use torsion_core::log::MemoryLog;
+
+    /// An FMU's log message of a megabyte (through the C logger's entry point) is cut to
+    /// [`MAX_LOG_MESSAGE_CHARS`] with a note, in the log and in the last message that error
+    /// messages (and from them study error cells, summary.json and stdout) quote.
+    #[test]
+    fn a_megabyte_log_message_is_cut_to_1000_characters_in_the_log_and_the_last_message() {
+        let log = MemoryLog::new();
+        let env = LogEnv { instance: "fmu".into(), sink: Arc::new(log.clone()), last: Mutex::new(String::new()) };
+        let long = CString::new("é".repeat(1 << 20)).unwrap();
+        let cat = CString::new("c".repeat(5000)).unwrap();
+        // SAFETY: `env` is a live LogEnv and the strings are NUL-terminated CStrings that outlive the call.
+        unsafe {
+            torsion_fmu_log_text(&env as *const LogEnv as *mut c_void, std::ptr::null(), 3, cat.as_ptr(), long.as_ptr())
+        };
+        let r = log.records();
+        assert_eq!(r.len(), 1);
+        let m = &r[0].message;
+        assert!(
+            m.starts_with(&"é".repeat(MAX_LOG_MESSAGE_CHARS)) && m.ends_with("... (1048576 characters)"),
+            "{}",
+            &m[m.len() - 40..]
+        );
+        assert_eq!(m.chars().count(), MAX_LOG_MESSAGE_CHARS + "... (1048576 characters)".len());
+        assert!(r[0].category.chars().count() < 300 && r[0].level == Level::Error);
+        let last = env.last_message();
+        assert!(
+            last.chars().count() < MAX_LOG_MESSAGE_CHARS + 300 && last.contains("(1048576 characters)"),
+            "{} chars",
+            last.len()
+        );
     }
 }

@@ -4,18 +4,20 @@
 //! anything runs (names, variables, causalities, types, ranges of the values set, connections).
 //!
 //! The table comes from [`describe`]: the archive's model description read and checked as
-//! [`crate::Fmu::open`] reads it (bounds, version, the binary of this machine present), without
+//! [`crate::Fmu::open_as`] reads it (bounds, version, the binary of this machine present), without
 //! unpacking the archive or loading the binary — so an FMU that is to run isolated
 //! ([`crate::isolate`]) is never loaded into the checking process — and kept per file
-//! (canonical path, modification time, size) for the next check.
+//! (canonical path, modification time, size; interface) for the next check.
 #![forbid(unsafe_code)]
 
 use crate::error::FmuError;
 use crate::fmu::{read, CacheKey};
+use crate::me::Interface;
 use std::collections::HashMap;
 use std::path::Path;
 use std::sync::{Arc, Mutex, OnceLock};
 use torsion_core::{Block, BlockError, BlockSpec, Instance};
+use torsion_fmi_schema::InterfaceKind;
 
 /// What a check needs of an FMU: its variable table and sample time.
 #[derive(Debug)]
@@ -37,9 +39,10 @@ fn described() -> &'static Kept {
     C.get_or_init(Default::default)
 }
 
-/// The variable table and sample time of the FMU file `path`, read once per file and kept
-/// (at most [`MAX_DESCRIBED`] files); no lock is held while the archive is read.
-pub fn describe(path: impl AsRef<Path>) -> Result<Arc<Described>, FmuError> {
+/// The variable table and sample time of the FMU file `path` for the interface `kind`, read
+/// once per file and interface and kept (at most [`MAX_DESCRIBED`]); no lock is held while the
+/// archive is read.
+pub fn describe(path: impl AsRef<Path>, kind: InterfaceKind) -> Result<Arc<Described>, FmuError> {
     let path = path.as_ref();
     let bad = |e: std::io::Error| FmuError::Read { path: path.to_path_buf(), why: e.to_string() };
     let canon = std::fs::canonicalize(path).map_err(bad)?;
@@ -47,11 +50,11 @@ pub fn describe(path: impl AsRef<Path>) -> Result<Arc<Described>, FmuError> {
         return Err(FmuError::Read { path: path.to_path_buf(), why: "it is a folder".into() });
     }
     let meta = torsion_core::output::check_regular(&canon).map_err(bad)?;
-    let key = (canon.clone(), meta.modified().ok(), meta.len());
+    let key = (canon.clone(), meta.modified().ok(), meta.len(), kind);
     if let Some((_, d)) = described().lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
         return Ok(d.clone());
     }
-    let a = read(&canon)?;
+    let a = read(&canon, kind)?;
     let sample_time = if a.desc.cs.can_handle_variable_step { None } else { a.desc.step_size };
     let d = Arc::new(Described { spec: a.spec, sample_time });
     let mut c = described().lock().unwrap_or_else(|p| p.into_inner());
@@ -67,10 +70,20 @@ pub fn describe(path: impl AsRef<Path>) -> Result<Arc<Described>, FmuError> {
 
 /// An instance named `name` of the FMU file `path` for checking only (module doc): its
 /// parameters and inputs can be set (checked against the table), it can be added to a
-/// system builder and connected, but it never calls the FMU.
-pub fn instance(path: impl AsRef<Path>, name: &str) -> Result<Instance, FmuError> {
+/// system builder and connected, but it never calls the FMU. The interface is chosen as
+/// [`crate::me::instantiate`] chooses it.
+pub fn instance(path: impl AsRef<Path>, name: &str, interface: &Interface) -> Result<Instance, FmuError> {
     crate::fmu::check_name(name)?;
-    let d = describe(path)?;
+    let path = path.as_ref();
+    let d = match interface {
+        Interface::CoSimulation => describe(path, InterfaceKind::CoSimulation)?,
+        Interface::Default => match describe(path, InterfaceKind::CoSimulation) {
+            Ok(d) => d,
+            Err(FmuError::ModelExchangeOnly { .. }) => describe(path, InterfaceKind::ModelExchange)?,
+            Err(e) => return Err(e),
+        },
+        Interface::ModelExchange(_) => describe(path, InterfaceKind::ModelExchange)?,
+    };
     Ok(Instance::new(name, Box::new(Unrun(d))))
 }
 

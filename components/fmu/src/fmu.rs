@@ -15,7 +15,7 @@ use std::time::SystemTime;
 use torsion_core::log::LogSink;
 use torsion_core::output::{MAX_ARCHIVE_BYTES, MAX_ARCHIVE_ENTRIES, MAX_ENTRY_BYTES};
 use torsion_core::{BlockSpec, Causality, Instance, VarSpec, VarType, Variability};
-use torsion_fmi_schema::{self as schema, ReadErrorKind};
+use torsion_fmi_schema::{self as schema, InterfaceKind, ReadErrorKind};
 
 /// Where a torsion variable lives in the FMU.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -26,6 +26,14 @@ pub struct VarMap {
     pub kind: ValueKind,
     /// The model description gives a start value.
     pub has_start: bool,
+    /// The start value is what the table holds (false for an Int64 / UInt64 start beyond ±2^53:
+    /// the FMU keeps its own start value unless the variable is set).
+    pub start_exact: bool,
+    /// Row-major index of this element in its FMI 3 array (0 for a scalar).
+    pub element: u32,
+    /// Number of elements of the array (1 for a scalar); the array's rows are
+    /// `row - element .. row - element + elements`, exchanged in one call with one value reference.
+    pub elements: u32,
 }
 
 /// Options of [`Fmu::open_with`].
@@ -56,6 +64,8 @@ pub struct Fmu {
     desc: ModelDesc,
     spec: BlockSpec,
     map: Vec<VarMap>,
+    /// Co-Simulation or Model Exchange: how the instances are made and stepped.
+    interface: InterfaceKind,
     pub(crate) lib: Arc<Library>,
     /// Every call into this binary is made under this lock (docs/fmi.md, "Threads"):
     /// FMI 3.0 allows different instances to run in parallel only in different
@@ -75,8 +85,9 @@ impl std::fmt::Debug for Fmu {
     }
 }
 
-/// An FMU file as [`Fmu::open`] identifies it: canonical path, modification time, size.
-pub(crate) type CacheKey = (PathBuf, Option<SystemTime>, u64);
+/// An open FMU as [`Fmu::open_as`] identifies it: canonical path, modification time, size of
+/// the file, and the interface.
+pub(crate) type CacheKey = (PathBuf, Option<SystemTime>, u64, InterfaceKind);
 
 /// The open FMU of each file, while it is alive, each behind a lock of its own.
 type Slot = Arc<Mutex<Weak<Fmu>>>;
@@ -188,6 +199,12 @@ impl Fmu {
     /// Open an FMU file, or return the already open one for the same file
     /// (canonical path, modification time and size), as long as it is alive.
     pub fn open(path: impl AsRef<Path>) -> Result<Arc<Fmu>, FmuError> {
+        Self::open_as(path, InterfaceKind::CoSimulation)
+    }
+
+    /// [`Fmu::open`] for the interface `kind`: `CoSimulation` ([`FmuBlock`]) or
+    /// `ModelExchange` ([`crate::me::MeBlock`], with torsion's solver).
+    pub fn open_as(path: impl AsRef<Path>, kind: InterfaceKind) -> Result<Arc<Fmu>, FmuError> {
         let path = path.as_ref();
         let read = |e: std::io::Error| FmuError::Read { path: path.to_path_buf(), why: e.to_string() };
         let canon = std::fs::canonicalize(path).map_err(read)?;
@@ -195,7 +212,7 @@ impl Fmu {
             return Err(FmuError::Read { path: path.to_path_buf(), why: "it is a folder".into() });
         }
         let meta = torsion_core::output::check_regular(&canon).map_err(read)?;
-        let key = (canon.clone(), meta.modified().ok(), meta.len());
+        let key = (canon.clone(), meta.modified().ok(), meta.len(), kind);
         // The process-wide lock is held only to find the file's slot; loading holds the
         // slot's own lock, so that opening one FMU waits only for an open of the same file.
         let slot = {
@@ -207,19 +224,19 @@ impl Fmu {
         if let Some(f) = w.upgrade() {
             return Ok(f);
         }
-        let f = Arc::new(Self::load(&canon, &OpenOptions::default())?);
+        let f = Arc::new(Self::load(&canon, &OpenOptions::default(), kind)?);
         *w = Arc::downgrade(&f);
         Ok(f)
     }
 
     /// Open an FMU file afresh (no cache) with options.
     pub fn open_with(path: impl AsRef<Path>, opt: &OpenOptions) -> Result<Arc<Fmu>, FmuError> {
-        Self::load(path.as_ref(), opt).map(Arc::new)
+        Self::load(path.as_ref(), opt, InterfaceKind::CoSimulation).map(Arc::new)
     }
 
-    fn load(path: &Path, opt: &OpenOptions) -> Result<Fmu, FmuError> {
+    fn load(path: &Path, opt: &OpenOptions, kind: InterfaceKind) -> Result<Fmu, FmuError> {
         let p = || path.to_path_buf();
-        let Archive { mut zip, desc, spec, map, binary } = read(path)?;
+        let Archive { mut zip, desc, spec, map, binary } = read(path, kind)?;
 
         let mut tb = tempfile::Builder::new();
         tb.prefix("torsion-fmu-");
@@ -236,12 +253,17 @@ impl Fmu {
             FmiVersion::Fmi3 => format!("{}{}", res.display(), std::path::MAIN_SEPARATOR),
         };
         let bin_path = dir.path().join(&binary);
-        let lib = Library::load(&LoadSpec {
+        let load_spec = LoadSpec {
             version: desc.version,
             can_get_and_set_state: desc.cs.can_get_and_set_state,
             can_serialize_state: desc.cs.can_serialize_state,
             path: &bin_path,
-        })
+        };
+        let lib = if kind == InterfaceKind::ModelExchange {
+            Library::load_model_exchange(&load_spec)
+        } else {
+            Library::load(&load_spec)
+        }
         .map_err(|e| match e {
             LoadError::Open(why) => FmuError::Load { path: p(), binary: binary.clone(), why },
             LoadError::Missing { symbol, why } => FmuError::MissingSymbol {
@@ -259,6 +281,7 @@ impl Fmu {
             desc,
             spec,
             map,
+            interface: kind,
             lib: Arc::new(lib),
             call_lock,
             live: Mutex::new(Vec::new()),
@@ -274,6 +297,10 @@ impl Fmu {
     /// The private folder the archive is unpacked into (removed when the `Fmu` is dropped).
     pub fn unpacked_dir(&self) -> &Path {
         self.dir.path()
+    }
+    /// The interface the instances use (`CoSimulation` or `ModelExchange`).
+    pub fn interface(&self) -> InterfaceKind {
+        self.interface
     }
     /// The parsed model description.
     pub fn description(&self) -> &ModelDesc {
@@ -305,6 +332,22 @@ impl Fmu {
             format!("FMU {}: variable '{n}' ({c}) cannot be connected or set: {why}", self.path.display())
         })
     }
+    /// [`Fmu::why_unusable`] from the model description of the FMU file `path` alone (the
+    /// archive is not unpacked, the binary not loaded: for an error message, e.g. about an
+    /// isolated instance): `(causality, why)` of the variable `name` of an unsupported type,
+    /// `None` if it has none such (or the file cannot be read).
+    pub fn why_unusable_in(path: &Path, name: &str) -> Option<(String, String)> {
+        let meta = torsion_core::output::check_regular(path).ok()?;
+        if meta.len() > MAX_ARCHIVE_BYTES {
+            return None;
+        }
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(path).ok()?).ok()?;
+        check_entries(&mut zip).ok()?;
+        let entry = zip.by_name("modelDescription.xml").ok()?;
+        let md = schema::read_from(entry, &schema::ReadOptions::default()).ok()?;
+        let desc = model::from_schema(&md).ok()?;
+        desc.unsupported.into_iter().find(|(n, _, _)| n == name).map(|(_, c, why)| (c, why))
+    }
     /// Sample time the master must step this FMU with: the `DefaultExperiment`
     /// step size of an FMU that cannot handle a variable communication step.
     pub fn sample_time(&self) -> Option<f64> {
@@ -325,12 +368,23 @@ impl Fmu {
     }
 
     /// A new instance with options.
+    /// A Model Exchange FMU ([`Fmu::open_as`]) is solved with the default [`crate::me::SolverOptions`].
     pub fn instantiate_with(self: &Arc<Self>, name: &str, opt: &InstanceOptions) -> Result<Instance, FmuError> {
+        if self.interface == InterfaceKind::ModelExchange {
+            let b = self.me_block(name, opt, &crate::me::SolverOptions::default())?;
+            return Ok(Instance::new(name, Box::new(b)));
+        }
         Ok(Instance::new(name, Box::new(self.block(name, opt)?)))
     }
 
     /// The bare block of a new instance.
     pub fn block(self: &Arc<Self>, name: &str, opt: &InstanceOptions) -> Result<FmuBlock, FmuError> {
+        let raw = self.raw_instance(name, opt)?;
+        Ok(FmuBlock::new(self.clone(), name.to_string(), raw))
+    }
+
+    /// A new FMU instance (name checked, counted as live until [`Fmu::release`]).
+    pub(crate) fn raw_instance(&self, name: &str, opt: &InstanceOptions) -> Result<abi::RawInstance, FmuError> {
         check_name(name)?;
         {
             let mut live = self.live.lock().unwrap_or_else(|p| p.into_inner());
@@ -362,7 +416,7 @@ impl Fmu {
             )
         };
         match r {
-            Ok(raw) => Ok(FmuBlock::new(self.clone(), name.to_string(), raw)),
+            Ok(raw) => Ok(raw),
             Err((f, env)) => {
                 self.release(name);
                 Err(FmuError::Call {
@@ -407,8 +461,8 @@ pub(crate) struct Archive {
 }
 
 /// Open the archive (bounds checked), read and check its model description, derive torsion's
-/// table and check that the binary of this machine is there.
-pub(crate) fn read(path: &Path) -> Result<Archive, FmuError> {
+/// table for the interface `kind` and check that the binary of this machine is there.
+pub(crate) fn read(path: &Path, kind: InterfaceKind) -> Result<Archive, FmuError> {
     let p = || path.to_path_buf();
     if path.is_dir() {
         return Err(FmuError::Read { path: p(), why: "it is a folder".into() });
@@ -439,7 +493,7 @@ pub(crate) fn read(path: &Path) -> Result<Archive, FmuError> {
         };
         schema::read_from(entry, &schema::ReadOptions::default()).map_err(|e| read_error(p(), e))?
     };
-    let desc = model::from_schema(&md).map_err(|e| match e {
+    let desc = model::from_schema_as(&md, kind).map_err(|e| match e {
         ParseError::Read(e) => read_error(p(), *e),
         ParseError::Description(what) => FmuError::Description { path: p(), what },
         ParseError::ModelExchangeOnly(model) => FmuError::ModelExchangeOnly { path: p(), model },
@@ -508,11 +562,6 @@ fn build_spec(d: &ModelDesc) -> Result<(BlockSpec, Vec<VarMap>), String> {
             ValueKind::Bool => VarType::Boolean,
             _ => VarType::Integer,
         };
-        let (lo, hi) = match (ty, v.kind.int_range()) {
-            (VarType::Boolean, _) => (0.0, 1.0),
-            (_, Some(r)) => r,
-            _ => (f64::NEG_INFINITY, f64::INFINITY),
-        };
         let start = v.start.unwrap_or(0.0);
         let mut s = VarSpec::local(Cow::Owned(v.name.clone()), "");
         s.causality = causality;
@@ -520,24 +569,46 @@ fn build_spec(d: &ModelDesc) -> Result<(BlockSpec, Vec<VarMap>), String> {
         s.ty = ty;
         s.unit = Cow::Owned(v.unit.clone());
         s.start = if start.is_finite() { start } else { 0.0 };
-        s.min = v.min.unwrap_or(lo).max(lo);
-        s.max = v.max.unwrap_or(hi).min(hi);
+        match (ty, crate::exact::int_bounds(v)) {
+            (VarType::Boolean, _) => (s.min, s.max) = (0.0, 1.0),
+            (_, Some(b)) => (s.min, s.min_open, s.max, s.max_open) = b,
+            _ => {
+                s.min = v.min.unwrap_or(f64::NEG_INFINITY);
+                s.max = v.max.unwrap_or(f64::INFINITY);
+            }
+        }
         s.description = Cow::Owned(v.description.clone());
         s.has_start = causality != Causality::Input || v.start.is_some();
+        // FMI 2.0.4 §4.2.4 / FMI 3.0 §2.3.2: a non-constant variable with initial="exact" or
+        // "approx" may be set before initialization (outputs and locals here; parameters and
+        // inputs follow their causality).
+        if matches!(causality, Causality::Output | Causality::Local) && v.variability != FmiVariability::Constant {
+            s.initial = match v.initial {
+                Some(schema::Initial::Exact) => torsion_core::Initial::Exact,
+                Some(schema::Initial::Approx) => torsion_core::Initial::Approx,
+                _ => torsion_core::Initial::Calculated,
+            };
+        }
         vars.push(s);
-        map.push(VarMap { fmi_vr: v.vr, kind: v.kind, has_start: v.start.is_some() });
+        let (element, elements) = v.element.map_or((0, 1), |e| (e.index, e.count));
+        let start_exact = v.start_value.as_ref().is_none_or(crate::exact::travels_exactly);
+        map.push(VarMap { fmi_vr: v.vr, kind: v.kind, has_start: v.start.is_some(), start_exact, element, elements });
         fmi_of.push(v.vr);
     }
     let inputs: Vec<usize> = (0..vars.len()).filter(|&i| vars[i].causality == Causality::Input).collect();
-    // FMU value reference of each input → its row (linear in the number of variables and dependencies).
-    let input_row: HashMap<u32, u32> = inputs.iter().map(|&j| (fmi_of[j], j as u32)).collect();
+    // FMU value reference of each input → its rows (an array input: every element; linear in the
+    // number of variables and dependencies).
+    let mut input_row: HashMap<u32, Vec<u32>> = HashMap::new();
+    for &j in &inputs {
+        input_row.entry(fmi_of[j]).or_default().push(j as u32);
+    }
     for i in 0..vars.len() {
         if vars[i].causality != Causality::Output {
             continue;
         }
         let deps: Vec<u32> = match d.output_deps.get(&fmi_of[i]) {
             Some(Some(list)) => {
-                let mut rows: Vec<u32> = list.iter().filter_map(|vr| input_row.get(vr).copied()).collect();
+                let mut rows: Vec<u32> = list.iter().filter_map(|vr| input_row.get(vr)).flatten().copied().collect();
                 rows.sort_unstable();
                 rows.dedup();
                 rows

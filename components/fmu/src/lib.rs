@@ -29,14 +29,17 @@ pub mod abi;
 pub mod block;
 pub mod check;
 pub mod error;
+pub mod exact;
 pub mod fmu;
 pub mod isolate;
+pub mod me;
 pub mod model;
 
 pub use block::FmuBlock;
 pub use error::FmuError;
 pub use fmu::{Fmu, InstanceOptions, OpenOptions, VarMap};
 pub use model::FmiVersion;
+pub use torsion_fmi_schema::InterfaceKind;
 
 #[cfg(test)]
 mod tests {

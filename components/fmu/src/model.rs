@@ -2,10 +2,14 @@
 //! the one reader's [`torsion_fmi_schema::ModelDescription`] (this crate parses no XML).
 //!
 //! Kept: the version, model name, GUID / instantiation token, the `<CoSimulation>`
-//! capabilities, `DefaultExperiment`, the scalar variables of the supported types (with
+//! capabilities, `DefaultExperiment`, the variables of the supported types (with
 //! `declaredType` units and ranges from `TypeDefinitions`), and the output dependencies of
-//! `ModelStructure`. Variables of other types (String, Binary, Clock, FMI 3 arrays) are kept
-//! aside in [`ModelDesc::unsupported`] with the reason.
+//! `ModelStructure`. An FMI 3 array becomes one [`ModelVar`] per element, named 1-based as in
+//! Modelica and SSP (`x[1]`, `x[2]`; `A[1,1]`, `A[1,2]`, … row-major), its extents from
+//! `<Dimension start>` or from the start value of the structural parameter a
+//! `<Dimension valueReference>` names; arrays of more than [`MAX_ARRAY_ELEMENTS`] elements are
+//! refused. Variables of other types (String, Binary, Clock) are kept aside in
+//! [`ModelDesc::unsupported`] with the reason.
 #![forbid(unsafe_code)]
 
 use std::collections::HashMap;
@@ -63,7 +67,18 @@ impl ValueKind {
     }
 }
 
-/// One scalar variable of a supported type.
+pub use torsion_fmi_schema::arrays::MAX_ARRAY_ELEMENTS;
+
+/// Where an element of an FMI 3 array variable is in the array.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Element {
+    /// Row-major index of the element, 0-based.
+    pub index: u32,
+    /// Number of elements of the array.
+    pub count: u32,
+}
+
+/// One scalar variable of a supported type, or one element of an FMI 3 array.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelVar {
     /// `name`.
@@ -78,8 +93,16 @@ pub struct ModelVar {
     pub variability: FmiVariability,
     /// `initial` attribute, if given.
     pub initial: Option<schema::Initial>,
-    /// `start` (booleans as 0 / 1).
+    /// `start` (booleans as 0 / 1; an array: this element's).
     pub start: Option<f64>,
+    /// The `start` value as written, exact (an Int64 / UInt64 beyond ±2^53 differs from `start`).
+    pub start_value: Option<schema::Value>,
+    /// The array element this is (`None`: a scalar variable).
+    pub element: Option<Element>,
+    /// `min` as written (or its `declaredType`'s), exact.
+    pub min_value: Option<schema::Value>,
+    /// `max` as written (or its `declaredType`'s), exact.
+    pub max_value: Option<schema::Value>,
     /// `min`, else that of its `declaredType`.
     pub min: Option<f64>,
     /// `max`, else that of its `declaredType`.
@@ -109,6 +132,29 @@ pub struct CoSim {
     pub needs_execution_tool: bool,
 }
 
+/// The `<ModelExchange>` element and the continuous states (FMI 2.0.4 §3.2, FMI 3.0.2 §3.1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeDesc {
+    /// `modelIdentifier` of `<ModelExchange>`.
+    pub model_identifier: String,
+    /// `canGetAndSetFMUstate` of `<ModelExchange>`.
+    pub can_get_and_set_state: bool,
+    /// `canSerializeFMUstate` of `<ModelExchange>`.
+    pub can_serialize_state: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess` of `<ModelExchange>`.
+    pub only_once_per_process: bool,
+    /// `needsExecutionTool` of `<ModelExchange>`.
+    pub needs_execution_tool: bool,
+    /// FMI 2: not `completedIntegratorStepNotNeeded`; FMI 3: `needsCompletedIntegratorStep`.
+    pub needs_completed_integrator_step: bool,
+    /// Value reference of each continuous state, in the order of the derivatives in `ModelStructure`.
+    pub states: Vec<u32>,
+    /// `nominal` of each state (1 where none is given).
+    pub nominals: Vec<f64>,
+    /// FMI 2 `numberOfEventIndicators`, FMI 3 the `EventIndicator`s of `ModelStructure`.
+    pub event_indicators: usize,
+}
+
 /// The parts of `modelDescription.xml` the importer uses.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelDesc {
@@ -136,6 +182,10 @@ pub struct ModelDesc {
     /// `dependencies` attribute is absent (depends on all knowns); outputs not
     /// listed in `ModelStructure` are absent from the map.
     pub output_deps: HashMap<u32, Option<Vec<u32>>>,
+    /// The FMU has a `<CoSimulation>` element.
+    pub has_cs: bool,
+    /// The `<ModelExchange>` element, if the FMU has one.
+    pub me: Option<MeDesc>,
 }
 
 /// Why [`parse`] or [`from_schema`] failed.
@@ -178,18 +228,84 @@ fn num(v: &Option<schema::Value>) -> Option<f64> {
     v.as_ref().and_then(schema::Value::as_f64)
 }
 
-/// The importer's view of a model description (see the module doc).
+/// The importer's view of a model description for Co-Simulation (see the module doc).
 pub fn from_schema(md: &schema::ModelDescription) -> Result<ModelDesc, ParseError> {
+    from_schema_as(md, InterfaceKind::CoSimulation)
+}
+
+/// The `<ModelExchange>` element and the continuous states of `md`, if it has the element.
+fn me_desc(md: &schema::ModelDescription) -> Result<Option<MeDesc>, ParseError> {
+    let Some(mei) = md.interface(InterfaceKind::ModelExchange) else { return Ok(None) };
+    let by_vr: HashMap<u32, &schema::Variable> = md.variables.iter().map(|v| (v.value_reference, v)).collect();
+    let (mut states, mut nominals) = (Vec::new(), Vec::new());
+    for d in &md.model_structure.derivatives {
+        let Some(x) = by_vr.get(&d.value_reference).and_then(|v| v.derivative) else {
+            return Err(ParseError::Description(format!(
+                "the derivative with value reference {} in <ModelStructure> has no 'derivative' attribute naming its state",
+                d.value_reference
+            )));
+        };
+        let nominal = by_vr.get(&x).and_then(|v| {
+            num(&v.attrs.nominal).or_else(|| {
+                let t = v.declared_type.as_deref()?;
+                md.types.iter().find(|d| d.name == t).and_then(|d| num(&d.attrs.nominal))
+            })
+        });
+        states.push(x);
+        nominals.push(nominal.filter(|n| n.is_finite() && *n > 0.0).unwrap_or(1.0));
+    }
+    let event_indicators = match md.fmi_version {
+        FmiVersion::Fmi2 => md.number_of_event_indicators.unwrap_or(0) as usize,
+        FmiVersion::Fmi3 => md.model_structure.event_indicators.len(),
+    };
+    Ok(Some(MeDesc {
+        model_identifier: mei.model_identifier.clone(),
+        can_get_and_set_state: mei.can_get_and_set_fmu_state,
+        can_serialize_state: mei.can_serialize_fmu_state,
+        only_once_per_process: mei.can_be_instantiated_only_once_per_process,
+        needs_execution_tool: mei.needs_execution_tool,
+        needs_completed_integrator_step: match md.fmi_version {
+            FmiVersion::Fmi2 => !mei.completed_integrator_step_not_needed,
+            FmiVersion::Fmi3 => mei.needs_completed_integrator_step,
+        },
+        states,
+        nominals,
+        event_indicators,
+    }))
+}
+
+/// The importer's view of a model description for the interface `kind` (Co-Simulation or
+/// Model Exchange, see the module doc).
+pub fn from_schema_as(md: &schema::ModelDescription, kind: InterfaceKind) -> Result<ModelDesc, ParseError> {
     let version = md.fmi_version;
-    let Some(csi) = md.co_simulation() else {
-        if md.interface(InterfaceKind::ModelExchange).is_some() {
+    let me = me_desc(md)?;
+    let has_cs = md.co_simulation().is_some();
+    let chosen = if kind == InterfaceKind::ModelExchange { md.interface(kind) } else { md.co_simulation() };
+    let Some(csi) = chosen else {
+        if kind == InterfaceKind::ModelExchange {
+            return Err(ParseError::Description(
+                "Model Exchange was asked for (interface \"model-exchange\"), but there is no <ModelExchange> element \
+                 (the FMU offers co-simulation only)"
+                    .into(),
+            ));
+        }
+        if me.is_some() {
             return Err(ParseError::ModelExchangeOnly(md.model_name.clone()));
+        }
+        if md.interface(InterfaceKind::ScheduledExecution).is_some() {
+            return Err(ParseError::Description(
+                "it offers only Scheduled Execution (<ScheduledExecution>: model partitions started by \
+                 clocks, FMI 3.0 §5), which torsion does not import; torsion imports Co-Simulation \
+                 (<CoSimulation>)"
+                    .into(),
+            ));
         }
         return Err(ParseError::Description("there is no <CoSimulation> element (nor <ModelExchange>)".into()));
     };
     let cs = CoSim {
         model_identifier: csi.model_identifier.clone(),
-        can_handle_variable_step: csi.can_handle_variable_communication_step_size,
+        can_handle_variable_step: csi.can_handle_variable_communication_step_size
+            || kind == InterfaceKind::ModelExchange,
         fixed_internal_step: csi.fixed_internal_step_size,
         can_get_and_set_state: csi.can_get_and_set_fmu_state,
         can_serialize_state: csi.can_serialize_fmu_state,
@@ -197,10 +313,12 @@ pub fn from_schema(md: &schema::ModelDescription) -> Result<ModelDesc, ParseErro
         needs_execution_tool: csi.needs_execution_tool,
     };
     let types: HashMap<&str, &schema::TypeDef> = md.types.iter().map(|t| (t.name.as_str(), t)).collect();
+    let by_vr = schema::arrays::by_value_reference(&md.variables);
     let mut vars = Vec::new();
     let mut unsupported = Vec::new();
     for v in &md.variables {
-        let why = match (value_kind(version, v.ty), v.is_array()) {
+        let shape = schema::arrays::shape(v, &by_vr);
+        let why = match (value_kind(version, v.ty), shape.as_ref().err()) {
             (None, _) => Some(match version {
                 FmiVersion::Fmi2 => {
                     format!("type {} is not supported (Real, Integer, Enumeration and Boolean are)", v.ty.element(version).unwrap_or("?"))
@@ -210,30 +328,37 @@ pub fn from_schema(md: &schema::ModelDescription) -> Result<ModelDesc, ParseErro
                     v.ty.name()
                 ),
             }),
-            (Some(_), true) => Some(format!(
-                "it is an array ({} with <Dimension>); only scalar variables are supported",
-                v.ty.name()
-            )),
-            (Some(_), false) => None,
+            (Some(_), Some(why)) => Some(why.clone()),
+            (Some(_), None) => None,
         };
         let Some(kind) = value_kind(version, v.ty).filter(|_| why.is_none()) else {
             unsupported.push((v.name.clone(), v.causality.text().to_string(), why.unwrap_or_default()));
             continue;
         };
         let td = v.declared_type.as_deref().and_then(|t| types.get(t)).map(|t| &t.attrs);
-        vars.push(ModelVar {
-            name: v.name.clone(),
-            vr: v.value_reference,
-            kind,
-            causality: v.causality,
-            variability: v.variability(),
-            initial: v.initial,
-            start: v.start.first().and_then(schema::Value::as_f64),
-            min: num(&v.attrs.min).or_else(|| td.and_then(|t| num(&t.min))),
-            max: num(&v.attrs.max).or_else(|| td.and_then(|t| num(&t.max))),
-            unit: v.attrs.unit.clone().or_else(|| td.and_then(|t| t.unit.clone())).unwrap_or_default(),
-            description: v.description.clone().unwrap_or_default(),
-        });
+        let (ext, n) = shape.unwrap_or_else(|_| (Vec::new(), 1));
+        let min_value = v.attrs.min.clone().or_else(|| td.and_then(|t| t.min.clone()));
+        let max_value = v.attrs.max.clone().or_else(|| td.and_then(|t| t.max.clone()));
+        for k in 0..n {
+            let start_value = v.start.get(k as usize).or(v.start.first()).cloned();
+            vars.push(ModelVar {
+                name: if v.is_array() { schema::arrays::element_name(&v.name, &ext, k) } else { v.name.clone() },
+                vr: v.value_reference,
+                kind,
+                causality: v.causality,
+                variability: v.variability(),
+                initial: v.initial,
+                start: start_value.as_ref().and_then(schema::Value::as_f64),
+                start_value,
+                element: v.is_array().then_some(Element { index: k as u32, count: n as u32 }),
+                min: num(&min_value),
+                max: num(&max_value),
+                min_value: min_value.clone(),
+                max_value: max_value.clone(),
+                unit: v.attrs.unit.clone().or_else(|| td.and_then(|t| t.unit.clone())).unwrap_or_default(),
+                description: v.description.clone().unwrap_or_default(),
+            });
+        }
     }
     let output_deps = md.model_structure.outputs.iter().map(|u| (u.value_reference, u.dependencies.clone())).collect();
     let de = md.default_experiment.unwrap_or_default();
@@ -249,6 +374,8 @@ pub fn from_schema(md: &schema::ModelDescription) -> Result<ModelDesc, ParseErro
         vars,
         unsupported,
         output_deps,
+        has_cs,
+        me,
     })
 }
 
@@ -313,10 +440,15 @@ mod tests {
         assert_eq!(m.version, FmiVersion::Fmi3);
         assert_eq!(m.cs.fixed_internal_step, Some(1e-3));
         assert!(!m.cs.can_handle_variable_step && m.cs.can_serialize_state);
-        assert_eq!(m.vars.iter().map(|v| v.kind).collect::<Vec<_>>(), [ValueKind::F64, ValueKind::F32, ValueKind::U16]);
+        use ValueKind::{F32, F64, U16};
+        assert_eq!(m.vars.iter().map(|v| v.kind).collect::<Vec<_>>(), [F64, F32, U16, F64, F64]);
         assert_eq!(m.vars[2].variability, FmiVariability::Discrete);
-        assert_eq!(m.unsupported.len(), 2);
-        assert!(m.unsupported[0].2.contains("array"));
+        // the array `a` is its elements a[1], a[2]: one value reference, element index and count
+        let a: Vec<_> = m.vars[3..].iter().map(|v| (v.name.as_str(), v.vr, v.element)).collect();
+        let e = |index| Some(Element { index, count: 2 });
+        assert_eq!(a, [("a[1]", 13, e(0)), ("a[2]", 13, e(1))]);
+        assert_eq!(m.unsupported.len(), 1);
+        assert!(m.unsupported[0].2.contains("Binary"));
         assert_eq!(m.output_deps[&11], Some(vec![10]));
         assert_eq!(m.output_deps[&12], None);
     }

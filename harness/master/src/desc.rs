@@ -136,7 +136,18 @@ pub struct InstanceDesc {
     /// `call_timeout` (kind `fmu` only): when isolated, the longest one call into the
     /// FMU may take (s), in (0, 86400]; default `torsion_fmu::isolate::DEFAULT_CALL_TIMEOUT`.
     pub call_timeout: Option<f64>,
+    /// `strict`: the instance ending the simulation (an FMU's `terminateSimulation`, FMI 2
+    /// `Discard` with `fmi2Terminated`) is an error of the run, as any failed step; default
+    /// false (the run ends there cleanly: [`crate::RunResult::ended`]), not written when false.
+    pub strict: bool,
+    /// `interface` (kind `fmu` only): `"co-simulation"` (the default when the FMU has it) or
+    /// `"model-exchange"`, with the solver options `solver`, `rtol`, `atol`, `max_step`
+    /// ([`torsion_fmu::me::Interface::parse`]); not written when default.
+    pub interface: torsion_fmu::me::Interface,
 }
+
+/// The interface options of kind `fmu` (re-exported for the script layer).
+pub use torsion_fmu::me::{Interface as FmuInterface, InterfaceText as FmuInterfaceText};
 
 static ISOLATE_ALL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
@@ -165,6 +176,8 @@ impl InstanceDesc {
             rate: None,
             isolate: false,
             call_timeout: None,
+            strict: false,
+            interface: Default::default(),
         }
     }
     /// Builder-style: set parameters in order.
@@ -194,6 +207,18 @@ struct RawInstance {
     isolate: bool,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     call_timeout: Option<f64>,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    strict: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    interface: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    solver: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    rtol: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    atol: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    max_step: Option<f64>,
 }
 
 impl TryFrom<RawInstance> for InstanceDesc {
@@ -219,6 +244,21 @@ impl TryFrom<RawInstance> for InstanceDesc {
         if let Some(s) = r.call_timeout.filter(|s| !(s.is_finite() && *s > 0.0 && *s <= MAX_CALL_TIMEOUT)) {
             return Err(format!("instance '{}': call_timeout = {s} s is outside (0, {MAX_CALL_TIMEOUT}] s", r.name));
         }
+        let text = torsion_fmu::me::InterfaceText {
+            interface: r.interface,
+            solver: r.solver,
+            rtol: r.rtol,
+            atol: r.atol,
+            max_step: r.max_step,
+        };
+        if !matches!(kind, Kind::Fmu(_)) && text != Default::default() {
+            return Err(format!(
+                "instance '{}': \"interface\", \"solver\", \"rtol\", \"atol\" and \"max_step\" are only for kind \"fmu\", not for kind \"{}\"",
+                r.name,
+                kind.name()
+            ));
+        }
+        let interface = torsion_fmu::me::Interface::parse(&text).map_err(|e| format!("instance '{}': {e}", r.name))?;
         Ok(InstanceDesc {
             name: r.name,
             kind,
@@ -227,6 +267,8 @@ impl TryFrom<RawInstance> for InstanceDesc {
             rate: r.rate,
             isolate: r.isolate,
             call_timeout: r.call_timeout,
+            strict: r.strict,
+            interface,
         })
     }
 }
@@ -237,6 +279,7 @@ impl From<InstanceDesc> for RawInstance {
             Kind::Block(k) => (k, None),
             Kind::Fmu(p) => ("fmu".to_string(), Some(p)),
         };
+        let t = d.interface.text();
         RawInstance {
             name: d.name,
             kind,
@@ -246,6 +289,12 @@ impl From<InstanceDesc> for RawInstance {
             rate: d.rate,
             isolate: d.isolate,
             call_timeout: d.call_timeout,
+            strict: d.strict,
+            interface: t.interface,
+            solver: t.solver,
+            rtol: t.rtol,
+            atol: t.atol,
+            max_step: t.max_step,
         }
     }
 }
@@ -301,13 +350,50 @@ impl<'de> Deserialize<'de> for Params {
                     if v.iter().any(|(n, _)| *n == k) {
                         return Err(de::Error::custom(format!("'{k}' is given twice")));
                     }
-                    let x: f64 = a.next_value()?;
+                    let x = a.next_value::<ExactNum>()?.0;
                     v.push((k, x));
                 }
                 Ok(Params(v))
             }
         }
         d.deserialize_map(V)
+    }
+}
+
+/// A JSON number as `f64`; an integer that `f64` cannot hold exactly (beyond ±2^53, e.g. an Int64
+/// parameter of 2^53 + 1) is refused, never rounded.
+struct ExactNum(f64);
+
+impl<'de> Deserialize<'de> for ExactNum {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        fn int<E: de::Error>(i: i128) -> Result<ExactNum, E> {
+            if (i as f64) as i128 == i {
+                Ok(ExactNum(i as f64))
+            } else {
+                Err(E::custom(format!(
+                    "{i} cannot be given exactly: values travel as f64, which holds every integer in \
+                     [-9007199254740992, 9007199254740992] (±2^53) but not this one (it would become {})",
+                    (i as f64) as i128
+                )))
+            }
+        }
+        impl<'de> Visitor<'de> for V {
+            type Value = ExactNum;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("f64")
+            }
+            fn visit_f64<E: de::Error>(self, x: f64) -> Result<ExactNum, E> {
+                Ok(ExactNum(x))
+            }
+            fn visit_i64<E: de::Error>(self, i: i64) -> Result<ExactNum, E> {
+                int(i.into())
+            }
+            fn visit_u64<E: de::Error>(self, u: u64) -> Result<ExactNum, E> {
+                int(u.into())
+            }
+        }
+        d.deserialize_any(V)
     }
 }
 
@@ -435,13 +521,19 @@ impl SystemDesc {
             Kind::Fmu(path) => {
                 let full = self.resolve_file(path);
                 let fmu_err = |e| Error::Fmu(Box::new(e));
-                let mut inst = if d.isolate || isolate_all_fmus() {
+                let me = matches!(d.interface, torsion_fmu::me::Interface::ModelExchange(_));
+                let mut inst = if me && d.isolate {
+                    return Err(Error::Fmu(Box::new(torsion_fmu::FmuError::Description {
+                        path: full,
+                        what: "\"isolate\" is not available for interface \"model-exchange\" (the host runs Co-Simulation instances)".into(),
+                    })));
+                } else if (d.isolate || isolate_all_fmus()) && !me {
                     let timeout = d
                         .call_timeout
                         .map_or(torsion_fmu::isolate::DEFAULT_CALL_TIMEOUT, std::time::Duration::from_secs_f64);
                     hosts.instantiate(&full, &d.name, &Default::default(), timeout).map_err(fmu_err)?
                 } else {
-                    torsion_fmu::Fmu::open(&full).map_err(fmu_err)?.instantiate(&d.name).map_err(fmu_err)?
+                    torsion_fmu::me::instantiate(&full, &d.name, &d.interface).map_err(fmu_err)?
                 };
                 for (n, x) in &d.params.0 {
                     inst.set(n, *x)?;
@@ -457,8 +549,15 @@ impl SystemDesc {
     pub fn check_instance(&self, i: usize) -> Result<Instance, Error> {
         let d = &self.instances[i];
         let Kind::Fmu(path) = &d.kind else { return self.instantiate(i) };
+        let full = self.resolve_file(path);
+        if d.isolate && matches!(d.interface, torsion_fmu::me::Interface::ModelExchange(_)) {
+            return Err(Error::Fmu(Box::new(torsion_fmu::FmuError::Description {
+                path: full,
+                what: "\"isolate\" is not available for interface \"model-exchange\" (the host runs Co-Simulation instances)".into(),
+            })));
+        }
         let mut inst =
-            torsion_fmu::check::instance(self.resolve_file(path), &d.name).map_err(|e| Error::Fmu(Box::new(e)))?;
+            torsion_fmu::check::instance(full, &d.name, &d.interface).map_err(|e| Error::Fmu(Box::new(e)))?;
         for (n, x) in &d.params.0 {
             inst.set(n, *x)?;
         }
@@ -567,7 +666,7 @@ impl SystemDesc {
     /// [`SystemDesc::builder`] with the isolated FMUs in the host of `hosts` (one host per
     /// system; a caller that keeps `hosts` keeps the host and its loaded FMUs between builds).
     pub fn builder_in(&self, hosts: &torsion_fmu::isolate::Group) -> Result<SystemBuilder, Error> {
-        self.replay(Some(hosts))
+        self.replay(Some(hosts)).map_err(|e| self.explain(e))
     }
 
     /// The checks of [`SystemDesc::builder`] (every one: instances, parameters and their
@@ -576,10 +675,37 @@ impl SystemDesc {
     /// read once per file, nothing unpacked or loaded). For a description edited step by
     /// step (a script's `System`); [`SystemDesc::check`] also builds and initializes.
     pub fn check_edit(&self) -> Result<(), Error> {
-        self.replay(None).map(drop)
+        self.replay(None).map(drop).map_err(|e| self.explain(e))
     }
 
-    /// The replay of [`SystemDesc::builder_in`]; without `hosts`, for checking only.
+    /// An unknown variable of an FMU instance that the FMU has but cannot exchange (a String,
+    /// Binary or Clock variable, an array) becomes [`Error::Unusable`] with the reason.
+    #[cold]
+    fn explain(&self, e: Error) -> Error {
+        let why = |instance: &str, name: &str| {
+            let d = self.instances.iter().find(|d| d.name == instance)?;
+            let Kind::Fmu(p) = &d.kind else { return None };
+            let (causality, why) = torsion_fmu::Fmu::why_unusable_in(&self.resolve_file(p), name)?;
+            Some(format!("{why} (causality {causality})"))
+        };
+        match e {
+            Error::At { at, source } => Error::At { at, source: Box::new(self.explain(*source)) },
+            Error::UnknownVariable { instance, kind, name, known } => match why(&instance, &name) {
+                Some(why) => Error::Unusable { instance, kind, name, why },
+                None => Error::UnknownVariable { instance, kind, name, known },
+            },
+            Error::Instance(torsion_core::Error::UnknownVariable { instance, kind, name, known }) => {
+                match why(&instance, &name) {
+                    Some(why) => Error::Unusable { instance, kind, name, why },
+                    None => Error::Instance(torsion_core::Error::UnknownVariable { instance, kind, name, known }),
+                }
+            }
+            e => e,
+        }
+    }
+
+    /// The replay of [`SystemDesc::builder_in`] (errors not yet explained); without `hosts`,
+    /// for checking only.
     fn replay(&self, hosts: Option<&torsion_fmu::isolate::Group>) -> Result<SystemBuilder, Error> {
         if self.format != FORMAT {
             return Err(Error::DescFormat { found: self.format.clone() });
@@ -589,6 +715,11 @@ impl SystemDesc {
         }
         let mut b = SystemBuilder::new();
         b.coupling(self.coupling);
+        // names and aliases looked up by hash: building stays linear in the description's size
+        let mut index: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+        for (i, d) in self.instances.iter().enumerate() {
+            index.entry(d.name.as_str()).or_insert(i);
+        }
         for i in 0..self.instances.len() {
             let inst = match hosts {
                 Some(h) => self.instantiate_in(i, h),
@@ -600,7 +731,10 @@ impl SystemDesc {
         for (j, c) in self.connections.iter().enumerate() {
             b.connect(&c.from, &c.to).map_err(at(format!("connections[{j}]")))?;
             let (di, dv) = split_path(&c.to)?;
-            let i = self.index(di)?;
+            let i = match index.get(di) {
+                Some(&i) => i,
+                None => self.index(di)?,
+            };
             if self.instances[i].params.get(dv).is_some() {
                 return Err(Error::ConnectedInput { input: c.to.clone(), from: c.from.clone() })
                     .map_err(at(format!("instances[{i}].params.{dv}")));
@@ -610,12 +744,18 @@ impl SystemDesc {
             if let Some(m) = d.rate {
                 b.rate(&d.name, m).map_err(at(format!("instances[{i}].rate")))?;
             }
+            if d.strict {
+                b.strict(&d.name, true).map_err(at(format!("instances[{i}].strict")))?;
+            }
         }
+        let mut aliases = std::collections::HashSet::with_capacity(self.recording.vars.len());
         for (j, r) in self.recording.vars.iter().enumerate() {
             let (i, v) = split_path(&r.path).map_err(at(format!("recording.vars[{j}].path")))?;
             b.resolve(i, v).map_err(at(format!("recording.vars[{j}].path")))?;
-            crate::observe::check_alias(&r.alias, self.recording.vars[..j].iter().map(|r| r.alias.as_str()))
+            let earlier = aliases.contains(r.alias.as_str()).then_some(r.alias.as_str());
+            crate::observe::check_alias(&r.alias, earlier.into_iter())
                 .map_err(at(format!("recording.vars[{j}].alias")))?;
+            aliases.insert(r.alias.as_str());
         }
         if self.recording.every == 0 {
             return Err(Error::Recorder { what: "decimation 'every' must be >= 1, got 0".into() })

@@ -61,6 +61,9 @@ pub mod status {
     /// Open refused: the FMU may be instantiated only once per process and an
     /// instance of it lives in this host (the text says which).
     pub const ONLY_ONCE: u32 = 3;
+    /// The block ended the simulation ([`torsion_core::BlockError::Terminated`]): the time
+    /// reached is at [`super::T`], the reason is the text.
+    pub const TERMINATED: u32 = 4;
 }
 
 /// Byte offset of the time `t` (f64).

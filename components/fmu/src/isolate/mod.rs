@@ -322,6 +322,11 @@ impl Host {
                 got: a.word(w::GOT).load(Ordering::Relaxed) as usize,
             })),
             link::status::ONLY_ONCE => Err(Fault::OnlyOnce(link::text(a))),
+            link::status::TERMINATED => {
+                let mut t = [f64::NAN];
+                a.read_f64s(link::T, &mut t);
+                Err(Fault::Block(BlockError::Terminated { t: t[0], reason: link::text(a) }))
+            }
             _ => Err(Fault::Block(BlockError::Other(link::text(a)))),
         }
     }

@@ -14,12 +14,14 @@
 //! their equations as function pointers.
 
 pub(crate) mod desc;
+mod ending;
 mod errors;
 mod jacobi;
 mod manip;
 mod multirate;
 mod order;
 mod recorder;
+mod scale;
 mod snapshot;
 mod time;
 

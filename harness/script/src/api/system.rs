@@ -126,14 +126,24 @@ impl System {
 
     /// Add an instance of the FMU file `path` (relative to the script's folder, inside it, or
     /// where `--allow-read` allows); `params` sets parameters and start values by name;
-    /// `options`: `isolate` (bool: a host process of its own) and `call_timeout` (s).
+    /// `options`: `isolate` (bool: a host process of its own), `call_timeout` (s), `strict`
+    /// (bool: the FMU ending the simulation is an error of the run), and `interface`
+    /// (`"co-simulation"`, `"model-exchange"`) with the Model Exchange solver's `solver`, `rtol`,
+    /// `atol`, `max_step` ([`torsion_master::desc::FmuInterface::parse`]).
     pub fn add_fmu_with(&mut self, name: &str, path: &str, params: &Map, options: &Map) -> Res<()> {
-        let (mut isolate, mut call_timeout) = (false, None);
+        let (mut isolate, mut call_timeout, mut strict) = (false, None, false);
+        let mut me = torsion_master::desc::FmuInterfaceText::default();
+        let text = |k: &str, v: &Dynamic| {
+            v.clone().into_string().or_else(|_| err(format!("add_fmu('{name}'): {k} must be a string")))
+        };
         for (k, v) in options {
             match k.as_str() {
                 "isolate" => {
                     isolate =
                         v.as_bool().or_else(|_| err(format!("add_fmu('{name}'): isolate must be true or false")))?
+                }
+                "strict" => {
+                    strict = v.as_bool().or_else(|_| err(format!("add_fmu('{name}'): strict must be true or false")))?
                 }
                 "call_timeout" => {
                     let s = super::num(v, &format!("call_timeout of '{name}' (FMU {path})"))?;
@@ -145,27 +155,39 @@ impl System {
                     }
                     call_timeout = Some(s);
                 }
+                "interface" => me.interface = Some(text(k, v)?),
+                "solver" => me.solver = Some(text(k, v)?),
+                "rtol" => me.rtol = Some(super::num(v, &format!("rtol of '{name}' (FMU {path})"))?),
+                "atol" => me.atol = Some(super::num(v, &format!("atol of '{name}' (FMU {path})"))?),
+                "max_step" => me.max_step = Some(super::num(v, &format!("max_step of '{name}' (FMU {path})"))?),
                 other => {
-                    return err(format!("add_fmu('{name}'): unknown option '{other}'; options: isolate, call_timeout"))
+                    return err(format!(
+                        "add_fmu('{name}'): unknown option '{other}'; options: isolate, call_timeout, strict, \
+                         interface, solver, rtol, atol, max_step"
+                    ))
                 }
             }
         }
-        self.add_fmu_inst(name, path, params, isolate, call_timeout)
+        let interface =
+            torsion_master::desc::FmuInterface::parse(&me).or_else(|e| err(format!("add_fmu('{name}'): {e}")))?;
+        self.add_fmu_inst(name, path, params, (isolate, call_timeout, strict), interface)
     }
 
     /// [`System::add_fmu_with`] without options.
     pub fn add_fmu(&mut self, name: &str, path: &str, params: &Map) -> Res<()> {
-        self.add_fmu_inst(name, path, params, false, None)
+        self.add_fmu_inst(name, path, params, (false, None, false), Default::default())
     }
 
+    /// `options`: `(isolate, call_timeout, strict)`.
     fn add_fmu_inst(
         &mut self,
         name: &str,
         path: &str,
         params: &Map,
-        isolate: bool,
-        call_timeout: Option<f64>,
+        options: (bool, Option<f64>, bool),
+        interface: torsion_master::desc::FmuInterface,
     ) -> Res<()> {
+        let (isolate, call_timeout, strict) = options;
         let full = context::readable(path, "add_fmu")?;
         let mut ps = Params::default();
         for (k, v) in params {
@@ -182,6 +204,8 @@ impl System {
             rate: None,
             isolate,
             call_timeout,
+            strict,
+            interface,
         };
         self.edit(&format!("add_fmu('{name}', '{path}')"), |d| {
             d.instances.push(inst);
@@ -407,12 +431,17 @@ impl System {
             .iter()
             .map(|r| (r.alias.clone(), Rc::new(rec.series(&r.alias).unwrap_or_default().to_vec())))
             .collect();
+        if let Some(e) = &sim.result.ended {
+            eprintln!("note: run '{name}': {e}; the run ended there (rows up to t = {} s)", torsion_core::Num(e.time));
+            context::with(|c| c.ended.push(context::EndedRun::new(&name, e)));
+        }
         Ok(Run {
             name,
             time,
             cols: Rc::new(cols),
             csv: path.display().to_string(),
             wall: sim.result.wall.as_secs_f64(),
+            ended: sim.result.ended.map(Rc::new),
         })
     }
 }
@@ -455,6 +484,8 @@ pub struct Run {
     pub csv: String,
     /// Wall-clock time of the simulation (s).
     pub wall: f64,
+    /// An instance ended the simulation before `t_end` (an FMU's request).
+    pub ended: Option<Rc<torsion_master::Ended>>,
 }
 
 impl Run {
@@ -596,6 +627,13 @@ impl CustomType for Run {
             })
             .with_get("csv", |r: &mut Run| r.csv.clone())
             .with_get("wall", |r: &mut Run| r.wall)
+            .with_get("ended", |r: &mut Run| r.ended.is_some())
+            .with_get("ended_by", |r: &mut Run| -> Dynamic {
+                r.ended.as_ref().map_or(Dynamic::UNIT, |e| e.instance.clone().into())
+            })
+            .with_get("ended_at", |r: &mut Run| -> Dynamic {
+                r.ended.as_ref().map_or(Dynamic::UNIT, |e| e.time.into())
+            })
             .with_fn("series", |r: &mut Run, a: &str| r.series(a))
             .with_indexer_get(|r: &mut Run, a: &str| r.series(a));
     }
