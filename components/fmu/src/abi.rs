@@ -738,14 +738,14 @@ impl RawInstance {
     /// `terminateSimulation`, `t_reached` = `lastSuccessfulTime` after an early return, else
     /// `t + h`). An early return without a termination request is a failure (not allowed).
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<Option<f64>, Failure> {
-        match self.lib.fns {
+        match &self.lib.fns {
             Fns::V2(f) => {
                 self.dead("fmi2DoStep")?;
                 let do_step = f.do_step.ok_or_else(|| not_exported("fmi2DoStep"))?;
                 // SAFETY: live instance handle.
                 let s = unsafe { do_step(self.c(), t, h, 0) };
                 if Status::from_c(s) == Status::Discard {
-                    if let Some(t_end) = self.terminated2(&f, t + h) {
+                    if let Some(t_end) = self.terminated2(f, t + h) {
                         return Ok(Some(t_end));
                     }
                 }
@@ -778,7 +778,7 @@ impl RawInstance {
     }
 
     /// After a `Discard` of `fmi2DoStep`: the time reached if the FMU has terminated.
-    fn terminated2(&mut self, f: &Fns2, fallback: f64) -> Option<f64> {
+    fn terminated2(&self, f: &Fns2, fallback: f64) -> Option<f64> {
         let get = f.get_boolean_status?;
         let mut done: c_int = 0;
         self.dead("fmi2GetBooleanStatus").ok()?;
@@ -815,7 +815,7 @@ impl RawInstance {
         check_ints(kind, vrs, vals)?;
         // `c` is the live instance handle and `p` points to the `n` value references, `nv` values, in every call below.
         let (c, n, p, nv) = (self.c(), vrs.len(), vrs.as_ptr(), vals.len());
-        let (name, s) = match self.lib.fns {
+        let (name, s) = match &self.lib.fns {
             Fns::V2(f) => match kind {
                 // SAFETY: `c` live, `p` and `vals` hold `n` elements (lengths checked equal above).
                 ValueKind::F64 => ("fmi2SetReal", unsafe { (f.set_real)(c, p, n, vals.as_ptr()) }),
@@ -888,7 +888,7 @@ impl RawInstance {
         let (c, n, p, nv) = (self.c(), vrs.len(), vrs.as_ptr(), out.len());
         let mut inexact: Option<(usize, i128)> = None;
         let wide = matches!(kind, ValueKind::I64 | ValueKind::U64);
-        let (name, s) = match self.lib.fns {
+        let (name, s) = match &self.lib.fns {
             Fns::V2(f) => match kind {
                 // SAFETY: `c` live; `p` holds `n` value references, `out` room for `n` doubles.
                 ValueKind::F64 => ("fmi2GetReal", unsafe { (f.get_real)(c, p, n, out.as_mut_ptr()) }),

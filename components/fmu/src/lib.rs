@@ -15,6 +15,8 @@
 //!   instances of the FMU.
 //! - [`FmuBlock`] ([`block`]): one FMU instance behind [`torsion_core::Block`];
 //!   [`Fmu::instantiate`] wraps it in a [`torsion_core::Instance`] for the master.
+//! - [`check`]: an instance for checking a system only, from the model description
+//!   alone (nothing unpacked, loaded or instantiated).
 //! - [`isolate`]: instances in a host process ([`isolate::IsolatedBlock`], one host per
 //!   [`isolate::Group`]), so that a crash or a hang of the FMU is an error of that instance.
 //! - log messages of the FMU go to a [`torsion_core::log::LogSink`] (instance
@@ -25,6 +27,7 @@
 
 pub mod abi;
 pub mod block;
+pub mod check;
 pub mod error;
 pub mod exact;
 pub mod fmu;
@@ -41,7 +44,7 @@ pub use torsion_fmi_schema::InterfaceKind;
 #[cfg(test)]
 mod tests {
     /// Thread rules (docs/fmi.md, "Threads"): an instance may move between threads
-    /// (`Send`; it holds a `RefCell`, so it is not `Sync`); an opened FMU is shared
+    /// (`Send`; it is used by one thread at a time, so it need not be `Sync`); an opened FMU is shared
     /// by instances on any thread (`Send + Sync`).
     #[test]
     fn instances_are_send_and_fmus_are_send_and_sync() {

@@ -543,6 +543,27 @@ impl SystemDesc {
         }
     }
 
+    /// [`SystemDesc::instantiate`] for checking only (and for reading start values): an FMU
+    /// instance is made from the model description alone ([`torsion_fmu::check::instance`]:
+    /// it has the variables and start values, but cannot run), a block instance as there.
+    pub fn check_instance(&self, i: usize) -> Result<Instance, Error> {
+        let d = &self.instances[i];
+        let Kind::Fmu(path) = &d.kind else { return self.instantiate(i) };
+        let full = self.resolve_file(path);
+        if d.isolate && matches!(d.interface, torsion_fmu::me::Interface::ModelExchange(_)) {
+            return Err(Error::Fmu(Box::new(torsion_fmu::FmuError::Description {
+                path: full,
+                what: "\"isolate\" is not available for interface \"model-exchange\" (the host runs Co-Simulation instances)".into(),
+            })));
+        }
+        let mut inst =
+            torsion_fmu::check::instance(full, &d.name, &d.interface).map_err(|e| Error::Fmu(Box::new(e)))?;
+        for (n, x) in &d.params.0 {
+            inst.set(n, *x)?;
+        }
+        Ok(inst)
+    }
+
     /// The one resolver of the files a description references (an FMU instance's `path`, a
     /// `Table`'s `file`, [`SystemDesc::file_refs`]): `path` as given if absolute, else
     /// relative to [`SystemDesc::base_dir`] (the working directory when there is none).
@@ -630,7 +651,7 @@ impl SystemDesc {
         if let Some(x) = self.instances[i].params.get(v) {
             return Ok(x);
         }
-        Ok(self.instantiate(i)?.get(v)?)
+        Ok(self.check_instance(i)?.get(v)?)
     }
 
     /// Replay the description into a [`SystemBuilder`]: instances (with their
@@ -645,7 +666,16 @@ impl SystemDesc {
     /// [`SystemDesc::builder`] with the isolated FMUs in the host of `hosts` (one host per
     /// system; a caller that keeps `hosts` keeps the host and its loaded FMUs between builds).
     pub fn builder_in(&self, hosts: &torsion_fmu::isolate::Group) -> Result<SystemBuilder, Error> {
-        self.builder_unexplained(hosts).map_err(|e| self.explain(e))
+        self.replay(Some(hosts)).map_err(|e| self.explain(e))
+    }
+
+    /// The checks of [`SystemDesc::builder`] (every one: instances, parameters and their
+    /// ranges, connections, rates, recording, changes) without instantiating an FMU: an FMU
+    /// instance is checked against its model description ([`torsion_fmu::check::instance`],
+    /// read once per file, nothing unpacked or loaded). For a description edited step by
+    /// step (a script's `System`); [`SystemDesc::check`] also builds and initializes.
+    pub fn check_edit(&self) -> Result<(), Error> {
+        self.replay(None).map(drop).map_err(|e| self.explain(e))
     }
 
     /// An unknown variable of an FMU instance that the FMU has but cannot exchange (a String,
@@ -674,7 +704,9 @@ impl SystemDesc {
         }
     }
 
-    fn builder_unexplained(&self, hosts: &torsion_fmu::isolate::Group) -> Result<SystemBuilder, Error> {
+    /// The replay of [`SystemDesc::builder_in`] (errors not yet explained); without `hosts`,
+    /// for checking only.
+    fn replay(&self, hosts: Option<&torsion_fmu::isolate::Group>) -> Result<SystemBuilder, Error> {
         if self.format != FORMAT {
             return Err(Error::DescFormat { found: self.format.clone() });
         }
@@ -689,7 +721,11 @@ impl SystemDesc {
             index.entry(d.name.as_str()).or_insert(i);
         }
         for i in 0..self.instances.len() {
-            let inst = self.instantiate_in(i, hosts).map_err(at(format!("instances[{i}]")))?;
+            let inst = match hosts {
+                Some(h) => self.instantiate_in(i, h),
+                None => self.check_instance(i),
+            };
+            let inst = inst.map_err(at(format!("instances[{i}]")))?;
             b.add(inst).map_err(at(format!("instances[{i}]")))?;
         }
         for (j, c) in self.connections.iter().enumerate() {
