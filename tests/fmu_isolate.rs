@@ -521,6 +521,7 @@ sys.run(0.01, "edits");
         .unwrap();
     assert!(out.status.success(), "{}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     let starts = std::fs::read_to_string(&count).unwrap().lines().count();
-    assert_eq!(starts, 2, "one host for the 8 checked edits and the get, one for the run");
+    // Edits and `get` are checked against the model description (torsion_fmu::check): no host.
+    assert_eq!(starts, 1, "no host for the 8 checked edits and the get, one for the run");
     assert_eq!(stray_hosts(), Vec::<String>::new(), "no host outlives torsion run");
 }
