@@ -24,7 +24,7 @@
 #[path = "fmi_support/mod.rs"]
 mod fmi_support;
 
-use fmi_support::{python, root, run_python, work};
+use fmi_support::{fmi_headers, root, run_python, work};
 use serde_json::{json, Value};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -32,20 +32,6 @@ use std::process::Command;
 use std::sync::OnceLock;
 use torsion_core::{Error, VarType};
 use torsion_fmu::Fmu;
-
-/// FMPy's FMI headers (`fmpy/c-code`).
-fn fmi_headers() -> &'static Path {
-    static H: OnceLock<PathBuf> = OnceLock::new();
-    H.get_or_init(|| {
-        let out = Command::new(python())
-            .args(["-c", "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))"])
-            .output()
-            .unwrap();
-        let p = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
-        assert!(p.join("fmi3Functions.h").is_file(), "FMPy's headers not found at {}", p.display());
-        p
-    })
-}
 
 fn zip_file(path: &Path, entries: &[(&str, &[u8])]) {
     let mut z = zip::ZipWriter::new(std::fs::File::create(path).unwrap());

@@ -22,23 +22,9 @@ use torsion_master::{InstanceDesc, Kind, Record, SystemDesc};
 
 #[path = "fmi_support/mod.rs"]
 mod fmi_support;
-use fmi_support::{python, root, run_python, work};
+use fmi_support::{fmi_headers, root, run_python, work};
 
 const TOKEN: &str = "{5b1e43c2-21f0-4d3e-9a60-events00fmu}";
-
-/// FMPy's FMI headers (`fmpy/c-code`).
-fn fmi_headers() -> &'static Path {
-    static H: OnceLock<PathBuf> = OnceLock::new();
-    H.get_or_init(|| {
-        let out = Command::new(python())
-            .args(["-c", "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))"])
-            .output()
-            .unwrap();
-        let p = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
-        assert!(p.join("fmi2Functions.h").is_file(), "FMPy's headers not found at {}", p.display());
-        p
-    })
-}
 
 #[derive(Clone, Copy, PartialEq, Debug)]
 enum Model {

@@ -26,7 +26,7 @@ use torsion_master::{Coupling, Recorder, SystemBuilder};
 
 #[path = "fmi_support/mod.rs"]
 mod fmi_support;
-use fmi_support::{python, root, run_python, work};
+use fmi_support::{fmi_headers, python, root, run_python, work};
 
 /// Export (building the FMU binary first if it cannot be found); see `fmi_support::export`.
 fn export(kind: &str, s: &Settings, out: &Path) {
@@ -39,20 +39,6 @@ fn fresh(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-/// FMPy's FMI headers (`fmpy/c-code`).
-fn fmi_headers() -> &'static Path {
-    static H: OnceLock<PathBuf> = OnceLock::new();
-    H.get_or_init(|| {
-        let out = Command::new(python())
-            .args(["-c", "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))"])
-            .output()
-            .unwrap();
-        let p = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
-        assert!(p.join("fmi2Functions.h").is_file(), "FMPy's headers not found at {}", p.display());
-        p
-    })
 }
 
 /// Write a zip with the given (name, bytes) entries.

@@ -22,7 +22,6 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::OnceLock;
 use std::time::Duration;
 use torsion_core::Instance;
 use torsion_fmu::isolate::{self, IsolateOptions};
@@ -31,21 +30,9 @@ use torsion_master::SystemBuilder;
 
 #[path = "fmi_support/mod.rs"]
 mod fmi_support;
-use fmi_support::{python, root, work};
+use fmi_support::{fmi_headers, root, work};
 
 const TOKEN: &str = "{5d7c2a4e-23aa-4c1e-9f00-1501a7ed0023}";
-
-/// FMPy's FMI headers (`fmpy/c-code`).
-fn fmi_headers() -> &'static Path {
-    static H: OnceLock<PathBuf> = OnceLock::new();
-    H.get_or_init(|| {
-        let out = Command::new(python())
-            .args(["-c", "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))"])
-            .output()
-            .unwrap();
-        PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())
-    })
-}
 
 /// The FMI 2.0 or 3.0 description of the C plant: the parameters, the input `tau`, four outputs.
 fn model_description(v3: bool) -> String {

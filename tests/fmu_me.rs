@@ -22,21 +22,9 @@ use torsion_fmu::{Fmu, InstanceOptions};
 
 #[path = "fmi_support/mod.rs"]
 mod fmi_support;
-use fmi_support::{python, root, run_python, work};
+use fmi_support::{fmi_headers, root, run_python, work};
 
 const TOKEN: &str = "{8c4e810f-3df3-4a00-8276-176fa3c9f022}";
-
-/// FMPy's FMI headers (`fmpy/c-code`).
-fn fmi_headers() -> &'static Path {
-    static H: OnceLock<PathBuf> = OnceLock::new();
-    H.get_or_init(|| {
-        let out = Command::new(python())
-            .args(["-c", "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))"])
-            .output()
-            .unwrap();
-        PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())
-    })
-}
 
 /// A variable of a test model: name, value reference, causality, start, the state it is the derivative of.
 struct Var(&'static str, u32, &'static str, Option<f64>, Option<u32>);

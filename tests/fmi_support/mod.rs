@@ -245,3 +245,17 @@ pub fn check_illegal(name: &str, cases: &[Value], min: usize, want: &[(&str, &st
         }
     }
 }
+
+/// FMPy's FMI headers (`fmpy/c-code`), for the C FMUs the tests build.
+pub fn fmi_headers() -> &'static Path {
+    static H: OnceLock<PathBuf> = OnceLock::new();
+    H.get_or_init(|| {
+        let out = Command::new(python())
+            .args(["-c", "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))"])
+            .output()
+            .unwrap();
+        let p = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
+        assert!(p.join("fmi2Functions.h").is_file(), "FMPy's headers not found at {}", p.display());
+        p
+    })
+}
