@@ -247,16 +247,9 @@ fn run(fmu: &Arc<Fmu>, o: &SolverOptions, params: &[(&str, f64)], names: &[&str]
     out
 }
 
-/// The bound on the global error of `m` in units of `rtol·|x| + atol`: 10 for BDF and Tsit45 (the
-/// issue's requirement); the SDIRK methods control the local error of their lower-order embedded
-/// pair, and their global error over these runs is measured up to 722× (ESDIRK3(4) on 10 s of the
-/// oscillator) and 55× (TR-BDF2): they are held to 1000× here (docs/fmi.md, "Model Exchange").
-fn bound(m: Method) -> f64 {
-    match m {
-        Method::Bdf | Method::Tsit45 => 10.0,
-        Method::Esdirk34 | Method::TrBdf2 => 1000.0,
-    }
-}
+/// The bound on the global error in units of `rtol·|x| + atol`: 10, the issue's requirement, for
+/// every offered method.
+const BOUND: f64 = 10.0;
 
 /// Largest error of column `c` against `exact`, in units of the allowed error
 /// `rtol·|exact| + atol`; must be within [`bound`].
@@ -267,7 +260,7 @@ fn check(r: &Run, c: usize, exact: impl Fn(f64) -> f64, o: &SolverOptions, what:
         let q = (y[c] - e).abs() / (o.rtol * e.abs() + o.atol);
         worst = worst.max(q);
     }
-    let b = bound(o.method);
+    let b = BOUND;
     assert!(worst <= b, "{what}: the error is {worst:.2} times rtol·|x| + atol (allowed: {b})");
     eprintln!("{what}: error {worst:.3} × (rtol·|x| + atol)");
     worst
@@ -313,13 +306,13 @@ fn a_step_event_switches_the_decay_rate_after_the_step_that_crossed() {
 fn oscillator_keeps_its_energy_and_follows_the_cosine() {
     for v3 in [false, true] {
         let fmu = open(2, v3);
-        for m in [Method::Bdf, Method::Esdirk34, Method::Tsit45] {
+        for m in Method::ALL {
             let o = opts(m, 1e-6);
             let r = run(&fmu, &o, &[], &["y", "v"], 0.05, 200);
             check(&r, 0, |t| (3.0 * t).cos(), &o, &format!("oscillator x, {}", m.name()));
             let e0 = 4.5; // v²/2 + ω² x²/2 at x = 1, v = 0, ω = 3
             let de = r.y.iter().map(|y| ((y[1] * y[1] + 9.0 * y[0] * y[0]) / 2.0 - e0).abs()).fold(0.0, f64::max);
-            assert!(de <= bound(m) * 1e-6 * e0 * 2.0, "{}: energy drift {de}", m.name());
+            assert!(de <= BOUND * 1e-6 * e0 * 2.0, "{}: energy drift {de}", m.name());
         }
     }
 }
@@ -401,7 +394,7 @@ fn stiff_system_is_solved_exactly_in_few_implicit_steps() {
     let exact2 = |t: f64| 0.5 * ((-t).exp() - (-1e4 * t).exp());
     let fmu = open(5, false);
     let mut steps = Vec::new();
-    for m in [Method::Bdf, Method::Esdirk34, Method::TrBdf2, Method::Tsit45] {
+    for m in Method::ALL {
         let o = opts(m, 1e-6);
         let r = run(&fmu, &o, &[], &["y1", "y2"], 0.1, 20);
         check(&r, 0, exact1, &o, &format!("stiff x1, {}", m.name()));
@@ -409,7 +402,7 @@ fn stiff_system_is_solved_exactly_in_few_implicit_steps() {
         steps.push(r.block.stats().steps);
     }
     // An explicit method is held to |h λ2| ≲ 3.3 (h ≲ 3.3e-4 s: ≥ 6000 steps in 2 s); BDF is not.
-    assert!(steps[0] < 500 && steps[3] > 5000, "steps bdf {} tsit45 {}", steps[0], steps[3]);
+    assert!(steps[0] < 500 && steps[1] > 5000, "steps bdf {} tsit45 {}", steps[0], steps[1]);
 }
 
 #[test]
@@ -438,6 +431,81 @@ fn a_snapshot_restores_time_states_and_the_fmu() {
 }
 
 #[test]
+fn snapshots_keep_a_bounded_number_of_solver_states() {
+    use torsion_fmu::me::MAX_KEPT_SOLVER_STATES;
+    let fmu = open(2, false);
+    let mut b = fmu.me_block("kept", &InstanceOptions::default(), &SolverOptions::default()).unwrap();
+    let mut v: Vec<f64> = b.spec().vars.iter().map(|s| s.start).collect();
+    b.configure(&v).unwrap();
+    b.initialize(0.0, &mut v).unwrap();
+    // Before the first step the solver restarts anyway: such snapshots keep no solver state.
+    let mut snap = Vec::new();
+    for _ in 0..2 * MAX_KEPT_SOLVER_STATES {
+        snap.clear();
+        b.state(&mut snap).unwrap();
+    }
+    b.do_step(0.0, 0.1, &mut v).unwrap();
+    let mut first = Vec::new();
+    b.state(&mut first).unwrap();
+    for _ in 1..MAX_KEPT_SOLVER_STATES {
+        snap.clear();
+        b.state(&mut snap).unwrap();
+    }
+    snap.clear();
+    let e = b.state(&mut snap).unwrap_err().to_string();
+    assert!(e.contains("keeps at most 1024 solver states") && e.contains("and 1024 are kept"), "{e}");
+    // The snapshots taken are still good.
+    let x = v[5];
+    b.do_step(0.1, 0.1, &mut v).unwrap();
+    b.set_state(&first).unwrap();
+    assert!((x - (0.3f64).cos()).abs() < 1e-5, "{x}");
+}
+
+/// Global error against rtol for each method (the table of docs/fmi.md, "Accuracy"): printed
+/// in both units (`rtol·|x| + atol` at each grid point, and `rtol·max|x|`); the error must
+/// shrink with the tolerance: from rtol 1e-4 to 1e-8 by at least 100×, unless it is within 10×
+/// the tolerance already (a coarse tolerance is often met with one step per communication interval).
+#[test]
+fn the_global_error_converges_with_the_tolerance() {
+    type Exact = fn(f64) -> f64;
+    let cases: [(u32, &str, &str, f64, f64, Exact); 4] = [
+        (1, "Dahlquist e^{-2t}", "y", 0.1, 2.0, |t| (-2.0 * t).exp()),
+        (2, "oscillator cos 3t", "y", 0.05, 10.0, |t| (3.0 * t).cos()),
+        (2, "oscillator cos 3t", "y", 0.5, 10.0, |t| (3.0 * t).cos()),
+        (5, "stiff x1 (-1, -1e4)", "y1", 0.1, 2.0, |t| 0.5 * ((-t).exp() + (-1e4 * t).exp())),
+    ];
+    let rtols = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8];
+    eprintln!("| model, communication step | method | {} |", rtols.map(|r| format!("rtol {r:e}")).join(" | "));
+    for (n, what, out, h, stop, exact) in cases {
+        let fmu = open(n, false);
+        for m in Method::ALL {
+            let mut cells = Vec::new();
+            let mut abs = Vec::new();
+            for rtol in rtols {
+                let o = opts(m, rtol);
+                let r = run(&fmu, &o, &[], &[out], h, (stop / h).round() as usize);
+                let (mut strict, mut amp): (f64, f64) = (0.0, 0.0);
+                for (t, y) in r.t.iter().zip(&r.y) {
+                    let e = exact(*t);
+                    strict = strict.max((y[0] - e).abs() / (rtol * e.abs() + o.atol));
+                    amp = amp.max((y[0] - e).abs());
+                }
+                cells.push(format!("{strict:.2} / {:.2} ({} steps)", amp / rtol, r.block.stats().steps));
+                abs.push(amp);
+            }
+            eprintln!("| {what}, h = {h} s | {} | {} |", m.name(), cells.join(" | "));
+            assert!(
+                abs[4] <= (abs[0] / 100.0).max(BOUND * 1e-8),
+                "{what}, {}: error {} at rtol 1e-8, {} at 1e-4",
+                m.name(),
+                abs[4],
+                abs[0]
+            );
+        }
+    }
+}
+
+#[test]
 fn bad_options_and_interfaces_are_one_clear_error() {
     let fmu = open(1, false);
     for (o, want) in [
@@ -449,7 +517,8 @@ fn bad_options_and_interfaces_are_one_clear_error() {
         assert!(e.contains(want), "{e}");
     }
     assert_eq!(Method::parse("rk45"), None);
-    assert_eq!(Method::names(), "\"bdf\", \"esdirk34\", \"tr_bdf2\", \"tsit45\"");
+    assert_eq!(Method::names(), "\"bdf\", \"tsit45\"");
+    assert_eq!(Method::parse("esdirk34"), None);
     // Model Exchange asked of a Co-Simulation-only FMU (the same archive with <CoSimulation>).
     let cs_only = work().join("cs_only.fmu");
     {
@@ -541,7 +610,7 @@ fn system_descriptions_run_model_exchange_fmus() {
         }
     }
     for (extra, want) in [
-        (r#", "solver": "rk45""#, r#"solver = "rk45" is unknown; allowed: "bdf", "esdirk34", "tr_bdf2", "tsit45""#),
+        (r#", "solver": "rk45""#, r#"solver = "rk45" is unknown; allowed: "bdf", "tsit45""#),
         (r#", "rtol": -1"#, "rtol = -1 is outside the allowed range (0, 1)"),
         (r#", "interface": "me""#, r#"interface = "me" is unknown; allowed: "co-simulation", "model-exchange""#),
         (r#", "interface": "co-simulation", "rtol": 1e-3"#, "are options of interface \"model-exchange\""),

@@ -57,30 +57,43 @@ use torsion_core::{Block, BlockError, BlockSpec, Causality, Variability};
 /// Rounds of `NewDiscreteStates` one event may take before it is an error.
 pub const MAX_EVENT_ITERATIONS: usize = 1000;
 
-/// The integration methods (diffsol's, all with error control and dense output).
+/// Solver states one instance keeps for its snapshots (each [`Block::state`] keeps one, until
+/// the instance is dropped): at most this many, and at most [`MAX_KEPT_SOLVER_BYTES`] together.
+pub const MAX_KEPT_SOLVER_STATES: usize = 1024;
+
+/// Memory the kept solver states of one instance may take together, estimated as
+/// [`SOLVER_STATE_VALUES`] values of 8 bytes per continuous state each.
+pub const MAX_KEPT_SOLVER_BYTES: usize = 256 << 20;
+
+/// Values per continuous state in one solver state (upper bound: BDF's history of the
+/// highest order 5 is 7 columns; states, derivatives and the step's work vectors).
+pub const SOLVER_STATE_VALUES: usize = 16;
+
+/// The integration methods (diffsol's, both with error control and dense output).
+///
+/// Both control the local error of each step (`|e_i| ≤ rtol·|x_i| + atol_i` in diffsol's weighted
+/// RMS norm, as CVODE and `ode15s` do); the global error is the sum of the local errors carried
+/// along. The two methods offered are the ones whose global error stays within 10× the
+/// tolerance on the test problems (docs/fmi.md, "Accuracy"): diffsol's SDIRK methods
+/// (ESDIRK3(4), TR-BDF2) advance their lower-order solution, so their global error grows as
+/// `rtol^{p/(p+1)}` (p = 3, 2) and reached 10²–10⁴× the tolerance at `rtol` = 1e-6; they are not offered.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Method {
     /// Variable-order (1–5) variable-step BDF (NDF form, as MATLAB's `ode15s`): stiff problems.
     #[default]
     Bdf,
-    /// ESDIRK3(4): singly diagonally implicit Runge–Kutta, L-stable, order 3 with an embedded 4th.
-    Esdirk34,
-    /// TR-BDF2: implicit trapezoidal rule and BDF2, L-stable, order 2.
-    TrBdf2,
     /// Tsitouras 5(4): explicit Runge–Kutta pair (as `ode45`/`rk45`): non-stiff problems.
     Tsit45,
 }
 
 impl Method {
-    /// Every method, in the order of [`Method::name`] lists.
-    pub const ALL: [Method; 4] = [Method::Bdf, Method::Esdirk34, Method::TrBdf2, Method::Tsit45];
+    /// Every method, in the order of [`Method::names`].
+    pub const ALL: [Method; 2] = [Method::Bdf, Method::Tsit45];
 
     /// The name in scripts and system descriptions.
     pub fn name(self) -> &'static str {
         match self {
             Method::Bdf => "bdf",
-            Method::Esdirk34 => "esdirk34",
-            Method::TrBdf2 => "tr_bdf2",
             Method::Tsit45 => "tsit45",
         }
     }
@@ -90,7 +103,7 @@ impl Method {
         Method::ALL.into_iter().find(|m| m.name() == s)
     }
 
-    /// The names, for messages: `"bdf", "esdirk34", "tr_bdf2", "tsit45"`.
+    /// The names, for messages: `"bdf", "tsit45"`.
     pub fn names() -> String {
         Method::ALL.map(|m| format!("\"{}\"", m.name())).join(", ")
     }
@@ -343,6 +356,17 @@ impl MeBlock {
         })
     }
 
+    /// Estimated bytes of one kept solver state ([`SOLVER_STATE_VALUES`] values per state).
+    fn solver_state_bytes(&self) -> usize {
+        8 * SOLVER_STATE_VALUES * self.cont.x.len().max(1)
+    }
+
+    /// How many solver states this instance may keep ([`MAX_KEPT_SOLVER_STATES`], fewer when
+    /// they would take more than [`MAX_KEPT_SOLVER_BYTES`]).
+    fn kept_limit(&self) -> usize {
+        MAX_KEPT_SOLVER_STATES.min(MAX_KEPT_SOLVER_BYTES / self.solver_state_bytes()).max(1)
+    }
+
     fn push_inputs(&mut self, v: &[f64]) -> Result<bool, Failure> {
         let now: Vec<u64> = self.input_rows.iter().map(|&i| v[i].to_bits()).collect();
         if self.sent.as_ref() == Some(&now) {
@@ -518,7 +542,9 @@ impl Block for MeBlock {
 
     /// `[stepping, t, next event (NaN: none), n, x…, solver, tag, …]`: `solver` is the index
     /// of the solver's state kept inside the block (history, step size: a restored run takes
-    /// the same steps); the FMU state after the tag as [`crate::FmuBlock`] writes it:
+    /// the same steps; NaN when the next step restarts the solver anyway), at most
+    /// [`MAX_KEPT_SOLVER_STATES`] per instance (fewer for large state vectors:
+    /// [`MAX_KEPT_SOLVER_BYTES`]); the FMU state after the tag as [`crate::FmuBlock`] writes it:
     /// 1 = serialized (`len`, 4 bytes per value), 2 = kept inside the instance (its index),
     /// 0 = the FMU cannot get and set its state.
     fn state(&mut self, out: &mut Vec<f64>) -> Result<(), BlockError> {
@@ -528,8 +554,25 @@ impl Block for MeBlock {
         out.push(self.cont.x.len() as f64);
         out.extend_from_slice(&self.cont.x);
         let mut kept = self.kept.borrow_mut();
-        kept.push(self.solver.clone());
-        out.push((kept.len() - 1) as f64);
+        let limit = self.kept_limit();
+        if self.solver.is_none() {
+            // The next step restarts the solver anyway: nothing to keep.
+            out.push(f64::NAN);
+        } else if kept.len() >= limit {
+            return Err(BlockError::Other(format!(
+                "FMU {}: snapshot refused: an instance keeps at most {limit} solver states for its snapshots \
+                 (the limit: {MAX_KEPT_SOLVER_STATES} states and {} MiB, {} bytes each for {} continuous states), \
+                 and {} are kept",
+                self.fmu.model_name(),
+                MAX_KEPT_SOLVER_BYTES >> 20,
+                self.solver_state_bytes(),
+                self.cont.x.len(),
+                kept.len()
+            )));
+        } else {
+            kept.push(self.solver.clone());
+            out.push((kept.len() - 1) as f64);
+        }
         drop(kept);
         if !self.fmu.description().cs.can_get_and_set_state {
             out.push(0.0);
@@ -564,7 +607,10 @@ impl Block for MeBlock {
         if s.len() < 6 + n || s[3] != n as f64 {
             return Err(BlockError::BadState { expected: 6 + n, got: s.len() });
         }
-        let Some(solver) = self.kept.borrow().get(s[4 + n] as usize).cloned() else { return Err(bad()) };
+        let solver = match s[4 + n] {
+            i if i.is_nan() => None,
+            i => self.kept.borrow().get(i as usize).cloned().ok_or_else(bad)?,
+        };
         let tail = &s[5 + n..];
         let r = match (tail[0], tail.get(1).copied()) {
             (0.0, _) => {

@@ -242,22 +242,6 @@ fn integrate(raw: &mut RawInstance, cont: &mut Continuous, ctx: &mut Ctx, stop: 
             let steps = s.get_statistics().number_of_steps;
             (r, steps, Saved::Rk(s.into_state()))
         }
-        (m, s) => {
-            let tableau = if m == Method::TrBdf2 { Tableau::<f64>::tr_bdf2() } else { Tableau::<f64>::esdirk34() };
-            let state = match s {
-                Some(Saved::Rk(s)) => s,
-                _ => problem.rk_state_and_consistent::<LS>(&tableau).map_err(|e| solver_err(e, t0))?,
-            };
-            let mut s = if m == Method::TrBdf2 {
-                problem.tr_bdf2_solver::<LS>(state)
-            } else {
-                problem.esdirk34_solver::<LS>(state)
-            }
-            .map_err(|e| solver_err(e, t0))?;
-            let r = drive.run(&mut s);
-            let steps = s.get_statistics().number_of_steps;
-            (r, steps, Saved::Rk(s.into_state()))
-        }
     };
     ctx.stats.steps += steps as u64;
     ctx.stats.rhs_evals += rhs.evals.get();
