@@ -676,3 +676,66 @@ fn scripts_add_model_exchange_fmus_and_the_cli_lists_interfaces() {
     assert!(ok, "{err}");
     assert!(out.contains("interfaces: model-exchange (2 continuous states, 1 event indicators)"), "{out}");
 }
+
+/// SSP: the interface options of kind `fmu` travel as torsion's component annotation
+/// (`org.torsion.fmu`); an ME-only FMU needs none. Export → import gives the same description
+/// and the same run; FMPy validates the SSD against the SSP 1.0 schemas and reads it.
+#[test]
+fn ssp_export_and_import_carry_the_model_exchange_options() {
+    use torsion_master::SystemDesc;
+    let path = me_fmu(3, false);
+    let text = format!(
+        r#"{{"format": "torsion-system", "version": 1, "base_step": 0.01,
+           "instances": [{{"name": "ball", "kind": "fmu", "path": "{p}", "interface": "model-exchange",
+                           "solver": "tsit45", "rtol": 1e-8, "atol": 1e-9, "max_step": 0.05}},
+                         {{"name": "plain", "kind": "fmu", "path": "{p}"}}],
+           "recording": {{"vars": [{{"path": "ball.y", "alias": "h"}}, {{"path": "plain.y", "alias": "h2"}}]}}}}"#,
+        p = path.display()
+    );
+    let d = SystemDesc::from_json(&text, "ball.json").unwrap_or_else(|e| panic!("{e}"));
+    let ssp = work().join("me_options.ssp");
+    let _ = std::fs::remove_file(&ssp);
+    let e = torsion_ssp::export(&d, &ssp, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
+    let want = r#"<ssc:Annotation type="org.torsion.fmu"><torsion:Interface xmlns:torsion="urn:torsion:ssp:experiment:1" interface="model-exchange" solver="tsit45" rtol="1e-8" atol="1e-9" max_step="0.05"/></ssc:Annotation>"#;
+    assert_eq!(e.ssd.matches("org.torsion.fmu").count(), 1, "{}", e.ssd);
+    assert!(e.ssd.contains(want), "{}", e.ssd);
+    let back = torsion_ssp::import(&ssp).unwrap_or_else(|e| panic!("{e}"));
+    for (a, b) in d.instances.iter().zip(&back.instances) {
+        assert_eq!(a.interface, b.interface, "{}", a.name);
+    }
+    assert_ne!(back.instances[0].interface, Default::default());
+    let (s0, s1) = (d.simulate(1.0, |_| {}).unwrap(), back.simulate(1.0, |_| {}).unwrap());
+    for alias in ["h", "h2"] {
+        let (a, b) = (s0.recorder.series(alias).unwrap(), s1.recorder.series(alias).unwrap());
+        assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()), "{alias}: the imported SSP runs differently");
+        for (t, h) in s1.recorder.time().iter().zip(b) {
+            assert!((h - ball_exact(*t).0).abs() < 1e-4, "{alias}, t = {t}: {h}");
+        }
+    }
+    // A bad value in the annotation: one error naming the component and the option.
+    let bad = e.ssd.replace(r#"solver="tsit45""#, r#"solver="rk45""#);
+    let err = torsion_ssp::import_ssd(&bad, "bad.ssd").map(|_| ()).and_then(|()| {
+        let dir = work().join("bad_ssp");
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("resources")).unwrap();
+        std::fs::write(dir.join("SystemStructure.ssd"), &bad).unwrap();
+        std::fs::copy(&path, dir.join("resources/me3_2.fmu")).unwrap();
+        torsion_ssp::import(&dir).map(|_| ())
+    });
+    let err = err.unwrap_err().to_string();
+    assert!(err.contains("solver = \"rk45\" is unknown") && err.contains("ball"), "{err}");
+    // FMPy: the SSD is valid SSP 1.0 and FMPy reads both components.
+    let job = json!({"validate": [ssp], "read": [ssp]});
+    let (jp, rp) = (work().join("me_ssp_job.json"), work().join("me_ssp_result.json"));
+    std::fs::write(&jp, serde_json::to_vec(&job).unwrap()).unwrap();
+    let out = Command::new(fmi_support::python())
+        .arg(root().join("harness/ssp/tests/python/ssp_check.py"))
+        .args([&jp, &rp])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "ssp_check.py: {}", String::from_utf8_lossy(&out.stderr));
+    let res: serde_json::Value = serde_json::from_slice(&std::fs::read(&rp).unwrap()).unwrap();
+    let key = ssp.display().to_string();
+    assert_eq!(res["validate"][&key], json!([]), "{res}");
+    assert_eq!(res["read"][&key], json!(["ball", "plain"]), "{res}");
+}

@@ -166,6 +166,7 @@ fn build(desc: &SystemDesc, opts: &ExportOptions, file: &str, scratch: &Path) ->
             connectors,
             bindings,
             step: (m > 1).then_some(m as f64 * desc.base_step),
+            interface: d.interface.text(),
         });
     }
     let mut connections = Vec::new();

@@ -418,6 +418,7 @@ fn component(c: &Ctx, el: Node, archive: Option<&Archive>) -> R<(Component, Labe
     let mut clabels = Vec::new();
     let mut bindings = Vec::new();
     let mut step = None;
+    let mut interface = torsion_master::desc::FmuInterfaceText::default();
     for ch in elems(el) {
         match (ch.tag_name().namespace(), ch.tag_name().name()) {
             (Some(NS_SSD), "Connectors") => {
@@ -481,6 +482,14 @@ fn component(c: &Ctx, el: Node, archive: Option<&Archive>) -> R<(Component, Labe
             }
             (Some(NS_SSD), "Annotations") => {
                 for an in elems(ch) {
+                    if an.attribute("type") == Some(TORSION_FMU_TYPE) {
+                        for e in elems(an) {
+                            if !is(e, NS_TORSION, "Interface") {
+                                return Err(c.unexpected(e, "<ssc:Annotation type=\"org.torsion.fmu\">"));
+                            }
+                            interface = torsion_interface(c, e)?;
+                        }
+                    }
                     if an.attribute("type") == Some(OSP_TYPE) {
                         if let Some(h) = elems(an).find(|h| is(*h, NS_OSP, "StepSizeHint")) {
                             step = Some(
@@ -497,7 +506,32 @@ fn component(c: &Ctx, el: Node, archive: Option<&Archive>) -> R<(Component, Labe
     }
     let blabels = bindings.iter().map(|(_, l)| l.clone()).collect();
     let bindings = bindings.into_iter().map(|(b, _)| b).collect();
-    Ok((Component { name, source, connectors, bindings, step }, (c.name(el), clabels, blabels)))
+    Ok((Component { name, source, connectors, bindings, step, interface }, (c.name(el), clabels, blabels)))
+}
+
+/// `<torsion:Interface interface="…" solver="…" rtol="…" atol="…" max_step="…"/>` (all optional;
+/// the values are checked where the description is made, with the component named).
+fn torsion_interface(c: &Ctx, e: Node) -> R<torsion_master::desc::FmuInterfaceText> {
+    let mut t = torsion_master::desc::FmuInterfaceText::default();
+    for a in e.attributes() {
+        if a.namespace().is_some() {
+            continue;
+        }
+        match a.name() {
+            "interface" => t.interface = Some(a.value().to_string()),
+            "solver" => t.solver = Some(a.value().to_string()),
+            "rtol" => t.rtol = c.num(e, "rtol")?,
+            "atol" => t.atol = c.num(e, "atol")?,
+            "max_step" => t.max_step = c.num(e, "max_step")?,
+            other => return Err(c.err(
+                e,
+                format!(
+                    "<torsion:Interface> has no attribute '{other}' (allowed: interface, solver, rtol, atol, max_step)"
+                ),
+            )),
+        }
+    }
+    Ok(t)
 }
 
 fn torsion_experiment(c: &Ctx, e: Node) -> R<Experiment> {
@@ -816,7 +850,23 @@ pub fn import(path: &Path) -> R<SystemDesc> {
             }
             params.set(&b.name, b.value);
         }
-        let mut inst = InstanceDesc { kind, args, params, ..InstanceDesc::block(&comp.name, "") };
+        let interface = torsion_master::desc::FmuInterface::parse(&comp.interface)
+            .map_err(|e| Error::at(&ssd_file, label.clone(), format!("annotation {TORSION_FMU_TYPE}: {e}")))?;
+        // torsion's own FMUs become native blocks: their Co-Simulation, nothing to choose.
+        let block = matches!(kind, Kind::Block(_));
+        if block && matches!(interface, torsion_master::desc::FmuInterface::ModelExchange(_)) {
+            return Err(Error::at(
+                &ssd_file,
+                label.clone(),
+                format!(
+                    "annotation {TORSION_FMU_TYPE}: the FMU '{}' is a torsion block (resources/torsion.json), a \
+                     Co-Simulation FMU: it has no Model Exchange interface",
+                    comp.source
+                ),
+            ));
+        }
+        let interface = if block { Default::default() } else { interface };
+        let mut inst = InstanceDesc { kind, args, params, interface, ..InstanceDesc::block(&comp.name, "") };
         if ssd.experiment.is_none() {
             if let Some(h) = comp.step {
                 let m = (h / ssd.base_step).round();

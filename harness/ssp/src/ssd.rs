@@ -26,6 +26,9 @@ pub const NS_TORSION: &str = "urn:torsion:ssp:experiment:1";
 pub const OSP_TYPE: &str = "com.opensimulationplatform";
 /// `type` of torsion's annotation.
 pub const TORSION_TYPE: &str = "org.torsion.experiment";
+/// `type` of torsion's annotation of a component: how a foreign FMU is run
+/// (`<torsion:Interface interface="model-exchange" solver="bdf" rtol="1e-06" …/>`).
+pub const TORSION_FMU_TYPE: &str = "org.torsion.fmu";
 /// The component type of an FMU.
 pub const FMU_TYPE: &str = "application/x-fmu-sharedlibrary";
 
@@ -68,6 +71,10 @@ pub struct Component {
     pub bindings: Vec<Binding>,
     /// `osp:StepSizeHint` (s): the component's step when it is not the base step.
     pub step: Option<f64>,
+    /// torsion's `org.torsion.fmu` annotation: the interface and solver options of kind `fmu`
+    /// (`interface`, `solver`, `rtol`, `atol`, `max_step`; SSP has no element for them); all
+    /// `None` (no annotation): the FMU's Co-Simulation when it has it, else Model Exchange.
+    pub interface: torsion_master::desc::FmuInterfaceText,
 }
 
 /// torsion's experiment annotation (what SSP has no element for).
@@ -191,12 +198,38 @@ impl Ssd {
                 s += "            </ssd:ParameterValues>\n          </ssd:ParameterBinding>\n";
                 s += "        </ssd:ParameterBindings>\n";
             }
+            let i = &c.interface;
+            let interface = i.interface.is_some() || i.solver.is_some() || i.rtol.is_some() || i.atol.is_some();
+            let interface = interface || i.max_step.is_some();
+            if c.step.is_some() || interface {
+                s += "        <ssd:Annotations>\n";
+            }
             if let Some(h) = c.step {
-                s += "        <ssd:Annotations>\n          <ssc:Annotation";
+                s += "          <ssc:Annotation";
                 attr(&mut s, "type", OSP_TYPE);
                 s += "><osp:StepSizeHint";
                 attr(&mut s, "value", &real(h));
-                s += "/></ssc:Annotation>\n        </ssd:Annotations>\n";
+                s += "/></ssc:Annotation>\n";
+            }
+            if interface {
+                s += "          <ssc:Annotation";
+                attr(&mut s, "type", TORSION_FMU_TYPE);
+                s += "><torsion:Interface";
+                attr(&mut s, "xmlns:torsion", NS_TORSION);
+                for (name, text) in [("interface", &i.interface), ("solver", &i.solver)] {
+                    if let Some(t) = text {
+                        attr(&mut s, name, t);
+                    }
+                }
+                for (name, x) in [("rtol", i.rtol), ("atol", i.atol), ("max_step", i.max_step)] {
+                    if let Some(x) = x {
+                        attr(&mut s, name, &real(x));
+                    }
+                }
+                s += "/></ssc:Annotation>\n";
+            }
+            if c.step.is_some() || interface {
+                s += "        </ssd:Annotations>\n";
             }
             s += "      </ssd:Component>\n";
         }

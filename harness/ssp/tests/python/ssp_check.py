@@ -2,11 +2,12 @@
 
     python ssp_check.py JOB.json RESULT.json
 
-JOB.json: {"validate": [SSD or SSP paths], "libcosim": [RUN, ...], "fmpy": [RUN, ...]}
+JOB.json: {"validate": [SSD or SSP paths], "read": [SSP paths], "libcosim": [RUN, ...], "fmpy": [RUN, ...]}
 RUN: {"ssp": path, "steps": N, "h": base step (s), "observe": [["comp", "var"], ...]}
 
 - validate: lxml against FMPy's SSP 1.0 schemas (fmpy/ssp/schema/SystemStructureDescription.xsd);
   result {"path": [problems]} (empty list = valid).
+- read: fmpy.ssp.ssd.read_ssd(ssp); result {"path": [component names]}.
 - libcosim: CosimExecution.from_ssp_file(ssp) — everything (components, bindings, connections,
   base step, per-component step size hints) comes from the .ssp; steps N base steps; series of
   the observed variables at steps 0..N, like tests/python/libcosim_run.py.
@@ -122,6 +123,10 @@ def main():
     out = {"libcosimpy": version("libcosimpy"), "fmpy": version("fmpy")}
     if job.get("validate"):
         out["validate"] = validate(job["validate"])
+    if job.get("read"):
+        from fmpy.ssp.ssd import read_ssd
+
+        out["read"] = {p: [c.name for c in read_ssd(p).system.elements] for p in job["read"]}
     if job.get("libcosim"):
         from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 
