@@ -152,3 +152,50 @@ fn exported_ip_bench_validates_and_runs_in_libcosim_and_fmpy_like_torsion_jacobi
     std::fs::write(w.join("ip_bench_report.txt"), &report).unwrap();
     assert!((fend - 10.0).abs() < 0.5, "FMPy closes the loop too: w_m = {fend}");
 }
+
+/// torsion's component annotation `org.torsion.fmu` (how a foreign FMU is run: here
+/// `interface="co-simulation"` on the IP bench's plant, given as its exported FMU file) leaves the
+/// SSD valid SSP 1.0 for FMPy, and libcosim runs it exactly as the same SSP without it.
+#[test]
+fn the_torsion_fmu_annotation_leaves_the_ssd_valid_for_libcosim_and_fmpy() {
+    use torsion_master::desc::FmuInterface;
+    let w = work();
+    let two = ip_bench(Layout::TwoMass);
+    let t = 0.5;
+    let opts = ExportOptions { stop_time: Some(t), ..Default::default() };
+    let plain = w.join("annotation_plain.ssp");
+    export(&two, &plain, &opts).unwrap();
+    let i = two.instances.iter().position(|i| i.name == "plant").unwrap();
+    let entry = format!("resources/{}.fmu", two.instances[i].kind.name());
+    let mut z = zip::ZipArchive::new(std::fs::File::open(&plain).unwrap()).unwrap();
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(&mut z.by_name(&entry).unwrap(), &mut bytes).unwrap();
+    let fmu = w.join("annotated_plant.fmu");
+    std::fs::write(&fmu, bytes).unwrap();
+    let mut d = two.clone();
+    d.instances[i].kind = torsion_master::Kind::Fmu(fmu.display().to_string());
+    d.instances[i].args = Default::default();
+    d.instances[i].interface = FmuInterface::CoSimulation;
+    let annotated = w.join("annotation.ssp");
+    let e = export(&d, &annotated, &opts).unwrap();
+    assert_eq!(e.ssd.matches(r#"type="org.torsion.fmu"><torsion:Interface"#).count(), 1, "{}", e.ssd);
+    assert!(e.ssd.contains(r#"interface="co-simulation"/>"#), "{}", e.ssd);
+    let steps = two.steps_to(t).unwrap();
+    let run = |p: &PathBuf| json!({"ssp": p, "steps": steps, "h": two.base_step, "observe": observe(&two)});
+    let res = run_python(
+        &json!({"validate": [plain, annotated], "read": [annotated], "libcosim": [run(&plain), run(&annotated)]}),
+        "annotation",
+    );
+    for (p, problems) in res["validate"].as_object().unwrap() {
+        assert!(problems.as_array().unwrap().is_empty(), "{p} fails the SSP 1.0 schema: {problems}");
+    }
+    assert_eq!(res["read"][annotated.display().to_string()].as_array().unwrap().len(), d.instances.len());
+    let (a, b) = (&res["libcosim"][0]["series"], &res["libcosim"][1]["series"]);
+    for r in &two.recording.vars {
+        assert!(!a[&r.path].as_array().unwrap().is_empty(), "{}", r.path);
+        assert_eq!(a[&r.path], b[&r.path], "{}: libcosim runs the annotated SSP differently", r.path);
+    }
+    // torsion reads it back: the plant is its own block again (its Co-Simulation), equal to the plain SSP.
+    let back = torsion_ssp::import(&annotated).unwrap();
+    assert_eq!(torsion_run(&back, t), torsion_run(&torsion_ssp::import(&plain).unwrap(), t));
+}
