@@ -523,12 +523,14 @@ fn torsion_interface(c: &Ctx, e: Node) -> R<torsion_master::desc::FmuInterfaceTe
             "rtol" => t.rtol = c.num(e, "rtol")?,
             "atol" => t.atol = c.num(e, "atol")?,
             "max_step" => t.max_step = c.num(e, "max_step")?,
-            other => return Err(c.err(
-                e,
-                format!(
+            other => {
+                return Err(c.err(
+                    e,
+                    format!(
                     "<torsion:Interface> has no attribute '{other}' (allowed: interface, solver, rtol, atol, max_step)"
                 ),
-            )),
+                ))
+            }
         }
     }
     Ok(t)
