@@ -6,6 +6,7 @@
 //! cargo run -p torsion-perf --release --bin compare                 # wall-clock table
 //! cargo run -p torsion-perf --release --bin compare -- --callgrind  # + instruction counts
 //! cargo run -p torsion-perf --release --bin compare -- --no-python  # Rust rows only
+//! cargo run -p torsion-perf --release --bin compare -- --me          # the Model Exchange table
 //! ```
 //!
 //! Rows (each tool in its own process invocation, the same experiment and step sizes):
@@ -21,6 +22,12 @@
 //!    the 4 FMUs from a Python master loop (`python/fmpy_fmus.py`);
 //! 5. python-control and scipy on the linear closed loop (no encoder, no limit), against torsion's
 //!    master on the same linear loop (`python/linear.py`).
+//!
+//! `--me`: a Model Exchange FMU in C (the oscillator `x'' = −9x` of tests/fmu/me_models.c, built
+//! with `cc` against FMPy's FMI headers), 20 s on a 10 ms output grid at `rtol` 1e-6: torsion
+//! (`SystemDesc` kind `fmu`, `interface: "model-exchange"`, `bdf` and `tsit45`) against FMPy's
+//! `simulate_fmu(fmi_type="ModelExchange", solver="CVode")` (`python/fmpy_me.py`), CPU time per run
+//! and the largest error against `cos 3t` of each.
 //!
 //! Wall times are medians over repetitions inside each process (interpreter start-up and imports
 //! excluded). `--callgrind` reruns each Rust row under `valgrind --tool=callgrind` at 4000 and
@@ -197,11 +204,21 @@ struct Opts {
     sweep: Option<Option<usize>>,
     /// `--mc N`: N Monte Carlo runs of the IP bench, interpreted and compiled, side by side.
     mc: Option<usize>,
+    /// `--me`: the Model Exchange table instead.
+    me: bool,
 }
 
 fn parse() -> Result<Opts, String> {
-    let mut o =
-        Opts { reps: 50, long: 400_000, callgrind: false, python: Some(None), only: None, sweep: None, mc: None };
+    let mut o = Opts {
+        reps: 50,
+        long: 400_000,
+        callgrind: false,
+        python: Some(None),
+        only: None,
+        sweep: None,
+        mc: None,
+        me: false,
+    };
     let mut args = std::env::args().skip(1);
     let mut steps = 4000;
     let mut only = None;
@@ -217,12 +234,13 @@ fn parse() -> Result<Opts, String> {
                 o.sweep = Some(Some(val("--sweep-threads")?.parse().map_err(|e| format!("--sweep-threads: {e}"))?))
             }
             "--no-python" => o.python = None,
+            "--me" => o.me = true,
             "--python" => o.python = Some(Some(PathBuf::from(val("--python")?))),
             "--only" => only = Some(val("--only")?),
             "--steps" => steps = val("--steps")?.parse().map_err(|e| format!("--steps: {e}"))?,
             "-h" | "--help" => {
                 return Err("usage: compare [--reps N] [--long STEPS] [--callgrind] [--no-python | --python PATH] \
-                            | --sweep | --sweep-threads N | --mc RUNS"
+                            | --sweep | --sweep-threads N | --mc RUNS | --me"
                     .into())
             }
             other => return Err(format!("unknown argument '{other}'")),
@@ -280,6 +298,97 @@ fn monte_carlo(n: usize) -> Result<(), String> {
         1e3 * t_cmp / n as f64,
         t_int / t_cmp
     );
+    Ok(())
+}
+
+/// The Model Exchange table (`--me`, module doc): the oscillator FMU built into
+/// `fmu_dir/me_oscillator.fmu`, torsion's two methods and FMPy's CVode at the same `rtol` and
+/// output grid.
+fn model_exchange(opts: &Opts) -> Result<(), String> {
+    const T_END: f64 = 20.0;
+    const H: f64 = 0.01;
+    const RTOL: f64 = 1e-6;
+    let root = root();
+    let py = python_path(opts.python.as_ref().ok_or("--me needs Python (FMPy's FMI headers and its row)")?, &root)?;
+    let out = Command::new(&py)
+        .args(["-c", "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))"])
+        .output()
+        .map_err(|e| format!("{}: {e}", py.display()))?;
+    let headers = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
+    let dir = fmu_dir(&root);
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let so = dir.join("me_oscillator.so");
+    let st = Command::new("cc")
+        .args(["-shared", "-fPIC", "-O2", "-std=c99", "-DMODEL=2", "-DFMI_VERSION=2"])
+        .arg("-DTOKEN=\"{8c4e810f-3df3-4a00-8276-176fa3c9f022}\"")
+        .arg("-I")
+        .arg(&headers)
+        .arg(root.join("tests/fmu/me_models.c"))
+        .arg("-o")
+        .arg(&so)
+        .arg("-lm")
+        .status()
+        .map_err(|e| format!("cannot run cc: {e}"))?;
+    if !st.success() {
+        return Err("cc failed on tests/fmu/me_models.c".into());
+    }
+    let fmu = dir.join("me_oscillator.fmu");
+    {
+        let md = std::fs::read(root.join("harness/perf/me/oscillator.xml")).map_err(|e| e.to_string())?;
+        let bin = std::fs::read(&so).map_err(|e| e.to_string())?;
+        let f = std::fs::File::create(&fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
+        let mut z = zip::ZipWriter::new(f);
+        let entry = format!("binaries/{}/me_model.so", torsion_fmu::fmu::platform2());
+        for (name, bytes) in [("modelDescription.xml", &md), (&entry, &bin)] {
+            z.start_file(name, zip::write::SimpleFileOptions::default()).map_err(|e| e.to_string())?;
+            std::io::Write::write_all(&mut z, bytes).map_err(|e| e.to_string())?;
+        }
+        z.finish().map_err(|e| e.to_string())?;
+        let _ = std::fs::remove_file(&so);
+    }
+    println!(
+        "Model Exchange: the C oscillator x'' = -9 x, x(0) = 1 ({}), {T_END} s, output every {H} s, rtol {RTOL:e}",
+        fmu.display()
+    );
+    let reps = opts.reps.clamp(3, 20);
+    println!("\n| row | CPU, one {T_END} s run | wall | max abs(x - cos 3t) | × rtol | FMPy CPU / row CPU |");
+    println!("|---|---:|---:|---:|---:|---:|");
+    let mut rows: Vec<(String, f64, f64, f64)> = Vec::new();
+    for solver in ["bdf", "tsit45"] {
+        let json = format!(
+            r#"{{"format": "torsion-system", "version": 1, "base_step": {H},
+               "instances": [{{"name": "osc", "kind": "fmu", "path": "{}", "interface": "model-exchange",
+                               "solver": "{solver}", "rtol": {RTOL:e}}}],
+               "recording": {{"vars": [{{"path": "osc.y", "alias": "y"}}]}}}}"#,
+            fmu.display()
+        );
+        let d = SystemDesc::from_json(&json, "me.json").map_err(|e| e.to_string())?;
+        let (mut wall, mut cpu, mut err) = (Vec::new(), Vec::new(), 0.0f64);
+        for _ in 0..reps {
+            let (t, c) = (Instant::now(), thread_cpu());
+            let sim = d.simulate(T_END, |_| {}).map_err(|e| e.to_string())?;
+            cpu.push(thread_cpu() - c);
+            wall.push(t.elapsed().as_secs_f64());
+            let (ts, ys) = (sim.recorder.time(), sim.recorder.series("y").ok_or("no y")?);
+            err = ts.iter().zip(ys).map(|(t, y)| (y - (3.0 * t).cos()).abs()).fold(0.0, f64::max);
+        }
+        rows.push((format!("torsion {solver}"), median(cpu), median(wall), err));
+    }
+    let params =
+        format!(r#"{{"fmu": "{}", "t_end": {T_END}, "h": {H}, "rtol": {RTOL:e}, "reps": {reps}}}"#, fmu.display());
+    let fmpy = python_rows(&py, &root.join("harness/perf/python/fmpy_me.py"), &params)?;
+    let f = fmpy.first().ok_or("no FMPy row")?;
+    let f_cpu = f.cpu_s;
+    rows.push((format!("FMPy CVode ({})", f.note), f.cpu_s, f.wall_s, f.check.unwrap_or(f64::NAN)));
+    for (name, cpu, wall, err) in rows {
+        println!(
+            "| {name} | {} | {} | {err:.2e} | {:.3} | {:.1} |",
+            fmt_time(cpu),
+            fmt_time(wall),
+            err / RTOL,
+            f_cpu / cpu
+        );
+    }
     Ok(())
 }
 
@@ -496,6 +605,9 @@ fn main_inner() -> std::process::ExitCode {
 fn run(opts: Opts) -> Result<(), String> {
     if let Some(n) = opts.mc {
         return monte_carlo(n);
+    }
+    if opts.me {
+        return model_exchange(&opts);
     }
     if let Some(threads) = opts.sweep {
         let cfg = torsion_perf::sweep::Config { threads, ..Default::default() };
