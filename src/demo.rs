@@ -21,7 +21,8 @@
 //! - base step 0.1 ms for the plant, the encoder and the controller every 10 base
 //!   steps (rates derived from their sample times); one CSV row per 1 ms.
 //!
-//! Output `DIR/demo/bench_ip.csv`, columns `time, w_ref, w_m, w_l, w_meas, tau_cmd, tau`:
+//! Output `DIR/demo/ip_bench.json`, the system description that ran (input of `torsion simulate`,
+//! `codegen`, `export-ssp`), and `DIR/demo/bench_ip.csv`, columns `time, w_ref, w_m, w_l, w_meas, tau_cmd, tau`:
 //! reference, motor and load speed, encoder speed (rad/s), the controller's output before its
 //! limit `ctrl.u_unsat` and the applied torque `ctrl.u` (N.m). The printed report gives the gains,
 //! the overshoot and 2 % settling time of the load speed ([`torsion_master::metrics::step_info`],
@@ -48,6 +49,9 @@ pub const BASE_STEP: f64 = 1e-4;
 pub const SETTLING_BAND: f64 = 0.02;
 /// Window at the end of the run over which the final errors are averaged (s).
 pub const FINAL_WINDOW: f64 = 0.5;
+
+/// File name of the written system description, in `DIR/demo/`.
+pub const DESC_FILE: &str = "ip_bench.json";
 
 /// CSV columns, in order.
 pub const COLUMNS: [&str; 7] = ["time", "w_ref", "w_m", "w_l", "w_meas", "tau_cmd", "tau"];
@@ -80,7 +84,7 @@ pub struct DemoOutcome {
     pub csv: PathBuf,
 }
 
-/// Run the demo, write `out/demo/bench_ip.csv` and return the printed report.
+/// Run the demo, write `out/demo/bench_ip.csv` and `out/demo/ip_bench.json`, and return the printed report.
 pub fn run(out: &Path) -> anyhow::Result<String> {
     let o = simulate(out)?;
     let mut r = String::new();
@@ -122,7 +126,7 @@ pub fn run(out: &Path) -> anyhow::Result<String> {
         o.final_error_wl, o.final_error_wm
     )?;
     writeln!(r, "  peak torque {:.3} N.m (limit {} N.m)", o.peak_torque, p.torque_limit)?;
-    writeln!(r, "  wrote {}", o.csv.display())?;
+    writeln!(r, "  wrote {} and {}", o.csv.display(), o.csv.with_file_name(DESC_FILE).display())?;
     Ok(r)
 }
 
@@ -140,6 +144,12 @@ pub fn simulate(out: &Path) -> anyhow::Result<DemoOutcome> {
     let dir = out.join("demo");
     let csv = dir.join("bench_ip.csv");
     crate::cli::write_recording(r, &csv)?;
+    let json = dir.join(DESC_FILE);
+    {
+        use torsion_core::output::{add_to_manifest, write_bytes, Replace};
+        write_bytes(&json, Replace::Listed, desc.to_json().as_bytes())?;
+        add_to_manifest(&dir, &[DESC_FILE.to_string()])?;
+    }
 
     let col = |a: &str| r.series(a).with_context(|| format!("column {a}"));
     let (t, wl, wm, tau) = (r.time(), col("w_l")?, col("w_m")?, col("tau")?);

@@ -50,3 +50,22 @@ fn demo_writes_the_csv_and_the_load_speed_settles_to_the_reference() {
     demo::run(dir2.path()).unwrap();
     assert_eq!(std::fs::read_to_string(dir2.path().join("demo/bench_ip.csv")).unwrap(), text);
 }
+
+/// The description `demo` writes is the system that ran: `torsion simulate` of it (README "Other
+/// commands") reproduces the demo's CSV byte for byte.
+#[test]
+fn simulate_of_the_demo_description_writes_the_demo_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    demo::run(dir.path()).unwrap();
+    let json = dir.path().join("demo").join(demo::DESC_FILE);
+    let out = dir.path().join("sim");
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_torsion"))
+        .args(["simulate", json.to_str().unwrap(), "--t-end", &demo::T_END.to_string(), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let demo_csv = std::fs::read(dir.path().join("demo/bench_ip.csv")).unwrap();
+    let sim_csv = std::fs::read(out.join("ip_bench.csv")).unwrap();
+    assert_eq!(sim_csv, demo_csv);
+}
