@@ -24,52 +24,21 @@
 #[path = "fmi_support/mod.rs"]
 mod fmi_support;
 
-use fmi_support::{fmi_headers, root, run_python, work};
+use fmi_support::{root, run_python, work, zip_file};
 use serde_json::{json, Value};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 use torsion_core::{Error, VarType};
 use torsion_fmu::Fmu;
 
-fn zip_file(path: &Path, entries: &[(&str, &[u8])]) {
-    let mut z = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
-    for (name, bytes) in entries {
-        z.start_file(*name, zip::write::SimpleFileOptions::default()).unwrap();
-        z.write_all(bytes).unwrap();
-    }
-    z.finish().unwrap();
-}
-
-/// Build tests/fmu/{src}.c over the layer as `{id}.fmu` with tests/fmu/{src}.xml (once per process).
+/// Build tests/fmu/{src}.c over the layer as `{id}.fmu` with tests/fmu/{src}.xml.
 fn c_fmu(src: &str, id: &str) -> PathBuf {
-    let path = work().join(format!("{id}.fmu"));
-    if path.is_file() {
-        return path;
-    }
     let xml = std::fs::read_to_string(root().join(format!("tests/fmu/{src}.xml"))).unwrap();
     let token = xml.split("instantiationToken=\"").nth(1).unwrap().split('"').next().unwrap();
-    let so = work().join(format!("{id}.so"));
-    let st = Command::new("cc")
-        .args(["-shared", "-fPIC", "-O1", "-std=c99", "-Wall", "-Wextra", "-Werror"])
-        .arg(format!("-DTOKEN=\"{token}\""))
-        .arg("-I")
-        .arg(fmi_headers())
-        .arg(root().join(format!("tests/fmu/{src}.c")))
-        .arg(root().join("tests/fmu/fmi3_stubs.c"))
-        .arg("-o")
-        .arg(&so)
-        .arg("-lm")
-        .status()
-        .expect("cannot run cc (a C compiler is needed for the C FMU tests)");
-    assert!(st.success(), "cc failed on tests/fmu/{src}.c");
-    let bin = std::fs::read(&so).unwrap();
-    let tmp = work().join(format!("{id}.fmu.part"));
-    let entry = format!("binaries/{}/{id}.so", torsion_fmu::fmu::platform3());
-    zip_file(&tmp, &[("modelDescription.xml", xml.as_bytes()), (&entry, &bin)]);
-    std::fs::rename(&tmp, &path).unwrap();
-    path
+    let sources = [format!("{src}.c"), "fmi3_stubs.c".to_string()];
+    let sources: Vec<&str> = sources.iter().map(String::as_str).collect();
+    fmi_support::c_fmu(&work().join(format!("{id}.fmu")), true, &sources, &[format!("TOKEN=\"{token}\"")], id, &xml)
 }
 
 fn vanderpol() -> PathBuf {

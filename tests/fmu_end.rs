@@ -14,7 +14,6 @@
 //!   an approx one during initialization stay refused.
 
 use serde_json::{json, Value};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -22,7 +21,7 @@ use torsion_master::{InstanceDesc, Kind, Record, SystemDesc};
 
 #[path = "fmi_support/mod.rs"]
 mod fmi_support;
-use fmi_support::{fmi_headers, root, run_python, work};
+use fmi_support::{c_fmu, run_python, work, zip_file};
 
 const TOKEN: &str = "{5b1e43c2-21f0-4d3e-9a60-events00fmu}";
 
@@ -112,33 +111,9 @@ fn fmu(m: Model, v3: bool) -> PathBuf {
         Model::Vdp => ("vdp_c", "MODEL_VDP"),
     };
     let tag = format!("{id}{}", if v3 { 3 } else { 2 });
-    let so = work().join(format!("{tag}.so"));
-    let st = Command::new("cc")
-        .args(["-shared", "-fPIC", "-O1", "-std=c99", "-Wall"])
-        .arg(format!("-DFMI_VERSION={}", if v3 { 3 } else { 2 }))
-        .arg(format!("-D{define}"))
-        .arg(format!("-DTOKEN=\"{TOKEN}\""))
-        .arg("-I")
-        .arg(fmi_headers())
-        .arg(root().join("tests/fmu/events.c"))
-        .args(v3.then(|| root().join("tests/fmu/fmi3_stubs.c")))
-        .arg("-o")
-        .arg(&so)
-        .arg("-lm")
-        .status()
-        .expect("cannot run cc (a C compiler is needed for the C FMU tests)");
-    assert!(st.success(), "cc failed on tests/fmu/events.c ({tag})");
-    let bin = std::fs::read(&so).unwrap();
-    let platform = if v3 { torsion_fmu::fmu::platform3() } else { torsion_fmu::fmu::platform2().to_string() };
-    let path = work().join(format!("{tag}.fmu"));
-    let mut z = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
-    let md = model_description(m, v3);
-    for (name, bytes) in [("modelDescription.xml", md.as_bytes()), (&format!("binaries/{platform}/{id}.so")[..], &bin)]
-    {
-        z.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
-        z.write_all(bytes).unwrap();
-    }
-    z.finish().unwrap();
+    let sources: &[&str] = if v3 { &["events.c", "fmi3_stubs.c"] } else { &["events.c"] };
+    let defines = [define.to_string(), format!("TOKEN=\"{TOKEN}\"")];
+    let path = c_fmu(&work().join(format!("{tag}.fmu")), v3, sources, &defines, id, &model_description(m, v3));
     built.push((m, v3, path.clone()));
     path
 }
@@ -384,13 +359,7 @@ fn vdp_ssp(dir: &Path, fmu: &Path) -> PathBuf {
 </ssd:SystemStructureDescription>
 "#;
     let path = dir.join("vdp.ssp");
-    let mut z = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
-    let fmu = std::fs::read(fmu).unwrap();
-    for (name, bytes) in [("SystemStructure.ssd", ssd.as_bytes()), ("resources/vdp.fmu", &fmu[..])] {
-        z.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
-        z.write_all(bytes).unwrap();
-    }
-    z.finish().unwrap();
+    zip_file(&path, &[("SystemStructure.ssd", ssd.as_bytes()), ("resources/vdp.fmu", &std::fs::read(fmu).unwrap())]);
     path
 }
 
@@ -454,10 +423,7 @@ fn a_scheduled_execution_only_fmu_is_refused_naming_scheduled_execution() {
 </fmiModelDescription>
 "#
     );
-    let mut z = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
-    z.start_file("modelDescription.xml", zip::write::SimpleFileOptions::default()).unwrap();
-    z.write_all(md.as_bytes()).unwrap();
-    z.finish().unwrap();
+    zip_file(&path, &[("modelDescription.xml", md.as_bytes())]);
     let e = torsion_fmu::Fmu::open(&path).unwrap_err().to_string();
     assert!(e.contains("it offers only Scheduled Execution (<ScheduledExecution>"), "{e}");
     assert!(!e.contains("there is no <CoSimulation> element"), "{e}");

@@ -12,7 +12,6 @@
 //! The Python environment is made by tools/python-env.sh (as in tests/fmi_interop.rs).
 
 use serde_json::{json, Value};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::{Arc, OnceLock};
@@ -26,7 +25,7 @@ use torsion_master::{Coupling, Recorder, SystemBuilder};
 
 #[path = "fmi_support/mod.rs"]
 mod fmi_support;
-use fmi_support::{fmi_headers, python, root, run_python, work};
+use fmi_support::{python, root, run_python, work, zip_file};
 
 /// Export (building the FMU binary first if it cannot be found); see `fmi_support::export`.
 fn export(kind: &str, s: &Settings, out: &Path) {
@@ -39,17 +38,6 @@ fn fresh(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-/// Write a zip with the given (name, bytes) entries.
-fn zip_file(path: &Path, entries: &[(&str, &[u8])]) {
-    let f = std::fs::File::create(path).unwrap();
-    let mut z = zip::ZipWriter::new(f);
-    for (name, bytes) in entries {
-        z.start_file(*name, zip::write::SimpleFileOptions::default()).unwrap();
-        z.write_all(bytes).unwrap();
-    }
-    z.finish().unwrap();
 }
 
 // ───────────────────────────── the C FMU ─────────────────────────────
@@ -154,29 +142,9 @@ fn model_description(o: &CFmu) -> String {
 
 /// Compile tests/fmu/twomass.c and pack it as `{tag}.fmu` (modelDescription from `o`).
 fn c_fmu(tag: &str, o: &CFmu) -> PathBuf {
-    let dir = fresh(&format!("c_{tag}"));
-    let so = dir.join("twomass_c.so");
-    let st = Command::new("cc")
-        .args(["-shared", "-fPIC", "-O1", "-std=c99", "-Wall"])
-        .arg(format!("-DFMI_VERSION={}", if o.v3 { 3 } else { 2 }))
-        .arg(format!("-DTOKEN=\"{TOKEN}\""))
-        .args(o.defines.iter().map(|d| format!("-D{d}")))
-        .arg("-I")
-        .arg(fmi_headers())
-        .arg(root().join("tests/fmu/twomass.c"))
-        .args(o.v3.then(|| root().join("tests/fmu/fmi3_stubs.c")))
-        .arg("-o")
-        .arg(&so)
-        .arg("-lm")
-        .status()
-        .expect("cannot run cc (a C compiler is needed for the C FMU tests)");
-    assert!(st.success(), "cc failed on tests/fmu/twomass.c");
-    let bin = std::fs::read(&so).unwrap();
-    let md = model_description(o);
-    let platform = if o.v3 { torsion_fmu::fmu::platform3() } else { torsion_fmu::fmu::platform2().to_string() };
-    let path = work().join(format!("{tag}.fmu"));
-    zip_file(&path, &[("modelDescription.xml", md.as_bytes()), (&format!("binaries/{platform}/twomass_c.so"), &bin)]);
-    path
+    let sources: &[&str] = if o.v3 { &["twomass.c", "fmi3_stubs.c"] } else { &["twomass.c"] };
+    let defines: Vec<String> = o.defines.iter().map(|d| d.to_string()).chain([format!("TOKEN=\"{TOKEN}\"")]).collect();
+    fmi_support::c_fmu(&work().join(format!("{tag}.fmu")), o.v3, sources, &defines, "twomass_c", &model_description(o))
 }
 
 fn ip_gains(b: &BenchParams) -> (f64, f64) {

@@ -30,7 +30,7 @@ use torsion_master::SystemBuilder;
 
 #[path = "fmi_support/mod.rs"]
 mod fmi_support;
-use fmi_support::{fmi_headers, root, work};
+use fmi_support::work;
 
 const TOKEN: &str = "{5d7c2a4e-23aa-4c1e-9f00-1501a7ed0023}";
 
@@ -101,36 +101,10 @@ fn model_description(v3: bool) -> String {
 
 /// tests/fmu/twomass.c compiled as FMI 2.0 (`v3` false) or 3.0 with `defines`, packed as `<tag>.fmu`.
 fn c_fmu_v(tag: &str, v3: bool, defines: &[&str]) -> PathBuf {
-    let dir = work().join(format!("iso_{tag}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let so = dir.join("twomass_c.so");
-    let st = Command::new("cc")
-        .args(["-shared", "-fPIC", "-O1", "-std=c99", "-Wall"])
-        .arg(format!("-DFMI_VERSION={}", if v3 { 3 } else { 2 }))
-        .arg(format!("-DTOKEN=\"{TOKEN}\""))
-        .args(defines.iter().map(|d| format!("-D{d}")))
-        .arg("-I")
-        .arg(fmi_headers())
-        .arg(root().join("tests/fmu/twomass.c"))
-        .args(v3.then(|| root().join("tests/fmu/fmi3_stubs.c")))
-        .arg("-o")
-        .arg(&so)
-        .arg("-lm")
-        .status()
-        .expect("cannot run cc (a C compiler is needed for the C FMU tests)");
-    assert!(st.success(), "cc failed on tests/fmu/twomass.c with {defines:?}");
+    let sources: &[&str] = if v3 { &["twomass.c", "fmi3_stubs.c"] } else { &["twomass.c"] };
+    let defines: Vec<String> = defines.iter().map(|d| d.to_string()).chain([format!("TOKEN=\"{TOKEN}\"")]).collect();
     let path = work().join(format!("iso_{tag}.fmu"));
-    let f = std::fs::File::create(&path).unwrap();
-    let mut z = zip::ZipWriter::new(f);
-    let opt = zip::write::SimpleFileOptions::default();
-    z.start_file("modelDescription.xml", opt).unwrap();
-    std::io::Write::write_all(&mut z, model_description(v3).as_bytes()).unwrap();
-    let platform = if v3 { torsion_fmu::fmu::platform3() } else { torsion_fmu::fmu::platform2().to_string() };
-    z.start_file(format!("binaries/{platform}/twomass_c.so"), opt).unwrap();
-    std::io::Write::write_all(&mut z, &std::fs::read(&so).unwrap()).unwrap();
-    z.finish().unwrap();
-    path
+    fmi_support::c_fmu(&path, v3, sources, &defines, "twomass_c", &model_description(v3))
 }
 
 /// [`c_fmu_v`] as FMI 2.0.
@@ -472,7 +446,7 @@ fn add_fmu_options_are_checked_by_name() {
 }
 
 #[test]
-fn the_edits_of_a_script_system_share_one_host() {
+fn the_edits_of_a_script_system_start_no_host_and_its_run_one() {
     let fmu = c_fmu("edits", &[]);
     let dir = work().join("edits");
     let _ = std::fs::remove_dir_all(&dir);

@@ -22,7 +22,7 @@ use torsion_fmu::{Fmu, InstanceOptions};
 
 #[path = "fmi_support/mod.rs"]
 mod fmi_support;
-use fmi_support::{fmi_headers, root, run_python, work};
+use fmi_support::{c_fmu, run_python, work};
 
 const TOKEN: &str = "{8c4e810f-3df3-4a00-8276-176fa3c9f022}";
 
@@ -180,32 +180,8 @@ fn me_fmu(n: u32, v3: bool) -> PathBuf {
     if b.contains(&(n, v3)) {
         return path;
     }
-    let so = work().join(format!("{tag}.so"));
-    let st = Command::new("cc")
-        .args(["-shared", "-fPIC", "-O1", "-std=c99", "-Wall", "-Werror"])
-        .arg(format!("-DMODEL={n}"))
-        .arg(format!("-DFMI_VERSION={}", if v3 { 3 } else { 2 }))
-        .arg(format!("-DTOKEN=\"{TOKEN}\""))
-        .arg("-I")
-        .arg(fmi_headers())
-        .arg(root().join("tests/fmu/me_models.c"))
-        .arg("-o")
-        .arg(&so)
-        .arg("-lm")
-        .status()
-        .expect("cannot run cc (a C compiler is needed for the C FMU tests)");
-    assert!(st.success(), "cc failed on tests/fmu/me_models.c (MODEL={n})");
-    let bin = std::fs::read(&so).unwrap();
-    let platform = if v3 { torsion_fmu::fmu::platform3() } else { torsion_fmu::fmu::platform2().to_string() };
-    let f = std::fs::File::create(&path).unwrap();
-    let mut z = zip::ZipWriter::new(f);
-    let md = model_description(n, v3);
-    for (name, bytes) in [("modelDescription.xml", md.as_bytes()), (&format!("binaries/{platform}/me_model.so"), &bin)]
-    {
-        z.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
-        std::io::Write::write_all(&mut z, bytes).unwrap();
-    }
-    z.finish().unwrap();
+    let defines = [format!("MODEL={n}"), format!("TOKEN=\"{TOKEN}\"")];
+    c_fmu(&path, v3, &["me_models.c"], &defines, "me_model", &model_description(n, v3));
     b.push((n, v3));
     path
 }

@@ -1,9 +1,11 @@
-//! Helpers of the FMI interoperability tests (tests/fmi_interop.rs, tests/fmi3_interop.rs):
-//! the scratch folder, the pinned Python environment, exporting with a fallback build of the
-//! FMU binary, and the exported cases (every registered kind plus variants) with their input signals.
+//! Helpers of the FMI tests (tests/fmi_interop.rs, tests/fmi3_interop.rs and the C-FMU tests
+//! tests/fmu_*.rs, tests/fmi3_foreign.rs): the scratch folder, the pinned Python environment,
+//! exporting with a fallback build of the FMU binary, the exported cases (every registered kind
+//! plus variants) with their input signals, and the C FMUs of tests/fmu built and packed.
 #![allow(dead_code)]
 
 use serde_json::Value;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -258,4 +260,50 @@ pub fn fmi_headers() -> &'static Path {
         assert!(p.join("fmi2Functions.h").is_file(), "FMPy's headers not found at {}", p.display());
         p
     })
+}
+
+/// Write the zip `path` of `entries` (name, bytes), in that order.
+pub fn zip_file(path: &Path, entries: &[(&str, &[u8])]) {
+    let mut z = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+    for (name, bytes) in entries {
+        z.start_file(*name, zip::write::SimpleFileOptions::default()).unwrap();
+        z.write_all(bytes).unwrap();
+    }
+    z.finish().unwrap();
+}
+
+/// A C FMU of the tests: `sources` (paths under tests/fmu; FMI 3 models name tests/fmu/fmi3_stubs.c
+/// where they need it) compiled by `cc -shared` with FMPy's FMI headers, `-Wall -Wextra -Werror`,
+/// `-DFMI_VERSION=2` or `3` and `-D` each of `defines` (`NAME` or `NAME=VALUE`), into `<out>.so`,
+/// packed with `model_description` as the FMU `out` (binary `binaries/<platform>/<id>.so`; written as
+/// `<out>.part`, then renamed). Returns `out`.
+pub fn c_fmu(
+    out: &Path,
+    fmi3: bool,
+    sources: &[&str],
+    defines: &[String],
+    id: &str,
+    model_description: &str,
+) -> PathBuf {
+    let so = out.with_extension("so");
+    let st = Command::new("cc")
+        .args(["-shared", "-fPIC", "-O1", "-std=c99", "-Wall", "-Wextra", "-Werror"])
+        .arg(format!("-DFMI_VERSION={}", if fmi3 { 3 } else { 2 }))
+        .args(defines.iter().map(|d| format!("-D{d}")))
+        .arg("-I")
+        .arg(fmi_headers())
+        .args(sources.iter().map(|s| root().join("tests/fmu").join(s)))
+        .arg("-o")
+        .arg(&so)
+        .arg("-lm")
+        .status()
+        .expect("cannot run cc (a C compiler is needed for the C FMU tests)");
+    assert!(st.success(), "cc failed on tests/fmu/{sources:?} with {defines:?}");
+    let bin = std::fs::read(&so).unwrap();
+    let platform = if fmi3 { torsion_fmu::fmu::platform3() } else { torsion_fmu::fmu::platform2().to_string() };
+    let part = out.with_extension("part");
+    let entry = format!("binaries/{platform}/{id}.so");
+    zip_file(&part, &[("modelDescription.xml", model_description.as_bytes()), (&entry, &bin)]);
+    std::fs::rename(&part, out).unwrap();
+    out.to_path_buf()
 }

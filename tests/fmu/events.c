@@ -15,7 +15,7 @@
  *
  * Built by the test with `cc -shared -fPIC` against FMPy's FMI headers as FMI 2.0
  * (-DFMI_VERSION=2) or FMI 3.0 (-DFMI_VERSION=3, with tests/fmu/fmi3_stubs.c), the GUID /
- * instantiation token passed as -DTOKEN="...". */
+ * instantiation token passed as -DTOKEN="...", over the shared layer tests/fmu/cs_layer.c. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -101,6 +101,8 @@ static int set_int(Model *m, unsigned vr, int x) {
     (void)vr; return 0;
 }
 
+static int get_bool(const Model *m, unsigned vr, int *x) { (void)m; (void)vr; (void)x; return 0; }
+
 typedef struct {
     Model m;
     char name[128];
@@ -110,8 +112,12 @@ typedef struct {
 #if FMI_VERSION == 2
 #include "fmi2Functions.h"
 
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
+static int get_string(const Model *m, unsigned vr, const char **x) {
+    (void)m;
+    if (vr != 6) return 0;
+    *x = "vdp"; return 1;
+}
+
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]) {
     (void)c; (void)on; (void)n; (void)cat; return fmi2OK;
 }
@@ -126,49 +132,11 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     strncpy(s->name, name, sizeof s->name - 1);
     return s;
 }
-void fmi2FreeInstance(fmi2Component c) { free(c); }
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean td, fmi2Real tol, fmi2Real t0, fmi2Boolean sd, fmi2Real stop) {
     Model *m = &((Inst *)c)->m;
     (void)td; (void)tol; (void)sd; (void)stop; m->t = m->t0 = t0; return fmi2OK;
 }
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
-fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
-fmi2Status fmi2Reset(fmi2Component c) { defaults(&((Inst *)c)->m); return fmi2OK; }
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
-    size_t i;
-    for (i = 0; i < n; i++) if (!get_real(&((Inst *)c)->m, vr[i], &v[i])) return fmi2Error;
-    return fmi2OK;
-}
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
-    size_t i;
-    for (i = 0; i < n; i++) if (!set_real(&((Inst *)c)->m, vr[i], v[i])) return fmi2Error;
-    return fmi2OK;
-}
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]) {
-    size_t i;
-    for (i = 0; i < n; i++) if (!get_int(&((Inst *)c)->m, vr[i], &v[i])) return fmi2Error;
-    return fmi2OK;
-}
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]) {
-    size_t i;
-    for (i = 0; i < n; i++) if (!set_int(&((Inst *)c)->m, vr[i], v[i])) return fmi2Error;
-    return fmi2OK;
-}
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) {
-    (void)c; (void)vr; (void)v; return n == 0 ? fmi2OK : fmi2Error;
-}
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]) {
-    (void)c; (void)vr; (void)v; return n == 0 ? fmi2OK : fmi2Error;
-}
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]) {
-    size_t i; (void)c;
-    for (i = 0; i < n; i++) { if (vr[i] != 6) return fmi2Error; v[i] = "vdp"; }
-    return fmi2OK;
-}
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]) {
-    (void)c; (void)vr; (void)v; return n == 0 ? fmi2OK : fmi2Error;
-}
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet) {
     Model *m = &((Inst *)c)->m;
     (void)noSet;
@@ -176,36 +144,13 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     advance(m, t, h);
     return m->terminated ? fmi2Discard : fmi2OK;
 }
-fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], const fmi2Real v[]) {
-    (void)c; (void)vr; (void)n; (void)o; (void)v; return fmi2Error;
-}
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], fmi2Real v[]) {
-    (void)c; (void)vr; (void)n; (void)o; (void)v; return fmi2Error;
-}
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind k, fmi2Status *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v) {
     if (k != fmi2LastSuccessfulTime) return fmi2Discard;
     *v = ((Inst *)c)->m.t; return fmi2OK;
 }
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Integer *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v) {
     if (k != fmi2Terminated) return fmi2Discard;
     *v = ((Inst *)c)->m.terminated ? fmi2True : fmi2False; return fmi2OK;
-}
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *st) { (void)c; (void)st; return fmi2Error; }
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate st) { (void)c; (void)st; return fmi2Error; }
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *st) { (void)c; (void)st; return fmi2Error; }
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate st, size_t *n) { (void)c; (void)st; (void)n; return fmi2Error; }
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate st, fmi2Byte b[], size_t n) {
-    (void)c; (void)st; (void)b; (void)n; return fmi2Error;
-}
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *st) {
-    (void)c; (void)b; (void)n; (void)st; return fmi2Error;
-}
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu, const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real dz[]) {
-    (void)c; (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz; return fmi2Error;
 }
 #endif
 
@@ -213,7 +158,6 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 #if FMI_VERSION == 3
 #include "fmi3Functions.h"
 
-const char *fmi3GetVersion(void) { return fmi3Version; }
 fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n, const fmi3String cat[]) {
     (void)c; (void)on; (void)n; (void)cat; return fmi3OK;
 }
@@ -230,47 +174,11 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
     strncpy(s->name, name, sizeof s->name - 1);
     return s;
 }
-void fmi3FreeInstance(fmi3Instance c) { free(c); }
 fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean td, fmi3Float64 tol, fmi3Float64 t0, fmi3Boolean sd, fmi3Float64 stop) {
     Model *m = &((Inst *)c)->m;
     (void)td; (void)tol; (void)sd; (void)stop; m->t = m->t0 = t0; return fmi3OK;
 }
 fmi3Status fmi3ExitInitializationMode(fmi3Instance c) { (void)c; return fmi3OK; }
-fmi3Status fmi3Terminate(fmi3Instance c) { (void)c; return fmi3OK; }
-fmi3Status fmi3Reset(fmi3Instance c) { defaults(&((Inst *)c)->m); return fmi3OK; }
-fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Float64 v[], size_t nv) {
-    size_t i; (void)nv;
-    for (i = 0; i < n; i++) if (!get_real(&((Inst *)c)->m, vr[i], &v[i])) return fmi3Error;
-    return fmi3OK;
-}
-fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Float64 v[], size_t nv) {
-    size_t i; (void)nv;
-    for (i = 0; i < n; i++) if (!set_real(&((Inst *)c)->m, vr[i], v[i])) return fmi3Error;
-    return fmi3OK;
-}
-fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Int32 v[], size_t nv) {
-    size_t i; (void)nv;
-    for (i = 0; i < n; i++) if (!get_int(&((Inst *)c)->m, vr[i], &v[i])) return fmi3Error;
-    return fmi3OK;
-}
-fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Int32 v[], size_t nv) {
-    size_t i; (void)nv;
-    for (i = 0; i < n; i++) if (!set_int(&((Inst *)c)->m, vr[i], v[i])) return fmi3Error;
-    return fmi3OK;
-}
-#define NONE_GET(T, N) fmi3Status fmi3Get##N(fmi3Instance c, const fmi3ValueReference vr[], size_t n, T v[], size_t nv) { \
-    (void)c; (void)vr; (void)v; (void)nv; return n == 0 ? fmi3OK : fmi3Error; }
-#define NONE_SET(T, N) fmi3Status fmi3Set##N(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const T v[], size_t nv) { \
-    (void)c; (void)vr; (void)v; (void)nv; return n == 0 ? fmi3OK : fmi3Error; }
-NONE_GET(fmi3Float32, Float32) NONE_SET(fmi3Float32, Float32)
-NONE_GET(fmi3Int8, Int8) NONE_SET(fmi3Int8, Int8)
-NONE_GET(fmi3UInt8, UInt8) NONE_SET(fmi3UInt8, UInt8)
-NONE_GET(fmi3Int16, Int16) NONE_SET(fmi3Int16, Int16)
-NONE_GET(fmi3UInt16, UInt16) NONE_SET(fmi3UInt16, UInt16)
-NONE_GET(fmi3UInt32, UInt32) NONE_SET(fmi3UInt32, UInt32)
-NONE_GET(fmi3Int64, Int64) NONE_SET(fmi3Int64, Int64)
-NONE_GET(fmi3UInt64, UInt64) NONE_SET(fmi3UInt64, UInt64)
-NONE_GET(fmi3Boolean, Boolean) NONE_SET(fmi3Boolean, Boolean)
 fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean noSet, fmi3Boolean *event,
                       fmi3Boolean *term, fmi3Boolean *early, fmi3Float64 *last) {
     Model *m = &((Inst *)c)->m;
@@ -282,7 +190,6 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean 
     *last = m->t;
     return fmi3OK;
 }
-fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *st) { (void)c; (void)st; return fmi3Error; }
-fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState st) { (void)c; (void)st; return fmi3Error; }
-fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *st) { (void)c; (void)st; return fmi3Error; }
 #endif
+
+#include "cs_layer.c"

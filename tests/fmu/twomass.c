@@ -4,7 +4,8 @@
  *
  * Built by the test with `cc -shared -fPIC` against FMPy's FMI headers as FMI 2.0
  * (-DFMI_VERSION=2) or FMI 3.0 (-DFMI_VERSION=3), with the GUID / instantiation
- * token passed as -DTOKEN="...". Faults for the bad-FMU tests:
+ * token passed as -DTOKEN="...", over the shared layer tests/fmu/cs_layer.c
+ * (the FMU state is a copy of the model). Faults for the bad-FMU tests:
  *   -DFAULT_NULL   instantiate logs a message and returns NULL;
  *   -DOMIT_DOSTEP  the doStep function is not compiled in;
  *   parameter fail_at: doStep returns Error (with a log message) once t >= fail_at;
@@ -87,13 +88,13 @@ static void defaults(Model *m) {
 
 static double tau_s(const Model *m) { return m->Ks * (m->pm - m->pl) + m->bs * (m->wm - m->wl); }
 
-static double get_real(const Model *m, unsigned vr, int *ok) {
-    *ok = 1;
+static int get_real(const Model *m, unsigned vr, double *x) {
     switch (vr) {
-    case 0: return m->Jm; case 1: return m->Jl; case 2: return m->Ks; case 3: return m->bs;
-    case 5: return m->fail_at; case 6: return m->tau; case 7: return m->wm; case 8: return m->pm;
-    case 9: return m->wl; case 10: return m->pl; case 11: return tau_s(m); case 12: return m->tau * m->wm;
-    default: *ok = 0; return 0.0;
+    case 0: *x = m->Jm; return 1; case 1: *x = m->Jl; return 1; case 2: *x = m->Ks; return 1;
+    case 3: *x = m->bs; return 1; case 5: *x = m->fail_at; return 1; case 6: *x = m->tau; return 1;
+    case 7: *x = m->wm; return 1; case 8: *x = m->pm; return 1; case 9: *x = m->wl; return 1;
+    case 10: *x = m->pl; return 1; case 11: *x = tau_s(m); return 1; case 12: *x = m->tau * m->wm; return 1;
+    default: return 0;
     }
 }
 
@@ -103,6 +104,19 @@ static int set_real(Model *m, unsigned vr, double x) {
     case 3: m->bs = x; return 1; case 5: m->fail_at = x; return 1; case 6: m->tau = x; return 1;
     default: return 0;
     }
+}
+
+static int get_int(const Model *m, unsigned vr, int *x) {
+    if (vr != 4) return 0;
+    *x = m->n_sub; return 1;
+}
+static int set_int(Model *m, unsigned vr, int x) {
+    if (vr != 4) return 0;
+    m->n_sub = x; return 1;
+}
+static int get_bool(const Model *m, unsigned vr, int *x) {
+    if (vr != 13) return 0;
+    *x = fabs(m->wm) > 0.0; return 1;
 }
 
 #ifndef OMIT_DOSTEP
@@ -123,13 +137,17 @@ static void step(Model *m, double h) {
 #if FMI_VERSION == 2
 #include "fmi2Functions.h"
 
+static int get_string(const Model *m, unsigned vr, const char **x) {
+    (void)m;
+    if (vr != 14) return 0;
+    *x = "plant"; return 1;
+}
+
 static void say(Inst *s, fmi2Status st, const char *msg) {
     const fmi2CallbackFunctions *cb = (const fmi2CallbackFunctions *)s->cb;
     if (cb && cb->logger) cb->logger(cb->componentEnvironment, s->name, st, st == fmi2OK ? "logAll" : "logStatusError", "%s", msg);
 }
 
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]) {
     (void)n; (void)cat; ((Inst *)c)->logging = on; return fmi2OK;
 }
@@ -157,54 +175,13 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     return s;
 }
 
-void fmi2FreeInstance(fmi2Component c) { free(c); }
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean td, fmi2Real tol, fmi2Real t0, fmi2Boolean sd, fmi2Real stop) {
     (void)td; (void)tol; (void)sd; (void)stop; ((Inst *)c)->m.t = t0; return fmi2OK;
 }
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     Inst *s = (Inst *)c;
     if (s->m.n_sub < 1) { say(s, fmi2Error, "n_sub must be >= 1"); return fmi2Error; }
     return fmi2OK;
-}
-fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
-fmi2Status fmi2Reset(fmi2Component c) { defaults(&((Inst *)c)->m); return fmi2OK; }
-
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
-    size_t i; int ok;
-    for (i = 0; i < n; i++) { v[i] = get_real(&((Inst *)c)->m, vr[i], &ok); if (!ok) return fmi2Error; }
-    return fmi2OK;
-}
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
-    size_t i;
-    for (i = 0; i < n; i++) if (!set_real(&((Inst *)c)->m, vr[i], v[i])) return fmi2Error;
-    return fmi2OK;
-}
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]) {
-    size_t i;
-    for (i = 0; i < n; i++) { if (vr[i] != 4) return fmi2Error; v[i] = ((Inst *)c)->m.n_sub; }
-    return fmi2OK;
-}
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]) {
-    size_t i;
-    for (i = 0; i < n; i++) { if (vr[i] != 4) return fmi2Error; ((Inst *)c)->m.n_sub = v[i]; }
-    return fmi2OK;
-}
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) {
-    size_t i;
-    for (i = 0; i < n; i++) { if (vr[i] != 13) return fmi2Error; v[i] = fabs(((Inst *)c)->m.wm) > 0.0; }
-    return fmi2OK;
-}
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]) {
-    (void)c; (void)vr; (void)v; return n == 0 ? fmi2OK : fmi2Error;
-}
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]) {
-    size_t i; (void)c;
-    for (i = 0; i < n; i++) { if (vr[i] != 14) return fmi2Error; v[i] = "plant"; }
-    return fmi2OK;
-}
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]) {
-    (void)c; (void)vr; (void)v; return n == 0 ? fmi2OK : fmi2Error;
 }
 
 #ifndef OMIT_DOSTEP
@@ -228,39 +205,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     return fmi2OK;
 }
 #endif
-fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], const fmi2Real v[]) {
-    (void)c; (void)vr; (void)n; (void)o; (void)v; return fmi2Error;
-}
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], fmi2Real v[]) {
-    (void)c; (void)vr; (void)n; (void)o; (void)v; return fmi2Error;
-}
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind k, fmi2Status *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Integer *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
-
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *st) {
-    Model *m = (Model *)malloc(sizeof(Model));
-    if (!m) return fmi2Error;
-    *m = ((Inst *)c)->m; *st = m; return fmi2OK;
-}
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate st) { ((Inst *)c)->m = *(Model *)st; return fmi2OK; }
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *st) { (void)c; free(*st); *st = NULL; return fmi2OK; }
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate st, size_t *n) { (void)c; (void)st; *n = sizeof(Model); return fmi2OK; }
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate st, fmi2Byte b[], size_t n) {
-    (void)c; if (n != sizeof(Model)) return fmi2Error; memcpy(b, st, n); return fmi2OK;
-}
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *st) {
-    Model *m; (void)c;
-    if (n != sizeof(Model)) return fmi2Error;
-    m = (Model *)malloc(sizeof(Model)); if (!m) return fmi2Error;
-    memcpy(m, b, n); *st = m; return fmi2OK;
-}
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu, const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real dz[]) {
-    (void)c; (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz; return fmi2Error;
-}
 #endif
 
 /* ───────────────────────────── FMI 3.0 ───────────────────────────── */
@@ -271,7 +217,6 @@ static void say3(Inst *s, fmi3Status st, const char *msg) {
     if (s->log3) ((fmi3LogMessageCallback)s->log3)(s->env, st, st == fmi3OK ? "logEvents" : "logStatusError", msg);
 }
 
-const char *fmi3GetVersion(void) { return fmi3Version; }
 fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n, const fmi3String cat[]) {
     (void)n; (void)cat; ((Inst *)c)->logging = on; return fmi3OK;
 }
@@ -297,7 +242,6 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
     if (logging) say3(s, fmi3OK, "instantiated");
     return s;
 }
-void fmi3FreeInstance(fmi3Instance c) { free(c); }
 fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean td, fmi3Float64 tol, fmi3Float64 t0, fmi3Boolean sd, fmi3Float64 stop) {
     (void)td; (void)tol; (void)sd; (void)stop; ((Inst *)c)->m.t = t0; return fmi3OK;
 }
@@ -306,47 +250,6 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
     if (s->m.n_sub < 1) { say3(s, fmi3Error, "n_sub must be >= 1"); return fmi3Error; }
     return fmi3OK;
 }
-fmi3Status fmi3Terminate(fmi3Instance c) { (void)c; return fmi3OK; }
-fmi3Status fmi3Reset(fmi3Instance c) { defaults(&((Inst *)c)->m); return fmi3OK; }
-
-fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Float64 v[], size_t nv) {
-    size_t i; int ok; (void)nv;
-    for (i = 0; i < n; i++) { v[i] = get_real(&((Inst *)c)->m, vr[i], &ok); if (!ok) return fmi3Error; }
-    return fmi3OK;
-}
-fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Float64 v[], size_t nv) {
-    size_t i; (void)nv;
-    for (i = 0; i < n; i++) if (!set_real(&((Inst *)c)->m, vr[i], v[i])) return fmi3Error;
-    return fmi3OK;
-}
-fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Int32 v[], size_t nv) {
-    size_t i; (void)nv;
-    for (i = 0; i < n; i++) { if (vr[i] != 4) return fmi3Error; v[i] = ((Inst *)c)->m.n_sub; }
-    return fmi3OK;
-}
-fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Int32 v[], size_t nv) {
-    size_t i; (void)nv;
-    for (i = 0; i < n; i++) { if (vr[i] != 4) return fmi3Error; ((Inst *)c)->m.n_sub = v[i]; }
-    return fmi3OK;
-}
-fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Boolean v[], size_t nv) {
-    size_t i; (void)nv;
-    for (i = 0; i < n; i++) { if (vr[i] != 13) return fmi3Error; v[i] = fabs(((Inst *)c)->m.wm) > 0.0; }
-    return fmi3OK;
-}
-#define NONE_GET(T, N) fmi3Status fmi3Get##N(fmi3Instance c, const fmi3ValueReference vr[], size_t n, T v[], size_t nv) { \
-    (void)c; (void)vr; (void)v; (void)nv; return n == 0 ? fmi3OK : fmi3Error; }
-#define NONE_SET(T, N) fmi3Status fmi3Set##N(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const T v[], size_t nv) { \
-    (void)c; (void)vr; (void)v; (void)nv; return n == 0 ? fmi3OK : fmi3Error; }
-NONE_GET(fmi3Float32, Float32) NONE_SET(fmi3Float32, Float32)
-NONE_GET(fmi3Int8, Int8) NONE_SET(fmi3Int8, Int8)
-NONE_GET(fmi3UInt8, UInt8) NONE_SET(fmi3UInt8, UInt8)
-NONE_GET(fmi3Int16, Int16) NONE_SET(fmi3Int16, Int16)
-NONE_GET(fmi3UInt16, UInt16) NONE_SET(fmi3UInt16, UInt16)
-NONE_GET(fmi3UInt32, UInt32) NONE_SET(fmi3UInt32, UInt32)
-NONE_GET(fmi3Int64, Int64) NONE_SET(fmi3Int64, Int64)
-NONE_GET(fmi3UInt64, UInt64) NONE_SET(fmi3UInt64, UInt64)
-NONE_SET(fmi3Boolean, Boolean)
 
 #ifndef OMIT_DOSTEP
 fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean noSet, fmi3Boolean *event,
@@ -364,11 +267,7 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean 
 }
 #endif
 
-fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *st) {
-    Model *m = (Model *)malloc(sizeof(Model));
-    if (!m) return fmi3Error;
-    *m = ((Inst *)c)->m; *st = m; return fmi3OK;
-}
-fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState st) { ((Inst *)c)->m = *(Model *)st; return fmi3OK; }
-fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *st) { (void)c; free(*st); *st = NULL; return fmi3OK; }
 #endif
+
+#define FMU_STATE_COPY
+#include "cs_layer.c"
