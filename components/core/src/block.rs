@@ -32,7 +32,8 @@ use crate::spec::BlockSpec;
 ///    be called several times at the same `t`.
 /// 6. [`Block::do_step`]`(t, h)` advances the state from `t` to `t + h` with the
 ///    inputs held at their values in `v` (zero-order hold) and writes the
-///    state-only outputs at `t + h`.
+///    state-only outputs at `t + h`; a master may make it in two calls instead,
+///    [`Block::post_step`] then [`Block::finish_step`], with other blocks' steps between.
 /// 7. terminate / reset are handled by the instance (a reset goes back to 1).
 ///
 /// # Errors
@@ -64,6 +65,24 @@ pub trait Block: Send {
     /// (an FMU's request) writes every output and returns [`BlockError::Terminated`]:
     /// the step is complete and the master's run ends at its end.
     fn do_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<(), BlockError>;
+
+    /// The first half of a two-phase [`Block::do_step`]`(t, h)`: a block whose step runs
+    /// elsewhere (an FMU in a host process) may only *post* it, reading its inputs from `v`,
+    /// and return `Ok(true)`; the step is then complete only after [`Block::finish_step`],
+    /// which writes the outputs into `v`. A master posts the steps of all instances of a
+    /// base step before it finishes any (they are independent), so that the posted steps of
+    /// the FMUs of one host travel in one exchange. `Ok(false)`: the step is complete, as
+    /// after `do_step` (the default does the whole `do_step`). Errors as of `do_step`.
+    fn post_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<bool, BlockError> {
+        self.do_step(t, h, v).map(|()| false)
+    }
+
+    /// Complete the step posted by [`Block::post_step`] (called once after each `Ok(true)`,
+    /// before any other call): write its outputs into `v`; its error, if it failed (naming
+    /// the call that failed, as `do_step`'s would). The default does nothing.
+    fn finish_step(&mut self, _v: &mut [f64]) -> Result<(), BlockError> {
+        Ok(())
+    }
 
     /// Sample time of a sampled block (controllers, encoders), known after
     /// [`Block::configure`]. `None` for blocks that accept any step.

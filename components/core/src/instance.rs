@@ -4,7 +4,8 @@
 //! reference with causality, type, range and phase checks, lazy evaluation of
 //! direct-feedthrough outputs, and state snapshots. The FMI export layer sits on
 //! top of it; the master uses its unchecked fast path ([`Instance::parts`],
-//! [`Instance::do_step_unchecked`]) in the step loop after checking everything
+//! [`Instance::do_step_unchecked`], the two-phase [`Instance::post_step_unchecked`] and
+//! [`Instance::finish_step_unchecked`]) in the step loop after checking everything
 //! once when the system is built.
 //!
 //! ```text
@@ -164,6 +165,36 @@ impl Instance {
     #[inline]
     pub fn do_step_unchecked(&mut self, t: f64, h: f64, t_end: f64) -> Result<(), Error> {
         match self.block.do_step(t, h, &mut self.values) {
+            Ok(()) => {
+                self.time = t_end;
+                Ok(())
+            }
+            Err(e) => Err(self.failed_step(t, t_end, e)),
+        }
+    }
+
+    /// The first half of a two-phase [`Instance::do_step_unchecked`] ([`Block::post_step`]):
+    /// `Ok(false)` when the step is complete (then as `do_step_unchecked`), `Ok(true)` when
+    /// it was only posted: the instance stays at `t` until [`Instance::finish_step_unchecked`],
+    /// which must come next for this instance. Errors as of `do_step_unchecked`.
+    #[inline]
+    pub fn post_step_unchecked(&mut self, t: f64, h: f64, t_end: f64) -> Result<bool, Error> {
+        match self.block.post_step(t, h, &mut self.values) {
+            Ok(posted) => {
+                if !posted {
+                    self.time = t_end;
+                }
+                Ok(posted)
+            }
+            Err(e) => Err(self.failed_step(t, t_end, e)),
+        }
+    }
+
+    /// Complete a step from `t` posted by [`Instance::post_step_unchecked`]; time, phase
+    /// and errors then as after [`Instance::do_step_unchecked`]`(t, _, t_end)`.
+    #[inline]
+    pub fn finish_step_unchecked(&mut self, t: f64, t_end: f64) -> Result<(), Error> {
+        match self.block.finish_step(&mut self.values) {
             Ok(()) => {
                 self.time = t_end;
                 Ok(())

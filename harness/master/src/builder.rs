@@ -255,6 +255,7 @@ impl SystemBuilder {
             Coupling::GaussSeidel => Vec::new(),
         };
         let gs_ops = sched.ops(&info.iter().map(|f| f.rate).collect::<Vec<_>>());
+        let n_posted = insts.len();
         let core = Core {
             insts,
             names,
@@ -272,6 +273,7 @@ impl SystemBuilder {
             t0,
             k: 0,
             end: None,
+            posted: Vec::with_capacity(n_posted),
         };
         let mut sys = System { core, observers, manipulators, id, failed: None, terminated: false, ended: None };
         sys.start()?;

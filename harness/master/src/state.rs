@@ -70,6 +70,8 @@ pub(crate) struct Core {
     pub k: u64,
     /// An instance ended the simulation; the run ends at step `end.step`.
     pub end: Option<crate::system::Ended>,
+    /// Scratch of `do_steps`: the instances whose step of this base step is posted, not finished.
+    pub posted: Vec<u32>,
 }
 
 /// Where a non-finite value was found.

@@ -79,38 +79,69 @@ impl Core {
         }
     }
 
-    /// `do_step(t_k, m·h)` of every instance active at `k`. A slow instance's
-    /// new outputs and locals are kept in `pending` and its held values stay
-    /// visible until the end of its macro step.
+    /// `do_step(t_k, m·h)` of every instance active at `k`, in two phases: every step is
+    /// posted ([`Instance::post_step_unchecked`]; a native block completes it there), then
+    /// the posted ones are finished in instance order (the isolated FMUs of one host make
+    /// one exchange for all their steps). A slow instance's new outputs and locals are kept
+    /// in `pending` and its held values stay visible until the end of its macro step. The
+    /// error is the first in instance order; the steps posted before it are finished first.
     pub(crate) fn do_steps(&mut self, k: u64) -> Result<(), Error> {
         let (t, t1) = (self.time_at(k), self.time_at(k + 1));
         let h = self.h;
-        let Core { insts, info, outs, held, pending, t0, end, .. } = self;
-        for (inst, inf) in insts.iter_mut().zip(info.iter()) {
+        let Core { insts, info, outs, held, pending, t0, end, posted, .. } = self;
+        let t_end = |m: u32| *t0 + ((k + m as u64) as i64 as f64) * h;
+        posted.clear();
+        let mut failed = None;
+        for (i, (inst, inf)) in insts.iter_mut().zip(info.iter()).enumerate() {
             let m = inf.rate;
-            if m == 1 {
-                if let Err(e) = inst.do_step_unchecked(t, h, t1) {
-                    ending(e, inst, inf, k + 1, t1, end)?;
-                }
+            let r = if m == 1 {
+                inst.post_step_unchecked(t, h, t1)
             } else if k % m as u64 == 0 {
                 let r = inf.outs.0 as usize..inf.outs.1 as usize;
-                let idx = &outs[r.clone()];
                 let v = inst.parts().1;
-                for (x, &j) in held[r.clone()].iter_mut().zip(idx) {
+                for (x, &j) in held[r.clone()].iter_mut().zip(&outs[r]) {
                     *x = v[j as usize];
                 }
-                let t_end = *t0 + ((k + m as u64) as i64 as f64) * h;
-                if let Err(e) = inst.do_step_unchecked(t, m as f64 * h, t_end) {
-                    ending(e, inst, inf, k + m as u64, t_end, end)?;
+                inst.post_step_unchecked(t, m as f64 * h, t_end(m))
+            } else {
+                continue;
+            };
+            let done = match r {
+                Ok(true) => {
+                    posted.push(i as u32);
+                    continue;
                 }
-                let v = inst.parts().1;
-                for ((p, x), &j) in pending[r.clone()].iter_mut().zip(&held[r]).zip(idx) {
-                    *p = v[j as usize];
-                    v[j as usize] = *x;
+                Ok(false) => Ok(()),
+                Err(e) => ending(e, inst, inf, k + m as u64, if m == 1 { t1 } else { t_end(m) }, end),
+            };
+            match done {
+                Ok(()) if m != 1 => keep_pending(inst, inf, outs, held, pending),
+                Ok(()) => {}
+                Err(e) => {
+                    failed = Some(e);
+                    break;
                 }
             }
         }
-        Ok(())
+        let mut first = None;
+        for &i in posted.iter() {
+            let (inst, inf) = (&mut insts[i as usize], &info[i as usize]);
+            let m = inf.rate;
+            let te = if m == 1 { t1 } else { t_end(m) };
+            let r = inst.finish_step_unchecked(t, te).or_else(|e| ending(e, inst, inf, k + m as u64, te, end));
+            match r {
+                Ok(()) if m != 1 => keep_pending(inst, inf, outs, held, pending),
+                Ok(()) => {}
+                Err(e) => {
+                    first.get_or_insert(e);
+                }
+            }
+        }
+        // The posted instances come before the one whose post failed.
+        match first.or(failed) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
     }
 
     /// Publish the pending outputs of slow instances whose macro step ends at `k`.
@@ -152,6 +183,18 @@ impl Core {
             }
         }
         Ok(())
+    }
+}
+
+/// After the step of slow instance `inst`: its new outputs and locals go to `pending`, its
+/// held (pre-step) values back into its value vector.
+#[inline]
+fn keep_pending(inst: &mut Instance, inf: &InstInfo, outs: &[u32], held: &[f64], pending: &mut [f64]) {
+    let r = inf.outs.0 as usize..inf.outs.1 as usize;
+    let v = inst.parts().1;
+    for ((p, x), &j) in pending[r.clone()].iter_mut().zip(&held[r.clone()]).zip(&outs[r]) {
+        *p = v[j as usize];
+        v[j as usize] = *x;
     }
 }
 

@@ -24,6 +24,7 @@ mod recorder;
 mod scale;
 mod snapshot;
 mod time;
+mod two_phase;
 
 use crate::*;
 use std::sync::{Arc, LazyLock, Mutex};
