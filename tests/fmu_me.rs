@@ -705,7 +705,7 @@ fn ssp_export_and_import_carry_the_model_exchange_options() {
     let (jp, rp) = (work().join("me_ssp_job.json"), work().join("me_ssp_result.json"));
     std::fs::write(&jp, serde_json::to_vec(&job).unwrap()).unwrap();
     let out = Command::new(fmi_support::python())
-        .arg(root().join("harness/ssp/tests/python/ssp_check.py"))
+        .arg(fmi_support::root().join("harness/ssp/tests/python/ssp_check.py"))
         .args([&jp, &rp])
         .output()
         .unwrap();
