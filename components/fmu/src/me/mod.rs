@@ -50,7 +50,7 @@ use crate::fmu::{Fmu, InstanceOptions};
 use crate::model::ValueKind;
 use crate::FmuError;
 use std::cell::RefCell;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, MutexGuard};
 use torsion_core::log::{Level, LogRecord};
 use torsion_core::{Block, BlockError, BlockSpec, Causality, Variability};
 
@@ -220,7 +220,8 @@ pub(crate) struct Continuous {
 pub struct MeBlock {
     fmu: Arc<Fmu>,
     name: String,
-    raw: RefCell<RawInstance>,
+    /// The instance, shared with the running solver's operators.
+    raw: Arc<Mutex<RawInstance>>,
     opts: SolverOptions,
     stepping: bool,
     failed: bool,
@@ -235,8 +236,8 @@ pub struct MeBlock {
     buf: Vec<f64>,
     nominals: Vec<f64>,
     cont: Continuous,
-    /// The solver's state to continue from; `None`: restart at the next step.
-    solver: Option<solve::Saved>,
+    /// The solver to continue with, or the state to start one from.
+    solver: solve::Solver,
     /// Solver states of snapshots (a snapshot refers to one by index).
     kept: RefCell<Vec<Option<solve::Saved>>>,
     stats: MeStats,
@@ -284,17 +285,23 @@ impl Fmu {
             },
             nominals,
             needs_step_call,
-            solver: None,
+            solver: solve::Solver::Restart,
             kept: RefCell::new(Vec::new()),
             stats: MeStats::default(),
             opts: *solver,
             stepping: false,
             failed: false,
             name: name.to_string(),
-            raw: RefCell::new(raw),
+            raw: Arc::new(Mutex::new(raw)),
             fmu: self.clone(),
         })
     }
+}
+
+/// The instance (a poisoned lock still holds a usable instance: the panicking call is reported
+/// by its own result).
+fn guard(m: &Mutex<RawInstance>) -> MutexGuard<'_, RawInstance> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 fn lock(l: &Option<std::sync::Mutex<()>>) -> Option<std::sync::MutexGuard<'_, ()>> {
@@ -341,7 +348,7 @@ impl MeBlock {
 
     fn error(&self, s: Stop, t: f64) -> BlockError {
         let model = self.fmu.model_name();
-        let last = self.raw.borrow().log().last_message();
+        let last = guard(&self.raw).log().last_message();
         BlockError::Other(match s {
             Stop::Call(f) => format!("FMU {model}: {} {} at t = {t} s; last log message: {last}", f.function, f.outcome),
             Stop::Terminate(te) => format!(
@@ -372,7 +379,7 @@ impl MeBlock {
         if self.sent.as_ref() == Some(&now) {
             return Ok(false);
         }
-        send(self.raw.get_mut(), &self.inputs, v, &mut self.buf)?;
+        send(&mut guard(&self.raw), &self.inputs, v, &mut self.buf)?;
         self.sent = Some(now);
         Ok(true)
     }
@@ -437,14 +444,14 @@ impl Block for MeBlock {
             return Ok(());
         }
         let _g = lock(&self.fmu.call_lock);
-        let r = send(self.raw.get_mut(), &self.tunables, v, &mut self.buf);
+        let r = send(&mut guard(&self.raw), &self.tunables, v, &mut self.buf);
         drop(_g);
         if let Err(f) = r {
             self.failed = true;
             return Err(self.error(Stop::Call(f), self.cont.t));
         }
         // A tunable parameter may change the right-hand side: the solver restarts.
-        self.solver = None;
+        self.solver = solve::Solver::Restart;
         Ok(())
     }
 
@@ -455,7 +462,8 @@ impl Block for MeBlock {
         let rows: Vec<usize> =
             self.settable.iter().copied().filter(|&i| map[i].has_start || v[i] != spec.vars[i].start).collect();
         let sets = group(&self.fmu, rows.into_iter());
-        let raw = self.raw.get_mut();
+        let mut held = guard(&self.raw);
+        let raw = &mut *held;
         self.cont.t = t0;
         let r = (|| {
             if self.stepping || self.failed {
@@ -469,6 +477,7 @@ impl Block for MeBlock {
             fetch(raw, &self.outs, v, &mut self.buf)?;
             Ok(())
         })();
+        drop(held);
         drop(_g);
         if let Err(s) = r {
             self.failed = true;
@@ -476,7 +485,7 @@ impl Block for MeBlock {
         }
         self.stepping = true;
         self.failed = false;
-        self.solver = None;
+        self.solver = solve::Solver::Restart;
         self.stats = MeStats::default();
         self.sent = Some(self.input_rows.iter().map(|&i| v[i].to_bits()).collect());
         Ok(())
@@ -488,7 +497,7 @@ impl Block for MeBlock {
         }
         let fmu = self.fmu.clone();
         let _g = lock(&fmu.call_lock);
-        let r = self.push_inputs(v).and_then(|_| fetch(self.raw.get_mut(), &self.outs, v, &mut self.buf));
+        let r = self.push_inputs(v).and_then(|_| fetch(&mut guard(&self.raw), &self.outs, v, &mut self.buf));
         drop(_g);
         r.map_err(|f| {
             self.failed = true;
@@ -506,7 +515,6 @@ impl Block for MeBlock {
         let fmu = self.fmu.clone();
         let _g = lock(&fmu.call_lock);
         let r = self.push_inputs(v).map_err(Stop::from).and_then(|_| {
-            let raw = self.raw.get_mut();
             let ctx = solve::Ctx {
                 opts: &self.opts,
                 needs_step_call: self.needs_step_call,
@@ -514,13 +522,13 @@ impl Block for MeBlock {
                 stats: &mut self.stats,
                 saved: &mut self.solver,
             };
-            solve::advance(raw, &mut self.cont, ctx, t + h)?;
-            fetch(raw, &self.outs, v, &mut self.buf)?;
+            solve::advance(&self.raw, &mut self.cont, ctx, t + h)?;
+            fetch(&mut guard(&self.raw), &self.outs, v, &mut self.buf)?;
             Ok(())
         });
         if let Err(Stop::Terminate(te)) = r {
             // A clean end (BlockError::Terminated): the outputs at the time the FMU stopped.
-            let fetched = fetch(self.raw.get_mut(), &self.outs, v, &mut self.buf);
+            let fetched = fetch(&mut guard(&self.raw), &self.outs, v, &mut self.buf);
             drop(_g);
             self.failed = true;
             return Err(match fetched {
@@ -555,7 +563,8 @@ impl Block for MeBlock {
         out.extend_from_slice(&self.cont.x);
         let mut kept = self.kept.borrow_mut();
         let limit = self.kept_limit();
-        if self.solver.is_none() {
+        let saved = self.solver.saved();
+        if saved.is_none() {
             // The next step restarts the solver anyway: nothing to keep.
             out.push(f64::NAN);
         } else if kept.len() >= limit {
@@ -570,7 +579,7 @@ impl Block for MeBlock {
                 kept.len()
             )));
         } else {
-            kept.push(self.solver.clone());
+            kept.push(saved);
             out.push((kept.len() - 1) as f64);
         }
         drop(kept);
@@ -580,7 +589,7 @@ impl Block for MeBlock {
         }
         let fmu = self.fmu.clone();
         let _g = lock(&fmu.call_lock);
-        let raw = self.raw.get_mut();
+        let mut raw = guard(&self.raw);
         let r = if raw.can_serialize() {
             raw.state_bytes().map(|b| {
                 out.push(1.0);
@@ -597,6 +606,7 @@ impl Block for MeBlock {
                 out.push(i as f64);
             })
         };
+        drop(raw);
         r.map_err(|f| self.error(Stop::Call(f), self.cont.t))
     }
 
@@ -627,11 +637,11 @@ impl Block for MeBlock {
                 let mut bytes: Vec<u8> = tail[2..].iter().flat_map(|&x| (x as u32).to_le_bytes()).collect();
                 bytes.truncate(len);
                 let _g = lock(&self.fmu.call_lock);
-                self.raw.get_mut().set_state_bytes(&bytes)
+                guard(&self.raw).set_state_bytes(&bytes)
             }
             (2.0, Some(i)) => {
                 let _g = lock(&self.fmu.call_lock);
-                self.raw.get_mut().restore_kept(i as usize)
+                guard(&self.raw).restore_kept(i as usize)
             }
             _ => return Err(bad()),
         };
@@ -644,24 +654,22 @@ impl Block for MeBlock {
         self.cont.t = s[1];
         self.cont.next_event = Some(s[2]).filter(|x| !x.is_nan());
         self.cont.x.copy_from_slice(&s[4..4 + n]);
-        self.solver = solver;
+        self.solver = solver.map_or(solve::Solver::Restart, solve::Solver::From);
         self.sent = None;
         let _g = lock(&self.fmu.call_lock);
-        let raw = self.raw.get_mut();
-        let r = (|| {
-            raw.get_event_indicators(&mut self.cont.z)?;
-            Ok::<(), Failure>(())
-        })();
+        let r = guard(&self.raw).get_event_indicators(&mut self.cont.z);
         r.map_err(|f| self.error(Stop::Call(f), s[1]))
     }
 }
 
 impl Drop for MeBlock {
     fn drop(&mut self) {
+        // The running solver's operators share the instance: the block is its one owner again.
+        self.solver = solve::Solver::Restart;
         let _g = lock(&self.fmu.call_lock);
         if self.stepping {
-            if let Err(f) = self.raw.get_mut().terminate() {
-                let raw = self.raw.get_mut();
+            let mut raw = guard(&self.raw);
+            if let Err(f) = raw.terminate() {
                 raw.log().sink.record(LogRecord {
                     instance: self.name.clone(),
                     category: "torsion".into(),
