@@ -335,13 +335,14 @@ impl OdeEquations for FmuEqn {
 
 type Problem = OdeSolverProblem<FmuEqn>;
 
-/// The running method, borrowing its problem.
-pub(crate) enum Method2<'a> {
+/// The running method, borrowing its problem (on the heap inside [`Live`]).
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum Running<'a> {
     Bdf(Bdf<'a, FmuEqn, LS>),
     Rk(ExplicitRk<'a, FmuEqn>),
 }
 
-type MethodOf<'a> = Method2<'a>;
+type MethodOf<'a> = Running<'a>;
 
 self_cell::self_cell!(
     /// One diffsol solver kept across communication intervals with the problem it borrows
@@ -357,14 +358,14 @@ impl Live {
     /// The solver's state, for a snapshot.
     pub(crate) fn saved(&self) -> Saved {
         self.with_dependent(|_, m| match m {
-            Method2::Bdf(s) => Saved::Bdf(s.state_clone()),
-            Method2::Rk(s) => Saved::Rk(s.state_clone()),
+            Running::Bdf(s) => Saved::Bdf(s.state_clone()),
+            Running::Rk(s) => Saved::Rk(s.state_clone()),
         })
     }
     fn steps(&self) -> usize {
         self.with_dependent(|_, m| match m {
-            Method2::Bdf(s) => s.get_statistics().number_of_steps,
-            Method2::Rk(s) => s.get_statistics().number_of_steps,
+            Running::Bdf(s) => s.get_statistics().number_of_steps,
+            Running::Rk(s) => s.get_statistics().number_of_steps,
         })
     }
 }
@@ -381,6 +382,7 @@ pub const MAX_STEPS_PER_INTERVAL: usize = 5000;
 /// interval on a 0.05 s grid), and its global error on the oscillator is then 70× the
 /// tolerance (docs/fmi.md, "Accuracy"), beyond the 10× the tests hold.
 #[derive(Default)]
+#[allow(clippy::large_enum_variant)] // one per instance; `Saved` as the state kept before
 pub(crate) enum Solver {
     /// Restart at the next step.
     #[default]
@@ -421,8 +423,8 @@ fn integrate(raw: &Arc<Mutex<RawInstance>>, cont: &mut Continuous, ctx: &mut Ctx
                 aux: Mutex::new(Aux { failure: None, evals: 0, base: (f64::NAN, Vec::new(), Vec::new()) }),
                 nx,
                 nz,
-                x0: V::from_slice(&cont.x, ctx0.clone()),
-                p: V::zeros(0, ctx0.clone()),
+                x0: V::from_slice(&cont.x, ctx0),
+                p: V::zeros(0, ctx0),
                 ctx: ctx0,
             };
             let mut problem = OdeBuilder::<M>::new()
@@ -434,21 +436,21 @@ fn integrate(raw: &Arc<Mutex<RawInstance>>, cont: &mut Continuous, ctx: &mut Ctx
             // diffsol counts the steps of a solver's life; the bound is per interval (Drive).
             problem.ode_options.max_number_timesteps = usize::MAX;
             let method = ctx.opts.method;
-            let l = Live::try_new(problem, |p| -> Result<Method2<'_>, diffsol::error::DiffsolError> {
+            let l = Live::try_new(problem, |p| -> Result<Running<'_>, diffsol::error::DiffsolError> {
                 Ok(match (method, saved) {
                     (Method::Bdf, s) => {
                         let state = match s {
                             Some(Saved::Bdf(s)) => s,
                             _ => p.bdf_state::<LS>()?,
                         };
-                        Method2::Bdf(p.bdf_solver::<LS>(state)?)
+                        Running::Bdf(p.bdf_solver::<LS>(state)?)
                     }
                     (Method::Tsit45, s) => {
                         let state = match s {
                             Some(Saved::Rk(s)) => s,
                             _ => p.rk_state(&Tableau::<f64>::tsit45())?,
                         };
-                        Method2::Rk(p.tsit45_solver(state)?)
+                        Running::Rk(p.tsit45_solver(state)?)
                     }
                 })
             })
@@ -468,8 +470,8 @@ fn integrate(raw: &Arc<Mutex<RawInstance>>, cont: &mut Continuous, ctx: &mut Ctx
             needs_step_call: ctx.needs_step_call,
         };
         let r = match m {
-            Method2::Bdf(s) => drive.run(s),
-            Method2::Rk(s) => drive.run(s),
+            Running::Bdf(s) => drive.run(s),
+            Running::Rk(s) => drive.run(s),
         };
         let mut aux = guard(&p.eqn.aux);
         (r, std::mem::take(&mut aux.evals))
