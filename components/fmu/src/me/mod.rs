@@ -514,8 +514,9 @@ impl Block for MeBlock {
         }
         let fmu = self.fmu.clone();
         let _g = lock(&fmu.call_lock);
-        let r = self.push_inputs(v).map_err(Stop::from).and_then(|_| {
+        let r = self.push_inputs(v).map_err(Stop::from).and_then(|inputs_changed| {
             let ctx = solve::Ctx {
+                inputs_changed,
                 opts: &self.opts,
                 needs_step_call: self.needs_step_call,
                 nominals: &mut self.nominals,

@@ -29,6 +29,8 @@ pub(crate) struct Ctx<'a> {
     pub nominals: &'a mut Vec<f64>,
     pub stats: &'a mut MeStats,
     pub saved: &'a mut Solver,
+    /// The inputs changed at this communication point.
+    pub inputs_changed: bool,
 }
 
 /// How an integration ended.
@@ -470,6 +472,14 @@ fn integrate(raw: &Arc<Mutex<RawInstance>>, cont: &mut Continuous, ctx: &mut Ctx
             needs_step_call: ctx.needs_step_call,
         };
         let r = match m {
+            Running::Rk(s) if std::mem::take(&mut ctx.inputs_changed) => {
+                // Tsit45 reuses the last stage's `f` as the next step's first (FSAL): after an
+                // input jump that `f` is the old right-hand side's, so it is evaluated anew.
+                let st = s.state_mut();
+                let y = st.y.clone();
+                RhsOp(&p.eqn).call_inplace(&y, *st.t, st.dy);
+                drive.run(s)
+            }
             Running::Bdf(s) => drive.run(s),
             Running::Rk(s) => drive.run(s),
         };
