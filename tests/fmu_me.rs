@@ -383,8 +383,16 @@ fn stiff_system_is_solved_exactly_in_few_implicit_steps() {
 
 #[test]
 fn a_snapshot_restores_time_states_and_the_fmu() {
+    for m in Method::ALL {
+        snapshot_restores(m);
+    }
+}
+
+/// A run restored from a snapshot (`tsit45`: a new solver from the kept state, where the
+/// first run went on with its running solver) repeats the first run's outputs.
+fn snapshot_restores(m: Method) {
     let fmu = open(3, false);
-    let o = opts(Method::Bdf, 1e-8);
+    let o = opts(m, 1e-8);
     let mut b = fmu.me_block("snap", &InstanceOptions::default(), &o).unwrap();
     let mut v: Vec<f64> = b.spec().vars.iter().map(|s| s.start).collect();
     b.configure(&v).unwrap();
@@ -402,7 +410,7 @@ fn a_snapshot_restores_time_states_and_the_fmu() {
     let mut v = v_snap;
     for (k, y) in first.iter().enumerate() {
         b.do_step(0.4 + 0.1 * k as f64, 0.1, &mut v).unwrap();
-        assert!((v[6] - y).abs() <= 1e-9, "after restore, t = {}: {} vs {y}", 0.5 + 0.1 * k as f64, v[6]);
+        assert!((v[6] - y).abs() <= 1e-9, "{m:?} after restore, t = {}: {} vs {y}", 0.5 + 0.1 * k as f64, v[6]);
     }
 }
 

@@ -33,6 +33,10 @@
 //! discontinuously). A `terminateSimulation` ends the run cleanly at that time (`BlockError::Terminated`),
 //! as a Co-Simulation FMU's request does.
 //!
+//! Between events `tsit45` keeps one diffsol solver across communication intervals (its problem
+//! reaches the FMU through the instance handle the block shares with it); `bdf` starts one per
+//! interval from the kept solver state (why: `solve::Solver`).
+//!
 //! Error control: per state `|e_i| ≤ rtol·|x_i| + atol·nominal_i` (diffsol's weighted RMS norm).
 //! The Jacobian the implicit methods need is made by forward differences of the FMU's
 //! derivatives (`n + 1` evaluations per Jacobian; diffsol reuses it over many steps).
