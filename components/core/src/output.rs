@@ -447,16 +447,9 @@ pub fn read_text_bounded(path: &Path, max_bytes: u64) -> Result<String, std::io:
 mod tests {
     use super::*;
 
-    fn tmp() -> PathBuf {
-        static N: AtomicU64 = AtomicU64::new(0);
-        let d = std::env::temp_dir().join(format!(
-            "torsion-output-{}-{}",
-            std::process::id(),
-            N.fetch_add(1, Ordering::Relaxed)
-        ));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        d
+    /// A fresh folder, removed when the test ends.
+    fn tmp() -> tempfile::TempDir {
+        tempfile::Builder::new().prefix("torsion-output-").tempdir().unwrap()
     }
 
     fn no_partial(d: &Path) {
@@ -470,7 +463,8 @@ mod tests {
 
     #[test]
     fn a_new_file_is_written_and_a_foreign_file_is_left_alone() {
-        let d = tmp();
+        let t = tmp();
+        let d = t.path();
         let p = d.join("a.csv");
         assert_eq!(write_bytes(&p, Replace::Listed, b"x,y\n").unwrap(), 4);
         // Not listed: refused, untouched.
@@ -489,7 +483,8 @@ mod tests {
     #[cfg(unix)]
     #[test]
     fn links_folders_fifos_and_devices_are_never_written() {
-        let d = tmp();
+        let t = tmp();
+        let d = t.path();
         let victim = d.join("victim.txt");
         std::fs::write(&victim, b"keep").unwrap();
         let link = d.join("run.csv");
@@ -517,7 +512,8 @@ mod tests {
 
     #[test]
     fn an_error_while_writing_leaves_no_partial_file() {
-        let d = tmp();
+        let t = tmp();
+        let d = t.path();
         let p = d.join("x.bin");
         {
             let mut f = OutFile::create(&p, Replace::Nothing).unwrap();
@@ -529,7 +525,8 @@ mod tests {
 
     #[test]
     fn an_archive_with_torsion_comment_is_ours() {
-        let d = tmp();
+        let t = tmp();
+        let d = t.path();
         let p = d.join("a.fmu");
         let mut z = b"PK\x05\x06 not really a zip ".to_vec();
         z.extend((ARCHIVE_COMMENT.len() as u16).to_le_bytes());

@@ -126,8 +126,8 @@ fn check_file(functions_mutated: Option<(&str, usize, &'static str)>) -> String 
 }
 
 fn compile(c: &str, tag: &str) -> std::process::Output {
-    let dir = tempfile_dir(tag);
-    let file = dir.join("check.c");
+    let dir = tempfile::Builder::new().prefix(&format!("torsion-fmi-schema-c-{tag}-")).tempdir().unwrap();
+    let file = dir.path().join("check.c");
     std::fs::write(&file, c).unwrap();
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     Command::new(cc)
@@ -136,12 +136,6 @@ fn compile(c: &str, tag: &str) -> std::process::Output {
         .arg(&file)
         .output()
         .expect("run the C compiler (cc)")
-}
-
-fn tempfile_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("torsion-fmi-schema-c-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 #[test]

@@ -198,7 +198,8 @@ mod fuzz {
         fn references_of_mutated_files_all_pass_the_resolver(
             edits in proptest::collection::vec((any::<prop::sample::Index>(), 0usize..6, "[-0-9a-z./\"{}\\[\\]:,]{0,4}"), 1..4)
         ) {
-            let root = std::env::temp_dir().join(format!("torsion-desc-fuzz-{}", std::process::id()));
+            let tmp = tempfile::Builder::new().prefix("torsion-desc-fuzz-").tempdir().unwrap();
+            let root = tmp.path().to_path_buf();
             std::fs::create_dir_all(root.join("sub")).unwrap();
             std::fs::write(root.join("sub/p.csv"), "0,1\n1,2\n").unwrap();
             let text = r#"{"format": "torsion-system", "version": 1, "base_step": 0.001,
