@@ -794,11 +794,7 @@ fn an_ssp_with_a_foreign_c_fmu_round_trips_and_runs_in_libcosim() {
     let cached = back.fmu_path(rel);
     assert!(cached.starts_with(torsion_ssp::import::cache_root()), "{} is in the import cache", cached.display());
     assert_eq!(std::fs::read(&cached).unwrap(), std::fs::read(&fmu).unwrap(), "the cached FMU is the packed one");
-    assert!(
-        plant.params.0.contains(&("n_sub".to_string(), 5.0)),
-        "the parameter binding came back: {:?}",
-        plant.params
-    );
+    assert!(plant.params.get("n_sub") == Some(5.0), "the parameter binding came back: {:?}", plant.params);
     // Importing again reuses the cache entry (no second copy per import).
     let again = torsion_ssp::import(&ssp).unwrap();
     assert_eq!(again.instances[3].kind, plant.kind);

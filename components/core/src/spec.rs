@@ -3,6 +3,7 @@
 use crate::var::{Causality, ValueRef, VarSpec};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
+use std::sync::OnceLock;
 
 /// Static description of a block (the content of an FMI `modelDescription.xml`).
 ///
@@ -19,16 +20,46 @@ pub struct BlockSpec {
     /// The block may be stepped with any `h > 0` (false for sampled blocks,
     /// which need `h` equal to their sample time).
     pub variable_step: bool,
+    /// The value references ordered by name, for [`BlockSpec::vr`] on large tables.
+    #[serde(skip)]
+    by_name: ByName,
+}
+
+/// The value references of a table ordered by variable name (stable: the first of equal names
+/// first), built on the first name lookup of a table longer than [`BlockSpec::SCAN_MAX`]. Not
+/// part of the spec's value: equal whatever its state, not serialized. A lookup checks the name
+/// it finds, so an index older than an edit of the (public) table can only miss, never mislead.
+#[derive(Clone, Default)]
+struct ByName(OnceLock<Box<[ValueRef]>>);
+
+impl PartialEq for ByName {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for ByName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.get().is_some() { "indexed" } else { "not indexed" })
+    }
 }
 
 impl BlockSpec {
     /// A variable-step block kind with its variable table (checked by [`BlockSpec::validate`]
     /// in debug builds).
     pub fn new(kind: &'static str, description: &'static str, vars: Vec<VarSpec>) -> Self {
-        let spec =
-            BlockSpec { kind: Cow::Borrowed(kind), description: Cow::Borrowed(description), vars, variable_step: true };
+        let spec = Self::from_parts(Cow::Borrowed(kind), Cow::Borrowed(description), vars, true);
         debug_assert_eq!(spec.validate(), Ok(()));
         spec
+    }
+    /// A spec from its parts, unchecked (an imported table: call [`BlockSpec::validate`]).
+    pub fn from_parts(
+        kind: Cow<'static, str>,
+        description: Cow<'static, str>,
+        vars: Vec<VarSpec>,
+        variable_step: bool,
+    ) -> Self {
+        BlockSpec { kind, description, vars, variable_step, by_name: ByName::default() }
     }
     /// Mark the block as sampled (fixed step only).
     pub fn sampled(mut self) -> Self {
@@ -97,9 +128,30 @@ impl BlockSpec {
         Some((base.to_string(), format!("{shape}, {base}[{first}] … {base}[{}]", join(&last))))
     }
 
-    /// Value reference of the variable called `name`.
+    /// Tables up to this length are scanned by [`BlockSpec::vr`]; longer ones are indexed.
+    pub const SCAN_MAX: usize = 32;
+
+    /// Value reference of the variable called `name` (the first, were names not unique). A table
+    /// of more than [`BlockSpec::SCAN_MAX`] variables is ordered by name once (n log n) and
+    /// searched by bisection (log n per lookup: a description setting every variable of an FMU of
+    /// 300 000 is linear-logarithmic, not quadratic); a name it does not find is looked for by a
+    /// scan, so the answer is the scan's however the table was edited since.
     pub fn vr(&self, name: &str) -> Option<ValueRef> {
-        self.vars.iter().position(|v| v.name == name).map(|i| i as ValueRef)
+        let scan = || self.vars.iter().position(|v| probe(v.name == name)).map(|i| i as ValueRef);
+        if self.vars.len() <= Self::SCAN_MAX {
+            return scan();
+        }
+        let order = self.by_name.0.get_or_init(|| {
+            let mut o: Vec<ValueRef> = (0..self.vars.len() as ValueRef).collect();
+            o.sort_by(|&a, &b| self.vars[a as usize].name.cmp(&self.vars[b as usize].name));
+            o.into()
+        });
+        let name_of = |i: ValueRef| self.vars.get(i as usize).map(|v| v.name.as_ref());
+        let k = order.partition_point(|&i| probe(name_of(i).is_some_and(|n| n < name)));
+        match order.get(k) {
+            Some(&i) if name_of(i) == Some(name) => Some(i),
+            _ => scan(),
+        }
     }
     /// The variable with value reference `vr`.
     pub fn var(&self, vr: ValueRef) -> Option<&VarSpec> {
@@ -120,5 +172,81 @@ impl BlockSpec {
     /// Start values of all variables, indexed by value reference.
     pub fn start_values(&self) -> Vec<f64> {
         self.vars.iter().map(|v| v.start).collect()
+    }
+}
+
+/// One name comparison of [`BlockSpec::vr`] (counted in unit tests, which assert the work).
+#[inline(always)]
+fn probe(b: bool) -> bool {
+    #[cfg(test)]
+    tests::PROBES.with(|p| p.set(p.get() + 1));
+    b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::Cell;
+
+    thread_local! {
+        pub(super) static PROBES: Cell<u64> = const { Cell::new(0) };
+    }
+
+    fn probes() -> u64 {
+        PROBES.with(|p| p.replace(0))
+    }
+
+    /// `n` parameters named in an order other than their value references'.
+    fn table(n: usize) -> BlockSpec {
+        let vars = (0..n).map(|i| VarSpec::param(format!("p{}", (i * 7919) % n), "", 0.0)).collect();
+        BlockSpec::from_parts(Cow::Borrowed("Big"), Cow::Borrowed(""), vars, true)
+    }
+
+    /// Looking every variable up costs at most ⌈log₂(n + 1)⌉ comparisons each (the sort is
+    /// n log n once), so a description that sets every variable of a large FMU by name is
+    /// linear-logarithmic (the scan cost n/2 each: 4.5·10¹⁰ comparisons for all of 300 000).
+    #[test]
+    fn every_name_of_a_large_table_is_found_in_logarithmic_comparisons() {
+        for n in [BlockSpec::SCAN_MAX + 1, 1_000, 64_000] {
+            let spec = table(n);
+            let bound = (n as f64 + 1.0).log2().ceil() as u64 + 1;
+            probes();
+            for (i, v) in spec.vars.iter().enumerate() {
+                assert_eq!(spec.vr(&v.name), Some(i as ValueRef));
+            }
+            let per = probes() as f64 / n as f64;
+            assert!(per <= bound as f64, "n = {n}: {per} comparisons per lookup, bound {bound}");
+        }
+        // A small table is scanned, as before.
+        let small = table(5);
+        probes();
+        assert_eq!(small.vr("p0"), Some(0));
+        assert_eq!(probes(), 1);
+    }
+
+    /// The index is built on the first lookup; an edit of the public table afterwards (a rename,
+    /// a push, a swap) gets the answer of a scan, never a stale value reference.
+    #[test]
+    fn a_table_edited_after_its_first_lookup_answers_as_a_scan() {
+        let mut spec = table(100);
+        assert_eq!(spec.vr("p0"), Some(0));
+        let scan = |s: &BlockSpec, name: &str| s.vars.iter().position(|v| v.name == name).map(|i| i as ValueRef);
+        spec.vars[3].name = Cow::Borrowed("renamed");
+        spec.vars.push(VarSpec::param("added", "", 0.0));
+        spec.vars.swap(10, 20);
+        let old3 = format!("p{}", (3 * 7919) % 100);
+        for name in ["renamed", "added", "p0", old3.as_str(), "nothing"] {
+            assert_eq!(spec.vr(name), scan(&spec, name), "{name}");
+        }
+        for v in spec.vars.clone() {
+            assert_eq!(spec.vr(&v.name), scan(&spec, &v.name), "{}", v.name);
+        }
+        // The index is no part of the value.
+        assert_eq!(spec, spec.clone());
+        assert_eq!(table(100), {
+            let t = table(100);
+            t.vr("p1");
+            t
+        });
     }
 }

@@ -618,12 +618,12 @@ fn build_spec(d: &ModelDesc) -> Result<(BlockSpec, Vec<VarMap>), String> {
         };
         vars[i].depends_on = deps;
     }
-    let spec = BlockSpec {
-        kind: Cow::Owned(format!("FMU {}", d.cs.model_identifier)),
-        description: Cow::Owned(if d.description.is_empty() { d.model_name.clone() } else { d.description.clone() }),
+    let spec = BlockSpec::from_parts(
+        Cow::Owned(format!("FMU {}", d.cs.model_identifier)),
+        Cow::Owned(if d.description.is_empty() { d.model_name.clone() } else { d.description.clone() }),
         vars,
-        variable_step: d.cs.can_handle_variable_step,
-    };
+        d.cs.can_handle_variable_step,
+    );
     spec.validate()?;
     Ok((spec, map))
 }

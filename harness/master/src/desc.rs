@@ -300,36 +300,57 @@ impl From<InstanceDesc> for RawInstance {
 }
 
 /// Values by variable name in the order they were set (a JSON object in that order;
-/// a name given twice in a file is an error).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Params(pub Vec<(String, f64)>);
+/// a name given twice in a file is an error). Names are indexed: `get` and `set` take constant
+/// time, so a description or SSP that sets every variable of a large FMU is read in linear time.
+#[derive(Debug, Clone, Default)]
+pub struct Params {
+    list: Vec<(String, f64)>,
+    at: std::collections::HashMap<String, usize>,
+}
+
+impl PartialEq for Params {
+    fn eq(&self, o: &Self) -> bool {
+        self.list == o.list
+    }
+}
 
 impl Params {
     /// The value set for `name`.
     pub fn get(&self, name: &str) -> Option<f64> {
-        self.0.iter().find(|(n, _)| n == name).map(|(_, x)| *x)
+        self.at.get(name).map(|&i| self.list[i].1)
     }
     /// Set `name` (in place when already set, else appended).
     pub fn set(&mut self, name: &str, x: f64) {
-        match self.0.iter_mut().find(|(n, _)| n == name) {
-            Some(slot) => slot.1 = x,
-            None => self.0.push((name.to_string(), x)),
+        match self.at.get(name) {
+            Some(&i) => self.list[i].1 = x,
+            None => {
+                self.at.insert(name.to_string(), self.list.len());
+                self.list.push((name.to_string(), x));
+            }
         }
     }
     /// No value set.
     pub fn is_empty(&self) -> bool {
-        self.0.is_empty()
+        self.list.is_empty()
+    }
+    /// How many values are set.
+    pub fn len(&self) -> usize {
+        self.list.len()
+    }
+    /// `(name, value)` pairs in order.
+    pub fn iter(&self) -> impl Iterator<Item = (&str, f64)> + '_ {
+        self.list.iter().map(|(n, x)| (n.as_str(), *x))
     }
     /// `(name, value)` pairs in order.
     pub fn pairs(&self) -> Vec<(&str, f64)> {
-        self.0.iter().map(|(n, x)| (n.as_str(), *x)).collect()
+        self.iter().collect()
     }
 }
 
 impl Serialize for Params {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut m = s.serialize_map(Some(self.0.len()))?;
-        for (n, x) in &self.0 {
+        let mut m = s.serialize_map(Some(self.list.len()))?;
+        for (n, x) in &self.list {
             m.serialize_entry(n, x)?;
         }
         m.end()
@@ -345,15 +366,15 @@ impl<'de> Deserialize<'de> for Params {
                 f.write_str("an object of variable names and numbers")
             }
             fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<Params, A::Error> {
-                let mut v: Vec<(String, f64)> = Vec::new();
+                let mut p = Params::default();
                 while let Some(k) = a.next_key::<String>()? {
-                    if v.iter().any(|(n, _)| *n == k) {
+                    if p.at.contains_key(&k) {
                         return Err(de::Error::custom(format!("'{k}' is given twice")));
                     }
                     let x = a.next_value::<ExactNum>()?.0;
-                    v.push((k, x));
+                    p.set(&k, x);
                 }
-                Ok(Params(v))
+                Ok(p)
             }
         }
         d.deserialize_map(V)
@@ -535,8 +556,8 @@ impl SystemDesc {
                 } else {
                     torsion_fmu::me::instantiate(&full, &d.name, &d.interface).map_err(fmu_err)?
                 };
-                for (n, x) in &d.params.0 {
-                    inst.set(n, *x)?;
+                for (n, x) in d.params.iter() {
+                    inst.set(n, x)?;
                 }
                 Ok(inst)
             }
@@ -558,8 +579,8 @@ impl SystemDesc {
         }
         let mut inst =
             torsion_fmu::check::instance(full, &d.name, &d.interface).map_err(|e| Error::Fmu(Box::new(e)))?;
-        for (n, x) in &d.params.0 {
-            inst.set(n, *x)?;
+        for (n, x) in d.params.iter() {
+            inst.set(n, x)?;
         }
         Ok(inst)
     }

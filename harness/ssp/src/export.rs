@@ -4,7 +4,7 @@ use crate::error::Error;
 use crate::fmu::{fmu_variables, FmuVar};
 use crate::ssd::{Binding, Component, Connector, Experiment, Ssd};
 use crate::units::base_units;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use torsion_core::{Causality, VarType};
@@ -149,15 +149,16 @@ fn build(desc: &SystemDesc, opts: &ExportOptions, file: &str, scratch: &Path) ->
             connectors.push(Connector { name: v.name.clone(), kind: kind.into(), ty: v.ty, unit });
         }
         let mut bindings = Vec::new();
-        for (name, value) in &d.params.0 {
-            let v = vars.iter().find(|v| &v.name == name).ok_or_else(|| {
+        let var_of: HashMap<&str, &_> = vars.iter().rev().map(|v| (v.name.as_str(), v)).collect();
+        for (name, value) in d.params.iter() {
+            let v = var_of.get(name).ok_or_else(|| {
                 Error::at(
                     file,
                     format!("instances[{i}].params.{name}"),
                     format!("'{}' has no variable '{name}'", d.name),
                 )
             })?;
-            bindings.push(Binding { name: name.clone(), ty: v.ty, value: *value, unit: None });
+            bindings.push(Binding { name: name.to_string(), ty: v.ty, value, unit: None });
         }
         let m = rates[i];
         components.push(Component {

@@ -1,7 +1,7 @@
 //! `SystemDesc`: the JSON format (round trip, exact numbers, errors with paths) and the build
 //! path (a description builds the same system as the builder calls it stands for).
 
-use crate::desc::{Change, InstanceDesc};
+use crate::desc::{Change, InstanceDesc, Params};
 use crate::*;
 use torsion_blocks::{Arg, Args};
 
@@ -55,7 +55,27 @@ fn json_round_trips_exactly_and_is_a_fixed_point() {
     // parameters keep the order they were set in; setting again keeps the place
     let mut p = d.instances[1].params.clone();
     p.set("Kp", 2.0);
-    assert_eq!(p.0.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>()[..3], ["Ki", "Kp", "Ts"]);
+    assert_eq!(p.iter().map(|(n, _)| n).collect::<Vec<_>>()[..3], ["Ki", "Kp", "Ts"]);
+    assert_eq!(p.get("Kp"), Some(2.0));
+}
+
+/// Parameters are indexed by name: 200 000 of them (an FMU's every input) read, keep their order,
+/// are found and set in place, and a name given twice is named — in linear time (the duplicate
+/// check and `set` scanned the list: quadratic, minutes at this size).
+#[test]
+fn a_description_with_200000_parameters_reads_in_order_and_names_a_duplicate() {
+    let n = 200_000;
+    let body: Vec<String> = (0..n).map(|i| format!("\"v{}\": {i}", (i * 7919) % n)).collect();
+    let text = format!("{{{}}}", body.join(", "));
+    let mut p: Params = serde_json::from_str(&text).unwrap();
+    assert_eq!(p.len(), n);
+    assert_eq!(p.iter().nth(1), Some(("v7919", 1.0)));
+    assert_eq!(p.get("v0"), Some(0.0));
+    p.set("v7919", -1.0);
+    assert_eq!((p.len(), p.iter().nth(1)), (n, Some(("v7919", -1.0))));
+    let twice = format!("{{{}, \"v7919\": 3}}", body.join(", "));
+    let e = serde_json::from_str::<Params>(&twice).unwrap_err().to_string();
+    assert!(e.contains("'v7919' is given twice"), "{e}");
 }
 
 #[test]
