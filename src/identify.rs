@@ -74,7 +74,7 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<Identified> {
     let cols =
         Columns { time: &args.time, input: &args.input, output: &args.output, excitation: args.excitation.as_deref() };
     let record = Record::read_csv(&args.data, &cols)?;
-    let id = torsion_identify::identify(&record, &Options { nfft: args.nfft, band: args.band })
+    let id = torsion_identify::identify(&record, &Options { nfft: args.nfft, band: args.band, deadline: None })
         .with_context(|| format!("identifying {}", args.data.display()))?;
     let source = args.data.file_name().map_or_else(|| args.data.display().to_string(), |n| n.to_string_lossy().into());
     let svg = render_log_x_panels(&frf_title(&source, &id), &frf_panels(&id)).map_err(anyhow::Error::msg)?;

@@ -944,3 +944,43 @@ fn checking_a_description_edit_instantiates_no_fmu() {
     assert!(e.contains("no_such_input"), "{e}");
     drop(alive);
 }
+
+/// An FMU that logs 8 MB with each failure, end to end: the importer cuts the message to
+/// `MAX_LOG_MESSAGE_CHARS` at the C logger, so a study's error cells, `summary.json` and the
+/// runner's output stay small, and the table stays under `--max-output` and in the manifest.
+#[test]
+fn an_fmu_logging_megabytes_leaves_small_error_cells_summary_and_output() {
+    let fmu = c_fmu("loud", &CFmu { defines: vec!["LOG_BYTES=8000000"], ..Default::default() });
+    let dir = tempfile::tempdir().unwrap();
+    let s = dir.path().join("s");
+    std::fs::create_dir_all(&s).unwrap();
+    std::fs::copy(&fmu, s.join("loud.fmu")).unwrap();
+    let script = r#"
+let sys = system(1e-3);
+sys.add_fmu("plant", "loud.fmu", #{ tau: 0.1 });
+sys.record("plant.w_l", "w");
+let t = sweep(sys, 0.01, #{ "plant.fail_at": [0.005, 1.0, 0.002, 1.0] }, #{ metrics: #{ w: ["final"] }, name: "loud" });
+assert_true("four rows", t.len() == 4);
+"#;
+    std::fs::write(s.join("loud.rhai"), script).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_torsion"))
+        .current_dir(dir.path())
+        .args(["run", "s", "--out", "out", "--max-output", "1000000", "--threads", "2"])
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    assert!(stdout.len() + stderr.len() < 20_000, "{} bytes of output", stdout.len() + stderr.len());
+    let csv = std::fs::read_to_string(dir.path().join("out/loud/loud.csv")).unwrap();
+    let failed: Vec<&str> = csv.lines().filter(|l| l.contains("fail_at")).collect();
+    assert_eq!(failed.len(), 2, "{csv}");
+    let max = torsion_fmu::abi::MAX_LOG_MESSAGE_CHARS;
+    for l in &failed {
+        assert!(l.contains("characters)") && l.len() < 2 * max + 1000, "a row of {} bytes", l.len());
+    }
+    assert!(csv.len() < 10_000, "{} bytes", csv.len());
+    let summary = std::fs::read_to_string(dir.path().join("out/summary.json")).unwrap();
+    assert!(summary.len() < 20_000, "summary.json: {} bytes", summary.len());
+    let manifest = std::fs::read_to_string(dir.path().join("out/loud/.torsion-manifest")).unwrap();
+    assert!(manifest.lines().any(|l| l.contains("loud.csv")), "{manifest}");
+}

@@ -13,7 +13,8 @@
  *   dereferences NULL, calls abort(), calls exit(3), spins forever, allocates and touches
  *   memory without bound (writing through the NULL that malloc finally returns), or reads a
  *   page of an empty file mapped into memory (SIGBUS; the file is tmpfile()'s, never named);
- *   -DCHATTY  every doStep writes a line to stdout and to stderr.
+ *   -DCHATTY  every doStep writes a line to stdout and to stderr;
+ *   -DLOG_BYTES=N  (FMI 2) the fail_at message carries N more bytes ('x').
  *
  * Value references: 0 Jm, 1 Jl, 2 Ks, 3 bs, 4 n_sub (Integer), 5 fail_at,
  * 6 tau (input), 7 w_m, 8 phi_m, 9 w_l, 10 phi_l, 11 tau_s, 12 p = tau*w_m
@@ -196,8 +197,16 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     if (t >= s->m.fail_at) fault();
 #endif
     if (t >= s->m.fail_at) {
-        ((const fmi2CallbackFunctions *)s->cb)->logger(((const fmi2CallbackFunctions *)s->cb)->componentEnvironment, s->name,
-            fmi2Error, "logStatusError", "doStep at t = %g: fail_at = %g reached", t, s->m.fail_at);
+        const fmi2CallbackFunctions *cb = (const fmi2CallbackFunctions *)s->cb;
+#ifdef LOG_BYTES
+        char *pad = (char *)malloc(LOG_BYTES + 1);
+        if (pad) { memset(pad, 'x', LOG_BYTES); pad[LOG_BYTES] = 0; }
+        cb->logger(cb->componentEnvironment, s->name, fmi2Error, "logStatusError", "doStep at t = %g: fail_at = %g reached %s",
+            t, s->m.fail_at, pad ? pad : "");
+        free(pad);
+#else
+        cb->logger(cb->componentEnvironment, s->name, fmi2Error, "logStatusError", "doStep at t = %g: fail_at = %g reached", t, s->m.fail_at);
+#endif
         return fmi2Error;
     }
     step(&s->m, h);

@@ -6,6 +6,14 @@ use torsion_core::Num;
 /// An error reading a record, estimating its spectra or fitting the model.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IdentifyError {
+    /// The deadline of [`crate::Options::deadline`] passed while the spectra were averaged.
+    #[error("the time limit was reached while averaging the spectra, after {done} of {segments} Welch segments")]
+    TimeLimit {
+        /// Segments averaged when it stopped.
+        done: usize,
+        /// Segments of the record.
+        segments: usize,
+    },
     /// The CSV file could not be read or parsed.
     #[error("{file}: {message}")]
     Csv {

@@ -38,6 +38,10 @@ pub struct Options {
     pub nfft: Option<usize>,
     /// The fitted band (rad/s); default around the picked resonance ([`fit::default_band`]).
     pub band: Option<(f64, f64)>,
+    /// When to give up ([`IdentifyError::TimeLimit`]): looked at before every Welch segment, the
+    /// only work that grows with the record (the fit is bounded: at most
+    /// [`fit::MAX_ITERATIONS`] iterations over at most `MAX_FIT_BINS` bins, from two starts).
+    pub deadline: Option<std::time::Instant>,
 }
 
 /// Everything an identification produced: the file content and the curves of `frf.svg`.
@@ -57,8 +61,8 @@ pub struct Identification {
 pub fn identify(record: &Record, opts: &Options) -> Result<Identification, IdentifyError> {
     let welch = Welch { nfft: opts.nfft.unwrap_or_else(|| Welch::for_len(record.len()).nfft) };
     let frf = match &record.e {
-        None => spectra::h1(&record.u, &record.y, record.ts, &welch)?,
-        Some(e) => spectra::closed_loop(e, &record.u, &record.y, record.ts, &welch)?,
+        None => spectra::h1_until(&record.u, &record.y, record.ts, &welch, opts.deadline)?,
+        Some(e) => spectra::closed_loop_until(e, &record.u, &record.y, record.ts, &welch, opts.deadline)?,
     };
     let fit = fit::fit(&frf, &FitOptions { band: opts.band })?;
     let sampled = SampledModel::new(&fit.params, record.ts)?;

@@ -137,7 +137,11 @@ impl Frf {
 type CrossSpectra = Vec<Vec<Vec<Complex<f64>>>>;
 
 /// Averaged auto and cross spectra of several signals and the number of segments.
-fn cross_spectra(x: &[&[f64]], welch: &Welch) -> Result<(CrossSpectra, usize), IdentifyError> {
+fn cross_spectra(
+    x: &[&[f64]],
+    welch: &Welch,
+    deadline: Option<std::time::Instant>,
+) -> Result<(CrossSpectra, usize), IdentifyError> {
     let n = x[0].len();
     let k = welch.check(n)?;
     let nfft = welch.nfft;
@@ -148,7 +152,10 @@ fn cross_spectra(x: &[&[f64]], welch: &Welch) -> Result<(CrossSpectra, usize), I
     let mut spec: Vec<Vec<Complex<f64>>> = vec![fft.make_output_vec(); x.len()];
     let zero = vec![Complex::new(0.0, 0.0); bins];
     let mut s = vec![vec![zero; x.len()]; x.len()];
-    for start in welch.starts(n) {
+    for (done, start) in welch.starts(n).into_iter().enumerate() {
+        if deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+            return Err(IdentifyError::TimeLimit { done, segments: k });
+        }
         for (c, sig) in x.iter().enumerate() {
             let seg = &sig[start..start + nfft];
             let mean = seg.iter().sum::<f64>() / nfft as f64;
@@ -182,7 +189,18 @@ fn coh(sxy: Complex<f64>, sxx: f64, syy: f64) -> f64 {
 
 /// The open-loop H1 estimate `S_uy/S_uu` of `y` over `u` (module doc).
 pub fn h1(u: &[f64], y: &[f64], ts: f64, welch: &Welch) -> Result<Frf, IdentifyError> {
-    let (s, k) = cross_spectra(&[u, y], welch)?;
+    h1_until(u, y, ts, welch, None)
+}
+
+/// [`h1`], stopped with [`IdentifyError::TimeLimit`] at the first segment begun after `deadline`.
+pub fn h1_until(
+    u: &[f64],
+    y: &[f64],
+    ts: f64,
+    welch: &Welch,
+    deadline: Option<std::time::Instant>,
+) -> Result<Frf, IdentifyError> {
+    let (s, k) = cross_spectra(&[u, y], welch, deadline)?;
     let bins = s[0][0].len();
     let (g, coherence): (Vec<_>, Vec<_>) = (0..bins)
         .map(|m| {
@@ -205,7 +223,20 @@ pub fn h1(u: &[f64], y: &[f64], ts: f64, welch: &Welch) -> Result<Frf, IdentifyE
 
 /// The closed-loop estimate `S_ey/S_eu` with the excitation `e` (module doc).
 pub fn closed_loop(e: &[f64], u: &[f64], y: &[f64], ts: f64, welch: &Welch) -> Result<Frf, IdentifyError> {
-    let (s, k) = cross_spectra(&[e, u, y], welch)?;
+    closed_loop_until(e, u, y, ts, welch, None)
+}
+
+/// [`closed_loop`], stopped with [`IdentifyError::TimeLimit`] at the first segment begun after
+/// `deadline`.
+pub fn closed_loop_until(
+    e: &[f64],
+    u: &[f64],
+    y: &[f64],
+    ts: f64,
+    welch: &Welch,
+    deadline: Option<std::time::Instant>,
+) -> Result<Frf, IdentifyError> {
+    let (s, k) = cross_spectra(&[e, u, y], welch, deadline)?;
     let bins = s[0][0].len();
     let (g, coherence): (Vec<_>, Vec<_>) = (0..bins)
         .map(|m| {
@@ -244,6 +275,22 @@ mod tests {
                 (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
             })
             .collect()
+    }
+
+    /// The deadline is looked at before every segment: passed, the spectra stop with the count of
+    /// segments done (none here) instead of averaging the record to its end; a later one is not met.
+    #[test]
+    fn a_passed_deadline_stops_the_spectra_before_the_next_segment() {
+        let (u, e) = (white(40_000, 3), white(40_000, 5));
+        let w = Welch::for_len(u.len());
+        let past = Some(std::time::Instant::now());
+        let err = h1_until(&u, &u, 1e-3, &w, past).unwrap_err();
+        assert!(matches!(err, IdentifyError::TimeLimit { done: 0, segments: 18 }), "{err}");
+        assert!(err.to_string().contains("after 0 of 18 Welch segments"), "{err}");
+        let err = closed_loop_until(&e, &u, &u, 1e-3, &w, past).unwrap_err();
+        assert!(matches!(err, IdentifyError::TimeLimit { done: 0, segments: 18 }), "{err}");
+        let later = Some(std::time::Instant::now() + std::time::Duration::from_secs(3600));
+        assert_eq!(h1_until(&u, &u, 1e-3, &w, later).unwrap().segments, 18);
     }
 
     #[test]

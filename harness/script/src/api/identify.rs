@@ -12,6 +12,7 @@
 
 use super::system::{file_stem, Series};
 use super::{check_options, err, int, nums, Res};
+use crate::context;
 use crate::plot::{FigureData, Line};
 use rhai::{Array, Dynamic, Engine, Map};
 use torsion_identify::{Complex, Identification};
@@ -152,8 +153,16 @@ fn identify(t: &Dynamic, u: &Dynamic, y: &Dynamic, opts: &Map) -> Res<Map> {
         },
     };
     let rec = torsion_identify::Record::new(&t, u, y, e).or_else(|x| err(format!("{WHAT}: {x}")))?;
-    let id = torsion_identify::identify(&rec, &torsion_identify::Options { nfft, band })
-        .or_else(|x| err(format!("{WHAT}: {x}")))?;
+    // the script's time limit holds inside the spectra too (the engine's hook does not see them)
+    let (deadline, timeout) = context::with(|c| (c.deadline, c.limits.timeout));
+    let id = torsion_identify::identify(&rec, &torsion_identify::Options { nfft, band, deadline }).or_else(|x| {
+        err(match x {
+            torsion_identify::IdentifyError::TimeLimit { .. } => {
+                format!("{WHAT}: {x}; {}", context::timeout_message(timeout))
+            }
+            x => format!("{WHAT}: {x}"),
+        })
+    })?;
     if let Some(name) = figure {
         let svg = crate::plot::render_log_x_panels(&frf_title("identify()", &id), &frf_panels(&id)).or_else(err)?;
         super::report::save_svg(&name, &svg)?;
