@@ -972,7 +972,7 @@ assert_true("four rows", t.len() == 4);
     assert!(out.status.success(), "{stdout}\n{stderr}");
     assert!(stdout.len() + stderr.len() < 20_000, "{} bytes of output", stdout.len() + stderr.len());
     let csv = std::fs::read_to_string(dir.path().join("out/loud/loud.csv")).unwrap();
-    let failed: Vec<&str> = csv.lines().filter(|l| l.contains("fail_at")).collect();
+    let failed: Vec<&str> = csv.lines().filter(|l| l.contains("fmi2DoStep returned Error")).collect();
     assert_eq!(failed.len(), 2, "{csv}");
     let max = torsion_fmu::abi::MAX_LOG_MESSAGE_CHARS;
     for l in &failed {
