@@ -472,12 +472,12 @@ mod tests {
         assert!(matches!(e, OutputError::Foreign { .. }), "{e}");
         assert!(e.to_string().contains("a.csv exists and was not written by torsion"), "{e}");
         assert_eq!(std::fs::read(&p).unwrap(), b"x,y\n");
-        add_to_manifest(&d, &["a.csv".into()]).unwrap();
+        add_to_manifest(d, &["a.csv".into()]).unwrap();
         write_bytes(&p, Replace::Listed, b"new").unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"new");
         let e = write_bytes(&p, Replace::Nothing, b"n").unwrap_err();
         assert!(matches!(e, OutputError::Foreign { .. }), "{e}");
-        no_partial(&d);
+        no_partial(d);
     }
 
     #[cfg(unix)]
@@ -489,7 +489,7 @@ mod tests {
         std::fs::write(&victim, b"keep").unwrap();
         let link = d.join("run.csv");
         std::os::unix::fs::symlink(&victim, &link).unwrap();
-        add_to_manifest(&d, &["run.csv".into(), "sub".into(), "pipe".into()]).unwrap();
+        add_to_manifest(d, &["run.csv".into(), "sub".into(), "pipe".into()]).unwrap();
         let e = write_bytes(&link, Replace::Regular, b"evil").unwrap_err();
         assert!(e.to_string().contains("is a symbolic link, not a regular file"), "{e}");
         assert_eq!(std::fs::read(&victim).unwrap(), b"keep");
@@ -507,7 +507,7 @@ mod tests {
         // A folder given where a folder is needed, and a file where a folder is needed.
         let e = output_dir(&victim).unwrap_err();
         assert!(e.to_string().contains("victim.txt is a file, not a folder"), "{e}");
-        no_partial(&d);
+        no_partial(d);
     }
 
     #[test]
@@ -520,7 +520,7 @@ mod tests {
             f.write_all(b"half").unwrap();
         }
         assert!(!p.exists());
-        no_partial(&d);
+        no_partial(d);
     }
 
     #[test]
