@@ -255,7 +255,10 @@ fn the_isolated_fmus_of_a_group_share_one_host_and_its_fate() {
     (a, b) = (Instance::new("a", Box::new(ba)), Instance::new("b", Box::new(bb)));
     b.set("Jl", 9e-3).unwrap();
     let mut sys = driven2(a, b);
+    let before = group.exchanges();
     assert!(bits(&mut sys) == native, "two instances in one host give the bits of two in-process ones");
+    // The plants have no feedthrough (no evaluate is sent): their two posted steps travel in one exchange.
+    assert_eq!(group.exchanges() - before, 200, "one exchange per base step for both FMUs");
     drop(sys);
     assert!(alive(pid), "the group keeps its host while it lives");
     drop(group);
@@ -279,6 +282,27 @@ fn the_isolated_fmus_of_a_group_share_one_host_and_its_fate() {
     c.set("Jl", 9e-3).unwrap();
     drop((sys, c, group));
     assert!(!alive(fresh));
+
+    // In one exchange, the second FMU's step crashes or hangs: the first one's step is done,
+    // the error is the second one's, with its own call_timeout.
+    let spin = c_fmu("group_spin", &["FAULT=SPIN"]);
+    for (bad, timeout, what) in [
+        (&segv, 60.0, "FMU 'b' (twomass_c) crashed (SIGSEGV) in fmi2DoStep at t = 0.011 s"),
+        (&spin, 0.5, "FMU 'b' (twomass_c): fmi2DoStep at t = 0.011 s did not return within 0.5 s (call_timeout)"),
+    ] {
+        let group = isolate::Group::new(&iso(60.0, 2048));
+        a = group.instantiate(&plain, "a", &Default::default(), t).unwrap();
+        b = group.instantiate(bad, "b", &Default::default(), Duration::from_secs_f64(timeout)).unwrap();
+        b.set("fail_at", 0.0105).unwrap();
+        let pid = group.host_pid().unwrap();
+        let mut sys = driven2(a, b);
+        let e = sys.run_steps(100).unwrap_err().to_string();
+        has(&e, &[what]);
+        assert_eq!(sys.instance("a").unwrap().time(), 0.012, "a's step in the same exchange is complete: {e}");
+        assert_eq!(sys.instance("b").unwrap().time(), 0.011);
+        assert!(!alive(pid), "the host is gone");
+        drop((sys, group));
+    }
 }
 
 /// Every value of every step, as bits.

@@ -13,12 +13,14 @@ use crate::fmu::{Fmu, InstanceOptions};
 use crate::{FmuBlock, FmuError};
 use std::collections::HashMap;
 use std::path::PathBuf;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Arc, OnceLock};
 use torsion_core::log::{Level, LogRecord, LogSink};
 use torsion_core::{Block, BlockError};
 
 static AREA: OnceLock<Shared> = OnceLock::new();
+/// The instance whose call runs (its log records are tagged with it).
+static SLOT: AtomicU32 = AtomicU32::new(0);
 
 /// Forwards the FMU's log records into the exchange area (the parent hands them
 /// to the instance's sink after the call).
@@ -32,7 +34,7 @@ impl LogSink for AreaLog {
                 Level::Warning => 1,
                 Level::Error => 2,
             };
-            link::push_log(a, level, &r.category, &r.message);
+            link::push_log(a, SLOT.load(Ordering::Relaxed), level, &r.category, &r.message);
         }
     }
 }
@@ -132,8 +134,54 @@ impl State {
         Ok(())
     }
 
+    /// The steps of a batch ([`link::entry`]), one after the other, each answered in place
+    /// (a host that dies in entry `j` has answered the ones before it; [`w::CUR`] is `j`).
+    fn steps(&mut self, a: &Shared) -> Result<(), BlockError> {
+        let f = |off: usize| {
+            let mut x = [0.0];
+            a.read_f64s(off, &mut x);
+            x[0]
+        };
+        let count = f(link::DATA) as usize;
+        let (mut off, mut text) = (link::DATA + 8, 0);
+        for j in 0..count {
+            a.word(w::CUR).store(j as u32, Ordering::Relaxed);
+            let mut head = [0.0; link::ENTRY_HEAD];
+            a.read_f64s(off, &mut head);
+            let (slot, n) = (head[link::entry::SLOT] as usize, head[link::entry::N] as usize);
+            let values = off + 8 * link::ENTRY_HEAD;
+            let r = match self.slots.get_mut(slot) {
+                Some(Some(Slot { block, v })) => {
+                    SLOT.store(slot as u32, Ordering::Relaxed);
+                    v.resize(n, 0.0);
+                    a.read_f64s(values, v);
+                    let r = block.do_step(head[link::entry::T], head[link::entry::H], v);
+                    a.write_f64s(values, v);
+                    r
+                }
+                _ => Err(BlockError::Other(format!("host: no instance {slot} for a step"))),
+            };
+            link::set_call_name(a, "");
+            let (status, aux, msg) = match r {
+                Ok(()) => (link::status::OK, 0.0, None),
+                Err(BlockError::Terminated { t, reason }) => (link::status::TERMINATED, t, Some(reason)),
+                Err(e) => (link::status::ERROR, 0.0, Some(e.to_string())),
+            };
+            let len = msg.map_or(0, |m| link::put_text_at(a, text, &m));
+            text += len;
+            head[link::entry::STATUS] = f64::from(status);
+            head[link::entry::AUX] = aux;
+            head[link::entry::TEXT_LEN] = len as f64;
+            a.write_f64s(off, &head);
+            off = values + 8 * n;
+        }
+        a.word(w::CUR).store(0, Ordering::Relaxed);
+        Ok(())
+    }
+
     /// A call of instance `i` with the operands in the area.
     fn call(&mut self, a: &Shared, op: Op, i: usize) -> Result<(), BlockError> {
+        SLOT.store(i as u32, Ordering::Relaxed);
         let t = {
             let mut x = [0.0; 2];
             a.read_f64s(link::T, &mut x);
@@ -172,7 +220,7 @@ impl State {
                 a.write_f64s(link::DATA, v);
                 r
             }
-            Op::Open | Op::Exit => Err(BlockError::Other(format!("host: request {op:?} out of order"))),
+            Op::Open | Op::Exit | Op::Steps => Err(BlockError::Other(format!("host: request {op:?} out of order"))),
         }
     }
 }
@@ -209,6 +257,7 @@ pub fn run() -> i32 {
                 answer(a, seq, Ok(()));
                 return 0;
             }
+            Some(Op::Steps) => st.steps(a),
             Some(op) => st.call(a, op, i),
             None => Err(BlockError::Other("host: unknown request".into())),
         };

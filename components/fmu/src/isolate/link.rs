@@ -48,6 +48,9 @@ pub mod w {
     pub const GOT: usize = 12;
     /// The instance of the host a request is for (the index its open returned).
     pub const INST: usize = 13;
+    /// The entry of a batch ([`super::Op::Steps`]) the host is at (0 for other calls):
+    /// who was in flight when it died, whose timeout runs.
+    pub const CUR: usize = 14;
 }
 
 /// Values of [`w::STATUS`].
@@ -251,6 +254,48 @@ pub fn wait_for<E>(
     }
 }
 
+/// Write `text` into the text area at byte `at` (truncated to the room left, at a character
+/// boundary); returns its length there. The texts of a batch follow each other.
+pub fn put_text_at(a: &Shared, at: usize, text: &str) -> usize {
+    let mut n = text.len().min(TEXT_CAP.saturating_sub(at));
+    while !text.is_char_boundary(n) {
+        n -= 1;
+    }
+    a.write(TEXT + at, &text.as_bytes()[..n]);
+    n
+}
+
+/// The text of `len` bytes at byte `at` of the text area ([`put_text_at`]).
+pub fn text_at(a: &Shared, at: usize, len: usize) -> String {
+    let end = (at + len).min(TEXT_CAP);
+    let mut b = vec![0u8; end.saturating_sub(at)];
+    a.read(TEXT + at.min(TEXT_CAP), &mut b);
+    String::from_utf8_lossy(&b).into_owned()
+}
+
+/// Batch entries ([`super::Op::Steps`]) in the data area: a count, then per entry a header
+/// of [`ENTRY_HEAD`] `f64`s and the value vector. The parent writes the header's slot,
+/// `t`, `h` and `n` and the values; the host overwrites the values and writes the status,
+/// its two operands and the length of its text (in the text area, one after the other).
+pub mod entry {
+    /// The host instance.
+    pub const SLOT: usize = 0;
+    /// Communication point.
+    pub const T: usize = 1;
+    /// Step.
+    pub const H: usize = 2;
+    /// Number of values.
+    pub const N: usize = 3;
+    /// [`super::status`] of the step.
+    pub const STATUS: usize = 4;
+    /// Status TERMINATED: the time reached.
+    pub const AUX: usize = 5;
+    /// Bytes of the entry's text.
+    pub const TEXT_LEN: usize = 6;
+}
+/// `f64`s of an entry's header (see [`entry`]).
+pub const ENTRY_HEAD: usize = 8;
+
 /// Write a text (truncated to the room there is, at a character boundary).
 pub fn put_text(a: &Shared, text: &str) {
     let mut n = text.len().min(TEXT_CAP);
@@ -317,17 +362,18 @@ pub fn set_call_name(a: &Shared, name: &str) {
     a.word(w::CALL_LEN).store(n as u32, Ordering::Relaxed);
 }
 
-/// Append one log record (`level`: 0 info, 1 warning, 2 error); counted as dropped
-/// when the log area is full.
-pub fn push_log(a: &Shared, level: u8, category: &str, message: &str) {
+/// Append one log record of host instance `slot` (`level`: 0 info, 1 warning, 2 error);
+/// counted as dropped when the log area is full.
+pub fn push_log(a: &Shared, slot: u32, level: u8, category: &str, message: &str) {
     let len = a.word(w::LOG_LEN).load(Ordering::Relaxed) as usize;
     let (c, m) = (category.as_bytes(), message.as_bytes());
-    let need = 9 + c.len() + m.len();
+    let need = 13 + c.len() + m.len();
     if len + need > LOG_CAP {
         a.word(w::LOG_DROPPED).fetch_add(1, Ordering::Relaxed);
         return;
     }
     let mut rec = Vec::with_capacity(need);
+    rec.extend_from_slice(&slot.to_le_bytes());
     rec.push(level);
     rec.extend_from_slice(&(c.len() as u32).to_le_bytes());
     rec.extend_from_slice(&(m.len() as u32).to_le_bytes());
@@ -337,9 +383,11 @@ pub fn push_log(a: &Shared, level: u8, category: &str, message: &str) {
     a.word(w::LOG_LEN).store((len + need) as u32, Ordering::Relaxed);
 }
 
-/// Take the log records (level, category, message) and the count of dropped ones,
-/// leaving the log area empty.
-pub fn take_log(a: &Shared) -> (Vec<(u8, String, String)>, u32) {
+/// One log record of the host: the instance's slot, level, category, message.
+pub type Record = (u32, u8, String, String);
+
+/// Take the log records and the count of dropped ones, leaving the log area empty.
+pub fn take_log(a: &Shared) -> (Vec<Record>, u32) {
     let len = (a.word(w::LOG_LEN).load(Ordering::Relaxed) as usize).min(LOG_CAP);
     let dropped = a.word(w::LOG_DROPPED).swap(0, Ordering::Relaxed);
     if len == 0 {
@@ -351,12 +399,12 @@ pub fn take_log(a: &Shared) -> (Vec<(u8, String, String)>, u32) {
     let mut out = Vec::new();
     let mut i = 0;
     let u32_at = |b: &[u8], i: usize| b.get(i..i + 4).map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]) as usize);
-    while i + 9 <= b.len() {
-        let (Some(cl), Some(ml)) = (u32_at(&b, i + 1), u32_at(&b, i + 5)) else { break };
-        let (cs, ms) = (i + 9, i + 9 + cl);
+    while i + 13 <= b.len() {
+        let (Some(slot), Some(cl), Some(ml)) = (u32_at(&b, i), u32_at(&b, i + 5), u32_at(&b, i + 9)) else { break };
+        let (cs, ms) = (i + 13, i + 13 + cl);
         let Some(end) = ms.checked_add(ml).filter(|&e| e <= b.len()) else { break };
         let s = |r: std::ops::Range<usize>| String::from_utf8_lossy(&b[r]).into_owned();
-        out.push((b[i], s(cs..ms), s(ms..end)));
+        out.push((slot as u32, b[i + 4], s(cs..ms), s(ms..end)));
         i = end;
     }
     (out, dropped)

@@ -104,13 +104,26 @@ enum Op {
     Free,
     /// End the host.
     Exit,
+    /// The posted steps of several instances, one after the other ([`link::entry`]).
+    Steps,
 }
 
 impl Op {
     fn from_u32(x: u32) -> Option<Op> {
-        [Op::Open, Op::Configure, Op::Initialize, Op::Evaluate, Op::DoStep, Op::State, Op::SetState, Op::Free, Op::Exit]
-            .into_iter()
-            .find(|o| *o as u32 == x)
+        [
+            Op::Open,
+            Op::Configure,
+            Op::Initialize,
+            Op::Evaluate,
+            Op::DoStep,
+            Op::State,
+            Op::SetState,
+            Op::Free,
+            Op::Exit,
+            Op::Steps,
+        ]
+        .into_iter()
+        .find(|o| *o as u32 == x)
     }
     /// The `Block` call, for a message when the host died outside an FMI function.
     fn what(self) -> &'static str {
@@ -119,7 +132,7 @@ impl Op {
             Op::Configure => "configure",
             Op::Initialize => "initialize",
             Op::Evaluate => "evaluate",
-            Op::DoStep => "do_step",
+            Op::DoStep | Op::Steps => "do_step",
             Op::State => "saving the state",
             Op::SetState => "restoring the state",
             Op::Free => "freeing the instance",
@@ -293,13 +306,20 @@ impl Host {
     /// Run one call: `op` for instance `inst` with the operands already in the area.
     /// `Err(Fault::Dead)` when the host died, exited or was killed after `timeout`.
     fn call(&mut self, op: Op, inst: u32, timeout: Duration) -> Result<(), Fault> {
+        self.call_with(op, inst, &|_| timeout)
+    }
+
+    /// [`Host::call`] with the timeout of the batch entry the host is at ([`w::CUR`]),
+    /// counted from when the parent saw it start.
+    fn call_with(&mut self, op: Op, inst: u32, timeout: &dyn Fn(usize) -> Duration) -> Result<(), Fault> {
         let a = &self.area;
+        a.word(w::CUR).store(0, Ordering::Relaxed);
         a.word(w::OP).store(op as u32, Ordering::Relaxed);
         a.word(w::INST).store(inst, Ordering::Relaxed);
         self.seq = self.seq.wrapping_add(1);
         let seq = self.seq;
         link::publish(a, w::REQ, w::REQ_SLEEP, seq);
-        let start = Instant::now();
+        let (mut start, mut cur) = (Instant::now(), 0);
         let child = &mut self.child;
         let r = link::wait_for(a, w::RESP, w::RESP_SLEEP, seq, &mut self.spin, Some(link::SLICE), || {
             match child.try_wait() {
@@ -307,10 +327,15 @@ impl Host {
                 Ok(None) => {}
                 Err(e) => return Err(Death::Ended(format!("could not be watched ({e})"))),
             }
-            if start.elapsed() > timeout {
+            let at = a.word(w::CUR).load(Ordering::Relaxed) as usize;
+            if at != cur {
+                (start, cur) = (Instant::now(), at);
+            }
+            let limit = timeout(cur);
+            if start.elapsed() > limit {
                 let _ = child.kill();
                 let _ = child.wait();
-                return Err(Death::Timeout(timeout.as_secs_f64()));
+                return Err(Death::Timeout(limit.as_secs_f64()));
             }
             Ok(())
         });
@@ -384,11 +409,17 @@ struct Gone {
     message: String,
 }
 
-/// One host process and what its proxies share: the area, the unpack folder, why it died.
+/// One host process and what its proxies share: the area, the unpack folder, why it died,
+/// the posted steps.
 struct Link {
     host: Host,
     memory_limit: u64,
     dead: Option<Gone>,
+    /// Posted steps ([`IsolatedBlock::post_step`]) until their blocks take them: first those
+    /// sent (with their results), then those not sent yet, whose values are in the area.
+    batch: Vec<Entry>,
+    /// Byte offset in the area after the last entry not sent yet.
+    batch_end: usize,
     /// The host's unpack folder, removed after the host (declared last: dropped after `host`).
     unpack: tempfile::TempDir,
 }
@@ -404,8 +435,112 @@ impl Link {
             .tempdir()
             .map_err(|e| format!("cannot create a temporary folder: {e}"))?;
         let host = Host::start(&program, opt.memory_limit)?;
-        Ok(Link { host, memory_limit: opt.memory_limit, dead: None, unpack })
+        Ok(Link { host, memory_limit: opt.memory_limit, dead: None, batch: Vec::new(), batch_end: 0, unpack })
     }
+
+    /// Send the posted steps not sent yet in one exchange ([`Op::Steps`]) and keep their
+    /// results (a dead host: the entry in flight gets the crash message, the later ones
+    /// the gone host's).
+    fn flush(&mut self) {
+        let Some(first) = self.batch.iter().position(|e| e.done.is_none()) else { return };
+        if let Some(g) = &self.dead {
+            for e in &mut self.batch[first..] {
+                e.done = Some(Err(gone_error(&e.who, g)));
+            }
+            return;
+        }
+        let count = self.batch.len() - first;
+        self.host.area.write_f64s(link::DATA, &[count as f64]);
+        let batch = &self.batch;
+        let r = self.host.call_with(Op::Steps, 0, &|j| batch[(first + j).min(batch.len() - 1)].timeout);
+        let a = &self.host.area;
+        let (records, dropped) = link::take_log(a);
+        for rec in records {
+            if let Some(e) = self.batch[first..].iter_mut().find(|e| e.slot == rec.0) {
+                e.log.push(rec);
+            }
+        }
+        if dropped > 0 {
+            self.batch[first].dropped = dropped;
+        }
+        let answered = match &r {
+            Ok(()) => count,
+            Err(Fault::Dead(_)) => (a.word(w::CUR).load(Ordering::Relaxed) as usize).min(count - 1),
+            Err(_) => 0,
+        };
+        let mut text = 0;
+        for e in &mut self.batch[first..first + answered] {
+            let mut head = [0.0; link::ENTRY_HEAD];
+            a.read_f64s(e.off, &mut head);
+            let len = head[link::entry::TEXT_LEN] as usize;
+            let msg = link::text_at(a, text, len);
+            text += len;
+            e.done = Some(match head[link::entry::STATUS] as u32 {
+                link::status::OK => Ok(()),
+                link::status::TERMINATED => Err(BlockError::Terminated { t: head[link::entry::AUX], reason: msg }),
+                _ => Err(BlockError::Other(msg)),
+            });
+            e.back = true;
+        }
+        match r {
+            Ok(()) => {}
+            Err(Fault::Dead(death)) => {
+                self.host.stop(Duration::ZERO);
+                let e = &self.batch[first + answered];
+                let message = dead_message(&self.host, &e.who, self.memory_limit, &death, Op::Steps, e.t);
+                let g = Gone { culprit: e.who.name.clone(), message };
+                for e in &mut self.batch[first + answered..] {
+                    e.done = Some(Err(gone_error(&e.who, &g)));
+                }
+                self.dead = Some(g);
+            }
+            Err(Fault::Block(err)) => {
+                for e in &mut self.batch[first..] {
+                    e.done = Some(Err(err.clone()));
+                }
+            }
+            Err(Fault::OnlyOnce(why)) => {
+                for e in &mut self.batch[first..] {
+                    e.done = Some(Err(BlockError::Other(why.clone())));
+                }
+            }
+        }
+    }
+
+    /// Send what is posted, and move the values of the sent steps out of the area (for a
+    /// call that needs the area before their blocks take them).
+    fn settle(&mut self) {
+        self.flush();
+        let a = &self.host.area;
+        for e in self.batch.iter_mut().filter(|e| e.back && e.saved.is_none()) {
+            let mut v = vec![0.0; e.n];
+            a.read_f64s(e.off + 8 * link::ENTRY_HEAD, &mut v);
+            e.saved = Some(v);
+        }
+    }
+}
+
+/// A posted step in a [`Link`]'s batch.
+struct Entry {
+    /// The instance in the host.
+    slot: u32,
+    who: Arc<Who>,
+    t: f64,
+    timeout: Duration,
+    /// Byte offset of its header in the area.
+    off: usize,
+    /// Number of values.
+    n: usize,
+    /// Sent: the result.
+    done: Option<Result<(), BlockError>>,
+    /// The values the host answered are to be copied back (it answered it).
+    back: bool,
+    /// Those values, when moved out of the area ([`Link::settle`]).
+    saved: Option<Vec<f64>>,
+    /// The host's log records of the step.
+    log: Vec<link::Record>,
+    /// Log records the host dropped in the exchange.
+    dropped: u32,
 }
 
 impl Drop for Link {
@@ -468,6 +603,13 @@ impl Group {
     pub fn host_pid(&self) -> Option<u32> {
         let cur = self.cur.lock().unwrap_or_else(|p| p.into_inner());
         cur.as_ref().map(lock).filter(|l| l.dead.is_none()).map(|l| l.host.child.id())
+    }
+
+    /// The exchanges with the group's host since it started (one per forwarded `Block`
+    /// call, one per batch of posted steps), for measurements; 0 without a running host.
+    pub fn exchanges(&self) -> u64 {
+        let cur = self.cur.lock().unwrap_or_else(|p| p.into_inner());
+        cur.as_ref().map_or(0, |l| u64::from(lock(l).host.seq))
     }
 
     /// The group's running host, started if there is none (or it died).
@@ -538,6 +680,7 @@ fn open_in(
 ) -> Result<IsolatedBlock, OpenFault> {
     let log = inst.log.clone().unwrap_or_else(|| Arc::new(torsion_core::log::global().clone()));
     let mut l = lock(link);
+    l.settle();
     let req = OpenRequest {
         path: path.to_path_buf(),
         temp_root: l.unpack.path().to_path_buf(),
@@ -573,7 +716,6 @@ fn open_in(
             return Err(OpenFault::Failed(msg));
         }
     };
-    let memory_limit = l.memory_limit;
     drop(l);
     Ok(IsolatedBlock {
         evaluates: reply.spec.vars.iter().any(|v| {
@@ -583,18 +725,81 @@ fn open_in(
         dirty: false,
         spec: reply.spec,
         sample_time: reply.sample_time,
-        model: reply.model,
-        name: name.to_string(),
+        who: Arc::new(Who { name: name.to_string(), model: reply.model, v3: reply.v3, last_log: Mutex::new(records) }),
         path: path.to_path_buf(),
-        v3: reply.v3,
         call_timeout,
-        memory_limit,
         index: reply.index,
         link: link.clone(),
         t: 0.0,
         log,
-        last_log: records,
     })
+}
+
+/// Who an isolated instance is, for messages: its name, model, FMI version, the last
+/// message it logged.
+struct Who {
+    name: String,
+    model: String,
+    v3: bool,
+    last_log: Mutex<String>,
+}
+
+impl Who {
+    fn last_log(&self) -> String {
+        let l = self.last_log.lock().unwrap_or_else(|p| p.into_inner());
+        if l.is_empty() {
+            "(none)".into()
+        } else {
+            l.clone()
+        }
+    }
+
+    /// The FMI function (or `Block` call) of a message from the host's call name.
+    fn function_name(&self, at: &str, op: Op) -> String {
+        let p = if self.v3 { "fmi3" } else { "fmi2" };
+        match at {
+            "" => op.what().to_string(),
+            "set" => format!("{p}Set{}", if self.v3 { "<type>" } else { "Real/Integer/Boolean" }),
+            "get" => format!("{p}Get{}", if self.v3 { "<type>" } else { "Real/Integer/Boolean" }),
+            "enter initialization mode" => format!("{p}EnterInitializationMode"),
+            f => f.to_string(),
+        }
+    }
+}
+
+/// The error of a dead host, of the instance `who` whose call `op` at `t` was in flight:
+/// FMU, model, what happened, where and when.
+fn dead_message(host: &Host, who: &Who, memory_limit: u64, death: &Death, op: Op, t: f64) -> String {
+    let at = who.function_name(&link::call_name(&host.area), op);
+    let time = if t.is_finite() { format!(" at t = {t} s") } else { String::new() };
+    let out = host.output_tail();
+    let (name, model) = (&who.name, &who.model);
+    let what = match death {
+        Death::Ended(why) => format!("FMU '{name}' ({model}) {why} in {at}{time}"),
+        Death::Timeout(s) => {
+            format!(
+                "FMU '{name}' ({model}): {at}{time} did not return within {s} s (call_timeout); the host was killed"
+            )
+        }
+    };
+    format!(
+        "{what} (isolated: the host's address space is bounded to {} MiB); last log message: {}{}",
+        memory_limit >> 20,
+        who.last_log(),
+        if out.is_empty() { String::new() } else { format!("; the host's last output: {out}") }
+    )
+}
+
+/// The error of every call of `who` after the host is gone.
+fn gone_error(who: &Who, g: &Gone) -> BlockError {
+    if g.culprit == who.name {
+        BlockError::Other(g.message.clone())
+    } else {
+        BlockError::Other(format!(
+            "FMU '{}' ({}): its host process, shared with the isolated FMUs of this system, is gone: {}",
+            who.name, who.model, g.message
+        ))
+    }
 }
 
 /// An FMU instance in a host process, behind [`Block`] (see the module doc).
@@ -602,19 +807,15 @@ fn open_in(
 pub struct IsolatedBlock {
     spec: BlockSpec,
     sample_time: Option<f64>,
-    model: String,
-    name: String,
+    who: Arc<Who>,
     path: PathBuf,
-    v3: bool,
     call_timeout: Duration,
-    memory_limit: u64,
     /// The instance's index in its host.
     index: u32,
     link: SharedLink,
     /// Time of the last call that had one, for the messages of calls without one.
     t: f64,
     log: Arc<dyn LogSink>,
-    last_log: String,
     /// The FMU has outputs that depend on inputs or locals that are not fixed: its
     /// `evaluate` reads something (see [`IsolatedBlock::evaluate`]).
     evaluates: bool,
@@ -644,11 +845,11 @@ pub fn instantiate(
     Ok(Instance::new(name, Box::new(block(path, name, inst, opt)?)))
 }
 
-/// Hand the host's log records to `sink`; returns the last message (empty if none).
-fn forward_log(a: &Shared, sink: &dyn LogSink, instance: &str) -> String {
-    let (records, dropped) = link::take_log(a);
+/// Hand the host's log records to `sink` as instance `instance`'s; returns the last message
+/// (empty if none).
+fn forward_records(records: Vec<link::Record>, dropped: u32, sink: &dyn LogSink, instance: &str) -> String {
     let mut last = String::new();
-    for (level, category, message) in records {
+    for (_, level, category, message) in records {
         let level = match level {
             0 => Level::Info,
             1 => Level::Warning,
@@ -671,6 +872,12 @@ fn forward_log(a: &Shared, sink: &dyn LogSink, instance: &str) -> String {
     last
 }
 
+/// [`forward_records`] of the records in the area.
+fn forward_log(a: &Shared, sink: &dyn LogSink, instance: &str) -> String {
+    let (records, dropped) = link::take_log(a);
+    forward_records(records, dropped, sink, instance)
+}
+
 impl IsolatedBlock {
     /// The process id of the host (while it runs; it may serve other instances of its [`Group`]).
     pub fn host_pid(&self) -> u32 {
@@ -684,58 +891,17 @@ impl IsolatedBlock {
 
     /// `modelName` of the FMU.
     pub fn model_name(&self) -> &str {
-        &self.model
+        &self.who.model
     }
 
     /// The last message the FMU logged for this instance (`(none)` if none).
     pub fn last_log(&self) -> String {
-        if self.last_log.is_empty() {
-            "(none)".into()
-        } else {
-            self.last_log.clone()
-        }
+        self.who.last_log()
     }
 
-    fn function_name(&self, at: &str, op: Op) -> String {
-        let p = if self.v3 { "fmi3" } else { "fmi2" };
-        match at {
-            "" => op.what().to_string(),
-            "set" => format!("{p}Set{}", if self.v3 { "<type>" } else { "Real/Integer/Boolean" }),
-            "get" => format!("{p}Get{}", if self.v3 { "<type>" } else { "Real/Integer/Boolean" }),
-            "enter initialization mode" => format!("{p}EnterInitializationMode"),
-            f => f.to_string(),
-        }
-    }
-
-    /// The error of a dead host: FMU, model, what happened, where and when.
-    fn dead_error(&self, host: &Host, death: &Death, op: Op, t: f64) -> String {
-        let at = self.function_name(&link::call_name(&host.area), op);
-        let time = if t.is_finite() { format!(" at t = {t} s") } else { String::new() };
-        let out = host.output_tail();
-        let (name, model) = (&self.name, &self.model);
-        let what = match death {
-            Death::Ended(why) => format!("FMU '{name}' ({model}) {why} in {at}{time}"),
-            Death::Timeout(s) => format!(
-                "FMU '{name}' ({model}): {at}{time} did not return within {s} s (call_timeout); the host was killed"
-            ),
-        };
-        format!(
-            "{what} (isolated: the host's address space is bounded to {} MiB); last log message: {}{}",
-            self.memory_limit >> 20,
-            self.last_log(),
-            if out.is_empty() { String::new() } else { format!("; the host's last output: {out}") }
-        )
-    }
-
-    /// The error of every call after the host is gone.
-    fn gone_error(&self, g: &Gone) -> BlockError {
-        if g.culprit == self.name {
-            BlockError::Other(g.message.clone())
-        } else {
-            BlockError::Other(format!(
-                "FMU '{}' ({}): its host process, shared with the isolated FMUs of this system, is gone: {}",
-                self.name, self.model, g.message
-            ))
+    fn note_log(&self, last: String) {
+        if !last.is_empty() {
+            *self.who.last_log.lock().unwrap_or_else(|p| p.into_inner()) = last;
         }
     }
 
@@ -747,8 +913,11 @@ impl IsolatedBlock {
         }
         let link = self.link.clone();
         let mut l = lock(&link);
+        if !l.batch.is_empty() {
+            l.settle();
+        }
         if let Some(g) = &l.dead {
-            return Err(self.gone_error(g));
+            return Err(gone_error(&self.who, g));
         }
         let a = &l.host.area;
         match &io {
@@ -772,18 +941,15 @@ impl IsolatedBlock {
                 _ => {}
             }
         }
-        let last = forward_log(a, &*self.log, &self.name);
-        if !last.is_empty() {
-            self.last_log = last;
-        }
+        self.note_log(forward_log(a, &*self.log, &self.who.name));
         match r {
             Ok(()) => Ok(()),
             Err(Fault::Block(e)) => Err(e),
             Err(Fault::OnlyOnce(why)) => Err(BlockError::Other(why)),
             Err(Fault::Dead(death)) => {
                 l.host.stop(Duration::ZERO);
-                let message = self.dead_error(&l.host, &death, op, self.t);
-                l.dead = Some(Gone { culprit: self.name.clone(), message: message.clone() });
+                let message = dead_message(&l.host, &self.who, l.memory_limit, &death, op, self.t);
+                l.dead = Some(Gone { culprit: self.who.name.clone(), message: message.clone() });
                 Err(BlockError::Other(message))
             }
         }
@@ -833,6 +999,80 @@ impl Block for IsolatedBlock {
         self.exchange(Op::DoStep, t, Io::Values { h, v, back: true })
     }
 
+    /// Only posts the step: its inputs go into the host's batch, which the first
+    /// [`IsolatedBlock::finish_step`] of the group (or any other call into the host) sends
+    /// in one exchange with the steps the other instances of the group posted.
+    fn post_step(&mut self, t: f64, h: f64, v: &mut [f64]) -> Result<bool, BlockError> {
+        self.t = t;
+        let link = self.link.clone();
+        let mut l = lock(&link);
+        if let Some(g) = &l.dead {
+            return Err(gone_error(&self.who, g));
+        }
+        if l.batch.iter().any(|e| e.slot == self.index || e.done.is_some()) {
+            // An untaken step of this instance, or sent steps whose values are still in the area.
+            l.settle();
+            l.batch.retain(|e| e.slot != self.index);
+        }
+        if l.batch.iter().all(|e| e.done.is_some()) {
+            l.batch_end = link::DATA + 8;
+        }
+        let (off, n) = (l.batch_end, v.len());
+        let end = off + 8 * (link::ENTRY_HEAD + n);
+        if end > link::DATA + link::DATA_CAP {
+            return Err(BlockError::Other(format!(
+                "FMU '{}' ({}): the posted steps of this system's isolated FMUs do not fit the exchange area ({} bytes)",
+                self.who.name,
+                self.who.model,
+                link::DATA_CAP
+            )));
+        }
+        let a = &l.host.area;
+        a.write_f64s(off, &[f64::from(self.index), t, h, n as f64]);
+        a.write_f64s(off + 8 * link::ENTRY_HEAD, v);
+        l.batch_end = end;
+        l.batch.push(Entry {
+            slot: self.index,
+            who: self.who.clone(),
+            t,
+            timeout: self.call_timeout,
+            off,
+            n,
+            done: None,
+            back: false,
+            saved: None,
+            log: Vec::new(),
+            dropped: 0,
+        });
+        Ok(true)
+    }
+
+    fn finish_step(&mut self, v: &mut [f64]) -> Result<(), BlockError> {
+        let link = self.link.clone();
+        let mut l = lock(&link);
+        let Some(pos) = l.batch.iter().position(|e| e.slot == self.index) else {
+            return Err(BlockError::Other(format!(
+                "FMU '{}' ({}): finish_step without a posted step",
+                self.who.name, self.who.model
+            )));
+        };
+        if l.batch[pos].done.is_none() {
+            l.flush();
+        }
+        let e = l.batch.remove(pos);
+        if e.back {
+            match &e.saved {
+                Some(s) => v.copy_from_slice(s),
+                None => l.host.area.read_f64s(e.off + 8 * link::ENTRY_HEAD, v),
+            }
+        }
+        drop(l);
+        if !e.log.is_empty() || e.dropped > 0 {
+            self.note_log(forward_records(e.log, e.dropped, &*self.log, &self.who.name));
+        }
+        e.done.unwrap_or_else(|| Err(BlockError::Other("the posted step was not sent".into())))
+    }
+
     fn sample_time(&self) -> Option<f64> {
         self.sample_time
     }
@@ -852,5 +1092,7 @@ impl Drop for IsolatedBlock {
     /// Free the instance in its host (the host itself ends with the last block of its group).
     fn drop(&mut self) {
         let _ = self.exchange(Op::Free, f64::NAN, Io::Nothing);
+        let mut l = lock(&self.link);
+        l.batch.retain(|e| e.slot != self.index);
     }
 }
