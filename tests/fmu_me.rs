@@ -15,6 +15,7 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::{Arc, OnceLock};
+use std::time::Duration;
 use torsion_core::{Block, Instance};
 use torsion_fmi_schema::InterfaceKind;
 use torsion_fmu::me::{MeBlock, Method, SolverOptions};
@@ -172,12 +173,18 @@ fn model_description(n: u32, v3: bool) -> String {
 
 /// Build model `n` of tests/fmu/me_models.c as an ME-only FMU (once per model and version).
 fn me_fmu(n: u32, v3: bool) -> PathBuf {
-    static BUILT: OnceLock<std::sync::Mutex<Vec<(u32, bool)>>> = OnceLock::new();
+    me_fmu_with(n, v3, &[])
+}
+
+/// [`me_fmu`] built with the C `defines` (`FAULT_AT=…`).
+fn me_fmu_with(n: u32, v3: bool, defines: &[&str]) -> PathBuf {
+    static BUILT: OnceLock<std::sync::Mutex<Vec<String>>> = OnceLock::new();
     let built = BUILT.get_or_init(Default::default);
     let mut b = built.lock().unwrap();
-    let tag = format!("me{n}_{}", if v3 { 3 } else { 2 });
+    let extra: String = defines.iter().map(|d| format!("_{}", d.replace(['=', '.'], "_"))).collect();
+    let tag = format!("me{n}_{}{extra}", if v3 { 3 } else { 2 });
     let path = work().join(format!("{tag}.fmu"));
-    if b.contains(&(n, v3)) {
+    if b.contains(&tag) {
         return path;
     }
     let so = work().join(format!("{tag}.so"));
@@ -186,6 +193,7 @@ fn me_fmu(n: u32, v3: bool) -> PathBuf {
         .arg(format!("-DMODEL={n}"))
         .arg(format!("-DFMI_VERSION={}", if v3 { 3 } else { 2 }))
         .arg(format!("-DTOKEN=\"{TOKEN}\""))
+        .args(defines.iter().map(|d| format!("-D{d}")))
         .arg("-I")
         .arg(fmi_headers())
         .arg(root().join("tests/fmu/me_models.c"))
@@ -206,7 +214,7 @@ fn me_fmu(n: u32, v3: bool) -> PathBuf {
         std::io::Write::write_all(&mut z, bytes).unwrap();
     }
     z.finish().unwrap();
-    b.push((n, v3));
+    b.push(tag);
     path
 }
 
@@ -606,4 +614,141 @@ fn scripts_add_model_exchange_fmus_and_the_cli_lists_interfaces() {
     let (ok, out, err) = torsion(work(), &["blocks", "--fmu", me_fmu(3, false).to_str().unwrap()]);
     assert!(ok, "{err}");
     assert!(out.contains("interfaces: model-exchange (2 continuous states, 1 event indicators)"), "{out}");
+}
+
+/// Isolation (issue 23): a group whose host is the `torsion` binary, `timeout_s` per call.
+fn host_group() -> torsion_fmu::isolate::Group {
+    torsion_fmu::isolate::Group::new(&torsion_fmu::isolate::IsolateOptions {
+        host: Some(PathBuf::from(env!("CARGO_BIN_EXE_torsion"))),
+        ..Default::default()
+    })
+}
+
+/// `m` alone, or driven by a sine into `m.u` (the oscillator), at `h`.
+fn me_system(m: Instance, driven: bool, h: f64) -> torsion_master::System {
+    let mut b = torsion_master::SystemBuilder::new();
+    if driven {
+        let a = torsion_blocks::Args::new();
+        b.add(torsion_blocks::instantiate("src", "Sine", &a, &[("amplitude", 0.5), ("freq", 1.3)]).unwrap()).unwrap();
+    }
+    b.add(m).unwrap();
+    if driven {
+        b.connect("src.y", "m.u").unwrap();
+    }
+    b.build(h, 0.0).unwrap()
+}
+
+/// Every value of `m` after each of `n` steps, as bits, and how the run ended (if it did).
+fn me_trace(sys: &mut torsion_master::System, n: u64) -> (Vec<u64>, Option<String>) {
+    let mut out = Vec::new();
+    for _ in 0..n {
+        let r = sys.step().unwrap_or_else(|e| panic!("{e}"));
+        out.extend(sys.instance("m").unwrap().values().iter().map(|x| x.to_bits()));
+        if let Some(e) = r.ended {
+            return (out, Some(e.to_string()));
+        }
+    }
+    (out, None)
+}
+
+/// An isolated ME FMU (the FMU and torsion's solver in the host, behind the same step protocol
+/// as a Co-Simulation FMU) gives the bits of the in-process one through a snapshot, a run on, a
+/// restore and a rerun: the driven oscillator, the bouncing ball (state events), the stair
+/// (time events, and its terminate request ending the run at the same step); one exchange per
+/// base step (no output has feedthrough: no evaluate is sent). A system description with
+/// `"isolate": true` and `"interface": "model-exchange"` writes the in-process CSV byte for byte.
+#[test]
+fn an_isolated_model_exchange_fmu_gives_the_in_process_bits() {
+    use torsion_fmu::me::Interface;
+    let cases = [(2, false, Method::Bdf), (2, true, Method::Tsit45), (3, false, Method::Bdf), (3, true, Method::Bdf)];
+    let cases = cases.into_iter().map(|(n, v3, m)| (n, v3, m, None)).chain([(4, false, Method::Bdf, Some(1.25))]);
+    for (n, v3, method, stop_at) in cases {
+        let path = me_fmu(n, v3);
+        let interface = Interface::ModelExchange(opts(method, 1e-7));
+        let what = format!("model {n}, FMI {}, {}", if v3 { 3 } else { 2 }, method.name());
+        let run = |mut m: Instance| {
+            if let Some(s) = stop_at {
+                m.set("stop_at", s).unwrap();
+            }
+            let mut sys = me_system(m, n == 2, 0.01);
+            let (mut t, end) = me_trace(&mut sys, 150);
+            if end.is_some() {
+                return (t, end);
+            }
+            let snap = sys.snapshot().unwrap();
+            let (ahead, end) = me_trace(&mut sys, 100);
+            sys.restore(&snap).unwrap();
+            let again = me_trace(&mut sys, 100);
+            assert_eq!((&ahead, &end), (&again.0, &again.1), "{what}: a restore replays the same bits");
+            t.extend(ahead);
+            (t, end)
+        };
+        let native = run(torsion_fmu::me::instantiate(&path, "m", &interface).unwrap());
+        let group = host_group();
+        let m = group.instantiate_as(&path, "m", &InstanceOptions::default(), &interface, Duration::from_secs(60));
+        let m = m.unwrap_or_else(|e| panic!("{what}: {e}"));
+        let before = group.exchanges();
+        let isolated = run(m);
+        assert!(native == isolated, "{what}: isolated and in-process ME FMU differ");
+        if let Some(e) = &native.1 {
+            assert!(e.contains("ended the simulation at t = 2 s"), "{what}: {e}");
+        // the time event after stop_at
+        } else {
+            // 150 + 100 + 100 steps, one exchange each; the build (configure, initialize, the
+            // first evaluation), the snapshot and the restore take a few more.
+            let ex = group.exchanges() - before;
+            assert!((350..=360).contains(&ex), "{what}: {ex} exchanges for 350 steps");
+        }
+    }
+    // The same through a system description and `torsion simulate`.
+    let dir = work().join("me_iso_desc");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (file, extra) in [("native.json", ""), ("iso.json", r#", "isolate": true, "call_timeout": 30"#)] {
+        let desc = format!(
+            r#"{{"format": "torsion-system", "version": 1, "base_step": 0.01, "stop_time": 2.0,
+               "instances": [{{"name": "ball", "kind": "fmu", "path": "{}", "interface": "model-exchange"{extra}}}],
+               "recording": {{"vars": [{{"path": "ball.y", "alias": "h"}}]}}}}"#,
+            me_fmu(3, true).display()
+        );
+        std::fs::write(dir.join(file), desc).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_torsion"))
+            .current_dir(&dir)
+            .args(["simulate", file, "--out", file.trim_end_matches(".json")])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{file}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    let csv = |d: &str| std::fs::read(dir.join(d).join(format!("{d}.csv"))).unwrap();
+    assert!(csv("iso").len() > 100 && csv("iso") == csv("native"), "the isolated ME FMU's CSV is the in-process one");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A Model Exchange FMU that crashes or hangs in its derivatives (`FAULT_AT`, at t ≥ 0.45 s:
+/// in the step from 0.4 s) is one error of its instance, named as a Co-Simulation FMU's: the
+/// signal or the timeout, the FMI function the solver was in, the step's time; the host is gone.
+#[test]
+fn a_crashing_or_hanging_model_exchange_fmu_is_a_named_error_of_its_instance() {
+    use torsion_fmu::me::Interface;
+    let cases = [
+        (false, false, "FMU 'm' (dahlquist) crashed (SIGSEGV) in fmi2GetDerivatives at t = 0.4 s"),
+        (true, false, "FMU 'm' (dahlquist) crashed (SIGSEGV) in fmi3GetContinuousStateDerivatives at t = 0.4 s"),
+        (false, true, "FMU 'm' (dahlquist): fmi2GetDerivatives at t = 0.4 s did not return within 0.5 s (call_timeout); the host was killed"),
+        (true, true, "FMU 'm' (dahlquist): fmi3GetContinuousStateDerivatives at t = 0.4 s did not return within 0.5 s"),
+    ];
+    for (v3, spin, want) in cases {
+        let defines: &[&str] = if spin { &["FAULT_AT=0.45", "FAULT_SPIN"] } else { &["FAULT_AT=0.45"] };
+        let path = me_fmu_with(1, v3, defines);
+        let group = host_group();
+        let timeout = Duration::from_secs_f64(if spin { 0.5 } else { 60.0 });
+        let interface = Interface::ModelExchange(SolverOptions::default());
+        let m = group.instantiate_as(&path, "m", &InstanceOptions::default(), &interface, timeout).unwrap();
+        let pid = group.host_pid().unwrap();
+        let mut sys = me_system(m, false, 0.1);
+        let e = sys.run_steps(10).unwrap_err().to_string();
+        assert!(e.contains(want), "expected '{want}' in: {e}");
+        assert!(e.contains("bounded to 2048 MiB"), "{e}");
+        assert_eq!(sys.step_count(), 4, "{e}");
+        assert!(!Path::new(&format!("/proc/{pid}")).exists(), "the host {pid} is gone");
+    }
 }

@@ -18,6 +18,7 @@
  *                                          vr: 0 l1=-1, 1 l2=-1e4, 2 x1=1, 3 x2=0, 4 der(x1), 5 der(x2), 6 y1, 7 y2
  */
 #include <math.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -72,6 +73,23 @@ static void defaults(Model *m) {
     m->r[1] = 1e9;
 #elif MODEL == 5
     m->r[0] = -1.0; m->r[1] = -1e4; m->r[2] = 1.0;
+#endif
+}
+
+/* -DFAULT_AT=t (tests/fmu_me.rs, isolation): the derivatives at time >= t crash (SIGSEGV), or
+ * with -DFAULT_SPIN never return. */
+static void fault(const Model *m) {
+#ifdef FAULT_AT
+    if (m->time >= FAULT_AT) {
+#ifdef FAULT_SPIN
+        for (volatile int i = 0;; i++) {
+        }
+#else
+        raise(SIGSEGV);
+#endif
+    }
+#else
+    (void)m;
 #endif
 }
 
@@ -243,6 +261,7 @@ fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real dx[], size_t nx) {
     Model *m = &((Inst *)c)->m;
     if (nx != NX) return fmi2Error;
+    fault(m);
     update(m);
     for (size_t i = 0; i < nx; i++) dx[i] = m->r[DX + i];
     return fmi2OK;
@@ -341,6 +360,7 @@ fmi3Status fmi3SetContinuousStates(fmi3Instance c, const fmi3Float64 x[], size_t
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance c, fmi3Float64 dx[], size_t nx) {
     Model *m = &((Inst *)c)->m;
     if (nx != NX) return fmi3Error;
+    fault(m);
     update(m);
     for (size_t i = 0; i < nx; i++) dx[i] = m->r[DX + i];
     return fmi3OK;

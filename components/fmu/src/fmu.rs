@@ -231,7 +231,12 @@ impl Fmu {
 
     /// Open an FMU file afresh (no cache) with options.
     pub fn open_with(path: impl AsRef<Path>, opt: &OpenOptions) -> Result<Arc<Fmu>, FmuError> {
-        Self::load(path.as_ref(), opt, InterfaceKind::CoSimulation).map(Arc::new)
+        Self::open_as_with(path, InterfaceKind::CoSimulation, opt)
+    }
+
+    /// [`Fmu::open_with`] for the interface `kind` (see [`Fmu::open_as`]).
+    pub fn open_as_with(path: impl AsRef<Path>, kind: InterfaceKind, opt: &OpenOptions) -> Result<Arc<Fmu>, FmuError> {
+        Self::load(path.as_ref(), opt, kind).map(Arc::new)
     }
 
     fn load(path: &Path, opt: &OpenOptions, kind: InterfaceKind) -> Result<Fmu, FmuError> {

@@ -521,17 +521,11 @@ impl SystemDesc {
             Kind::Fmu(path) => {
                 let full = self.resolve_file(path);
                 let fmu_err = |e| Error::Fmu(Box::new(e));
-                let me = matches!(d.interface, torsion_fmu::me::Interface::ModelExchange(_));
-                let mut inst = if me && d.isolate {
-                    return Err(Error::Fmu(Box::new(torsion_fmu::FmuError::Description {
-                        path: full,
-                        what: "\"isolate\" is not available for interface \"model-exchange\" (the host runs Co-Simulation instances)".into(),
-                    })));
-                } else if (d.isolate || isolate_all_fmus()) && !me {
+                let mut inst = if d.isolate || isolate_all_fmus() {
                     let timeout = d
                         .call_timeout
                         .map_or(torsion_fmu::isolate::DEFAULT_CALL_TIMEOUT, std::time::Duration::from_secs_f64);
-                    hosts.instantiate(&full, &d.name, &Default::default(), timeout).map_err(fmu_err)?
+                    hosts.instantiate_as(&full, &d.name, &Default::default(), &d.interface, timeout).map_err(fmu_err)?
                 } else {
                     torsion_fmu::me::instantiate(&full, &d.name, &d.interface).map_err(fmu_err)?
                 };
@@ -550,12 +544,6 @@ impl SystemDesc {
         let d = &self.instances[i];
         let Kind::Fmu(path) = &d.kind else { return self.instantiate(i) };
         let full = self.resolve_file(path);
-        if d.isolate && matches!(d.interface, torsion_fmu::me::Interface::ModelExchange(_)) {
-            return Err(Error::Fmu(Box::new(torsion_fmu::FmuError::Description {
-                path: full,
-                what: "\"isolate\" is not available for interface \"model-exchange\" (the host runs Co-Simulation instances)".into(),
-            })));
-        }
         let mut inst =
             torsion_fmu::check::instance(full, &d.name, &d.interface).map_err(|e| Error::Fmu(Box::new(e)))?;
         for (n, x) in &d.params.0 {

@@ -10,7 +10,8 @@ use super::link::{self, w};
 use super::os::Shared;
 use super::{Op, OpenReply, OpenRequest};
 use crate::fmu::{Fmu, InstanceOptions};
-use crate::{FmuBlock, FmuError};
+use crate::me::{Interface, SolverOptions};
+use crate::{FmuError, InterfaceKind};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -68,14 +69,16 @@ fn answer(a: &Shared, seq: u32, r: Result<(), BlockError>) {
     link::publish(a, w::RESP, w::RESP_SLEEP, seq);
 }
 
-/// One instance: its block and its value vector.
+/// One instance: its block (a Co-Simulation [`crate::FmuBlock`] or a Model Exchange
+/// [`crate::me::MeBlock`]) and its value vector.
 struct Slot {
-    block: FmuBlock,
+    block: Box<dyn Block>,
     v: Vec<f64>,
 }
 
-/// The file of an opened FMU: path, modification time, size (a file changed since is opened anew).
-type FileKey = (PathBuf, Option<std::time::SystemTime>, u64);
+/// The file of an opened FMU: path, modification time, size (a file changed since is opened
+/// anew), the interface it was opened for.
+type FileKey = (PathBuf, Option<std::time::SystemTime>, u64, InterfaceKind);
 
 /// What the host holds: the FMUs it opened and the live instances.
 #[derive(Default)]
@@ -92,33 +95,39 @@ impl State {
         let req: OpenRequest =
             ciborium::from_reader(&link::bytes(a)[..]).map_err(|e| Ok(format!("bad request: {e}")))?;
         link::set_call_name(a, "opening the FMU");
-        let key = std::fs::metadata(&req.path).map(|m| (req.path.clone(), m.modified().ok(), m.len()));
-        let fmu = match key.as_ref().ok().and_then(|k| self.fmus.get(k)) {
-            Some(f) => f.clone(),
-            None => {
-                let f = Fmu::open_with(&req.path, &crate::OpenOptions { temp_root: Some(req.temp_root.clone()) })
-                    .map_err(|e| Ok(e.to_string()))?;
-                if let Ok(k) = key {
-                    self.fmus.insert(k, f.clone());
+        let interface = req.interface.interface().map_err(Ok)?;
+        // Default: Co-Simulation when the FMU has it, else Model Exchange (crate::me::instantiate).
+        let (fmu, solver) = match interface {
+            Interface::CoSimulation => (self.fmu(&req, InterfaceKind::CoSimulation), None),
+            Interface::Default => match self.fmu(&req, InterfaceKind::CoSimulation) {
+                Err(FmuError::ModelExchangeOnly { .. }) => {
+                    (self.fmu(&req, InterfaceKind::ModelExchange), Some(SolverOptions::default()))
                 }
-                f
-            }
+                r => (r, None),
+            },
+            Interface::ModelExchange(s) => (self.fmu(&req, InterfaceKind::ModelExchange), Some(s)),
         };
-        let inst = match fmu.version() {
-            crate::FmiVersion::Fmi2 => "fmi2Instantiate",
-            crate::FmiVersion::Fmi3 => "fmi3InstantiateCoSimulation",
+        let fmu = fmu.map_err(|e| Ok(e.to_string()))?;
+        let inst = match (fmu.version(), solver.is_some()) {
+            (crate::FmiVersion::Fmi2, _) => "fmi2Instantiate",
+            (crate::FmiVersion::Fmi3, false) => "fmi3InstantiateCoSimulation",
+            (crate::FmiVersion::Fmi3, true) => "fmi3InstantiateModelExchange",
         };
         link::set_call_name(a, inst);
         let opt = InstanceOptions { log: Some(Arc::new(AreaLog)), debug_log: req.debug_log };
-        let block = fmu.block(&req.name, &opt).map_err(|e| match e {
+        let only_once = |e: FmuError| match e {
             FmuError::OnlyOnce { .. } => Err(e.to_string()),
             e => Ok(e.to_string()),
-        })?;
+        };
+        let block: Box<dyn Block> = match &solver {
+            None => Box::new(fmu.block(&req.name, &opt).map_err(only_once)?),
+            Some(s) => Box::new(fmu.me_block(&req.name, &opt, s).map_err(only_once)?),
+        };
         let index = self.slots.iter().position(Option::is_none).unwrap_or(self.slots.len());
         let reply = OpenReply {
             index: index as u32,
-            spec: fmu.spec().clone(),
-            sample_time: fmu.sample_time(),
+            spec: block.spec().clone(),
+            sample_time: block.sample_time(),
             model: fmu.model_name().to_string(),
             v3: fmu.version() == crate::FmiVersion::Fmi3,
         };
@@ -177,6 +186,20 @@ impl State {
         }
         a.word(w::CUR).store(0, Ordering::Relaxed);
         Ok(())
+    }
+
+    /// The FMU of the request opened for `kind` (once per file and interface in this host).
+    fn fmu(&mut self, req: &OpenRequest, kind: InterfaceKind) -> Result<Arc<Fmu>, FmuError> {
+        let key = std::fs::metadata(&req.path).map(|m| (req.path.clone(), m.modified().ok(), m.len(), kind));
+        if let Some(f) = key.as_ref().ok().and_then(|k| self.fmus.get(k)) {
+            return Ok(f.clone());
+        }
+        let opt = crate::OpenOptions { temp_root: Some(req.temp_root.clone()) };
+        let f = Fmu::open_as_with(&req.path, kind, &opt)?;
+        if let Ok(k) = key {
+            self.fmus.insert(k, f.clone());
+        }
+        Ok(f)
     }
 
     /// A call of instance `i` with the operands in the area.

@@ -47,6 +47,7 @@ mod os;
 
 use crate::error::FmuError;
 use crate::fmu::InstanceOptions;
+use crate::me::{Interface, Method, SolverOptions};
 use link::w;
 use os::Shared;
 use serde::{Deserialize, Serialize};
@@ -141,9 +142,48 @@ impl Op {
     }
 }
 
+/// The interface of an instance ([`crate::me::Interface`]) as a request carries it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+enum Wire {
+    Default,
+    CoSimulation,
+    ModelExchange { method: String, rtol: f64, atol: f64, max_step: Option<f64> },
+}
+
+impl Wire {
+    fn of(i: &Interface) -> Wire {
+        match i {
+            Interface::Default => Wire::Default,
+            Interface::CoSimulation => Wire::CoSimulation,
+            Interface::ModelExchange(s) => Wire::ModelExchange {
+                method: s.method.name().to_string(),
+                rtol: s.rtol,
+                atol: s.atol,
+                max_step: s.max_step,
+            },
+        }
+    }
+
+    fn interface(&self) -> Result<Interface, String> {
+        Ok(match self {
+            Wire::Default => Interface::Default,
+            Wire::CoSimulation => Interface::CoSimulation,
+            Wire::ModelExchange { method, rtol, atol, max_step } => Interface::ModelExchange(SolverOptions {
+                method: Method::parse(method).ok_or_else(|| format!("unknown solver \"{method}\""))?,
+                rtol: *rtol,
+                atol: *atol,
+                max_step: *max_step,
+            }),
+        })
+    }
+}
+
 #[derive(Serialize, Deserialize)]
 struct OpenRequest {
     path: PathBuf,
+    /// Co-Simulation, Model Exchange (the host runs torsion's solver), or Co-Simulation when
+    /// the FMU has it.
+    interface: Wire,
     /// The folder the host unpacks the FMU into: the proxy's, so that it is removed even when the
     /// host dies without cleaning up.
     temp_root: PathBuf,
@@ -624,7 +664,8 @@ impl Group {
     }
 
     /// Instantiate the FMU at `path` as `name` in the group's host; each call into it
-    /// may take `call_timeout` ([`IsolateOptions::call_timeout`]).
+    /// may take `call_timeout` ([`IsolateOptions::call_timeout`]). Co-Simulation when the
+    /// FMU has it, else Model Exchange ([`Group::block_as`]).
     pub fn block(
         &self,
         path: impl AsRef<Path>,
@@ -632,14 +673,29 @@ impl Group {
         inst: &InstanceOptions,
         call_timeout: Duration,
     ) -> Result<IsolatedBlock, FmuError> {
+        self.block_as(path, name, inst, &Interface::Default, call_timeout)
+    }
+
+    /// [`Group::block`] for the interface `interface` (as [`crate::me::instantiate`] takes
+    /// it): a Model Exchange instance runs in the host with its solver
+    /// ([`crate::me::MeBlock`]), behind the same step protocol as a Co-Simulation one.
+    pub fn block_as(
+        &self,
+        path: impl AsRef<Path>,
+        name: &str,
+        inst: &InstanceOptions,
+        interface: &Interface,
+        call_timeout: Duration,
+    ) -> Result<IsolatedBlock, FmuError> {
         let path = std::fs::canonicalize(path.as_ref())
             .map_err(|e| FmuError::Read { path: path.as_ref().to_path_buf(), why: e.to_string() })?;
         let err = |why: String| FmuError::Host { path: path.clone(), why };
         let link = self.link().map_err(err)?;
-        match open_in(&link, &path, name, inst, call_timeout) {
+        let interface = Wire::of(interface);
+        match open_in(&link, &path, name, inst, &interface, call_timeout) {
             Err(OpenFault::OnlyOnce(_)) => {
                 let own = Arc::new(Mutex::new(Link::start(&self.opt).map_err(err)?));
-                open_in(&own, &path, name, inst, call_timeout).map_err(|e| err(e.text()))
+                open_in(&own, &path, name, inst, &interface, call_timeout).map_err(|e| err(e.text()))
             }
             r => r.map_err(|e| err(e.text())),
         }
@@ -654,6 +710,18 @@ impl Group {
         call_timeout: Duration,
     ) -> Result<Instance, FmuError> {
         Ok(Instance::new(name, Box::new(self.block(path, name, inst, call_timeout)?)))
+    }
+
+    /// [`Group::block_as`] wrapped in a [`torsion_core::Instance`] named `name`.
+    pub fn instantiate_as(
+        &self,
+        path: impl AsRef<Path>,
+        name: &str,
+        inst: &InstanceOptions,
+        interface: &Interface,
+        call_timeout: Duration,
+    ) -> Result<Instance, FmuError> {
+        Ok(Instance::new(name, Box::new(self.block_as(path, name, inst, interface, call_timeout)?)))
     }
 }
 
@@ -676,6 +744,7 @@ fn open_in(
     path: &Path,
     name: &str,
     inst: &InstanceOptions,
+    interface: &Wire,
     call_timeout: Duration,
 ) -> Result<IsolatedBlock, OpenFault> {
     let log = inst.log.clone().unwrap_or_else(|| Arc::new(torsion_core::log::global().clone()));
@@ -683,6 +752,7 @@ fn open_in(
     l.settle();
     let req = OpenRequest {
         path: path.to_path_buf(),
+        interface: interface.clone(),
         temp_root: l.unpack.path().to_path_buf(),
         name: name.to_string(),
         debug_log: inst.debug_log,

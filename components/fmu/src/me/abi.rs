@@ -117,7 +117,10 @@ impl MeFns {
 type VecFn<P> = unsafe extern "C" fn(*mut std::ffi::c_void, P, usize) -> std::ffi::c_int;
 
 impl RawInstance {
-    fn me(&self, function: &'static str) -> Result<MeFns, Failure> {
+    /// The Model Exchange functions, after noting the call of `v2` (FMI 2) or `v3` (FMI 3)
+    /// to the call observer (an FMU host names the function a crash was in).
+    fn me(&self, v2: &'static str, v3: &'static str) -> Result<MeFns, Failure> {
+        let function = if matches!(self.lib.me, Some(MeFns::V3(_))) { v3 } else { v2 };
         self.dead(function)?;
         self.lib.me.ok_or(Failure {
             function,
@@ -133,7 +136,7 @@ impl RawInstance {
 
     /// `EnterEventMode`.
     pub fn enter_event_mode(&mut self) -> Result<(), Failure> {
-        let (name, s) = match self.me("enter event mode")? {
+        let (name, s) = match self.me("fmi2EnterEventMode", "fmi3EnterEventMode")? {
             // SAFETY: live instance handle.
             MeFns::V2(f) => ("fmi2EnterEventMode", unsafe { (f.enter_event_mode)(self.c()) }),
             // SAFETY: live instance handle.
@@ -144,7 +147,7 @@ impl RawInstance {
 
     /// `EnterContinuousTimeMode`.
     pub fn enter_continuous_time_mode(&mut self) -> Result<(), Failure> {
-        let (name, s) = match self.me("enter continuous-time mode")? {
+        let (name, s) = match self.me("fmi2EnterContinuousTimeMode", "fmi3EnterContinuousTimeMode")? {
             // SAFETY: live instance handle.
             MeFns::V2(f) => ("fmi2EnterContinuousTimeMode", unsafe { (f.enter_continuous_time_mode)(self.c()) }),
             // SAFETY: live instance handle.
@@ -155,7 +158,7 @@ impl RawInstance {
 
     /// One step of the event iteration: `fmi2NewDiscreteStates` / `fmi3UpdateDiscreteStates`.
     pub fn new_discrete_states(&mut self) -> Result<DiscreteUpdate, Failure> {
-        match self.me("new discrete states")? {
+        match self.me("fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates")? {
             MeFns::V2(f) => {
                 let mut e = c::fmi2EventInfo::default();
                 // SAFETY: live instance handle; `e` is a valid `fmi2EventInfo` out-pointer.
@@ -191,7 +194,7 @@ impl RawInstance {
     /// `CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint = true)`: returns
     /// (`enterEventMode`, `terminateSimulation`).
     pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), Failure> {
-        match self.me("completed integrator step")? {
+        match self.me("fmi2CompletedIntegratorStep", "fmi3CompletedIntegratorStep")? {
             MeFns::V2(f) => {
                 let (mut ev, mut term) = (0, 0);
                 // SAFETY: live instance handle; two valid `fmi2Boolean` out-pointers.
@@ -211,7 +214,7 @@ impl RawInstance {
 
     /// `SetTime(t)`.
     pub fn set_time(&mut self, t: f64) -> Result<(), Failure> {
-        let (name, s) = match self.me("set time")? {
+        let (name, s) = match self.me("fmi2SetTime", "fmi3SetTime")? {
             // SAFETY: live instance handle.
             MeFns::V2(f) => ("fmi2SetTime", unsafe { (f.set_time)(self.c(), t) }),
             // SAFETY: live instance handle.
@@ -222,7 +225,7 @@ impl RawInstance {
 
     /// `SetContinuousStates(x)`.
     pub fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), Failure> {
-        let (name, f): (_, VecFn<*const f64>) = match self.me("set continuous states")? {
+        let (name, f): (_, VecFn<*const f64>) = match self.me("fmi2SetContinuousStates", "fmi3SetContinuousStates")? {
             MeFns::V2(f) => ("fmi2SetContinuousStates", f.set_continuous_states),
             MeFns::V3(f) => ("fmi3SetContinuousStates", f.set_continuous_states),
         };
@@ -232,7 +235,14 @@ impl RawInstance {
     }
 
     fn get_vec(&mut self, which: u8, out: &mut [f64]) -> Result<(), Failure> {
-        let (name, f): (_, VecFn<*mut f64>) = match (self.me("get")?, which) {
+        const NAMES: [(&str, &str); 4] = [
+            ("fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"),
+            ("fmi2GetEventIndicators", "fmi3GetEventIndicators"),
+            ("fmi2GetContinuousStates", "fmi3GetContinuousStates"),
+            ("fmi2GetNominalsOfContinuousStates", "fmi3GetNominalsOfContinuousStates"),
+        ];
+        let (v2, v3) = NAMES[(which as usize).min(3)];
+        let (name, f): (_, VecFn<*mut f64>) = match (self.me(v2, v3)?, which) {
             (MeFns::V2(f), 0) => ("fmi2GetDerivatives", f.get_derivatives),
             (MeFns::V2(f), 1) => ("fmi2GetEventIndicators", f.get_event_indicators),
             (MeFns::V2(f), 2) => ("fmi2GetContinuousStates", f.get_continuous_states),
