@@ -231,16 +231,9 @@ fn run(fmu: &Arc<Fmu>, o: &SolverOptions, params: &[(&str, f64)], names: &[&str]
     out
 }
 
-/// The bound on the global error of `m` in units of `rtol·|x| + atol`: 10 for BDF and Tsit45 (the
-/// issue's requirement); the SDIRK methods control the local error of their lower-order embedded
-/// pair, and their global error over these runs is measured up to 722× (ESDIRK3(4) on 10 s of the
-/// oscillator) and 55× (TR-BDF2): they are held to 1000× here (docs/fmi.md, "Model Exchange").
-fn bound(m: Method) -> f64 {
-    match m {
-        Method::Bdf | Method::Tsit45 => 10.0,
-        Method::Esdirk34 | Method::TrBdf2 => 1000.0,
-    }
-}
+/// The bound on the global error in units of `rtol·|x| + atol`: 10, the issue's requirement, for
+/// every offered method.
+const BOUND: f64 = 10.0;
 
 /// Largest error of column `c` against `exact`, in units of the allowed error
 /// `rtol·|exact| + atol`; must be within [`bound`].
@@ -251,7 +244,7 @@ fn check(r: &Run, c: usize, exact: impl Fn(f64) -> f64, o: &SolverOptions, what:
         let q = (y[c] - e).abs() / (o.rtol * e.abs() + o.atol);
         worst = worst.max(q);
     }
-    let b = bound(o.method);
+    let b = BOUND;
     assert!(worst <= b, "{what}: the error is {worst:.2} times rtol·|x| + atol (allowed: {b})");
     eprintln!("{what}: error {worst:.3} × (rtol·|x| + atol)");
     worst
@@ -297,13 +290,13 @@ fn a_step_event_switches_the_decay_rate_after_the_step_that_crossed() {
 fn oscillator_keeps_its_energy_and_follows_the_cosine() {
     for v3 in [false, true] {
         let fmu = open(2, v3);
-        for m in [Method::Bdf, Method::Esdirk34, Method::Tsit45] {
+        for m in Method::ALL {
             let o = opts(m, 1e-6);
             let r = run(&fmu, &o, &[], &["y", "v"], 0.05, 200);
             check(&r, 0, |t| (3.0 * t).cos(), &o, &format!("oscillator x, {}", m.name()));
             let e0 = 4.5; // v²/2 + ω² x²/2 at x = 1, v = 0, ω = 3
             let de = r.y.iter().map(|y| ((y[1] * y[1] + 9.0 * y[0] * y[0]) / 2.0 - e0).abs()).fold(0.0, f64::max);
-            assert!(de <= bound(m) * 1e-6 * e0 * 2.0, "{}: energy drift {de}", m.name());
+            assert!(de <= BOUND * 1e-6 * e0 * 2.0, "{}: energy drift {de}", m.name());
         }
     }
 }
@@ -385,7 +378,7 @@ fn stiff_system_is_solved_exactly_in_few_implicit_steps() {
     let exact2 = |t: f64| 0.5 * ((-t).exp() - (-1e4 * t).exp());
     let fmu = open(5, false);
     let mut steps = Vec::new();
-    for m in [Method::Bdf, Method::Esdirk34, Method::TrBdf2, Method::Tsit45] {
+    for m in Method::ALL {
         let o = opts(m, 1e-6);
         let r = run(&fmu, &o, &[], &["y1", "y2"], 0.1, 20);
         check(&r, 0, exact1, &o, &format!("stiff x1, {}", m.name()));
@@ -393,7 +386,7 @@ fn stiff_system_is_solved_exactly_in_few_implicit_steps() {
         steps.push(r.block.stats().steps);
     }
     // An explicit method is held to |h λ2| ≲ 3.3 (h ≲ 3.3e-4 s: ≥ 6000 steps in 2 s); BDF is not.
-    assert!(steps[0] < 500 && steps[3] > 5000, "steps bdf {} tsit45 {}", steps[0], steps[3]);
+    assert!(steps[0] < 500 && steps[1] > 5000, "steps bdf {} tsit45 {}", steps[0], steps[1]);
 }
 
 #[test]
@@ -422,6 +415,81 @@ fn a_snapshot_restores_time_states_and_the_fmu() {
 }
 
 #[test]
+fn snapshots_keep_a_bounded_number_of_solver_states() {
+    use torsion_fmu::me::MAX_KEPT_SOLVER_STATES;
+    let fmu = open(2, false);
+    let mut b = fmu.me_block("kept", &InstanceOptions::default(), &SolverOptions::default()).unwrap();
+    let mut v: Vec<f64> = b.spec().vars.iter().map(|s| s.start).collect();
+    b.configure(&v).unwrap();
+    b.initialize(0.0, &mut v).unwrap();
+    // Before the first step the solver restarts anyway: such snapshots keep no solver state.
+    let mut snap = Vec::new();
+    for _ in 0..2 * MAX_KEPT_SOLVER_STATES {
+        snap.clear();
+        b.state(&mut snap).unwrap();
+    }
+    b.do_step(0.0, 0.1, &mut v).unwrap();
+    let mut first = Vec::new();
+    b.state(&mut first).unwrap();
+    for _ in 1..MAX_KEPT_SOLVER_STATES {
+        snap.clear();
+        b.state(&mut snap).unwrap();
+    }
+    snap.clear();
+    let e = b.state(&mut snap).unwrap_err().to_string();
+    assert!(e.contains("keeps at most 1024 solver states") && e.contains("and 1024 are kept"), "{e}");
+    // The snapshots taken are still good.
+    let x = v[5];
+    b.do_step(0.1, 0.1, &mut v).unwrap();
+    b.set_state(&first).unwrap();
+    assert!((x - (0.3f64).cos()).abs() < 1e-5, "{x}");
+}
+
+/// Global error against rtol for each method (the table of docs/fmi.md, "Accuracy"): printed
+/// in both units (`rtol·|x| + atol` at each grid point, and `rtol·max|x|`); the error must
+/// shrink with the tolerance: from rtol 1e-4 to 1e-8 by at least 100×, unless it is within 10×
+/// the tolerance already (a coarse tolerance is often met with one step per communication interval).
+#[test]
+fn the_global_error_converges_with_the_tolerance() {
+    type Exact = fn(f64) -> f64;
+    let cases: [(u32, &str, &str, f64, f64, Exact); 4] = [
+        (1, "Dahlquist e^{-2t}", "y", 0.1, 2.0, |t| (-2.0 * t).exp()),
+        (2, "oscillator cos 3t", "y", 0.05, 10.0, |t| (3.0 * t).cos()),
+        (2, "oscillator cos 3t", "y", 0.5, 10.0, |t| (3.0 * t).cos()),
+        (5, "stiff x1 (-1, -1e4)", "y1", 0.1, 2.0, |t| 0.5 * ((-t).exp() + (-1e4 * t).exp())),
+    ];
+    let rtols = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8];
+    eprintln!("| model, communication step | method | {} |", rtols.map(|r| format!("rtol {r:e}")).join(" | "));
+    for (n, what, out, h, stop, exact) in cases {
+        let fmu = open(n, false);
+        for m in Method::ALL {
+            let mut cells = Vec::new();
+            let mut abs = Vec::new();
+            for rtol in rtols {
+                let o = opts(m, rtol);
+                let r = run(&fmu, &o, &[], &[out], h, (stop / h).round() as usize);
+                let (mut strict, mut amp): (f64, f64) = (0.0, 0.0);
+                for (t, y) in r.t.iter().zip(&r.y) {
+                    let e = exact(*t);
+                    strict = strict.max((y[0] - e).abs() / (rtol * e.abs() + o.atol));
+                    amp = amp.max((y[0] - e).abs());
+                }
+                cells.push(format!("{strict:.2} / {:.2} ({} steps)", amp / rtol, r.block.stats().steps));
+                abs.push(amp);
+            }
+            eprintln!("| {what}, h = {h} s | {} | {} |", m.name(), cells.join(" | "));
+            assert!(
+                abs[4] <= (abs[0] / 100.0).max(BOUND * 1e-8),
+                "{what}, {}: error {} at rtol 1e-8, {} at 1e-4",
+                m.name(),
+                abs[4],
+                abs[0]
+            );
+        }
+    }
+}
+
+#[test]
 fn bad_options_and_interfaces_are_one_clear_error() {
     let fmu = open(1, false);
     for (o, want) in [
@@ -433,7 +501,8 @@ fn bad_options_and_interfaces_are_one_clear_error() {
         assert!(e.contains(want), "{e}");
     }
     assert_eq!(Method::parse("rk45"), None);
-    assert_eq!(Method::names(), "\"bdf\", \"esdirk34\", \"tr_bdf2\", \"tsit45\"");
+    assert_eq!(Method::names(), "\"bdf\", \"tsit45\"");
+    assert_eq!(Method::parse("esdirk34"), None);
     // Model Exchange asked of a Co-Simulation-only FMU (the same archive with <CoSimulation>).
     let cs_only = work().join("cs_only.fmu");
     {
@@ -525,7 +594,7 @@ fn system_descriptions_run_model_exchange_fmus() {
         }
     }
     for (extra, want) in [
-        (r#", "solver": "rk45""#, r#"solver = "rk45" is unknown; allowed: "bdf", "esdirk34", "tr_bdf2", "tsit45""#),
+        (r#", "solver": "rk45""#, r#"solver = "rk45" is unknown; allowed: "bdf", "tsit45""#),
         (r#", "rtol": -1"#, "rtol = -1 is outside the allowed range (0, 1)"),
         (r#", "interface": "me""#, r#"interface = "me" is unknown; allowed: "co-simulation", "model-exchange""#),
         (r#", "interface": "co-simulation", "rtol": 1e-3"#, "are options of interface \"model-exchange\""),
@@ -590,6 +659,69 @@ fn scripts_add_model_exchange_fmus_and_the_cli_lists_interfaces() {
     let (ok, out, err) = torsion(work(), &["blocks", "--fmu", me_fmu(3, false).to_str().unwrap()]);
     assert!(ok, "{err}");
     assert!(out.contains("interfaces: model-exchange (2 continuous states, 1 event indicators)"), "{out}");
+}
+
+/// SSP: the interface options of kind `fmu` travel as torsion's component annotation
+/// (`org.torsion.fmu`); an ME-only FMU needs none. Export → import gives the same description
+/// and the same run; FMPy validates the SSD against the SSP 1.0 schemas and reads it.
+#[test]
+fn ssp_export_and_import_carry_the_model_exchange_options() {
+    use torsion_master::SystemDesc;
+    let path = me_fmu(3, false);
+    let text = format!(
+        r#"{{"format": "torsion-system", "version": 1, "base_step": 0.01,
+           "instances": [{{"name": "ball", "kind": "fmu", "path": "{p}", "interface": "model-exchange",
+                           "solver": "tsit45", "rtol": 1e-8, "atol": 1e-9, "max_step": 0.05}},
+                         {{"name": "plain", "kind": "fmu", "path": "{p}"}}],
+           "recording": {{"vars": [{{"path": "ball.y", "alias": "h"}}, {{"path": "plain.y", "alias": "h2"}}]}}}}"#,
+        p = path.display()
+    );
+    let d = SystemDesc::from_json(&text, "ball.json").unwrap_or_else(|e| panic!("{e}"));
+    let ssp = work().join("me_options.ssp");
+    let _ = std::fs::remove_file(&ssp);
+    let e = torsion_ssp::export(&d, &ssp, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
+    let want = r#"<ssc:Annotation type="org.torsion.fmu"><torsion:Interface xmlns:torsion="urn:torsion:ssp:experiment:1" interface="model-exchange" solver="tsit45" rtol="1e-8" atol="1e-9" max_step="0.05"/></ssc:Annotation>"#;
+    assert_eq!(e.ssd.matches("org.torsion.fmu").count(), 1, "{}", e.ssd);
+    assert!(e.ssd.contains(want), "{}", e.ssd);
+    let back = torsion_ssp::import(&ssp).unwrap_or_else(|e| panic!("{e}"));
+    for (a, b) in d.instances.iter().zip(&back.instances) {
+        assert_eq!(a.interface, b.interface, "{}", a.name);
+    }
+    assert_ne!(back.instances[0].interface, Default::default());
+    let (s0, s1) = (d.simulate(1.0, |_| {}).unwrap(), back.simulate(1.0, |_| {}).unwrap());
+    for alias in ["h", "h2"] {
+        let (a, b) = (s0.recorder.series(alias).unwrap(), s1.recorder.series(alias).unwrap());
+        assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()), "{alias}: the imported SSP runs differently");
+        for (t, h) in s1.recorder.time().iter().zip(b) {
+            assert!((h - ball_exact(*t).0).abs() < 1e-4, "{alias}, t = {t}: {h}");
+        }
+    }
+    // A bad value in the annotation: one error naming the component and the option.
+    let bad = e.ssd.replace(r#"solver="tsit45""#, r#"solver="rk45""#);
+    let err = torsion_ssp::import_ssd(&bad, "bad.ssd").map(|_| ()).and_then(|()| {
+        let dir = work().join("bad_ssp");
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("resources")).unwrap();
+        std::fs::write(dir.join("SystemStructure.ssd"), &bad).unwrap();
+        std::fs::copy(&path, dir.join("resources/me3_2.fmu")).unwrap();
+        torsion_ssp::import(&dir).map(|_| ())
+    });
+    let err = err.unwrap_err().to_string();
+    assert!(err.contains("solver = \"rk45\" is unknown") && err.contains("ball"), "{err}");
+    // FMPy: the SSD is valid SSP 1.0 and FMPy reads both components.
+    let job = json!({"validate": [ssp], "read": [ssp]});
+    let (jp, rp) = (work().join("me_ssp_job.json"), work().join("me_ssp_result.json"));
+    std::fs::write(&jp, serde_json::to_vec(&job).unwrap()).unwrap();
+    let out = Command::new(fmi_support::python())
+        .arg(fmi_support::root().join("harness/ssp/tests/python/ssp_check.py"))
+        .args([&jp, &rp])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "ssp_check.py: {}", String::from_utf8_lossy(&out.stderr));
+    let res: serde_json::Value = serde_json::from_slice(&std::fs::read(&rp).unwrap()).unwrap();
+    let key = ssp.display().to_string();
+    assert_eq!(res["validate"][&key], json!([]), "{res}");
+    assert_eq!(res["read"][&key], json!(["ball", "plain"]), "{res}");
 }
 
 /// Isolation (issue 23): a group whose host is the `torsion` binary, `timeout_s` per call.
