@@ -15,6 +15,7 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::{Arc, OnceLock};
+use std::time::Duration;
 use torsion_core::{Block, Instance};
 use torsion_fmi_schema::InterfaceKind;
 use torsion_fmu::me::{MeBlock, Method, SolverOptions};
@@ -172,17 +173,24 @@ fn model_description(n: u32, v3: bool) -> String {
 
 /// Build model `n` of tests/fmu/me_models.c as an ME-only FMU (once per model and version).
 fn me_fmu(n: u32, v3: bool) -> PathBuf {
-    static BUILT: OnceLock<std::sync::Mutex<Vec<(u32, bool)>>> = OnceLock::new();
+    me_fmu_with(n, v3, &[])
+}
+
+/// [`me_fmu`] built with the C `defines` (`FAULT_AT=…`).
+fn me_fmu_with(n: u32, v3: bool, defines: &[&str]) -> PathBuf {
+    static BUILT: OnceLock<std::sync::Mutex<Vec<String>>> = OnceLock::new();
     let built = BUILT.get_or_init(Default::default);
     let mut b = built.lock().unwrap();
-    let tag = format!("me{n}_{}", if v3 { 3 } else { 2 });
+    let extra: String = defines.iter().map(|d| format!("_{}", d.replace(['=', '.'], "_"))).collect();
+    let tag = format!("me{n}_{}{extra}", if v3 { 3 } else { 2 });
     let path = work().join(format!("{tag}.fmu"));
-    if b.contains(&(n, v3)) {
+    if b.contains(&tag) {
         return path;
     }
-    let defines = [format!("MODEL={n}"), format!("TOKEN=\"{TOKEN}\"")];
-    c_fmu(&path, v3, &["me_models.c"], &defines, "me_model", &model_description(n, v3));
-    b.push((n, v3));
+    let mut all = vec![format!("MODEL={n}"), format!("TOKEN=\"{TOKEN}\"")];
+    all.extend(defines.iter().map(|d| d.to_string()));
+    c_fmu(&path, v3, &["me_models.c"], &all, "me_model", &model_description(n, v3));
+    b.push(tag);
     path
 }
 
@@ -223,16 +231,9 @@ fn run(fmu: &Arc<Fmu>, o: &SolverOptions, params: &[(&str, f64)], names: &[&str]
     out
 }
 
-/// The bound on the global error of `m` in units of `rtol·|x| + atol`: 10 for BDF and Tsit45 (the
-/// issue's requirement); the SDIRK methods control the local error of their lower-order embedded
-/// pair, and their global error over these runs is measured up to 722× (ESDIRK3(4) on 10 s of the
-/// oscillator) and 55× (TR-BDF2): they are held to 1000× here (docs/fmi.md, "Model Exchange").
-fn bound(m: Method) -> f64 {
-    match m {
-        Method::Bdf | Method::Tsit45 => 10.0,
-        Method::Esdirk34 | Method::TrBdf2 => 1000.0,
-    }
-}
+/// The bound on the global error in units of `rtol·|x| + atol`: 10, the issue's requirement, for
+/// every offered method.
+const BOUND: f64 = 10.0;
 
 /// Largest error of column `c` against `exact`, in units of the allowed error
 /// `rtol·|exact| + atol`; must be within [`bound`].
@@ -243,7 +244,7 @@ fn check(r: &Run, c: usize, exact: impl Fn(f64) -> f64, o: &SolverOptions, what:
         let q = (y[c] - e).abs() / (o.rtol * e.abs() + o.atol);
         worst = worst.max(q);
     }
-    let b = bound(o.method);
+    let b = BOUND;
     assert!(worst <= b, "{what}: the error is {worst:.2} times rtol·|x| + atol (allowed: {b})");
     eprintln!("{what}: error {worst:.3} × (rtol·|x| + atol)");
     worst
@@ -289,13 +290,13 @@ fn a_step_event_switches_the_decay_rate_after_the_step_that_crossed() {
 fn oscillator_keeps_its_energy_and_follows_the_cosine() {
     for v3 in [false, true] {
         let fmu = open(2, v3);
-        for m in [Method::Bdf, Method::Esdirk34, Method::Tsit45] {
+        for m in Method::ALL {
             let o = opts(m, 1e-6);
             let r = run(&fmu, &o, &[], &["y", "v"], 0.05, 200);
             check(&r, 0, |t| (3.0 * t).cos(), &o, &format!("oscillator x, {}", m.name()));
             let e0 = 4.5; // v²/2 + ω² x²/2 at x = 1, v = 0, ω = 3
             let de = r.y.iter().map(|y| ((y[1] * y[1] + 9.0 * y[0] * y[0]) / 2.0 - e0).abs()).fold(0.0, f64::max);
-            assert!(de <= bound(m) * 1e-6 * e0 * 2.0, "{}: energy drift {de}", m.name());
+            assert!(de <= BOUND * 1e-6 * e0 * 2.0, "{}: energy drift {de}", m.name());
         }
     }
 }
@@ -377,7 +378,7 @@ fn stiff_system_is_solved_exactly_in_few_implicit_steps() {
     let exact2 = |t: f64| 0.5 * ((-t).exp() - (-1e4 * t).exp());
     let fmu = open(5, false);
     let mut steps = Vec::new();
-    for m in [Method::Bdf, Method::Esdirk34, Method::TrBdf2, Method::Tsit45] {
+    for m in Method::ALL {
         let o = opts(m, 1e-6);
         let r = run(&fmu, &o, &[], &["y1", "y2"], 0.1, 20);
         check(&r, 0, exact1, &o, &format!("stiff x1, {}", m.name()));
@@ -385,7 +386,7 @@ fn stiff_system_is_solved_exactly_in_few_implicit_steps() {
         steps.push(r.block.stats().steps);
     }
     // An explicit method is held to |h λ2| ≲ 3.3 (h ≲ 3.3e-4 s: ≥ 6000 steps in 2 s); BDF is not.
-    assert!(steps[0] < 500 && steps[3] > 5000, "steps bdf {} tsit45 {}", steps[0], steps[3]);
+    assert!(steps[0] < 500 && steps[1] > 5000, "steps bdf {} tsit45 {}", steps[0], steps[1]);
 }
 
 #[test]
@@ -414,6 +415,81 @@ fn a_snapshot_restores_time_states_and_the_fmu() {
 }
 
 #[test]
+fn snapshots_keep_a_bounded_number_of_solver_states() {
+    use torsion_fmu::me::MAX_KEPT_SOLVER_STATES;
+    let fmu = open(2, false);
+    let mut b = fmu.me_block("kept", &InstanceOptions::default(), &SolverOptions::default()).unwrap();
+    let mut v: Vec<f64> = b.spec().vars.iter().map(|s| s.start).collect();
+    b.configure(&v).unwrap();
+    b.initialize(0.0, &mut v).unwrap();
+    // Before the first step the solver restarts anyway: such snapshots keep no solver state.
+    let mut snap = Vec::new();
+    for _ in 0..2 * MAX_KEPT_SOLVER_STATES {
+        snap.clear();
+        b.state(&mut snap).unwrap();
+    }
+    b.do_step(0.0, 0.1, &mut v).unwrap();
+    let mut first = Vec::new();
+    b.state(&mut first).unwrap();
+    for _ in 1..MAX_KEPT_SOLVER_STATES {
+        snap.clear();
+        b.state(&mut snap).unwrap();
+    }
+    snap.clear();
+    let e = b.state(&mut snap).unwrap_err().to_string();
+    assert!(e.contains("keeps at most 1024 solver states") && e.contains("and 1024 are kept"), "{e}");
+    // The snapshots taken are still good.
+    let x = v[5];
+    b.do_step(0.1, 0.1, &mut v).unwrap();
+    b.set_state(&first).unwrap();
+    assert!((x - (0.3f64).cos()).abs() < 1e-5, "{x}");
+}
+
+/// Global error against rtol for each method (the table of docs/fmi.md, "Accuracy"): printed
+/// in both units (`rtol·|x| + atol` at each grid point, and `rtol·max|x|`); the error must
+/// shrink with the tolerance: from rtol 1e-4 to 1e-8 by at least 100×, unless it is within 10×
+/// the tolerance already (a coarse tolerance is often met with one step per communication interval).
+#[test]
+fn the_global_error_converges_with_the_tolerance() {
+    type Exact = fn(f64) -> f64;
+    let cases: [(u32, &str, &str, f64, f64, Exact); 4] = [
+        (1, "Dahlquist e^{-2t}", "y", 0.1, 2.0, |t| (-2.0 * t).exp()),
+        (2, "oscillator cos 3t", "y", 0.05, 10.0, |t| (3.0 * t).cos()),
+        (2, "oscillator cos 3t", "y", 0.5, 10.0, |t| (3.0 * t).cos()),
+        (5, "stiff x1 (-1, -1e4)", "y1", 0.1, 2.0, |t| 0.5 * ((-t).exp() + (-1e4 * t).exp())),
+    ];
+    let rtols = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8];
+    eprintln!("| model, communication step | method | {} |", rtols.map(|r| format!("rtol {r:e}")).join(" | "));
+    for (n, what, out, h, stop, exact) in cases {
+        let fmu = open(n, false);
+        for m in Method::ALL {
+            let mut cells = Vec::new();
+            let mut abs = Vec::new();
+            for rtol in rtols {
+                let o = opts(m, rtol);
+                let r = run(&fmu, &o, &[], &[out], h, (stop / h).round() as usize);
+                let (mut strict, mut amp): (f64, f64) = (0.0, 0.0);
+                for (t, y) in r.t.iter().zip(&r.y) {
+                    let e = exact(*t);
+                    strict = strict.max((y[0] - e).abs() / (rtol * e.abs() + o.atol));
+                    amp = amp.max((y[0] - e).abs());
+                }
+                cells.push(format!("{strict:.2} / {:.2} ({} steps)", amp / rtol, r.block.stats().steps));
+                abs.push(amp);
+            }
+            eprintln!("| {what}, h = {h} s | {} | {} |", m.name(), cells.join(" | "));
+            assert!(
+                abs[4] <= (abs[0] / 100.0).max(BOUND * 1e-8),
+                "{what}, {}: error {} at rtol 1e-8, {} at 1e-4",
+                m.name(),
+                abs[4],
+                abs[0]
+            );
+        }
+    }
+}
+
+#[test]
 fn bad_options_and_interfaces_are_one_clear_error() {
     let fmu = open(1, false);
     for (o, want) in [
@@ -425,7 +501,8 @@ fn bad_options_and_interfaces_are_one_clear_error() {
         assert!(e.contains(want), "{e}");
     }
     assert_eq!(Method::parse("rk45"), None);
-    assert_eq!(Method::names(), "\"bdf\", \"esdirk34\", \"tr_bdf2\", \"tsit45\"");
+    assert_eq!(Method::names(), "\"bdf\", \"tsit45\"");
+    assert_eq!(Method::parse("esdirk34"), None);
     // Model Exchange asked of a Co-Simulation-only FMU (the same archive with <CoSimulation>).
     let cs_only = work().join("cs_only.fmu");
     {
@@ -517,7 +594,7 @@ fn system_descriptions_run_model_exchange_fmus() {
         }
     }
     for (extra, want) in [
-        (r#", "solver": "rk45""#, r#"solver = "rk45" is unknown; allowed: "bdf", "esdirk34", "tr_bdf2", "tsit45""#),
+        (r#", "solver": "rk45""#, r#"solver = "rk45" is unknown; allowed: "bdf", "tsit45""#),
         (r#", "rtol": -1"#, "rtol = -1 is outside the allowed range (0, 1)"),
         (r#", "interface": "me""#, r#"interface = "me" is unknown; allowed: "co-simulation", "model-exchange""#),
         (r#", "interface": "co-simulation", "rtol": 1e-3"#, "are options of interface \"model-exchange\""),
@@ -582,4 +659,204 @@ fn scripts_add_model_exchange_fmus_and_the_cli_lists_interfaces() {
     let (ok, out, err) = torsion(work(), &["blocks", "--fmu", me_fmu(3, false).to_str().unwrap()]);
     assert!(ok, "{err}");
     assert!(out.contains("interfaces: model-exchange (2 continuous states, 1 event indicators)"), "{out}");
+}
+
+/// SSP: the interface options of kind `fmu` travel as torsion's component annotation
+/// (`org.torsion.fmu`); an ME-only FMU needs none. Export → import gives the same description
+/// and the same run; FMPy validates the SSD against the SSP 1.0 schemas and reads it.
+#[test]
+fn ssp_export_and_import_carry_the_model_exchange_options() {
+    use torsion_master::SystemDesc;
+    let path = me_fmu(3, false);
+    let text = format!(
+        r#"{{"format": "torsion-system", "version": 1, "base_step": 0.01,
+           "instances": [{{"name": "ball", "kind": "fmu", "path": "{p}", "interface": "model-exchange",
+                           "solver": "tsit45", "rtol": 1e-8, "atol": 1e-9, "max_step": 0.05}},
+                         {{"name": "plain", "kind": "fmu", "path": "{p}"}}],
+           "recording": {{"vars": [{{"path": "ball.y", "alias": "h"}}, {{"path": "plain.y", "alias": "h2"}}]}}}}"#,
+        p = path.display()
+    );
+    let d = SystemDesc::from_json(&text, "ball.json").unwrap_or_else(|e| panic!("{e}"));
+    let ssp = work().join("me_options.ssp");
+    let _ = std::fs::remove_file(&ssp);
+    let e = torsion_ssp::export(&d, &ssp, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
+    let want = r#"<ssc:Annotation type="org.torsion.fmu"><torsion:Interface xmlns:torsion="urn:torsion:ssp:experiment:1" interface="model-exchange" solver="tsit45" rtol="1e-8" atol="1e-9" max_step="0.05"/></ssc:Annotation>"#;
+    assert_eq!(e.ssd.matches("org.torsion.fmu").count(), 1, "{}", e.ssd);
+    assert!(e.ssd.contains(want), "{}", e.ssd);
+    let back = torsion_ssp::import(&ssp).unwrap_or_else(|e| panic!("{e}"));
+    for (a, b) in d.instances.iter().zip(&back.instances) {
+        assert_eq!(a.interface, b.interface, "{}", a.name);
+    }
+    assert_ne!(back.instances[0].interface, Default::default());
+    let (s0, s1) = (d.simulate(1.0, |_| {}).unwrap(), back.simulate(1.0, |_| {}).unwrap());
+    for alias in ["h", "h2"] {
+        let (a, b) = (s0.recorder.series(alias).unwrap(), s1.recorder.series(alias).unwrap());
+        assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()), "{alias}: the imported SSP runs differently");
+        for (t, h) in s1.recorder.time().iter().zip(b) {
+            assert!((h - ball_exact(*t).0).abs() < 1e-4, "{alias}, t = {t}: {h}");
+        }
+    }
+    // A bad value in the annotation: one error naming the component and the option.
+    let bad = e.ssd.replace(r#"solver="tsit45""#, r#"solver="rk45""#);
+    let err = torsion_ssp::import_ssd(&bad, "bad.ssd").map(|_| ()).and_then(|()| {
+        let dir = work().join("bad_ssp");
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("resources")).unwrap();
+        std::fs::write(dir.join("SystemStructure.ssd"), &bad).unwrap();
+        std::fs::copy(&path, dir.join("resources/me3_2.fmu")).unwrap();
+        torsion_ssp::import(&dir).map(|_| ())
+    });
+    let err = err.unwrap_err().to_string();
+    assert!(err.contains("solver = \"rk45\" is unknown") && err.contains("ball"), "{err}");
+    // FMPy: the SSD is valid SSP 1.0 and FMPy reads both components.
+    let job = json!({"validate": [ssp], "read": [ssp]});
+    let (jp, rp) = (work().join("me_ssp_job.json"), work().join("me_ssp_result.json"));
+    std::fs::write(&jp, serde_json::to_vec(&job).unwrap()).unwrap();
+    let out = Command::new(fmi_support::python())
+        .arg(fmi_support::root().join("harness/ssp/tests/python/ssp_check.py"))
+        .args([&jp, &rp])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "ssp_check.py: {}", String::from_utf8_lossy(&out.stderr));
+    let res: serde_json::Value = serde_json::from_slice(&std::fs::read(&rp).unwrap()).unwrap();
+    let key = ssp.display().to_string();
+    assert_eq!(res["validate"][&key], json!([]), "{res}");
+    assert_eq!(res["read"][&key], json!(["ball", "plain"]), "{res}");
+}
+
+/// Isolation (issue 23): a group whose host is the `torsion` binary, `timeout_s` per call.
+fn host_group() -> torsion_fmu::isolate::Group {
+    torsion_fmu::isolate::Group::new(&torsion_fmu::isolate::IsolateOptions {
+        host: Some(PathBuf::from(env!("CARGO_BIN_EXE_torsion"))),
+        ..Default::default()
+    })
+}
+
+/// `m` alone, or driven by a sine into `m.u` (the oscillator), at `h`.
+fn me_system(m: Instance, driven: bool, h: f64) -> torsion_master::System {
+    let mut b = torsion_master::SystemBuilder::new();
+    if driven {
+        let a = torsion_blocks::Args::new();
+        b.add(torsion_blocks::instantiate("src", "Sine", &a, &[("amplitude", 0.5), ("freq", 1.3)]).unwrap()).unwrap();
+    }
+    b.add(m).unwrap();
+    if driven {
+        b.connect("src.y", "m.u").unwrap();
+    }
+    b.build(h, 0.0).unwrap()
+}
+
+/// Every value of `m` after each of `n` steps, as bits, and how the run ended (if it did).
+fn me_trace(sys: &mut torsion_master::System, n: u64) -> (Vec<u64>, Option<String>) {
+    let mut out = Vec::new();
+    for _ in 0..n {
+        let r = sys.step().unwrap_or_else(|e| panic!("{e}"));
+        out.extend(sys.instance("m").unwrap().values().iter().map(|x| x.to_bits()));
+        if let Some(e) = r.ended {
+            return (out, Some(e.to_string()));
+        }
+    }
+    (out, None)
+}
+
+/// An isolated ME FMU (the FMU and torsion's solver in the host, behind the same step protocol
+/// as a Co-Simulation FMU) gives the bits of the in-process one through a snapshot, a run on, a
+/// restore and a rerun: the driven oscillator, the bouncing ball (state events), the stair
+/// (time events, and its terminate request ending the run at the same step); one exchange per
+/// base step (no output has feedthrough: no evaluate is sent). A system description with
+/// `"isolate": true` and `"interface": "model-exchange"` writes the in-process CSV byte for byte.
+#[test]
+fn an_isolated_model_exchange_fmu_gives_the_in_process_bits() {
+    use torsion_fmu::me::Interface;
+    let cases = [(2, false, Method::Bdf), (2, true, Method::Tsit45), (3, false, Method::Bdf), (3, true, Method::Bdf)];
+    let cases = cases.into_iter().map(|(n, v3, m)| (n, v3, m, None)).chain([(4, false, Method::Bdf, Some(1.25))]);
+    for (n, v3, method, stop_at) in cases {
+        let path = me_fmu(n, v3);
+        let interface = Interface::ModelExchange(opts(method, 1e-7));
+        let what = format!("model {n}, FMI {}, {}", if v3 { 3 } else { 2 }, method.name());
+        let run = |mut m: Instance| {
+            if let Some(s) = stop_at {
+                m.set("stop_at", s).unwrap();
+            }
+            let mut sys = me_system(m, n == 2, 0.01);
+            let (mut t, end) = me_trace(&mut sys, 150);
+            if end.is_some() {
+                return (t, end);
+            }
+            let snap = sys.snapshot().unwrap();
+            let (ahead, end) = me_trace(&mut sys, 100);
+            sys.restore(&snap).unwrap();
+            let again = me_trace(&mut sys, 100);
+            assert_eq!((&ahead, &end), (&again.0, &again.1), "{what}: a restore replays the same bits");
+            t.extend(ahead);
+            (t, end)
+        };
+        let native = run(torsion_fmu::me::instantiate(&path, "m", &interface).unwrap());
+        let group = host_group();
+        let m = group.instantiate_as(&path, "m", &InstanceOptions::default(), &interface, Duration::from_secs(60));
+        let m = m.unwrap_or_else(|e| panic!("{what}: {e}"));
+        let before = group.exchanges();
+        let isolated = run(m);
+        assert!(native == isolated, "{what}: isolated and in-process ME FMU differ");
+        if let Some(e) = &native.1 {
+            assert!(e.contains("ended the simulation at t = 2 s"), "{what}: {e}");
+        // the time event after stop_at
+        } else {
+            // 150 + 100 + 100 steps, one exchange each; the build (configure, initialize, the
+            // first evaluation), the snapshot and the restore take a few more.
+            let ex = group.exchanges() - before;
+            assert!((350..=360).contains(&ex), "{what}: {ex} exchanges for 350 steps");
+        }
+    }
+    // The same through a system description and `torsion simulate`.
+    let dir = work().join("me_iso_desc");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (file, extra) in [("native.json", ""), ("iso.json", r#", "isolate": true, "call_timeout": 30"#)] {
+        let desc = format!(
+            r#"{{"format": "torsion-system", "version": 1, "base_step": 0.01, "stop_time": 2.0,
+               "instances": [{{"name": "ball", "kind": "fmu", "path": "{}", "interface": "model-exchange"{extra}}}],
+               "recording": {{"vars": [{{"path": "ball.y", "alias": "h"}}]}}}}"#,
+            me_fmu(3, true).display()
+        );
+        std::fs::write(dir.join(file), desc).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_torsion"))
+            .current_dir(&dir)
+            .args(["simulate", file, "--out", file.trim_end_matches(".json")])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{file}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    let csv = |d: &str| std::fs::read(dir.join(d).join(format!("{d}.csv"))).unwrap();
+    assert!(csv("iso").len() > 100 && csv("iso") == csv("native"), "the isolated ME FMU's CSV is the in-process one");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A Model Exchange FMU that crashes or hangs in its derivatives (`FAULT_AT`, at t ≥ 0.45 s:
+/// in the step from 0.4 s) is one error of its instance, named as a Co-Simulation FMU's: the
+/// signal or the timeout, the FMI function the solver was in, the step's time; the host is gone.
+#[test]
+fn a_crashing_or_hanging_model_exchange_fmu_is_a_named_error_of_its_instance() {
+    use torsion_fmu::me::Interface;
+    let cases = [
+        (false, false, "FMU 'm' (dahlquist) crashed (SIGSEGV) in fmi2GetDerivatives at t = 0.4 s"),
+        (true, false, "FMU 'm' (dahlquist) crashed (SIGSEGV) in fmi3GetContinuousStateDerivatives at t = 0.4 s"),
+        (false, true, "FMU 'm' (dahlquist): fmi2GetDerivatives at t = 0.4 s did not return within 0.5 s (call_timeout); the host was killed"),
+        (true, true, "FMU 'm' (dahlquist): fmi3GetContinuousStateDerivatives at t = 0.4 s did not return within 0.5 s"),
+    ];
+    for (v3, spin, want) in cases {
+        let defines: &[&str] = if spin { &["FAULT_AT=0.45", "FAULT_SPIN"] } else { &["FAULT_AT=0.45"] };
+        let path = me_fmu_with(1, v3, defines);
+        let group = host_group();
+        let timeout = Duration::from_secs_f64(if spin { 0.5 } else { 60.0 });
+        let interface = Interface::ModelExchange(SolverOptions::default());
+        let m = group.instantiate_as(&path, "m", &InstanceOptions::default(), &interface, timeout).unwrap();
+        let pid = group.host_pid().unwrap();
+        let mut sys = me_system(m, false, 0.1);
+        let e = sys.run_steps(10).unwrap_err().to_string();
+        assert!(e.contains(want), "expected '{want}' in: {e}");
+        assert!(e.contains("bounded to 2048 MiB"), "{e}");
+        assert_eq!(sys.step_count(), 4, "{e}");
+        assert!(!Path::new(&format!("/proc/{pid}")).exists(), "the host {pid} is gone");
+    }
 }
