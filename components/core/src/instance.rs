@@ -39,12 +39,61 @@ pub struct Instance {
     /// `stale` only because of the last `do_step` (no value set since): the outputs are
     /// evaluated lazily, at the time that step ended.
     stepped: bool,
-    /// Value references of the outputs and locals, which must stay finite (the table of a
-    /// block does not change).
-    checked: Box<[u32]>,
-    /// Per value reference: a read needs the outputs evaluated first (a feedthrough output or
-    /// a local, which `evaluate` may write; a state-only output is written by `do_step`).
-    evaluated: Box<[bool]>,
+    /// The outputs and locals, which must stay finite, as runs of consecutive value
+    /// references `start..end` (the table of a block does not change).
+    checked: Box<[(u32, u32)]>,
+    /// Per value reference, what the get and set fast paths need from its row.
+    slots: Box<[Slot]>,
+}
+
+/// What a get or set of one value reference needs to know, copied from its [`VarSpec`] row
+/// once ([`Instance::new`]): no row lookup through the block per call.
+#[derive(Debug, Clone, Copy)]
+struct Slot {
+    ty: VarType,
+    /// A read needs the outputs evaluated first (a feedthrough output or a local, which
+    /// `evaluate` may write; a state-only output is written by `do_step`).
+    evaluated: bool,
+    /// An input: settable in every phase before `Terminated` and `Failed`, no reconfigure.
+    input: bool,
+    /// Not an input: a set is initialization data (a parameter, a start value).
+    param: bool,
+    min: f64,
+    max: f64,
+    min_open: bool,
+    max_open: bool,
+}
+
+impl Slot {
+    fn of(v: &VarSpec) -> Slot {
+        Slot {
+            ty: v.ty,
+            evaluated: match v.causality {
+                Causality::Output => !v.depends_on.is_empty(),
+                Causality::Local => true,
+                Causality::Parameter | Causality::Input => false,
+            },
+            input: v.causality == Causality::Input,
+            param: v.causality != Causality::Input,
+            min: v.min,
+            max: v.max,
+            min_open: v.min_open,
+            max_open: v.max_open,
+        }
+    }
+
+    /// [`VarSpec::admits`] of the row.
+    #[inline]
+    fn admits(&self, x: f64) -> bool {
+        let lo = if self.min_open { x > self.min } else { x >= self.min };
+        let hi = if self.max_open { x < self.max } else { x <= self.max };
+        let whole = match self.ty {
+            VarType::Real => true,
+            VarType::Integer => x.fract() == 0.0,
+            VarType::Boolean => x == 0.0 || x == 1.0,
+        };
+        lo && hi && whole && x.is_finite()
+    }
 }
 
 /// An owned copy of everything an instance needs to continue from a point:
@@ -71,17 +120,16 @@ impl Instance {
     /// Instantiate: the value vector takes the start values of the spec.
     pub fn new(name: impl Into<String>, block: Box<dyn Block>) -> Self {
         let values = block.spec().start_values();
-        let checked = (block.spec().vars.iter().enumerate())
-            .filter(|(_, v)| matches!(v.causality, Causality::Output | Causality::Local))
-            .map(|(i, _)| i as u32)
-            .collect();
-        let evaluated = (block.spec().vars.iter())
-            .map(|v| match v.causality {
-                Causality::Output => !v.depends_on.is_empty(),
-                Causality::Local => true,
-                Causality::Parameter | Causality::Input => false,
-            })
-            .collect();
+        let mut checked: Vec<(u32, u32)> = Vec::new();
+        for (i, v) in block.spec().vars.iter().enumerate() {
+            if matches!(v.causality, Causality::Output | Causality::Local) {
+                match checked.last_mut() {
+                    Some(r) if r.1 == i as u32 => r.1 += 1,
+                    _ => checked.push((i as u32, i as u32 + 1)),
+                }
+            }
+        }
+        let slots = block.spec().vars.iter().map(Slot::of).collect();
         Instance {
             name: name.into(),
             block,
@@ -92,8 +140,8 @@ impl Instance {
             configured: false,
             stale: true,
             stepped: false,
-            checked,
-            evaluated,
+            checked: checked.into(),
+            slots,
         }
     }
 
@@ -283,10 +331,36 @@ impl Instance {
         Ok(retune)
     }
 
-    fn set_values(&mut self, vrs: &[ValueRef], vals: &[f64], ty: VarType) -> Result<(), Error> {
-        if vrs.len() != vals.len() {
-            return Err(Error::LengthMismatch { instance: self.name.clone(), refs: vrs.len(), values: vals.len() });
+    /// Set `vrs` to the values `val(0)`, …, `val(n - 1)` of type `ty`, every value checked
+    /// ([`Instance::check_set`]) before any is written. Inputs in range in a phase that
+    /// takes inputs (the step loop of an importer) are checked from their [`Slot`]s alone.
+    #[inline]
+    fn set_values(&mut self, vrs: &[ValueRef], n: usize, val: impl Fn(usize) -> f64, ty: VarType) -> Result<(), Error> {
+        if vrs.len() != n {
+            return Err(Error::LengthMismatch { instance: self.name.clone(), refs: vrs.len(), values: n });
         }
+        let takes_inputs = matches!(self.phase, Phase::Instantiated | Phase::Initialization | Phase::Stepping);
+        let inputs = takes_inputs
+            && vrs
+                .iter()
+                .enumerate()
+                .all(|(k, &vr)| self.slots.get(vr as usize).is_some_and(|s| s.input && s.ty == ty && s.admits(val(k))));
+        if !inputs {
+            let vals: Vec<f64> = (0..n).map(val).collect();
+            return self.set_checked(vrs, &vals, ty);
+        }
+        for (k, &vr) in vrs.iter().enumerate() {
+            self.values[vr as usize] = val(k);
+        }
+        self.stale = true;
+        self.stepped = false;
+        Ok(())
+    }
+
+    /// [`Instance::set_values`] of anything: parameters (a retune), start values, and the errors.
+    #[cold]
+    #[inline(never)]
+    fn set_checked(&mut self, vrs: &[ValueRef], vals: &[f64], ty: VarType) -> Result<(), Error> {
         let mut retune = false;
         let spec = self.block.spec();
         for (&vr, &x) in vrs.iter().zip(vals) {
@@ -296,11 +370,10 @@ impl Instance {
         // Only a retune can be refused after the values are written: keep the old ones for it.
         let old: Vec<f64> = if retune { vrs.iter().map(|&vr| self.values[vr as usize]).collect() } else { Vec::new() };
         let mut params = false;
-        let spec = self.block.spec();
         for (&vr, &x) in vrs.iter().zip(vals) {
             self.values[vr as usize] = x;
             // A start value of an output or local is initialization data, like a parameter.
-            params |= spec.vars[vr as usize].causality != Causality::Input;
+            params |= self.slots[vr as usize].param;
         }
         self.stale = true;
         self.stepped = false;
@@ -320,31 +393,21 @@ impl Instance {
 
     /// Set real variables by value reference.
     pub fn set_real(&mut self, vrs: &[ValueRef], vals: &[f64]) -> Result<(), Error> {
-        self.set_values(vrs, vals, VarType::Real)
+        self.set_values(vrs, vals.len(), |k| vals[k], VarType::Real)
     }
     /// Set integer variables by value reference.
     pub fn set_integer(&mut self, vrs: &[ValueRef], vals: &[i32]) -> Result<(), Error> {
-        with_f64(vals.len(), |v| {
-            for (o, &x) in v.iter_mut().zip(vals) {
-                *o = x as f64;
-            }
-            self.set_values(vrs, v, VarType::Integer)
-        })
+        self.set_values(vrs, vals.len(), |k| vals[k] as f64, VarType::Integer)
     }
     /// Set boolean variables by value reference.
     pub fn set_boolean(&mut self, vrs: &[ValueRef], vals: &[bool]) -> Result<(), Error> {
-        with_f64(vals.len(), |v| {
-            for (o, &x) in v.iter_mut().zip(vals) {
-                *o = if x { 1.0 } else { 0.0 };
-            }
-            self.set_values(vrs, v, VarType::Boolean)
-        })
+        self.set_values(vrs, vals.len(), |k| if vals[k] { 1.0 } else { 0.0 }, VarType::Boolean)
     }
     /// Set one variable by name, whatever its type (integers must be whole, booleans 0/1).
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), Error> {
         let vr = self.vr(name)?;
-        let ty = self.spec().vars[vr as usize].ty;
-        self.set_values(&[vr], &[value], ty)
+        let ty = self.slots[vr as usize].ty;
+        self.set_values(&[vr], 1, |_| value, ty)
     }
 
     /// Make outputs consistent with the current parameters and inputs; a
@@ -386,74 +449,89 @@ impl Instance {
         Ok(())
     }
 
-    fn get_values(&mut self, vrs: &[ValueRef], out: &mut [f64], ty: VarType) -> Result<(), Error> {
-        if vrs.len() != out.len() {
-            return Err(Error::LengthMismatch { instance: self.name.clone(), refs: vrs.len(), values: out.len() });
+    /// Check that `vrs` (for `n` values) are variables of type `ty`, and make what they read
+    /// current: evaluate the outputs if a read needs them (a feedthrough output or a local
+    /// after a set; anything after a retune) — the lazy evaluation of the module doc.
+    #[inline]
+    fn prepare_get(&mut self, vrs: &[ValueRef], n: usize, ty: VarType) -> Result<(), Error> {
+        if vrs.len() != n {
+            return Err(Error::LengthMismatch { instance: self.name.clone(), refs: vrs.len(), values: n });
         }
-        let spec = self.block.spec();
         let mut evaluate = false;
         for &vr in vrs {
-            let Some(var) = spec.vars.get(vr as usize) else { return Err(self.unknown_vr(vr)) };
-            evaluate |= self.evaluated[vr as usize];
-            if var.ty != ty {
-                return Err(Error::Forbidden {
-                    instance: self.name.clone(),
-                    kind: self.kind().to_string(),
-                    action: "get",
-                    var: var.name.to_string(),
-                    phase: self.phase,
-                    why: format!("it is of type {:?}, not {:?}", var.ty, ty),
-                });
+            match self.slots.get(vr as usize) {
+                Some(s) if s.ty == ty => evaluate |= s.evaluated,
+                _ => return Err(self.get_refused(vr, ty)),
             }
         }
         // A state-only output needs no evaluation after a step, but does after a retune
         // (a source's output follows its parameters): evaluate on either.
         if evaluate || !self.stepped {
-            self.refresh()?;
+            self.refresh()
         } else if self.phase == Phase::Initialization && !self.configured {
-            self.configure_and_initialize()?;
+            self.configure_and_initialize()
+        } else {
+            Ok(())
         }
+    }
+
+    /// The error of a get of `vr` as type `ty` that [`Instance::prepare_get`] refuses.
+    #[cold]
+    #[inline(never)]
+    fn get_refused(&self, vr: ValueRef, ty: VarType) -> Error {
+        let Some(var) = self.spec().vars.get(vr as usize) else { return self.unknown_vr(vr) };
+        Error::Forbidden {
+            instance: self.name.clone(),
+            kind: self.kind().to_string(),
+            action: "get",
+            var: var.name.to_string(),
+            phase: self.phase,
+            why: format!("it is of type {:?}, not {:?}", var.ty, ty),
+        }
+    }
+
+    /// Get real variables by value reference (evaluates feedthrough outputs if inputs changed).
+    pub fn get_real(&mut self, vrs: &[ValueRef], out: &mut [f64]) -> Result<(), Error> {
+        self.prepare_get(vrs, out.len(), VarType::Real)?;
         for (o, &vr) in out.iter_mut().zip(vrs) {
             *o = self.values[vr as usize];
         }
         Ok(())
     }
-
-    /// Get real variables by value reference (evaluates feedthrough outputs if inputs changed).
-    pub fn get_real(&mut self, vrs: &[ValueRef], out: &mut [f64]) -> Result<(), Error> {
-        self.get_values(vrs, out, VarType::Real)
-    }
     /// Get integer variables by value reference (evaluates feedthrough outputs if inputs changed).
     /// A value outside the `i32` range is an error naming the variable, never a saturated value.
     pub fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i32]) -> Result<(), Error> {
-        with_f64(vrs.len(), |v| {
-            self.get_values(vrs, v, VarType::Integer)?;
-            if let Some((&vr, &x)) = vrs.iter().zip(&*v).find(|(_, &x)| !(x >= i32::MIN as f64 && x <= i32::MAX as f64))
-            {
-                return Err(Error::Forbidden {
-                    instance: self.name.clone(),
-                    kind: self.kind().to_string(),
-                    action: "get",
-                    var: self.spec().vars[vr as usize].name.to_string(),
-                    phase: self.phase,
-                    why: format!("its value {} does not fit a 32-bit integer", crate::Num(x)),
-                });
+        self.prepare_get(vrs, out.len(), VarType::Integer)?;
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            let x = self.values[vr as usize];
+            if !(x >= i32::MIN as f64 && x <= i32::MAX as f64) {
+                return Err(self.not_i32(vr, x));
             }
-            for (o, &x) in out.iter_mut().zip(&*v) {
-                *o = x as i32;
-            }
-            Ok(())
-        })
+            *o = x as i32;
+        }
+        Ok(())
     }
+
+    #[cold]
+    #[inline(never)]
+    fn not_i32(&self, vr: ValueRef, x: f64) -> Error {
+        Error::Forbidden {
+            instance: self.name.clone(),
+            kind: self.kind().to_string(),
+            action: "get",
+            var: self.spec().vars[vr as usize].name.to_string(),
+            phase: self.phase,
+            why: format!("its value {} does not fit a 32-bit integer", crate::Num(x)),
+        }
+    }
+
     /// Get boolean variables by value reference (evaluates feedthrough outputs if inputs changed).
     pub fn get_boolean(&mut self, vrs: &[ValueRef], out: &mut [bool]) -> Result<(), Error> {
-        with_f64(vrs.len(), |v| {
-            self.get_values(vrs, v, VarType::Boolean)?;
-            for (o, &x) in out.iter_mut().zip(&*v) {
-                *o = x != 0.0;
-            }
-            Ok(())
-        })
+        self.prepare_get(vrs, out.len(), VarType::Boolean)?;
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            *o = self.values[vr as usize] != 0.0;
+        }
+        Ok(())
     }
     /// Get one variable by name, whatever its type.
     pub fn get(&mut self, name: &str) -> Result<f64, Error> {
@@ -533,11 +611,24 @@ impl Instance {
     }
 
     /// Error (and phase `Failed`) if an output or local is NaN or infinite.
+    #[inline]
     pub fn check_finite(&mut self) -> Result<(), Error> {
         // `x · 0` is NaN exactly for a NaN or an infinite `x`: one branch for all values.
-        if self.checked.iter().fold(0.0, |acc, &i| acc + self.values[i as usize] * 0.0) == 0.0 {
+        let mut acc = 0.0;
+        for &(a, b) in self.checked.iter() {
+            for &x in &self.values[a as usize..b as usize] {
+                acc += x * 0.0;
+            }
+        }
+        if acc == 0.0 {
             return Ok(());
         }
+        self.non_finite()
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn non_finite(&mut self) -> Result<(), Error> {
         if let Some(i) = first_non_finite(self.spec(), &self.values) {
             self.phase = Phase::Failed;
             let var = self.spec().vars[i].name.to_string();
@@ -609,17 +700,6 @@ impl Instance {
         self.stale = true;
         self.stepped = false;
         Ok(())
-    }
-}
-
-/// Run `f` on a zeroed `f64` buffer of `n` elements: on the stack for up to 32 (no
-/// allocation in the usual case: the typed getters and setters convert through it).
-fn with_f64<R>(n: usize, f: impl FnOnce(&mut [f64]) -> R) -> R {
-    if n <= 32 {
-        let mut a = [0.0; 32];
-        f(&mut a[..n])
-    } else {
-        f(&mut vec![0.0; n])
     }
 }
 

@@ -18,11 +18,10 @@
 
 use crate::fmustate::SavedState;
 use crate::slave::{FmiVersion, Slave, State};
-use std::cell::Cell;
 use std::collections::BTreeMap;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, MutexGuard};
 
 /// `fmi2Status` / `fmi3Status` (the same values in both versions).
@@ -69,15 +68,25 @@ pub struct Component {
 
 /// Instance pointers handed out, with the FMI version that created them.
 static LIVE: Mutex<BTreeMap<usize, FmiVersion>> = Mutex::new(BTreeMap::new());
-/// Bumped (under the [`LIVE`] lock) every time an instance is unregistered: a pointer found in
-/// [`LIVE`] at generation `g` is still registered while the generation is `g`.
-static FREED: AtomicU64 = AtomicU64::new(0);
 
-thread_local! {
-    /// The instance this thread found in [`LIVE`] last: `(pointer, FMI version, generation of
-    /// [`FREED`] then)`. A call on the same instance with the generation unchanged skips the
-    /// registry's lock and search (the per-call cost of the importer's step loop).
-    static LAST_FOUND: Cell<(usize, Option<FmiVersion>, u64)> = const { Cell::new((0, None, u64::MAX)) };
+/// Number of slots of [`RECENT`].
+const RECENT_SLOTS: usize = 64;
+/// A lock-free front of [`LIVE`] for the lookup of every call: slot `recent_slot(p)` holds
+/// `p | 1` (FMI 3.0) or `p` (FMI 2.0) of a registered instance `p` (instance pointers are
+/// aligned, so the low bit is free), or 0. Written only under the [`LIVE`] lock — when an
+/// instance is registered or found there, cleared when it is unregistered — so a pointer
+/// found here is registered; two instances that share a slot take turns in it, and a pointer
+/// not found here is looked up in [`LIVE`].
+static RECENT: [AtomicUsize; RECENT_SLOTS] = [const { AtomicUsize::new(0) }; RECENT_SLOTS];
+
+#[inline]
+fn recent_slot(p: usize) -> &'static AtomicUsize {
+    // Fibonacci hashing: the top 6 bits of the product spread pointers that differ in any bit.
+    &RECENT[(p as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) as usize >> (usize::BITS - 6)]
+}
+
+fn tagged(p: usize, api: FmiVersion) -> usize {
+    p | usize::from(api == FmiVersion::Fmi3)
 }
 /// FMU-state pointers handed out, with the instance that owns them.
 static STATES: Mutex<BTreeMap<usize, usize>> = Mutex::new(BTreeMap::new());
@@ -174,7 +183,10 @@ pub fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
 pub fn register(comp: Component) -> *mut c_void {
     let api = comp.slave.api;
     let p = Box::into_raw(Box::new(comp));
-    registry(&LIVE).insert(p as usize, api);
+    let mut live = registry(&LIVE);
+    live.insert(p as usize, api);
+    recent_slot(p as usize).store(tagged(p as usize, api), Ordering::Release);
+    drop(live);
     p as *mut c_void
 }
 
@@ -204,23 +216,24 @@ pub unsafe fn component<'a>(c: *mut c_void, func: &str, api: FmiVersion) -> Opti
     }
 }
 
-/// The FMI version that created the registered instance `c` (`None`: not registered), from
-/// this thread's last lookup when no instance was unregistered since ([`LAST_FOUND`]).
+/// The FMI version that created the registered instance `c` (`None`: not registered): from
+/// [`RECENT`] without a lock, else from [`LIVE`] (and then kept in [`RECENT`]).
 #[inline]
 fn lookup(c: usize) -> Option<FmiVersion> {
-    let generation = FREED.load(Ordering::Acquire);
-    let (p, api, g) = LAST_FOUND.with(Cell::get);
-    if p == c && g == generation && api.is_some() {
-        return api;
+    let r = recent_slot(c).load(Ordering::Acquire);
+    if r & !1 == c && c != 0 {
+        return Some(if r & 1 == 1 { FmiVersion::Fmi3 } else { FmiVersion::Fmi2 });
     }
+    lookup_locked(c)
+}
+
+#[cold]
+#[inline(never)]
+fn lookup_locked(c: usize) -> Option<FmiVersion> {
     let live = registry(&LIVE);
     let api = live.get(&c).copied();
-    // Read under the lock: an unregistration, which bumps it under the same lock, is either
-    // before this lookup (and counted) or after it (and changes the generation).
-    let generation = FREED.load(Ordering::Acquire);
-    drop(live);
-    if api.is_some() {
-        LAST_FOUND.with(|l| l.set((c, api, generation)));
+    if let Some(a) = api {
+        recent_slot(c).store(tagged(c, a), Ordering::Release);
     }
     api
 }
@@ -282,8 +295,14 @@ pub unsafe fn free_instance(c: *mut c_void, func: &str, api: FmiVersion) {
     }
     {
         let mut live = registry(&LIVE);
-        live.remove(&(c as usize));
-        FREED.fetch_add(1, Ordering::Release);
+        if let Some(api) = live.remove(&(c as usize)) {
+            let _ = recent_slot(c as usize).compare_exchange(
+                tagged(c as usize, api),
+                0,
+                Ordering::AcqRel,
+                Ordering::Relaxed,
+            );
+        }
     }
     let owned: Vec<usize> = {
         let mut st = registry(&STATES);

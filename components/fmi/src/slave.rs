@@ -33,31 +33,28 @@ use torsion_core::{Instance, ValueRef};
 /// An FMI version: of an instance (which function set created it) and of an exported FMU.
 pub use torsion_fmi_schema::FmiVersion;
 
-/// Slave state (the FMI 3.0 Step Mode is `StepComplete`).
+/// Slave state (the FMI 3.0 Step Mode is `StepComplete`); each variant's value is its bit in
+/// the allowed-state masks (the check of every call is one `and`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[repr(u32)]
 pub enum State {
     /// After instantiation and after `Reset`.
-    Instantiated,
+    Instantiated = INSTANTIATED,
     /// Between `EnterInitializationMode` and `ExitInitializationMode`.
-    InitializationMode,
+    InitializationMode = INIT_MODE,
     /// Initialized; `DoStep` is allowed (FMI 3.0 Step Mode).
-    StepComplete,
+    StepComplete = STEP_COMPLETE,
     /// After `Terminate`.
-    Terminated,
+    Terminated = TERMINATED,
     /// A call returned Error; `Reset` or a stored FMU state recovers.
-    Error,
+    Error = ERROR,
 }
 
 impl State {
     /// This state's bit in the allowed-state masks ([`INSTANTIATED`] ... [`ERROR`]).
+    #[inline]
     pub fn bit(self) -> u32 {
-        match self {
-            State::Instantiated => INSTANTIATED,
-            State::InitializationMode => INIT_MODE,
-            State::StepComplete => STEP_COMPLETE,
-            State::Terminated => TERMINATED,
-            State::Error => ERROR,
-        }
+        self as u32
     }
     /// The state's name in the standard of `api` (`StepComplete` / `Step Mode`).
     pub fn label(self, api: FmiVersion) -> &'static str {
@@ -219,11 +216,18 @@ impl Slave {
     }
 
     /// Error unless the current state is in `mask`.
+    #[inline]
     pub fn check(&self, func: &str, mask: u32) -> R<()> {
         if self.state.bit() & mask == 0 {
-            return Err(format!("{func}: illegal call sequence: not allowed in state {}", self.state.label(self.api)));
+            return Err(self.illegal(func));
         }
         Ok(())
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn illegal(&self, func: &str) -> String {
+        format!("{func}: illegal call sequence: not allowed in state {}", self.state.label(self.api))
     }
 
     /// Start (and stop) time: `fmi2SetupExperiment` / `fmi3EnterInitializationMode`.

@@ -52,8 +52,12 @@ pub fn set_call_observer(f: fn(&'static str)) -> bool {
 
 /// Run `f` on a zeroed scratch buffer of `n` elements: on the stack for up to
 /// 32 (the usual case: no allocation per call), else on the heap.
+#[inline]
 fn with_buf<T: Default + Copy, R>(n: usize, f: impl FnOnce(&mut [T]) -> R) -> R {
-    if n <= 32 {
+    if n <= 8 {
+        let mut a = [T::default(); 8];
+        f(&mut a[..n])
+    } else if n <= 32 {
         let mut a = [T::default(); 32];
         f(&mut a[..n])
     } else {
@@ -87,6 +91,9 @@ fn check_ints(kind: ValueKind, vrs: &[Vr], vals: &[f64]) -> Result<(), Failure> 
     }
     Ok(())
 }
+
+/// `fmi2OK` / `fmi3OK`: the status of a call that needs no further look.
+const STATUS_OK: c_int = 0;
 
 pub(crate) fn check(function: &'static str, s: c_int) -> Result<(), Failure> {
     match Status::from_c(s) {
@@ -744,6 +751,9 @@ impl RawInstance {
                 let do_step = f.do_step.ok_or_else(|| not_exported("fmi2DoStep"))?;
                 // SAFETY: live instance handle.
                 let s = unsafe { do_step(self.c(), t, h, 0) };
+                if s == STATUS_OK {
+                    return Ok(None);
+                }
                 if Status::from_c(s) == Status::Discard {
                     if let Some(t_end) = self.terminated2(f, t + h) {
                         return Ok(Some(t_end));
@@ -869,6 +879,9 @@ impl RawInstance {
                 }
             }
         };
+        if s == STATUS_OK {
+            return Ok(());
+        }
         let r = check(name, s);
         self.guard(name, r)
     }
@@ -948,6 +961,9 @@ impl RawInstance {
                 }
             }
         };
+        if s == STATUS_OK && inexact.is_none() {
+            return Ok(());
+        }
         let mut r = check(name, s);
         if let (Ok(()), Some((k, x))) = (&r, inexact) {
             let at = if n == nv {
