@@ -360,6 +360,11 @@ fn exact_and_approx_outputs_set_before_initialization_give_fmpys_trajectory() {
 
 /// An SSP of the Van der Pol FMU with `x0` bound by an `ssv:Parameter` (SSP 1.0 §5.3.3).
 fn vdp_ssp(dir: &Path, fmu: &Path) -> PathBuf {
+    vdp_ssp_edited(dir, fmu, |s| s.to_string())
+}
+
+/// [`vdp_ssp`] with its SystemStructure.ssd changed by `edit`.
+fn vdp_ssp_edited(dir: &Path, fmu: &Path, edit: impl Fn(&str) -> String) -> PathBuf {
     let ssd = r#"<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
     xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -386,6 +391,7 @@ fn vdp_ssp(dir: &Path, fmu: &Path) -> PathBuf {
     let path = dir.join("vdp.ssp");
     let mut z = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
     let fmu = std::fs::read(fmu).unwrap();
+    let ssd = edit(ssd);
     for (name, bytes) in [("SystemStructure.ssd", ssd.as_bytes()), ("resources/vdp.fmu", &fmu[..])] {
         z.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
         z.write_all(bytes).unwrap();
@@ -423,7 +429,12 @@ fn a_script_sets_an_exact_output_and_names_why_a_string_variable_is_unusable() {
         sys.CALL;
         "#;
     let want = "variable 'label' cannot be set, connected or recorded: type String is not supported (Float64, Float32, Int8..Int64, UInt8..UInt64, Enumeration and Boolean are) (causality parameter)";
-    for call in [r#"set("vdp.label", 1.0)"#, r#"record("vdp.label", "l")"#, r#"connect("vdp.label", "vdp.x0")"#] {
+    for call in [
+        r#"set("vdp.label", 1.0)"#,
+        r#"record("vdp.label", "l")"#,
+        r#"connect("vdp.label", "vdp.x0")"#,
+        r#"get("vdp.label")"#,
+    ] {
         let p = dir.path().join("s.rhai");
         std::fs::write(&p, src.replace("CALL", call)).unwrap();
         let r = torsion_script::run_script(&p, &dir.path().join("out"), &Default::default(), false);
@@ -436,6 +447,59 @@ fn a_script_sets_an_exact_output_and_names_why_a_string_variable_is_unusable() {
     d.set_param("vdp.label", 1.0).unwrap();
     let e = d.check().unwrap_err().to_string();
     assert!(e.starts_with("instances[0]: instance 'vdp' (FMU vdp_c): variable 'label' cannot be set, connected or recorded: type String is not supported (Real, Integer, Enumeration and Boolean are)"), "{e}");
+}
+
+/// #21 item 7: the SSP importer's connector and binding checks give the importer's reason for
+/// a variable the FMU has but cannot exchange, not "has no variable".
+#[test]
+fn an_ssp_connector_or_binding_of_a_string_variable_names_why_it_is_unusable() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = fmu(Model::Vdp, false);
+    let want = "variable 'label' (parameter) cannot be connected or bound: type String is not supported (Real, Integer, Enumeration and Boolean are)";
+    let connector = vdp_ssp_edited(dir.path(), &path, |s| {
+        s.replace(r#"<ssd:Connector name="x0" kind="output">"#, r#"<ssd:Connector name="label" kind="parameter">"#)
+    });
+    let e = torsion_ssp::import(&connector).unwrap_err().to_string();
+    assert!(e.contains("the FMU 'resources/vdp.fmu': ") && e.contains(want), "{e}");
+    let binding = vdp_ssp_edited(dir.path(), &path, |s| {
+        s.replace(r#"<ssv:Parameter name="x1">"#, r#"<ssv:Parameter name="label">"#)
+    });
+    let e = torsion_ssp::import(&binding).unwrap_err().to_string();
+    assert!(e.contains("binding for unknown parameter: the FMU 'resources/vdp.fmu': ") && e.contains(want), "{e}");
+    // A name the FMU does not have at all is still "has no variable".
+    let unknown =
+        vdp_ssp_edited(dir.path(), &path, |s| s.replace(r#"name="x0" kind="output""#, r#"name="nope" kind="output""#));
+    let e = torsion_ssp::import(&unknown).unwrap_err().to_string();
+    assert!(e.contains("the FMU 'resources/vdp.fmu' has no variable 'nope'"), "{e}");
+}
+
+/// #21 item 8: a script `System` keeps the FMU it loaded: its runs and the edits between them
+/// make new instances of it but do not unpack and load the file again.
+#[test]
+fn a_script_system_loads_its_fmu_once_for_all_its_runs_and_edits() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("vdp.fmu");
+    std::fs::copy(fmu(Model::Vdp, false), &file).unwrap();
+    let src = r#"
+        let sys = system(0.1);
+        sys.add_fmu("vdp", "vdp.fmu", #{ x0: 2.5 });
+        sys.record("vdp.x0", "x0");
+        let a = sys.run(1.0, "a");
+        sys.set("vdp.x1", -0.5);
+        sys.record("vdp.x1", "x1");
+        let b = sys.run(1.0, "b");
+        let copy = sys;
+        let c = copy.run(2.0, "c");
+        assert_near("each run starts from the start value set", b["x0"].first(), 2.5, 0.0);
+        assert_true("the edit reached the second run", b["x1"].first() == -0.5 && a["x0"].len() == b["x1"].len());
+        assert_near("a new instance for each run", c["x0"].first(), 2.5, 0.0);
+        "#;
+    let p = dir.path().join("s.rhai");
+    std::fs::write(&p, src).unwrap();
+    let r = torsion_script::run_script(&p, &dir.path().join("out"), &Default::default(), false);
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert!(r.assertions.len() == 3 && r.assertions.iter().all(|a| a.passed), "{:?}", r.assertions);
+    assert_eq!(torsion_fmu::Fmu::loads_of(&file), 1, "three runs and three edits, one load");
 }
 
 #[test]

@@ -582,12 +582,15 @@ impl Instance {
         if !t.is_finite() {
             return Err(self.block_err(BlockError::out_of_range("communication point t", t, "finite real")));
         }
-        if self.stepped {
-            // Nothing was set since the last step: its outputs are evaluated at its end time.
+        if self.stale {
+            // Nothing set since the last step: its outputs are evaluated at its end time; else
+            // with the inputs set since, at `t`.
+            if !self.stepped {
+                self.time = t;
+            }
             self.refresh()?;
         }
         self.time = t;
-        self.refresh()?;
         if let Err(e) = self.block.do_step(t, h, &mut self.values) {
             return Err(self.failed_step(t, t + h, e));
         }

@@ -92,6 +92,15 @@ pub(crate) type CacheKey = (PathBuf, Option<SystemTime>, u64, InterfaceKind);
 /// The open FMU of each file, while it is alive, each behind a lock of its own.
 type Slot = Arc<Mutex<Weak<Fmu>>>;
 
+/// Number of files [`Fmu::loads_of`] counts loads of.
+const COUNTED_FILES: usize = 1024;
+
+/// Loads ([`Fmu::open_as`] that unpacked and loaded the file) per canonical path.
+fn loads() -> &'static Mutex<HashMap<PathBuf, u64>> {
+    static L: OnceLock<Mutex<HashMap<PathBuf, u64>>> = OnceLock::new();
+    L.get_or_init(Default::default)
+}
+
 fn cache() -> &'static Mutex<HashMap<CacheKey, Slot>> {
     static C: OnceLock<Mutex<HashMap<CacheKey, Slot>>> = OnceLock::new();
     C.get_or_init(Default::default)
@@ -226,7 +235,19 @@ impl Fmu {
         }
         let f = Arc::new(Self::load(&canon, &OpenOptions::default(), kind)?);
         *w = Arc::downgrade(&f);
+        let mut n = loads().lock().unwrap_or_else(|p| p.into_inner());
+        if n.len() < COUNTED_FILES || n.contains_key(&canon) {
+            *n.entry(canon).or_default() += 1;
+        }
         Ok(f)
+    }
+
+    /// How many times this process has unpacked and loaded the FMU file `path` through
+    /// [`Fmu::open`] / [`Fmu::open_as`] (a reopen of a live `Fmu` is no load): the first 1024
+    /// files opened are counted, later ones read 0. For tests and diagnostics of the cache.
+    pub fn loads_of(path: impl AsRef<Path>) -> u64 {
+        let Ok(canon) = std::fs::canonicalize(path) else { return 0 };
+        loads().lock().unwrap_or_else(|p| p.into_inner()).get(&canon).copied().unwrap_or(0)
     }
 
     /// Open an FMU file afresh (no cache) with options.

@@ -543,6 +543,23 @@ impl SystemDesc {
         }
     }
 
+    /// The opened FMUs of the FMU instances that run in this process ([`torsion_fmu::me::open`],
+    /// the files [`SystemDesc::instantiate`] makes them from; isolated ones load in their host):
+    /// kept by a caller, they stay unpacked and loaded for every later build of the description.
+    /// A file that does not open is left out (its build reports why).
+    pub fn open_fmus(&self) -> Vec<std::sync::Arc<torsion_fmu::Fmu>> {
+        let isolate_all = isolate_all_fmus();
+        let me = |d: &InstanceDesc| matches!(d.interface, torsion_fmu::me::Interface::ModelExchange(_));
+        self.instances
+            .iter()
+            .filter(|d| me(d) || !(d.isolate || isolate_all))
+            .filter_map(|d| match &d.kind {
+                Kind::Fmu(p) => torsion_fmu::me::open(&self.resolve_file(p), &d.interface).ok(),
+                Kind::Block(_) => None,
+            })
+            .collect()
+    }
+
     /// [`SystemDesc::instantiate`] for checking only (and for reading start values): an FMU
     /// instance is made from the model description alone ([`torsion_fmu::check::instance`]:
     /// it has the variables and start values, but cannot run), a block instance as there.
@@ -651,7 +668,9 @@ impl SystemDesc {
         if let Some(x) = self.instances[i].params.get(v) {
             return Ok(x);
         }
-        Ok(self.check_instance(i)?.get(v)?)
+        // An FMU variable of a type the importer cannot exchange says why ([`Error::Unusable`]).
+        let mut inst = self.check_instance(i).map_err(|e| self.explain(e))?;
+        inst.get(v).map_err(|e| self.explain(Error::Instance(e)))
     }
 
     /// Replay the description into a [`SystemBuilder`]: instances (with their

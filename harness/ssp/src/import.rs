@@ -654,6 +654,24 @@ struct Loaded {
     cached: bool,
 }
 
+/// Why the FMU of `l` has variable `name` but cannot exchange it (a String, Binary or Clock
+/// variable, an array the importer cannot use), as `({causality}) cannot be …: {reason}` from
+/// the importer's own rule ([`torsion_fmu::Fmu::why_unusable_in`]); `None` if it has no such
+/// variable. A torsion block's FMU (imported as the block) has none.
+fn unusable(l: &Loaded, name: &str) -> Option<String> {
+    let Kind::Fmu(rel) = &l.kind else { return None };
+    let (causality, why) = torsion_fmu::Fmu::why_unusable_in(&cache_root().join(rel), name)?;
+    Some(format!("({causality}) cannot be connected or bound: {why}"))
+}
+
+/// The message for a connector `name` the FMU `source` of `l` has no usable variable for.
+fn no_variable(l: &Loaded, source: &str, name: &str) -> String {
+    match unusable(l, name) {
+        Some(why) => format!("the FMU '{source}': variable '{name}' {why}"),
+        None => format!("the FMU '{source}' has no variable '{name}'"),
+    }
+}
+
 /// Unpack and read the FMU `comp.source` of `archive` (`label`: the component, in errors).
 fn load_fmu(archive: &Archive, file: &str, ssd_file: &str, comp: &Component, label: &str) -> R<Loaded> {
     let file_name = |source: &str| Path::new(source).file_name().map(|f| f.to_string_lossy().into_owned());
@@ -746,11 +764,7 @@ pub fn import(path: &Path) -> R<SystemDesc> {
         let by_name = &l.by_name;
         for (k, kl) in comp.connectors.iter().zip(klabels) {
             let Some(v) = by_name.get(k.name.as_str()).map(|&i| &vars[i]) else {
-                return Err(Error::at(
-                    &ssd_file,
-                    format!("{label} {kl}"),
-                    format!("the FMU '{}' has no variable '{}'", comp.source, k.name),
-                ));
+                return Err(Error::at(&ssd_file, format!("{label} {kl}"), no_variable(&l, &comp.source, &k.name)));
             };
             let want = match k.kind.as_str() {
                 "input" => Causality::Input,
@@ -805,13 +819,14 @@ pub fn import(path: &Path) -> R<SystemDesc> {
                 }
             }
             if ok.is_none() {
+                let why = match unusable(&l, &b.name) {
+                    Some(why) => format!("the FMU '{}': variable '{}' {why}", comp.source, b.name),
+                    None => format!("the FMU '{}' has no parameter or input '{}'", comp.source, b.name),
+                };
                 return Err(Error::at(
                     &ssd_file,
                     format!("{label} {bl}"),
-                    format!(
-                        "binding for unknown parameter: the FMU '{}' has no parameter or input '{}'",
-                        comp.source, b.name
-                    ),
+                    format!("binding for unknown parameter: {why}"),
                 ));
             }
             params.set(&b.name, b.value);

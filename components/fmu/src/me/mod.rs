@@ -716,6 +716,21 @@ impl Interface {
     }
 }
 
+/// The opened FMU that [`instantiate`] makes the instances of `path` for `interface` from (the
+/// same [`Fmu::open_as`] cache entry): a caller that keeps it keeps the FMU unpacked and loaded
+/// for the next [`instantiate`] of the file.
+pub fn open(path: &std::path::Path, interface: &Interface) -> Result<std::sync::Arc<Fmu>, FmuError> {
+    use torsion_fmi_schema::InterfaceKind;
+    match interface {
+        Interface::CoSimulation => Fmu::open(path),
+        Interface::Default => match Fmu::open(path) {
+            Err(FmuError::ModelExchangeOnly { .. }) => Fmu::open_as(path, InterfaceKind::ModelExchange),
+            r => r,
+        },
+        Interface::ModelExchange(_) => Fmu::open_as(path, InterfaceKind::ModelExchange),
+    }
+}
+
 /// Open the FMU file `path` for `interface` and make instance `name` of it: the one entry of
 /// scripts and system descriptions. [`Interface::Default`] takes Co-Simulation when the FMU
 /// has it, else Model Exchange.

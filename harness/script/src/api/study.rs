@@ -237,6 +237,7 @@ pub fn sweep(sys: &System, t_end: &Dynamic, grid: &Map, opts: &Map) -> Res<Table
             z.as_bool().or_else(|_| err(format!("sweep: option 'zip' must be true or false, got {}", type_of(z))))?
         }
     };
+    sys.fmus.keep(&sys.desc); // the rows make instances of the FMUs the system keeps loaded
     let st = Study::new(
         sys.desc.clone(),
         t_end,
@@ -295,6 +296,7 @@ pub fn monte_carlo(sys: &System, t_end: &Dynamic, n: &Dynamic, dists: &Map, opts
         }
     };
     let plan = Plan::MonteCarlo { paths, dists: ds, n: n as usize, seed };
+    sys.fmus.keep(&sys.desc); // the rows make instances of the FMUs the system keeps loaded
     let st = Study::new(sys.desc.clone(), t_end, plan, metrics_of(opts, W)?, metric_options(opts, W)?)
         .or_else(|e| err(format!("{W}: {e}")))?;
     let name = output_name(opts, "monte_carlo", W)?;

@@ -22,6 +22,41 @@ pub struct System {
     pub desc: SystemDesc,
     /// The host process of the description's isolated FMUs while it is edited.
     pub hosts: Hosts,
+    /// The FMUs its runs loaded, kept for the next run.
+    pub fmus: Loaded,
+}
+
+/// The opened FMUs of a script `System`'s in-process FMU instances ([`SystemDesc::open_fmus`]),
+/// kept from one `run` to the next and through every edit (shared by the system's copies): a
+/// run makes new instances of the FMUs, it does not unpack and load them again. Not part of
+/// the value (every two compare equal).
+#[derive(Clone, Default)]
+pub struct Loaded(Rc<std::cell::RefCell<Vec<std::sync::Arc<torsion_fmu::Fmu>>>>);
+
+impl Loaded {
+    /// Keep the FMUs of `desc` (opened now if not loaded yet; an FMU no longer in `desc`, or whose
+    /// file changed, is let go).
+    pub fn keep(&self, desc: &SystemDesc) {
+        let fmus = desc.open_fmus();
+        *self.0.borrow_mut() = fmus;
+    }
+
+    /// The FMUs kept.
+    pub fn fmus(&self) -> Vec<std::sync::Arc<torsion_fmu::Fmu>> {
+        self.0.borrow().clone()
+    }
+}
+
+impl std::fmt::Debug for Loaded {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.0.borrow().iter().map(|m| m.path())).finish()
+    }
+}
+
+impl PartialEq for Loaded {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// The host of a script `System`'s isolated FMUs for the checks of its edits: one process,
@@ -73,13 +108,13 @@ impl System {
         if !(h.is_finite() && h > 0.0) {
             return err(format!("system(h): base step h = {h} must be finite and > 0 (s)"));
         }
-        Ok(System { desc: SystemDesc::new(h), hosts: Hosts::default() })
+        Ok(System { desc: SystemDesc::new(h), hosts: Hosts::default(), fmus: Loaded::default() })
     }
 
     /// A handle on `desc` after checking it.
     pub fn from_desc(desc: SystemDesc) -> Res<Self> {
         desc.check_edit().or_else(|e| err(plain(e)))?;
-        Ok(System { desc, hosts: Hosts::default() })
+        Ok(System { desc, hosts: Hosts::default(), fmus: Loaded::default() })
     }
 
     /// Apply `edit` to a copy of the description; keep it only if the copy checks.
@@ -224,11 +259,11 @@ impl System {
         })
     }
 
-    /// The value a parameter has in the description (set, or the block's start value).
+    /// The value a parameter has in the description (set, or the block's start value); an FMU
+    /// variable of a type the importer cannot exchange is refused with the reason.
     pub fn get(&self, path: &str) -> Res<f64> {
-        let (i, v) = split(path)?;
-        let mut inst = self.desc.check_instance(self.index(i)?).or_else(|e| err(plain(e)))?;
-        inst.get(v).or_else(err)
+        split(path)?;
+        self.desc.param_value(path).or_else(|e| err(plain(e)))
     }
 
     /// Connect output `src` to input `dst` (`instance.variable`), checked by the master.
@@ -333,7 +368,7 @@ impl System {
         let full = context::readable(path, "load_system")?;
         if path.ends_with(".ssp") {
             let desc = torsion_ssp::import(&full).or_else(|e| err(format!("load_system('{path}'): {e}")))?;
-            return Ok(System { desc, hosts: Hosts::default() });
+            return Ok(System { desc, hosts: Hosts::default(), fmus: Loaded::default() });
         }
         // Every file the description references obeys the script's read sandbox, like
         // `add_fmu` and `Table` (one resolver: relative to the description's folder), before
@@ -342,7 +377,7 @@ impl System {
             context::resolve_read(&p.to_string_lossy(), at).map_err(|e| e.to_string())
         })
         .or_else(|e| err(format!("load_system('{path}'): {}", plain(e))))?;
-        Ok(System { desc, hosts: Hosts::default() })
+        Ok(System { desc, hosts: Hosts::default(), fmus: Loaded::default() })
     }
 
     /// Build, run `0 → t_end`, write `<name>.csv` into the script's output folder.
@@ -374,6 +409,8 @@ impl System {
             Some(n) => file_stem(n, "run")?,
             None => context::with(|c| format!("run{}", c.runs + 1)),
         };
+        // The FMUs stay loaded for the next run; `simulate` makes its instances of these.
+        self.fmus.keep(d);
         let mut progress = None;
         let show = context::with(|c| c.show_progress) && steps >= 200_000;
         let (deadline, timeout) = context::with(|c| (c.deadline, c.limits.timeout));
