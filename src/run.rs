@@ -61,6 +61,10 @@ pub struct RunArgs {
     /// Run every FMU instance in a host process of its own (as `isolate: true`; docs/fmi.md, "Isolation").
     #[arg(long)]
     pub isolate_fmus: bool,
+    /// Run every `sys.run` and study by the system's generated code (built once per structure with
+    /// cargo; docs/codegen.md): the same CSVs, or an error naming what is not supported.
+    #[arg(long)]
+    pub compiled: bool,
 }
 
 /// Run the subcommand.
@@ -69,6 +73,7 @@ pub fn main(args: RunArgs) -> anyhow::Result<ExitCode> {
     if args.isolate_fmus {
         torsion_master::desc::set_isolate_all_fmus(true);
     }
+    torsion_script::api::system::set_compiled(args.compiled);
     for d in &args.allow_read {
         if !d.is_dir() {
             anyhow::bail!("--allow-read {}: not an existing folder", d.display());

@@ -390,6 +390,11 @@ pub type M = torsion_kernels::Libm;
         }
         let _ = writeln!(o, "    }};\n}}\n");
     }
+    let _ = writeln!(o, "impl Out {{\n    /// Every output 0.\n    pub const ZERO: Out = Out {{");
+    for f in &ss[3].fields {
+        let _ = writeln!(o, "        {}: 0.0,", f.name);
+    }
+    let _ = writeln!(o, "    }};\n}}\n");
     let _ = writeln!(
         o,
         "/// Parameters and state together (C: `torsion_{name}_state`, what firmware allocates statically).
@@ -464,6 +469,39 @@ pub extern \"C\" fn torsion_{name}_run(s: Option<&mut State>, i: Option<&In>, o:
             step(&p, &mut s.x, i, o);
         }}
     }}
+}}
+
+/// C: `n` steps that keep the rows of a recording: the outputs of the step at `k` (the state's
+/// count before it) go to the next `Out` of `rows` when `k % every == 0` or `k == last` — the
+/// recorder's grid. `rows` has room for `n / every + 2` of them; returns how many were written.
+/// A host runs a long run in pieces (to look at a clock in between). Nothing happens when a
+/// pointer is null or `every` is 0.
+#[no_mangle]
+pub extern \"C\" fn torsion_{name}_record(
+    s: Option<&mut State>,
+    i: Option<&In>,
+    rows: *mut Out,
+    n: u64,
+    every: u64,
+    last: u64,
+) -> u64 {{
+    let (Some(s), Some(i)) = (s, i) else {{ return 0 }};
+    if rows.is_null() || every == 0 {{
+        return 0;
+    }}
+    let p = s.p;
+    let mut o = Out::ZERO;
+    let mut m = 0u64;
+    for _ in 0..n {{
+        let k = s.x.k;
+        step(&p, &mut s.x, i, &mut o);
+        if k % every == 0 || k == last {{
+            // SAFETY: the caller gives room for n / every + 2 rows (doc above), m counts them
+            unsafe {{ rows.add(m as usize).write(o) }};
+            m += 1;
+        }}
+    }}
+    m
 }}
 
 /// C: the sizes of `Params`, `Vars`, `In`, `Out` in 8-byte words (for hosts that fill the structs).
@@ -556,6 +594,12 @@ void torsion_{name}_step(torsion_{name}_state *s, const torsion_{name}_in *in, t
 
 /* n steps, the outputs of the last into *out (for hosts that record every n-th step, or nothing). */
 void torsion_{name}_run(torsion_{name}_state *s, const torsion_{name}_in *in, torsion_{name}_out *out, uint64_t n);
+
+/* n steps keeping the rows of a recording: the outputs of the step at k (s->x.k before it) go to the
+ * next element of rows when k % every == 0 or k == last; rows has room for n / every + 2 of them.
+ * Returns how many were written. */
+uint64_t torsion_{name}_record(torsion_{name}_state *s, const torsion_{name}_in *in, torsion_{name}_out *rows,
+                               uint64_t n, uint64_t every, uint64_t last);
 
 /* The sizes of params, vars, in, out in 8-byte words (for hosts that fill the structs themselves). */
 void torsion_{name}_words(uint64_t words[4]);

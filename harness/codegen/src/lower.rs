@@ -97,6 +97,9 @@ pub struct Unit {
     pub inputs: Vec<(String, String, Option<String>)>,
     /// Outputs (and the local `i_term`) somebody reads: computed as locals `v_{id}__{var}`.
     pub reads: BTreeSet<String>,
+    /// Recorded parameters and locals (constant without scripted changes), as fields of `params`
+    /// after the kernel's.
+    pub consts: Vec<String>,
 }
 
 /// A field of `In` or `Out`.
@@ -232,6 +235,47 @@ pub fn lower(desc: &SystemDesc, only: Option<&str>) -> Result<Lowered, CodegenEr
         None => h,
     };
     Ok(Lowered { h: h_step, t0: desc.start_time, units: units_sorted, ins, outs, origin })
+}
+
+/// The values of `desc` for the lowering `l` of a description of the same structure: the words
+/// of `torsion_<name>_state` (`t0`, `h`, the parameters, `k` = 0, the state) and of `In` (the
+/// start values), as [`lower`] gives them, without the names, ports and order `l` already has —
+/// what a Monte Carlo row needs. Errors: the master's, or [`CodegenError::Unsupported`] when
+/// `desc` does not have the structure of `l` (other instances, kinds, laws or fields).
+pub fn state_words(desc: &SystemDesc, l: &Lowered) -> Result<(Vec<f64>, Vec<f64>), CodegenError> {
+    let other = |why: String| unsupported("a description of another structure", why);
+    if desc.coupling != Coupling::GaussSeidel || !desc.changes.is_empty() || desc.instances.len() != l.units.len() {
+        return Err(other("its coupling, changes or instances differ".into()));
+    }
+    let mut sys = desc.build()?;
+    let snap = sys.snapshot()?;
+    let h = desc.base_step;
+    let mut state = vec![desc.start_time, h];
+    let mut vars = Vec::new();
+    for u in &l.units {
+        let i = desc.index(&u.inst).map_err(|_| other(format!("no instance '{}'", u.inst)))?;
+        let inst = sys.instance(&u.inst).expect("built from this description");
+        if inst.kind() != u.kind || sys.rate(&u.inst).unwrap_or(1) != 1 {
+            return Err(other(format!("instance '{}' is of kind {} or at another rate", u.inst, inst.kind())));
+        }
+        let s = &snap.instances[i];
+        let v = lower_unit(&u.inst, inst.kind(), inst.spec(), &s.values, &s.internal, h)?;
+        if v.law != u.law || v.params.len() + u.consts.len() != u.params.len() || v.vars.len() != u.vars.len() {
+            return Err(other(format!("instance '{}' has another law or other fields", u.inst)));
+        }
+        state.extend(v.params.iter().flat_map(|f| f.values.iter().copied()));
+        state.extend(u.consts.iter().map(|var| get(inst.spec(), inst.values(), var)));
+        vars.extend(v.vars.iter().flat_map(|f| f.values.iter().copied()));
+    }
+    state.push(0.0); // k = 0 (the u64 0 and the f64 0.0 have the same bits)
+    state.extend(vars);
+    let mut ins = Vec::with_capacity(l.ins.len());
+    for p in &l.ins {
+        let (i, var) = p.source.split_once('.').expect("instance.variable");
+        let inst = sys.instance(i).ok_or_else(|| other(format!("no instance '{i}'")))?;
+        ins.push(get(inst.spec(), inst.values(), var));
+    }
+    Ok((state, ins))
 }
 
 impl Unit {
@@ -396,6 +440,7 @@ fn lower_unit(
         vars,
         inputs: vec![],
         reads: BTreeSet::new(),
+        consts: vec![],
     })
 }
 
@@ -538,6 +583,7 @@ fn ports_system(
                 if !u.params.iter().any(|f| f.name == name) {
                     let x = get(spec, sys.instance(&inst).expect("built").values(), &var);
                     u.params.push(Field::scalar(name.clone(), x, format!("{path} (recorded, constant)")));
+                    u.consts.push(var.clone());
                 }
                 format!("p.{name}")
             }

@@ -7,7 +7,10 @@
 //! - the whole bench system (reference, controller, encoder, two-mass plant, load step), stepped
 //!   from C, gives every recorded column of the interpreted run bit for bit;
 //! - both static libraries are built without std (`#![no_std]`, the vendored kernels with `libm`
-//!   only) and hold no symbol of Rust's std.
+//!   only) and hold no symbol of Rust's std;
+//! - with the Cortex-M4F target installed (`rustup target add thumbv7em-none-eabihf`), the
+//!   controller's crate builds for it as it is (`cargo build --release --target ...`): a static
+//!   library of ARM objects without std (skipped with a note when the target is missing).
 //!
 //! Cost: two release builds of small crates (the vendored kernels and `libm` each time) into one
 //! shared target folder (`$CARGO_TARGET_DIR/codegen-tests`) and two gcc runs: about 14 s wall
@@ -42,6 +45,51 @@ fn build(dir: &Path, name: &str) -> PathBuf {
     let lib = target.join("release").join(format!("libtorsion_{name}.a"));
     assert!(lib.is_file(), "{} was built", lib.display());
     lib
+}
+
+/// A microcontroller target (Cortex-M4F) for the firmware build.
+const FIRMWARE: &str = "thumbv7em-none-eabihf";
+
+/// `cargo build --release --target FIRMWARE` of the crate in `dir` when rustup has the target
+/// installed (`rustup target add thumbv7em-none-eabihf`): the static library, whose objects must
+/// be ARM (EM_ARM = 40 in each ELF member's header); `None` without the target.
+fn build_firmware(dir: &Path, name: &str) -> Option<PathBuf> {
+    let installed = Command::new("rustup").args(["target", "list", "--installed"]).output().ok()?;
+    if !String::from_utf8_lossy(&installed.stdout).lines().any(|l| l.trim() == FIRMWARE) {
+        eprintln!("{FIRMWARE} is not installed: the firmware build is skipped (rustup target add {FIRMWARE})");
+        return None;
+    }
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let target = target_dir();
+    let out = Command::new(cargo)
+        .args(["build", "--release", "--offline", "--quiet", "--target", FIRMWARE, "--manifest-path"])
+        .arg(dir.join("Cargo.toml"))
+        .arg("--target-dir")
+        .arg(&target)
+        .env_remove("RUSTFLAGS")
+        .output()
+        .expect("cargo runs");
+    assert!(out.status.success(), "cargo build --target {FIRMWARE} of torsion_{name}: {}", String::from_utf8_lossy(&out.stderr));
+    let lib = target.join(FIRMWARE).join("release").join(format!("libtorsion_{name}.a"));
+    assert!(lib.is_file(), "{} was built", lib.display());
+    Some(lib)
+}
+
+/// The machine field of every ELF object in an `ar` archive.
+fn elf_machines(lib: &Path) -> Vec<u16> {
+    let bytes = std::fs::read(lib).unwrap();
+    assert!(bytes.starts_with(b"!<arch>\n"), "{} is an ar archive", lib.display());
+    let mut at = 8;
+    let mut machines = Vec::new();
+    while at + 60 <= bytes.len() {
+        let size: usize = std::str::from_utf8(&bytes[at + 48..at + 58]).unwrap().trim().parse().unwrap();
+        let body = &bytes[at + 60..at + 60 + size];
+        if body.starts_with(b"\x7fELF") {
+            machines.push(u16::from_le_bytes([body[18], body[19]]));
+        }
+        at += 60 + size + size % 2;
+    }
+    machines
 }
 
 /// No symbol of Rust's std in the static library (legacy and v0 mangling).
@@ -179,6 +227,11 @@ fn the_generated_c_controller_and_system_equal_the_interpreted_run_bit_for_bit()
     }
     let lib = build(&dir, "ctrl");
     assert_no_std(&lib);
+    if let Some(fw) = build_firmware(&dir, "ctrl") {
+        let m = elf_machines(&fw);
+        assert!(!m.is_empty() && m.iter().all(|&m| m == 40), "{}: every object is ARM (40): {m:?}", fw.display());
+        assert_no_std(&fw);
+    }
     let (r, y) = (col("r"), col("y"));
     let inputs: Vec<Vec<f64>> = r.iter().zip(&y).map(|(&r, &y)| vec![r, y]).collect();
     let got = run_c(&dir, "ctrl", &lib, &inputs);

@@ -281,12 +281,37 @@ impl Recorder {
             });
         }
         if self.data.len() != values.len() {
-            self.data = vec![Vec::with_capacity(self.reserve); values.len()];
+            self.data = (0..values.len()).map(|_| Vec::with_capacity(self.reserve)).collect();
+            self.time.reserve(self.reserve);
+            self.ks.reserve(self.reserve);
         }
         self.time.push(t);
         self.ks.push(k);
         for (col, &x) in self.data.iter_mut().zip(values) {
             col.push(x);
+        }
+        Ok(())
+    }
+
+    /// [`Recorder::push_row`] for many rows at once: row `r` at `(ks[r], ts[r])` has its values
+    /// at `rows[r * stride..r * stride + columns]`. Errors: a stride smaller than the columns, or
+    /// too few values.
+    pub fn push_rows(&mut self, ks: &[u64], ts: &[f64], rows: &[f64], stride: usize) -> Result<(), Error> {
+        let (n, w) = (ks.len(), self.cols.wanted.len());
+        if ts.len() != n || stride < w || rows.len() < n * stride {
+            return Err(Error::Recorder {
+                what: format!("{n} rows of stride {stride} for {w} columns ({} times, {} values)", ts.len(), rows.len()),
+            });
+        }
+        if self.data.len() != w {
+            self.data = (0..w).map(|_| Vec::with_capacity(self.reserve)).collect();
+            self.time.reserve(self.reserve);
+            self.ks.reserve(self.reserve);
+        }
+        self.time.extend_from_slice(ts);
+        self.ks.extend_from_slice(ks);
+        for (c, col) in self.data.iter_mut().enumerate() {
+            col.extend((0..n).map(|r| rows[r * stride + c]));
         }
         Ok(())
     }
@@ -325,7 +350,8 @@ impl Recorder {
 impl Observer for Recorder {
     fn attach(&mut self, sys: &SystemView<'_>) -> Result<(), Error> {
         self.cols.resolve(sys)?;
-        self.data = vec![Vec::with_capacity(self.reserve); self.cols.ids.len()];
+        // one allocation per column (`vec![v; n]` would clone `v` without its capacity)
+        self.data = (0..self.cols.ids.len()).map(|_| Vec::with_capacity(self.reserve)).collect();
         self.time.reserve(self.reserve);
         self.ks.reserve(self.reserve);
         Ok(())

@@ -39,8 +39,8 @@ pub use errors::{DistProblem, GridProblem, MergeProblem, MetricProblem, PathProb
 pub use metrics::{Metric, MetricOptions, MetricSpec, StepField, METRICS};
 pub use observe::MetricsObserver;
 pub use plan::Plan;
-pub use run::{run_custom, run_rows, Deadline};
-use run::{run_metrics, serialized};
+pub use run::{run_custom, run_rows, Deadline, EngineRun, RowEngine};
+use run::{run_engine, run_metrics, serialized};
 pub use shards::{Exec, Shard};
 pub use table::{merge, MergeReport, Row, Table};
 
@@ -70,6 +70,8 @@ pub struct Study {
     keep: Vec<bool>,
     alias_index: Vec<usize>,
     steps: u64,
+    /// Runs the rows instead of the master ([`Study::with_engine`]).
+    engine: Option<std::sync::Arc<dyn RowEngine>>,
 }
 
 impl Study {
@@ -185,7 +187,20 @@ impl Study {
                 return Err(StudyError::Tol { tol: options.tol, limit: l });
             }
         }
-        Ok(Study { desc, t_end, plan, metrics, options, paths: used, keep, alias_index, steps })
+        Ok(Study { desc, t_end, plan, metrics, options, paths: used, keep, alias_index, steps, engine: None })
+    }
+
+    /// The study with its rows run by `engine` (the generated code of the description,
+    /// `torsion_codegen::compiled`); a row the engine leaves ([`EngineRun::Master`]) runs on the
+    /// master. The table and its fingerprint are those of the master's rows.
+    pub fn with_engine(mut self, engine: std::sync::Arc<dyn RowEngine>) -> Study {
+        self.engine = Some(engine);
+        self
+    }
+
+    /// The description of the study (its rows set parameters on it).
+    pub fn desc(&self) -> &SystemDesc {
+        &self.desc
     }
 
     /// Number of rows (all shards).
@@ -242,6 +257,10 @@ impl Study {
             Ok(x) => x,
             Err(e) => return Row { run: i, params: self.plan.row(i), metrics: vec![], error: Some(e), ended: None },
         };
+        if let Some(r) = self.engine.as_deref().and_then(|e| run_engine(e, &desc, self, deadline)) {
+            let (metrics, error) = r;
+            return Row { run: i, params, metrics, error, ended: None };
+        }
         let (metrics, error, ended) = match deadline {
             Some(d) => run_metrics(&desc, self.t_end, self, run::watch(d)),
             None => run_metrics(&desc, self.t_end, self, |_| {}),

@@ -43,6 +43,49 @@ pub(super) fn watch(d: Deadline) -> impl FnOnce(&mut crate::SystemBuilder) {
     }
 }
 
+/// What a [`RowEngine`] made of a row.
+#[derive(Debug)]
+pub enum EngineRun {
+    /// The run reached `t_end`; the observer has sampled every point of the recorder's grid.
+    Done(MetricsObserver),
+    /// The [`Deadline`] passed during the run.
+    Stopped,
+    /// The row is left to the master (e.g. a value that is not finite: the master's error names
+    /// the instance that made it, and the row's table text is the master's).
+    Master,
+}
+
+/// Runs the rows of a [`super::Study`] instead of the master ([`super::Study::with_engine`]):
+/// torsion-codegen's generated code of the description, built once for every row.
+pub trait RowEngine: Send + Sync + std::fmt::Debug {
+    /// Run `desc` (the study's description with the row's values) from its start time to `t_end`,
+    /// giving `obs` the values of [`MetricsObserver::paths`] at every point of the recorder's grid
+    /// ([`MetricsObserver::push_row`]); stop once `deadline` has passed.
+    fn run(&self, desc: &SystemDesc, t_end: f64, obs: MetricsObserver, deadline: Option<Deadline>) -> EngineRun;
+}
+
+/// A row by `engine`: the metric values or the error text, as [`run_metrics`] gives them; `None`
+/// when the engine leaves the row to the master (or panicked).
+pub(super) fn run_engine(
+    engine: &dyn RowEngine,
+    desc: &SystemDesc,
+    st: &Study,
+    deadline: Option<Deadline>,
+) -> Option<(Vec<f64>, Option<String>)> {
+    let rows = (st.steps / desc.recording.every.max(1)) as usize + 2;
+    let obs = MetricsObserver::new(&st.paths, &st.keep, desc.recording.every, &st.options, rows)
+        .for_metrics(&st.metrics, &st.alias_index);
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| engine.run(desc, st.t_end, obs, deadline)));
+    match r.ok()? {
+        EngineRun::Done(o) => Some(match o.values(&st.metrics, &st.alias_index, &st.options.step) {
+            Ok(v) => (v, None),
+            Err(e) => (vec![], Some(e)),
+        }),
+        EngineRun::Stopped => Some((vec![], Some(crate::Error::Other(STOPPED.into()).to_string()))),
+        EngineRun::Master => None,
+    }
+}
+
 /// Build `desc`, attach a [`MetricsObserver`] for the study's metrics, run to `t_end`:
 /// the metric values, or the error text (with `diverged` metrics set to 1 when the run
 /// stopped on a non-finite value), and who ended the run early (`<instance> at t = <t> s`).
@@ -56,7 +99,8 @@ pub(super) fn run_metrics(
     let mut ended = None;
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<Vec<f64>, (String, bool)> {
         let mut b = desc.builder().map_err(|e| (e.to_string(), false))?;
-        let obs = MetricsObserver::new(&st.paths, &st.keep, desc.recording.every, &st.options, rows);
+        let obs = MetricsObserver::new(&st.paths, &st.keep, desc.recording.every, &st.options, rows)
+            .for_metrics(&st.metrics, &st.alias_index);
         let h = b.observe(obs);
         extra(&mut b);
         let mut sys = b.build(desc.base_step, desc.start_time).map_err(|e| (e.to_string(), false))?;

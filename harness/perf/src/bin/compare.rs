@@ -233,49 +233,96 @@ fn parse() -> Result<Opts, String> {
     Ok(o)
 }
 
-/// `--mc N`: `N` runs of the IP bench (4 s, the 6 recorded columns) with `plant.Jl` spread over
-/// ±20 %, one thread, through the interpreted master and through the generated code
-/// (`torsion_codegen::compiled`, one build for all: the cache is warmed first); CPU seconds of each
-/// and their ratio, and a check that every run's recording is the same.
+/// `--mc N`: a Monte Carlo of `N` runs of the IP bench (4 s at 1 ms, `plant.Jl` and `plant.Ks`
+/// uniform in ±20 %), one thread, interpreted and compiled side by side (CPU seconds and their
+/// ratio), twice:
+///
+/// - the study (`torsion_master::study::Study`, as `monte_carlo(...)` in a script): metrics
+///   `w_l` overshoot and settling time, `tau` fraction at the limit, `w_m` peak to peak; the
+///   compiled study through `torsion_codegen::compiled::StudyEngine` (built once, the cache warmed
+///   first; the engine's preparation is inside the timing); the two tables compared byte for byte;
+/// - recorded runs (the 6 columns of the bench, as `torsion simulate`): `SystemDesc::simulate`
+///   against one `compiled::Prepared`, the recordings compared bit for bit.
 fn monte_carlo(n: usize) -> Result<(), String> {
-    let e = workloads::paper_ip().map_err(|e| e.to_string())?;
-    let d = e.desc().map_err(|e| e.to_string())?;
-    let jl = d.instances.iter().find(|i| i.name == "plant").and_then(|i| i.params.get("Jl")).ok_or("no plant.Jl")?;
+    use torsion_master::study::{Dist, Exec, Metric, MetricOptions, MetricSpec, Plan, Study};
+    let s = |e: &dyn std::fmt::Display| e.to_string();
+    let e = workloads::paper_ip().map_err(|e| s(&e))?;
+    let d = e.desc().map_err(|e| s(&e))?;
     let t_end = workloads::T_END;
-    let cache = torsion_codegen::compiled::Cache::default_dir().map_err(|e| e.to_string())?;
-    torsion_codegen::compiled::simulate(&d, t_end, &cache).map_err(|e| e.to_string())?;
-    let descs: Vec<SystemDesc> = (0..n)
-        .map(|i| {
-            let mut di = d.clone();
-            di.set_param("plant.Jl", jl * (0.8 + 0.4 * i as f64 / n.max(2) as f64))?;
-            Ok(di)
-        })
-        .collect::<Result<_, torsion_master::Error>>()
-        .map_err(|e| e.to_string())?;
+    let cache = torsion_codegen::compiled::Cache::default_dir().map_err(|e| s(&e))?;
+    torsion_codegen::compiled::Prepared::new(&d, &cache).map_err(|e| s(&e))?; // warm the cache
+    let nominal = |p: &str| d.param_value(p).map_err(|e| s(&e));
+    let (jl, ks) = (nominal("plant.Jl")?, nominal("plant.Ks")?);
+    let dists = vec![
+        Dist::new("uniform", 0.8 * jl, 1.2 * jl, "plant.Jl").map_err(|e| s(&e))?,
+        Dist::new("uniform", 0.8 * ks, 1.2 * ks, "plant.Ks").map_err(|e| s(&e))?,
+    ];
+    let plan = Plan::MonteCarlo { paths: vec!["plant.Jl".into(), "plant.Ks".into()], dists, n, seed: 24 };
+    let m = |alias: &str, name: &str| Metric::parse(alias, name).map(|metric| MetricSpec { alias: alias.into(), metric });
+    let metrics = vec![
+        m("w_l", "overshoot").map_err(|e| s(&e))?,
+        m("w_l", "settling_time").map_err(|e| s(&e))?,
+        m("tau", "frac_at_limit").map_err(|e| s(&e))?,
+        m("w_m", "peak_to_peak").map_err(|e| s(&e))?,
+    ];
+    let mut options = MetricOptions { limit: Some(e.limit), tol: 1e-9 * e.limit, ..MetricOptions::default() };
+    options.step.t_step = Some(e.t_step);
+    options.step.y_final = Some(e.step);
+    let st = Study::new(d.clone(), t_end, plan, metrics, options).map_err(|e| s(&e))?;
+    let one = Exec { threads: Some(1), shard: None };
+    // the rows run on a worker thread: CPU time of the process (this thread waits)
+    let t = process_cpu();
+    let table_int = st.run(&one, &|| {}).map_err(|e| s(&e))?;
+    let st_int = process_cpu() - t;
+    let t = process_cpu();
+    let engine = torsion_codegen::compiled::StudyEngine::new(&d, &cache).map_err(|e| s(&e))?;
+    let table_cmp = st.clone().with_engine(Arc::new(engine)).run(&one, &|| {}).map_err(|e| s(&e))?;
+    let st_cmp = process_cpu() - t;
+    let (a, b) = (table_int.to_csv().map_err(|e| s(&e))?, table_cmp.to_csv().map_err(|e| s(&e))?);
+    println!(
+        "Monte Carlo study, {n} runs of the IP bench (4 s, plant.Jl and plant.Ks in ±20 %, 4 metrics), one thread:\n\
+         interpreted master: {st_int:.3} s CPU ({:.3} ms/run)\n\
+         compiled:           {st_cmp:.3} s CPU ({:.3} ms/run)\n\
+         interpreted / compiled = {:.2}; tables byte-identical: {}; failed rows: {}",
+        1e3 * st_int / n as f64,
+        1e3 * st_cmp / n as f64,
+        st_int / st_cmp,
+        a == b,
+        table_int.failed(),
+    );
+    let descs: Vec<SystemDesc> = (0..n).map(|i| st.row_desc(i).map(|(_, d)| d)).collect::<Result<_, String>>()?;
+    let steps = d.steps_to(t_end).map_err(|e| s(&e))?;
+    // each recording reduced to a checksum of its bits right away (the same work on both sides;
+    // 10 000 recordings of 4001 rows would not fit in memory), the first one compared as CSV
+    let sum = |r: &torsion_master::Recorder| {
+        let cols = d.recording.vars.iter().map(|v| r.series(&v.alias).unwrap_or_default());
+        cols.chain([r.time()]).flatten().fold(0u64, |h, x| (h ^ x.to_bits()).wrapping_mul(0x0100_0000_01b3))
+    };
     let t = thread_cpu();
-    let interpreted: Vec<Vec<f64>> = descs
-        .iter()
-        .map(|di| di.simulate(t_end, |_| {}).map(|s| s.recorder.series("w_l").unwrap_or_default().to_vec()))
-        .collect::<Result<_, _>>()
-        .map_err(|e| e.to_string())?;
+    let mut interpreted = Vec::with_capacity(n);
+    for di in &descs {
+        interpreted.push(sum(&di.simulate(t_end, |_| {}).map_err(|e| s(&e))?.recorder));
+    }
     let t_int = thread_cpu() - t;
     let t = thread_cpu();
-    let compiled: Vec<Vec<f64>> = descs
-        .iter()
-        .map(|di| {
-            torsion_codegen::compiled::simulate(di, t_end, &cache)
-                .map(|(r, _)| r.series("w_l").unwrap_or_default().to_vec())
-        })
-        .collect::<Result<_, _>>()
-        .map_err(|e| e.to_string())?;
+    let p = torsion_codegen::compiled::Prepared::new(&d, &cache).map_err(|e| s(&e))?;
+    let mut compiled = Vec::with_capacity(n);
+    for di in &descs {
+        compiled.push(sum(&p.values(di).and_then(|v| p.record(di, &v, steps, None)).map_err(|e| s(&e))?));
+    }
     let t_cmp = thread_cpu() - t;
-    let same =
-        interpreted.iter().zip(&compiled).all(|(a, b)| a.iter().map(|x| x.to_bits()).eq(b.iter().map(|x| x.to_bits())));
+    let csv = |r: &torsion_master::Recorder| {
+        let mut v = Vec::new();
+        r.write_csv_to(&mut v, "mem").map(|()| v)
+    };
+    let first_int = descs[0].simulate(t_end, |_| {}).map_err(|e| s(&e))?.recorder;
+    let first_cmp = p.values(&descs[0]).and_then(|v| p.record(&descs[0], &v, steps, None)).map_err(|e| s(&e))?;
+    let same = interpreted == compiled && csv(&first_int).map_err(|e| s(&e))? == csv(&first_cmp).map_err(|e| s(&e))?;
     println!(
-        "Monte Carlo, {n} runs of the IP bench (4 s, 6 columns recorded, plant.Jl in ±20 %), one thread:\n\
-         interpreted master: {t_int:.3} s CPU ({:.1} ms/run)\n\
-         compiled:           {t_cmp:.3} s CPU ({:.1} ms/run)\n\
-         interpreted / compiled = {:.2}; recordings bit-identical: {same}",
+        "Recorded runs, the same {n} rows (6 columns, every step):\n\
+         interpreted master: {t_int:.3} s CPU ({:.3} ms/run)\n\
+         compiled:           {t_cmp:.3} s CPU ({:.3} ms/run)\n\
+         interpreted / compiled = {:.2}; recordings bit-identical (checksums, the first as CSV bytes): {same}",
         1e3 * t_int / n as f64,
         1e3 * t_cmp / n as f64,
         t_int / t_cmp
@@ -302,6 +349,15 @@ struct Row {
     /// `phi_m(4 s)` (rad): the motor angle integrates the whole speed trajectory.
     check: Option<f64>,
     note: String,
+}
+
+/// CPU time of the process, all threads (s).
+#[allow(unsafe_code)] // one libc call, with its `// SAFETY:` comment
+fn process_cpu() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid out-pointer; CLOCK_PROCESS_CPUTIME_ID is supported on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
 /// CPU time of the calling thread (s).

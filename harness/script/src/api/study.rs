@@ -41,8 +41,26 @@ pub struct Table {
     pub csv: String,
 }
 
-const SWEEP_OPTS: &[&str] = &["name", "metrics", "zip", "window", "limit", "tol", "bound", "step"];
-const MC_OPTS: &[&str] = &["name", "metrics", "seed", "window", "limit", "tol", "bound", "step"];
+const SWEEP_OPTS: &[&str] = &["name", "metrics", "zip", "window", "limit", "tol", "bound", "step", "compiled"];
+const MC_OPTS: &[&str] = &["name", "metrics", "seed", "window", "limit", "tol", "bound", "step", "compiled"];
+
+/// `opts.compiled` (or `torsion run --compiled`): the rows by the system's generated code
+/// (`torsion_codegen::compiled::StudyEngine`, built once per structure), the same table.
+fn compiled_engine(st: Study, opts: &Map, what: &str) -> Res<Study> {
+    let on = match opts.get("compiled") {
+        None => super::system::compiled(),
+        Some(c) => c
+            .as_bool()
+            .or_else(|_| err(format!("{what}: option 'compiled' must be true or false, got {}", type_of(c))))?,
+    };
+    if !on {
+        return Ok(st);
+    }
+    let engine = torsion_codegen::compiled::Cache::default_dir()
+        .and_then(|cache| torsion_codegen::compiled::StudyEngine::new(st.desc(), &cache))
+        .or_else(|e| err(format!("{what}: compiled: {e}")))?;
+    Ok(st.with_engine(std::sync::Arc::new(engine)))
+}
 
 fn metrics_of(opts: &Map, what: &str) -> Res<Vec<MetricSpec>> {
     let Some(m) = opts.get("metrics") else {
@@ -245,6 +263,7 @@ pub fn sweep(sys: &System, t_end: &Dynamic, grid: &Map, opts: &Map) -> Res<Table
         metric_options(opts, W)?,
     )
     .or_else(|e| err(format!("{W}: {e}")))?;
+    let st = compiled_engine(st, opts, W)?;
     let name = output_name(opts, "sweep", W)?;
     run_study(st, name, W)
 }
@@ -297,6 +316,7 @@ pub fn monte_carlo(sys: &System, t_end: &Dynamic, n: &Dynamic, dists: &Map, opts
     let plan = Plan::MonteCarlo { paths, dists: ds, n: n as usize, seed };
     let st = Study::new(sys.desc.clone(), t_end, plan, metrics_of(opts, W)?, metric_options(opts, W)?)
         .or_else(|e| err(format!("{W}: {e}")))?;
+    let st = compiled_engine(st, opts, W)?;
     let name = output_name(opts, "monte_carlo", W)?;
     run_study(st, name, W)
 }

@@ -374,9 +374,12 @@ impl System {
             Some(n) => file_stem(n, "run")?,
             None => context::with(|c| format!("run{}", c.runs + 1)),
         };
+        let (deadline, timeout) = context::with(|c| (c.deadline, c.limits.timeout));
+        if compiled() {
+            return self.run_compiled(t_end, name, deadline, timeout);
+        }
         let mut progress = None;
         let show = context::with(|c| c.show_progress) && steps >= 200_000;
-        let (deadline, timeout) = context::with(|c| (c.deadline, c.limits.timeout));
         let sim = d.simulate(t_end, |b| {
             // The script's time limit holds inside the run (the engine's hook does not see it).
             if let Some(deadline) = deadline {
@@ -413,7 +416,38 @@ impl System {
         for w in &sim.warnings {
             eprintln!("warning: run '{name}': {w}");
         }
-        let rec = sim.recorder;
+        if let Some(e) = &sim.result.ended {
+            eprintln!("note: run '{name}': {e}; the run ended there (rows up to t = {} s)", torsion_core::Num(e.time));
+            context::with(|c| c.ended.push(context::EndedRun::new(&name, e)));
+        }
+        self.write_run(name, &sim.recorder, sim.result.wall.as_secs_f64(), sim.result.ended.map(Rc::new))
+    }
+
+    /// `run` under `torsion run --compiled`: the description's generated code
+    /// (`torsion_codegen::compiled`, built once per structure), the same recorder and CSV.
+    fn run_compiled(
+        &self,
+        t_end: f64,
+        name: String,
+        deadline: Option<std::time::Instant>,
+        timeout: std::time::Duration,
+    ) -> Res<Run> {
+        use torsion_codegen::compiled::{self, Stop};
+        let start = std::time::Instant::now();
+        let rec = compiled::Cache::default_dir()
+            .map_err(Stop::Error)
+            .and_then(|cache| compiled::simulate_until(&self.desc, t_end, &cache, deadline))
+            .map(|(rec, _)| rec)
+            .or_else(|e| match e {
+                Stop::Deadline => err(format!("run '{name}': {}", context::timeout_message(timeout))),
+                Stop::Error(e) => err(format!("run '{name}' (compiled): {e}")),
+            })?;
+        self.write_run(name, &rec, start.elapsed().as_secs_f64(), None)
+    }
+
+    /// Write the CSV of a run's recorder into the script's output folder and make the `Run`.
+    fn write_run(&self, name: String, rec: &torsion_master::Recorder, wall: f64, ended: Option<Rc<torsion_master::Ended>>) -> Res<Run> {
+        let d = &self.desc;
         let dir = context::with(|c| {
             c.runs += 1;
             c.out_dir.clone()
@@ -431,19 +465,22 @@ impl System {
             .iter()
             .map(|r| (r.alias.clone(), Rc::new(rec.series(&r.alias).unwrap_or_default().to_vec())))
             .collect();
-        if let Some(e) = &sim.result.ended {
-            eprintln!("note: run '{name}': {e}; the run ended there (rows up to t = {} s)", torsion_core::Num(e.time));
-            context::with(|c| c.ended.push(context::EndedRun::new(&name, e)));
-        }
-        Ok(Run {
-            name,
-            time,
-            cols: Rc::new(cols),
-            csv: path.display().to_string(),
-            wall: sim.result.wall.as_secs_f64(),
-            ended: sim.result.ended.map(Rc::new),
-        })
+        Ok(Run { name, time, cols: Rc::new(cols), csv: path.display().to_string(), wall, ended })
     }
+}
+
+static COMPILED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Run every `sys.run` and every study of the scripts from now on by the system's generated code
+/// (`torsion run --compiled`; docs/codegen.md): the same CSVs and tables, or an error naming what
+/// the generated code does not support (an FMU, a block kind) or that no Rust toolchain was found.
+pub fn set_compiled(on: bool) {
+    COMPILED.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Whether [`set_compiled`] is on.
+pub fn compiled() -> bool {
+    COMPILED.load(std::sync::atomic::Ordering::Relaxed)
 }
 
 fn split(path: &str) -> Res<(&str, &str)> {
