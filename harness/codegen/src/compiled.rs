@@ -492,15 +492,21 @@ fn same_structure(a: &Lowered, b: &Lowered) -> bool {
 /// The rows of a study by the generated code ([`torsion_master::study::RowEngine`]): one
 /// [`Prepared`] for every row; a row whose values are not finite, or that cannot be lowered, is
 /// left to the master, so the table is the master's byte for byte.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct StudyEngine {
     p: Prepared,
+    ran: std::sync::atomic::AtomicUsize,
 }
 
 impl StudyEngine {
     /// The engine of `desc`'s structure (built once per cache key).
     pub fn new(desc: &SystemDesc, cache: &Cache) -> Result<StudyEngine, CodegenError> {
-        Ok(StudyEngine { p: Prepared::new(desc, cache)? })
+        Ok(StudyEngine { p: Prepared::new(desc, cache)?, ran: Default::default() })
+    }
+
+    /// The rows this engine ran to their end (the others went to the master).
+    pub fn rows_run(&self) -> usize {
+        self.ran.load(std::sync::atomic::Ordering::Relaxed)
     }
 }
 
@@ -523,7 +529,10 @@ impl torsion_master::study::RowEngine for StudyEngine {
             Ok(obs.push_rows(ks, ts, rows, stride, &cols)?)
         });
         match r {
-            Ok(()) => EngineRun::Done(obs),
+            Ok(()) => {
+                self.ran.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                EngineRun::Done(obs)
+            }
             Err(Stop::Deadline) => EngineRun::Stopped,
             Err(Stop::Error(_)) => EngineRun::Master,
         }

@@ -52,7 +52,8 @@ let o = #{ metrics: #{ w_l: ["overshoot", "settling_time", "final"], tau: ["frac
            limit: b.torque_limit, window: [0.3, 0.8], step: #{ t_step: 0.1, final: 20.0 }, seed: 7 };
 let dists = #{ "plant.Jl": #{ uniform: [0.8 * b.jl, 1.2 * b.jl] }, "plant.Ks": #{ normal: [b.ks, 0.05 * b.ks] } };
 o.name = "mc";
-monte_carlo(sys, 0.8, 6, dists, o);
+let t = monte_carlo(sys, 0.8, 6, dists, o);
+assert_true("six rows, none failed", t.len() == 6 && t.failed == 0);
 o.name = "mc_opt";
 o.compiled = true;
 monte_carlo(sys, 0.8, 6, dists, o);
@@ -68,6 +69,7 @@ let sys = system(1e-3);
 sys.add("n", "Noise", #{ sd: 1.0 });
 sys.record("n.y", "y");
 sys.run(0.1, "noise");
+assert_true("not reached under --compiled", true);
 "#;
 
 fn run(dir: &Path, name: &str, src: &str) -> (Status, String, PathBuf) {
@@ -110,7 +112,6 @@ fn the_scripts_bench_systems_and_studies_run_compiled_write_the_interpreted_byte
     let table = |n: &str| &want.iter().find(|(m, _)| m == n).unwrap().1;
     assert!(table("mc_opt.csv") == table("mc_int.csv"), "compiled: true writes the interpreted table");
     assert!(table("mc.csv") == table("mc_int.csv"));
-    assert!(!String::from_utf8_lossy(table("mc.csv")).contains("error"), "no row failed");
 
     torsion_script::api::system::set_compiled(true);
     let (status, why, out) = run(tmp.path(), "compiled", SRC);
