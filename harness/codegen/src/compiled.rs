@@ -263,7 +263,10 @@ impl Compiled {
         // (emit::lib_rs); the library stays loaded while `self` (its `Arc`) lives, and the
         // pointer copied out is only called through `self` or a [`Prepared`] holding it.
         unsafe { self.lib.get::<T>(format!("torsion_{NAME}_{name}\0").as_bytes()) }.map(|s| *s).map_err(|e| {
-            CodegenError::Unsupported { what: format!("{}: torsion_{NAME}_{name}", self.path.display()), why: e.to_string() }
+            CodegenError::Unsupported {
+                what: format!("{}: torsion_{NAME}_{name}", self.path.display()),
+                why: e.to_string(),
+            }
         })
     }
 
@@ -430,8 +433,8 @@ impl Prepared {
             ts.clear();
             ts.extend(ks.iter().map(|&k| t0 + (k as i64 as f64) * h));
             debug_assert_eq!(ks.len(), m, "rows of the grid");
-            // x - x is 0 for a finite x, NaN otherwise: one vectorized pass over the piece
-            let finite = rows[..m * stride].iter().fold(0.0, |acc, &x| acc + (x - x)) == 0.0;
+            // x·0 is 0 for a finite x, NaN otherwise: one pass over the piece without branches
+            let finite = rows[..m * stride].iter().fold(0.0, |acc, &x| acc + x * 0.0) == 0.0;
             for (r, &t) in ts.iter().enumerate().filter(|_| !finite) {
                 let out = &rows[r * stride..r * stride + ncols];
                 if let Some(c) = out.iter().position(|x| !x.is_finite()) {
@@ -457,7 +460,8 @@ impl Prepared {
     ) -> Result<Recorder, CodegenError> {
         let every = desc.recording.every.max(1);
         let mut rec = desc.recorder((steps / every) as usize + 2);
-        match self.run_rows(v, steps, every, deadline, |ks, ts, rows, stride| Ok(rec.push_rows(ks, ts, rows, stride)?)) {
+        match self.run_rows(v, steps, every, deadline, |ks, ts, rows, stride| Ok(rec.push_rows(ks, ts, rows, stride)?))
+        {
             Ok(()) => Ok(rec),
             Err(Stop::Error(e)) => Err(e),
             Err(Stop::Deadline) => Err(CodegenError::Unsupported {

@@ -69,7 +69,11 @@ fn build_firmware(dir: &Path, name: &str) -> Option<PathBuf> {
         .env_remove("RUSTFLAGS")
         .output()
         .expect("cargo runs");
-    assert!(out.status.success(), "cargo build --target {FIRMWARE} of torsion_{name}: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "cargo build --target {FIRMWARE} of torsion_{name}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let lib = target.join(FIRMWARE).join("release").join(format!("libtorsion_{name}.a"));
     assert!(lib.is_file(), "{} was built", lib.display());
     Some(lib)

@@ -300,7 +300,11 @@ impl Recorder {
         let (n, w) = (ks.len(), self.cols.wanted.len());
         if ts.len() != n || stride < w || rows.len() < n * stride {
             return Err(Error::Recorder {
-                what: format!("{n} rows of stride {stride} for {w} columns ({} times, {} values)", ts.len(), rows.len()),
+                what: format!(
+                    "{n} rows of stride {stride} for {w} columns ({} times, {} values)",
+                    ts.len(),
+                    rows.len()
+                ),
             });
         }
         if self.data.len() != w {

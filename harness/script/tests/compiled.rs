@@ -125,7 +125,8 @@ fn the_scripts_bench_systems_and_studies_run_compiled_write_the_interpreted_byte
     }
     assert_ne!(noise, Status::Pass);
     assert!(
-        noise_why.contains("run 'noise' (compiled): instance 'n' is of kind Noise, which torsion codegen does not support"),
+        noise_why
+            .contains("run 'noise' (compiled): instance 'n' is of kind Noise, which torsion codegen does not support"),
         "{noise_why}"
     );
 }

@@ -133,9 +133,19 @@ impl MetricsObserver {
     /// [`MetricsObserver::push_row`] for many rows at once: row `r` at `(ks[r], ts[r])` has the
     /// value of path `j` at `rows[r * stride + cols[j]]` (one alias after the other: the same
     /// sums, in the same order, as row by row).
-    pub fn push_rows(&mut self, ks: &[u64], ts: &[f64], rows: &[f64], stride: usize, cols: &[usize]) -> Result<(), Error> {
+    pub fn push_rows(
+        &mut self,
+        ks: &[u64],
+        ts: &[f64],
+        rows: &[f64],
+        stride: usize,
+        cols: &[usize],
+    ) -> Result<(), Error> {
         let n = ks.len();
-        if ts.len() != n || cols.len() != self.accs.len() || cols.iter().any(|&c| c >= stride) || rows.len() < n * stride
+        if ts.len() != n
+            || cols.len() != self.accs.len()
+            || cols.iter().any(|&c| c >= stride)
+            || rows.len() < n * stride
         {
             return Err(Error::Recorder {
                 what: format!(

@@ -258,7 +258,8 @@ fn monte_carlo(n: usize) -> Result<(), String> {
         Dist::new("uniform", 0.8 * ks, 1.2 * ks, "plant.Ks").map_err(|e| s(&e))?,
     ];
     let plan = Plan::MonteCarlo { paths: vec!["plant.Jl".into(), "plant.Ks".into()], dists, n, seed: 24 };
-    let m = |alias: &str, name: &str| Metric::parse(alias, name).map(|metric| MetricSpec { alias: alias.into(), metric });
+    let m =
+        |alias: &str, name: &str| Metric::parse(alias, name).map(|metric| MetricSpec { alias: alias.into(), metric });
     let metrics = vec![
         m("w_l", "overshoot").map_err(|e| s(&e))?,
         m("w_l", "settling_time").map_err(|e| s(&e))?,

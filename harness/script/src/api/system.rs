@@ -446,7 +446,13 @@ impl System {
     }
 
     /// Write the CSV of a run's recorder into the script's output folder and make the `Run`.
-    fn write_run(&self, name: String, rec: &torsion_master::Recorder, wall: f64, ended: Option<Rc<torsion_master::Ended>>) -> Res<Run> {
+    fn write_run(
+        &self,
+        name: String,
+        rec: &torsion_master::Recorder,
+        wall: f64,
+        ended: Option<Rc<torsion_master::Ended>>,
+    ) -> Res<Run> {
         let d = &self.desc;
         let dir = context::with(|c| {
             c.runs += 1;
