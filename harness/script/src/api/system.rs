@@ -22,6 +22,41 @@ pub struct System {
     pub desc: SystemDesc,
     /// The host process of the description's isolated FMUs while it is edited.
     pub hosts: Hosts,
+    /// The FMUs its runs loaded, kept for the next run.
+    pub fmus: Loaded,
+}
+
+/// The opened FMUs of a script `System`'s in-process FMU instances ([`SystemDesc::open_fmus`]),
+/// kept from one `run` to the next and through every edit (shared by the system's copies): a
+/// run makes new instances of the FMUs, it does not unpack and load them again. Not part of
+/// the value (every two compare equal).
+#[derive(Clone, Default)]
+pub struct Loaded(Rc<std::cell::RefCell<Vec<std::sync::Arc<torsion_fmu::Fmu>>>>);
+
+impl Loaded {
+    /// Keep the FMUs of `desc` (opened now if not loaded yet; an FMU no longer in `desc`, or whose
+    /// file changed, is let go).
+    pub fn keep(&self, desc: &SystemDesc) {
+        let fmus = desc.open_fmus();
+        *self.0.borrow_mut() = fmus;
+    }
+
+    /// The FMUs kept.
+    pub fn fmus(&self) -> Vec<std::sync::Arc<torsion_fmu::Fmu>> {
+        self.0.borrow().clone()
+    }
+}
+
+impl std::fmt::Debug for Loaded {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.0.borrow().iter().map(|m| m.path())).finish()
+    }
+}
+
+impl PartialEq for Loaded {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// The host of a script `System`'s isolated FMUs for the checks of its edits: one process,
@@ -73,13 +108,13 @@ impl System {
         if !(h.is_finite() && h > 0.0) {
             return err(format!("system(h): base step h = {h} must be finite and > 0 (s)"));
         }
-        Ok(System { desc: SystemDesc::new(h), hosts: Hosts::default() })
+        Ok(System { desc: SystemDesc::new(h), hosts: Hosts::default(), fmus: Loaded::default() })
     }
 
     /// A handle on `desc` after checking it.
     pub fn from_desc(desc: SystemDesc) -> Res<Self> {
         desc.check_edit().or_else(|e| err(plain(e)))?;
-        Ok(System { desc, hosts: Hosts::default() })
+        Ok(System { desc, hosts: Hosts::default(), fmus: Loaded::default() })
     }
 
     /// Apply `edit` to a copy of the description; keep it only if the copy checks.
@@ -224,11 +259,11 @@ impl System {
         })
     }
 
-    /// The value a parameter has in the description (set, or the block's start value).
+    /// The value a parameter has in the description (set, or the block's start value); an FMU
+    /// variable of a type the importer cannot exchange is refused with the reason.
     pub fn get(&self, path: &str) -> Res<f64> {
-        let (i, v) = split(path)?;
-        let mut inst = self.desc.check_instance(self.index(i)?).or_else(|e| err(plain(e)))?;
-        inst.get(v).or_else(err)
+        split(path)?;
+        self.desc.param_value(path).or_else(|e| err(plain(e)))
     }
 
     /// Connect output `src` to input `dst` (`instance.variable`), checked by the master.
@@ -333,7 +368,7 @@ impl System {
         let full = context::readable(path, "load_system")?;
         if path.ends_with(".ssp") {
             let desc = torsion_ssp::import(&full).or_else(|e| err(format!("load_system('{path}'): {e}")))?;
-            return Ok(System { desc, hosts: Hosts::default() });
+            return Ok(System { desc, hosts: Hosts::default(), fmus: Loaded::default() });
         }
         // Every file the description references obeys the script's read sandbox, like
         // `add_fmu` and `Table` (one resolver: relative to the description's folder), before
@@ -342,7 +377,7 @@ impl System {
             context::resolve_read(&p.to_string_lossy(), at).map_err(|e| e.to_string())
         })
         .or_else(|e| err(format!("load_system('{path}'): {}", plain(e))))?;
-        Ok(System { desc, hosts: Hosts::default() })
+        Ok(System { desc, hosts: Hosts::default(), fmus: Loaded::default() })
     }
 
     /// Build, run `0 → t_end`, write `<name>.csv` into the script's output folder.
@@ -374,9 +409,14 @@ impl System {
             Some(n) => file_stem(n, "run")?,
             None => context::with(|c| format!("run{}", c.runs + 1)),
         };
+        let (deadline, timeout) = context::with(|c| (c.deadline, c.limits.timeout));
+        if compiled() {
+            return self.run_compiled(t_end, name, deadline, timeout);
+        }
+        // The FMUs stay loaded for the next run; `simulate` makes its instances of these.
+        self.fmus.keep(d);
         let mut progress = None;
         let show = context::with(|c| c.show_progress) && steps >= 200_000;
-        let (deadline, timeout) = context::with(|c| (c.deadline, c.limits.timeout));
         let sim = d.simulate(t_end, |b| {
             // The script's time limit holds inside the run (the engine's hook does not see it).
             if let Some(deadline) = deadline {
@@ -413,7 +453,44 @@ impl System {
         for w in &sim.warnings {
             eprintln!("warning: run '{name}': {w}");
         }
-        let rec = sim.recorder;
+        if let Some(e) = &sim.result.ended {
+            eprintln!("note: run '{name}': {e}; the run ended there (rows up to t = {} s)", torsion_core::Num(e.time));
+            context::with(|c| c.ended.push(context::EndedRun::new(&name, e)));
+        }
+        self.write_run(name, &sim.recorder, sim.result.wall.as_secs_f64(), sim.result.ended.map(Rc::new))
+    }
+
+    /// `run` under `torsion run --compiled`: the description's generated code
+    /// (`torsion_codegen::compiled`, built once per structure), the same recorder and CSV.
+    fn run_compiled(
+        &self,
+        t_end: f64,
+        name: String,
+        deadline: Option<std::time::Instant>,
+        timeout: std::time::Duration,
+    ) -> Res<Run> {
+        use torsion_codegen::compiled::{self, Stop};
+        let start = std::time::Instant::now();
+        let rec = compiled::Cache::default_dir()
+            .map_err(Stop::Error)
+            .and_then(|cache| compiled::simulate_until(&self.desc, t_end, &cache, deadline))
+            .map(|(rec, _)| rec)
+            .or_else(|e| match e {
+                Stop::Deadline => err(format!("run '{name}': {}", context::timeout_message(timeout))),
+                Stop::Error(e) => err(format!("run '{name}' (compiled): {e}")),
+            })?;
+        self.write_run(name, &rec, start.elapsed().as_secs_f64(), None)
+    }
+
+    /// Write the CSV of a run's recorder into the script's output folder and make the `Run`.
+    fn write_run(
+        &self,
+        name: String,
+        rec: &torsion_master::Recorder,
+        wall: f64,
+        ended: Option<Rc<torsion_master::Ended>>,
+    ) -> Res<Run> {
+        let d = &self.desc;
         let dir = context::with(|c| {
             c.runs += 1;
             c.out_dir.clone()
@@ -431,19 +508,22 @@ impl System {
             .iter()
             .map(|r| (r.alias.clone(), Rc::new(rec.series(&r.alias).unwrap_or_default().to_vec())))
             .collect();
-        if let Some(e) = &sim.result.ended {
-            eprintln!("note: run '{name}': {e}; the run ended there (rows up to t = {} s)", torsion_core::Num(e.time));
-            context::with(|c| c.ended.push(context::EndedRun::new(&name, e)));
-        }
-        Ok(Run {
-            name,
-            time,
-            cols: Rc::new(cols),
-            csv: path.display().to_string(),
-            wall: sim.result.wall.as_secs_f64(),
-            ended: sim.result.ended.map(Rc::new),
-        })
+        Ok(Run { name, time, cols: Rc::new(cols), csv: path.display().to_string(), wall, ended })
     }
+}
+
+static COMPILED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Run every `sys.run` and every study of the scripts from now on by the system's generated code
+/// (`torsion run --compiled`; docs/codegen.md): the same CSVs and tables, or an error naming what
+/// the generated code does not support (an FMU, a block kind) or that no Rust toolchain was found.
+pub fn set_compiled(on: bool) {
+    COMPILED.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Whether [`set_compiled`] is on.
+pub fn compiled() -> bool {
+    COMPILED.load(std::sync::atomic::Ordering::Relaxed)
 }
 
 fn split(path: &str) -> Res<(&str, &str)> {
