@@ -709,7 +709,7 @@ impl Group {
         inst: &InstanceOptions,
         call_timeout: Duration,
     ) -> Result<Instance, FmuError> {
-        Ok(Instance::new(name, Box::new(self.block(path, name, inst, call_timeout)?)))
+        self.instantiate_as(path, name, inst, &Interface::Default, call_timeout)
     }
 
     /// [`Group::block_as`] wrapped in a [`torsion_core::Instance`] named `name`.

@@ -59,6 +59,23 @@ fn put(raw: &mut RawInstance, cont: &Continuous) -> Result<(), Failure> {
 
 /// Handle an event at `cont.t`: the FMU set to `cont` (the solver's last calls may have been
 /// elsewhere, e.g. the root finder's at the step's end), the event iteration, a solver restart.
+/// The event indicators now against `cont.z`: a sign change is a state event, handled by
+/// [`event`] (`Ok(true)`); otherwise they become `cont.z` (`Ok(false)`).
+fn indicator_event(raw: &Mutex<RawInstance>, cont: &mut Continuous, ctx: &mut Ctx) -> Result<bool, Stop> {
+    if cont.z.is_empty() {
+        return Ok(false);
+    }
+    let mut z = vec![0.0; cont.z.len()];
+    guard(raw).get_event_indicators(&mut z)?;
+    if crossed(&cont.z, &z) {
+        ctx.stats.state_events += 1;
+        event(raw, cont, ctx)?;
+        return Ok(true);
+    }
+    cont.z = z;
+    Ok(false)
+}
+
 fn event(raw: &Mutex<RawInstance>, cont: &mut Continuous, ctx: &mut Ctx) -> Result<(), Stop> {
     let mut raw = guard(raw);
     put(&mut raw, cont)?;
@@ -83,18 +100,9 @@ pub(crate) fn advance(
     t_end: f64,
 ) -> Result<(), Stop> {
     put(&mut guard(raw), cont)?;
-    if !cont.z.is_empty() {
-        // The inputs were set at this communication point: an indicator that changed sign
-        // by them is an event now.
-        let mut z = vec![0.0; cont.z.len()];
-        guard(raw).get_event_indicators(&mut z)?;
-        if crossed(&cont.z, &z) {
-            ctx.stats.state_events += 1;
-            event(raw, cont, &mut ctx)?;
-        } else {
-            cont.z = z;
-        }
-    }
+    // The inputs were set at this communication point: an indicator that changed sign by them
+    // is an event now.
+    indicator_event(raw, cont, &mut ctx)?;
     while cont.t < t_end {
         let time_event = cont.next_event.filter(|&te| te <= t_end);
         let stop = time_event.unwrap_or(t_end);
@@ -112,15 +120,8 @@ pub(crate) fn advance(
                     continue;
                 }
             }
-            if !cont.z.is_empty() {
-                let mut z = vec![0.0; cont.z.len()];
-                guard(raw).get_event_indicators(&mut z)?;
-                if crossed(&cont.z, &z) {
-                    ctx.stats.state_events += 1;
-                    event(raw, cont, &mut ctx)?;
-                    continue;
-                }
-                cont.z = z;
+            if indicator_event(raw, cont, &mut ctx)? {
+                continue;
             }
             Outcome::Reached
         } else {
