@@ -187,6 +187,29 @@ fn coh(sxy: Complex<f64>, sxx: f64, syy: f64) -> f64 {
     }
 }
 
+/// The estimate `g` with its `coherence` over the bins of `welch`, the input power being the
+/// real part of the first signal's auto-spectrum `s00`, from `k` segments.
+fn frf(
+    g: Vec<Complex<f64>>,
+    coherence: Vec<f64>,
+    s00: &[Complex<f64>],
+    k: usize,
+    welch: &Welch,
+    ts: f64,
+    estimator: Estimator,
+) -> Frf {
+    Frf {
+        w: bin_freqs(welch.nfft, ts),
+        g,
+        coherence,
+        input_power: s00.iter().map(|z| z.re).collect(),
+        segments: k,
+        nfft: welch.nfft,
+        ts,
+        estimator,
+    }
+}
+
 /// The open-loop H1 estimate `S_uy/S_uu` of `y` over `u` (module doc).
 pub fn h1(u: &[f64], y: &[f64], ts: f64, welch: &Welch) -> Result<Frf, IdentifyError> {
     h1_until(u, y, ts, welch, None)
@@ -208,17 +231,7 @@ pub fn h1_until(
             (if suu > 0.0 { suy / suu } else { Complex::new(f64::NAN, f64::NAN) }, coh(suy, suu, syy))
         })
         .unzip();
-    let input_power = s[0][0].iter().map(|z| z.re).collect();
-    Ok(Frf {
-        w: bin_freqs(welch.nfft, ts),
-        g,
-        coherence,
-        input_power,
-        segments: k,
-        nfft: welch.nfft,
-        ts,
-        estimator: Estimator::H1,
-    })
+    Ok(frf(g, coherence, &s[0][0], k, welch, ts, Estimator::H1))
 }
 
 /// The closed-loop estimate `S_ey/S_eu` with the excitation `e` (module doc).
@@ -247,17 +260,7 @@ pub fn closed_loop_until(
             (g, if a > 0.0 && b > 0.0 { (1.0 / (1.0 / a + 1.0 / b - 1.0)).clamp(0.0, 1.0) } else { 0.0 })
         })
         .unzip();
-    let input_power = s[0][0].iter().map(|z| z.re).collect();
-    Ok(Frf {
-        w: bin_freqs(welch.nfft, ts),
-        g,
-        coherence,
-        input_power,
-        segments: k,
-        nfft: welch.nfft,
-        ts,
-        estimator: Estimator::ClosedLoop,
-    })
+    Ok(frf(g, coherence, &s[0][0], k, welch, ts, Estimator::ClosedLoop))
 }
 
 #[cfg(test)]
